@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'bicopter_bridge'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Bicopter developers',
+    maintainer_email='bicopter@example.com',
+    description='MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board, rosbag2 recorder and replay; nodes serial_bridge, recorder, replay and the virtual_board process.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'serial_bridge = bicopter_bridge.bridge_node:main',
+            'virtual_board = bicopter_bridge.virtual_board:main',
+            'recorder = bicopter_bridge.recorder_node:main',
+            'replay = bicopter_bridge.replay_node:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Launch profiles, shared configuration and the bicopter command-line tool."""

@@ -1,0 +1,47 @@
+"""``bicopter VERB …``: dispatch to the verb modules, each with ``add_arguments`` and ``main``.
+
+Verbs follow ``ros2``'s syntax where ``ros2`` has the verb (``run``, ``param``, ``topic``,
+``node``, ``launch``, ``bag``), so a user's habits carry over.
+"""
+
+import argparse
+import importlib
+import sys
+
+from bicopter_common.env import apply_ros_environment
+
+VERBS = {
+    'run': ('bicopter_bringup.cli.run_verb', 'start a node like `ros2 run PKG EXE [--ros-args …]`'),
+}
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='bicopter', description='Bicopter node graph tools (ros2-style verbs).')
+    sub = parser.add_subparsers(dest='verb', metavar='VERB')
+    for name, (module, help_text) in VERBS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    apply_ros_environment()
+    if argv and argv[0] == 'run':  # everything after PKG EXE belongs to the node, as in ros2 run
+        from . import run_verb
+        return run_verb.run(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.verb:
+        parser.print_help()
+        return 2
+    try:
+        return importlib.import_module(args._module).main(args) or 0
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,35 @@
+"""The entry point every node executable shares: init, spin, clean shutdown, one-line errors."""
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from .params import ConfigError
+
+
+def run_node(factory, args=None):
+    """Create the node with ``factory()`` and spin it until Ctrl-C, SIGTERM or ``rclpy`` shutdown.
+
+    A :class:`ConfigError` (bad parameter file, out-of-range start-up value) prints one line on
+    stderr and exits with status 2 instead of a traceback.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        sys.exit(2)
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()

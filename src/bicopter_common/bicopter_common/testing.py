@@ -1,0 +1,221 @@
+"""Process-level test harness: real node processes on a private DDS domain, waits on conditions.
+
+Every test that starts nodes gets its own ``ROS_DOMAIN_ID`` (leased with a lock file, so
+concurrent test runs on one machine never share a domain) and discovery on loopback. Nodes run as
+real processes (``python -m bicopter_common.run PKG EXE …``, the same path as ``ros2 run``) in
+their own process group, and are always stopped by group: SIGINT, then SIGTERM, then SIGKILL. The
+test talks to them through a :class:`GraphProbe`, an rclpy node on its own context that waits for
+messages, parameters and services with deadlines instead of sleeps.
+"""
+
+import fcntl
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from .env import ros_environment
+
+DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / 'bicopter-ros-domains'
+DOMAIN_RANGE = range(110, 231)
+
+
+class DomainLease:
+    """An exclusive ``ROS_DOMAIN_ID`` for this process until :meth:`release`."""
+
+    def __init__(self):
+        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        start = os.getpid() % len(DOMAIN_RANGE)
+        ids = list(DOMAIN_RANGE)
+        for domain in ids[start:] + ids[:start]:
+            f = open(DOMAIN_LOCK_DIR / f'{domain}.lock', 'w')
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.close()
+                continue
+            self.domain_id = domain
+            self._file = f
+            return
+        raise RuntimeError('no free ROS domain id for the test')
+
+    def release(self):
+        fcntl.flock(self._file, fcntl.LOCK_UN)
+        self._file.close()
+
+
+def node_command(package, executable, *args):
+    """The argv that starts ``executable`` of ``package`` as ``ros2 run`` would."""
+    return [sys.executable, '-m', 'bicopter_common.run', package, executable, *args]
+
+
+class RosProcess:
+    """A node (or any command) started in its own process group with the test's ROS env."""
+
+    def __init__(self, argv, domain_id, log_path, extra_env=None):
+        env = ros_environment(domain_id=domain_id)
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        env.update(extra_env or {})
+        self.argv = list(argv)
+        self.log_path = Path(log_path)
+        self._log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(self.argv, env=env, stdout=self._log,
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+        self.pid = self.proc.pid
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def output(self):
+        """Everything the process printed so far."""
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def signal(self, sig):
+        """Send ``sig`` to the whole process group."""
+        try:
+            os.killpg(self.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def stop(self, timeout=10.0):
+        """Stop the group (SIGINT, then SIGTERM, then SIGKILL) and return the exit status."""
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if self.proc.poll() is not None:
+                break
+            self.signal(sig)
+            try:
+                self.proc.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        self.signal(signal.SIGKILL)  # children left in the group
+        self._log.close()
+        return self.proc.returncode
+
+
+def wait_until(predicate, timeout, spin=None, what='condition'):
+    """Call ``spin()`` (or sleep briefly) until ``predicate()`` is true; raise on timeout."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out after {timeout:.1f} s waiting for {what}')
+        if spin is not None:
+            spin()
+        else:
+            time.sleep(0.01)
+
+
+class GraphProbe:
+    """An rclpy node in the test process, on a private context in the test's domain."""
+
+    def __init__(self, domain_id, name='test_probe'):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = Node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds=0.02):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def wait_until(self, predicate, timeout=20.0, what='condition'):
+        return wait_until(predicate, timeout, spin=self.spin, what=what)
+
+    def collect(self, msg_type, topic, qos=None):
+        """Subscribe and return the list that incoming messages are appended to."""
+        from .qos import SENSOR
+        box = []
+        self.node.create_subscription(msg_type, topic, box.append, qos or SENSOR)
+        return box
+
+    def wait_messages(self, msg_type, topic, count=1, timeout=20.0, qos=None):
+        """Collect ``count`` messages on ``topic`` or raise TimeoutError."""
+        box = self.collect(msg_type, topic, qos)
+        self.wait_until(lambda: len(box) >= count, timeout, what=f'{count} messages on {topic}')
+        return box
+
+    def call(self, srv_type, name, request, timeout=10.0):
+        """Call a service and return its response."""
+        client = self.node.create_client(srv_type, name)
+        self.wait_until(client.service_is_ready, timeout, what=f'service {name}')
+        future = client.call_async(request)
+        self.wait_until(future.done, timeout, what=f'response of {name}')
+        self.node.destroy_client(client)
+        return future.result()
+
+    def get_parameters(self, node_name, names, timeout=10.0):
+        """``{name: python value}`` of parameters of a remote node."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        resp = self.call(GetParameters, f'{node_name}/get_parameters',
+                         GetParameters.Request(names=list(names)), timeout)
+        return {n: parameter_value_to_python(v) for n, v in zip(names, resp.values)}
+
+    def set_parameters(self, node_name, values, timeout=10.0):
+        """Set parameters of a remote node; return ``[(successful, reason)]``."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request(
+            parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()])
+        resp = self.call(SetParameters, f'{node_name}/set_parameters', req, timeout)
+        return [(r.successful, r.reason) for r in resp.results]
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+class Graph:
+    """What a process test holds: a domain, the processes it started, and a probe."""
+
+    def __init__(self, log_dir):
+        self.lease = DomainLease()
+        self.domain_id = self.lease.domain_id
+        self.log_dir = Path(log_dir)
+        self.processes = []
+        self._probe = None
+
+    @property
+    def probe(self):
+        if self._probe is None:
+            self._probe = GraphProbe(self.domain_id)
+        return self._probe
+
+    def start(self, package, executable, *args, extra_env=None):
+        """Start a node as ``ros2 run package executable args…`` would."""
+        return self.start_command(node_command(package, executable, *args), extra_env=extra_env,
+                                  label=f'{package}_{executable}')
+
+    def start_command(self, argv, extra_env=None, label='proc'):
+        log = self.log_dir / f'{len(self.processes):02d}_{label}.log'
+        proc = RosProcess(argv, self.domain_id, log, extra_env)
+        self.processes.append(proc)
+        return proc
+
+    def close(self):
+        for proc in reversed(self.processes):
+            proc.stop()
+        if self._probe is not None:
+            self._probe.close()
+        self.lease.release()
+
+    def logs(self):
+        """All process output, for assertion messages."""
+        return '\n'.join(f'--- {p.argv}\n{p.output()[-3000:]}' for p in self.processes)

@@ -1,0 +1,39 @@
+"""The process harness itself: a private domain, messages across processes, clean stops."""
+
+import sys
+
+from std_msgs.msg import String
+
+from bicopter_common.qos import RELIABLE
+
+TALKER = '''
+import rclpy, signal
+from rclpy.node import Node
+from std_msgs.msg import String
+from bicopter_common.qos import RELIABLE
+rclpy.init()
+n = Node("talker")
+pub = n.create_publisher(String, "chatter", RELIABLE)
+n.create_timer(0.05, lambda: pub.publish(String(data="hi")))
+try:
+    rclpy.spin(n)
+except KeyboardInterrupt:
+    pass
+'''
+
+
+def test_messages_cross_processes_and_stop_is_clean(ros_graph):
+    proc = ros_graph.start_command([sys.executable, '-c', TALKER], label='talker')
+    msgs = ros_graph.probe.wait_messages(String, 'chatter', count=3, qos=RELIABLE)
+    assert msgs[0].data == 'hi'
+    assert proc.stop() == 0
+    assert not proc.alive()
+
+
+def test_domains_are_private(ros_graph, tmp_path):
+    from bicopter_common.testing import DomainLease
+    other = DomainLease()
+    try:
+        assert other.domain_id != ros_graph.domain_id
+    finally:
+        other.release()
