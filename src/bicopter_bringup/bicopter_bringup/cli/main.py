@@ -1,4 +1,7 @@
-"""``bicopter VERB …``: dispatch to the verb modules, each with ``add_arguments`` and ``main``.
+"""``bicopter VERB …``: dispatch to the verb modules.
+
+Every ``cli/<verb>_verb.py`` is a verb: it has ``HELP`` (one line), ``add_arguments(parser)`` and
+``main(args) -> exit status``; dropping a module in adds the verb.
 
 Verbs follow ``ros2``'s syntax where ``ros2`` has the verb (``run``, ``param``, ``topic``,
 ``node``, ``launch``, ``bag``), so a user's habits carry over.
@@ -6,23 +9,29 @@ Verbs follow ``ros2``'s syntax where ``ros2`` has the verb (``run``, ``param``, 
 
 import argparse
 import importlib
+from pathlib import Path
 import sys
 
 from bicopter_common.env import apply_ros_environment
 
-VERBS = {
-    'run': ('bicopter_bringup.cli.run_verb', 'start a node like `ros2 run PKG EXE [--ros-args …]`'),
-}
+
+
+def verbs():
+    """``{verb: module name}`` of every ``*_verb.py`` beside this file."""
+    here = Path(__file__).parent
+    return {p.stem[:-len('_verb')]: f'{__package__}.{p.stem}'
+            for p in sorted(here.glob('*_verb.py'))}
 
 
 def build_parser():
     parser = argparse.ArgumentParser(
         prog='bicopter', description='Bicopter node graph tools (ros2-style verbs).')
     sub = parser.add_subparsers(dest='verb', metavar='VERB')
-    for name, (module, help_text) in VERBS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        p.set_defaults(_module=module)
-        importlib.import_module(module).add_arguments(p)
+    for name, module_name in verbs().items():
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        p.set_defaults(_module=module_name)
+        module.add_arguments(p)
     return parser
 
 

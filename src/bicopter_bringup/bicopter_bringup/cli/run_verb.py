@@ -4,6 +4,8 @@ import sys
 
 from bicopter_common.run import executables, main as run_main
 
+HELP = 'start a node like `ros2 run PKG EXE [--ros-args …]`'
+
 
 def add_arguments(parser):
     parser.add_argument('package', nargs='?', help='package name, e.g. bicopter_sim')
