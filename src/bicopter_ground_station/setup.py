@@ -22,7 +22,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'bicopter = bicopter_ground_station.cli.main:main',
+            'ground_station = bicopter_ground_station.ground_station_node:main',
         ],
     },
 )
