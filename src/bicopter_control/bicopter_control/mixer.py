@@ -1,0 +1,121 @@
+"""MultiWii 2.4's BI mixer (``Output.cpp``, ``mixTable()``), in µs, ROS-free.
+
+    motor_left  = throttle + roll          motor_right = throttle − roll
+    servo_left  = middle_left  + dir_yaw_left·yaw  + dir_pitch_left·pitch
+    servo_right = middle_right + dir_yaw_right·yaw + dir_pitch_right·pitch
+
+Servos are clamped to [servo_min, servo_max]. Motors: when the higher motor exceeds
+``max_throttle`` the excess is taken off both (MultiWii's rule, which keeps the roll difference,
+i.e. attitude authority, at full throttle); when the lower one falls below ``min_throttle`` the
+deficit is added to both as long as that does not push the higher one over the top (our addition,
+the same idea at the bottom); then both are clamped to [min_throttle, max_throttle]. Disarmed:
+motors at ``min_command``, servos at their middle.
+
+MultiWii's default direction bits give ``LEFT = mid + yaw + pitch``, ``RIGHT = mid + yaw − pitch``
+(:data:`MULTIWII_DIRECTIONS`). On the ROS graph the PID outputs are torque demands in FLU: with the
+servos mirror-mounted (PWM above centre tilts the left rotor forward and the right rotor backward)
+a positive FLU yaw torque needs the left rotor back and the right one forward, so the FLU graph
+uses the yaw bits reversed (:data:`FLU_DIRECTIONS`); MultiWii's yaw gyro is clockwise-positive,
+which is the same reversal done on the sensor side.
+"""
+
+from dataclasses import dataclass, field
+
+MOTOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
+
+#: (pitch_left, pitch_right, yaw_left, yaw_right) direction factors.
+MULTIWII_DIRECTIONS = (1, -1, 1, 1)
+FLU_DIRECTIONS = (1, -1, -1, -1)
+
+
+@dataclass
+class MixerConfig:
+    """Limits, centres, trims and directions of the BI mixer (µs; directions ±1)."""
+
+    min_throttle: float = 1150.0
+    max_throttle: float = 1850.0
+    min_command: float = 1000.0
+    servo_min: float = 1020.0
+    servo_max: float = 2000.0
+    servo_middle_left: float = 1500.0
+    servo_middle_right: float = 1500.0
+    directions: tuple = field(default=FLU_DIRECTIONS)
+    keep_authority_low: bool = True
+
+    def check(self):
+        """A reason these limits are inconsistent, or None."""
+        if not self.min_command <= self.min_throttle < self.max_throttle:
+            return 'need min_command ≤ min_throttle < max_throttle'
+        if not self.servo_min < self.servo_max:
+            return 'need servo_min < servo_max'
+        for name in ('servo_middle_left', 'servo_middle_right'):
+            if not self.servo_min <= getattr(self, name) <= self.servo_max:
+                return f'{name} must lie within [servo_min, servo_max]'
+        if any(d not in (-1, 1) for d in self.directions):
+            return 'directions must be +1 or -1'
+        return None
+
+
+@dataclass
+class MixResult:
+    """Outputs (µs) in :data:`MOTOR_NAMES` order and whether anything was clipped."""
+
+    motor_left: float
+    motor_right: float
+    servo_left: float
+    servo_right: float
+    motor_saturated: bool = False
+    servo_saturated: bool = False
+
+    def as_tuple(self):
+        return (self.motor_left, self.motor_right, self.servo_left, self.servo_right)
+
+
+def _clamp(v, lo, hi):
+    return lo if v < lo else hi if v > hi else v
+
+
+def mix(config, throttle, roll, pitch, yaw, armed=True):
+    """The BI mix of one sample: throttle µs, PID outputs µs → :class:`MixResult`."""
+    c = config
+    if not armed:
+        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right)
+    pl, pr, yl, yr = c.directions
+    sl = c.servo_middle_left + yl * yaw + pl * pitch
+    sr = c.servo_middle_right + yr * yaw + pr * pitch
+    servo_sat = not (c.servo_min <= sl <= c.servo_max and c.servo_min <= sr <= c.servo_max)
+    sl = _clamp(sl, c.servo_min, c.servo_max)
+    sr = _clamp(sr, c.servo_min, c.servo_max)
+
+    ml = throttle + roll
+    mr = throttle - roll
+    motor_sat = False
+    hi = max(ml, mr)
+    if hi > c.max_throttle:
+        ml -= hi - c.max_throttle
+        mr -= hi - c.max_throttle
+        motor_sat = True
+    lo = min(ml, mr)
+    if c.keep_authority_low and lo < c.min_throttle:
+        lift = min(c.min_throttle - lo, max(0.0, c.max_throttle - max(ml, mr)))
+        ml += lift
+        mr += lift
+        motor_sat = True
+    if not (c.min_throttle <= ml <= c.max_throttle and c.min_throttle <= mr <= c.max_throttle):
+        motor_sat = True
+    ml = _clamp(ml, c.min_throttle, c.max_throttle)
+    mr = _clamp(mr, c.min_throttle, c.max_throttle)
+    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat)
+
+
+def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,
+                     min_throttle=1150, max_throttle=1850, min_command=1000,
+                     servo_min=1020, servo_max=2000, servo_middle=1500):
+    """The firmware's mix exactly (integers, no low-side lift) for the virtual board.
+
+    Returns (motor_left, motor_right, servo_left, servo_right) as ints.
+    """
+    cfg = MixerConfig(min_throttle, max_throttle, min_command, servo_min, servo_max,
+                      servo_middle, servo_middle, tuple(directions), keep_authority_low=False)
+    r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed)
+    return tuple(int(v) for v in r.as_tuple())

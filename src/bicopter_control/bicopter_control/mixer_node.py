@@ -1,0 +1,283 @@
+"""Node ``mixer``: the three PID outputs of one IMU sample → ``actuators/command``.
+
+Subscribes ``control/roll|pitch|yaw`` (combined by stamp), ``imu/data`` (level check),
+``setpoint/throttle`` and, with ``throttle_source: altitude``, ``sim/state`` (the paper's altitude
+loop on ground truth). Publishes ``actuators/command`` (JointState, names motor_left, motor_right,
+servo_left, servo_right, effort in µs) stamped with the sample's stamp, one per complete set, armed
+or not. Service ``mixer/arm`` (std_srvs/SetBool). Failsafe on the node's clock (sim time in
+lockstep, where a dead node stops time as well).
+"""
+
+import math
+
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool
+
+from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from bicopter_common.node_main import run_node
+from bicopter_common.params import Param, Parameters
+from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.stamps import to_ns
+from bicopter_estimation.quaternion import rotate
+
+from .altitude import AltitudeGains, AltitudeHold
+from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, mix
+from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
+
+
+def _direction(name, default):
+    return Param(name, default, f'direction of the {name[4:].replace("_", " input on the ")} '
+                 'servo (+1 or -1)', check=lambda v: None if v in (-1, 1) else
+                 f'{name} must be +1 or -1, got {v}')
+
+
+def _specs():
+    pl, pr, yl, yr = FLU_DIRECTIONS
+    return [
+        Param('lockstep', False, 'lockstep clock mode (reliable loop QoS, wait for inputs)',
+              read_only=True),
+        Param('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', 'µs',
+              min=800.0, max=2200.0),
+        Param('max_throttle', 1850.0, 'MAXTHROTTLE: highest motor command', 'µs', min=800.0,
+              max=2200.0),
+        Param('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', 'µs',
+              min=800.0, max=2200.0),
+        Param('servo_min', 1020.0, 'lowest servo command', 'µs', min=500.0, max=2500.0),
+        Param('servo_max', 2000.0, 'highest servo command', 'µs', min=500.0, max=2500.0),
+        Param('servo_middle_left', 1500.0, 'left servo centre (trim)', 'µs', min=500.0,
+              max=2500.0),
+        Param('servo_middle_right', 1500.0, 'right servo centre (trim)', 'µs', min=500.0,
+              max=2500.0),
+        _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
+        _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
+        Param('failsafe_timeout', 0.25, 'failsafe when no complete PID set arrives for this long '
+              'while armed', 's', min=0.01, max=10.0),
+        Param('failsafe_throttle', 1000.0, 'motor command after a failsafe', 'µs', min=800.0,
+              max=2200.0),
+        Param('input_timeout', 0.25, 'arming needs imu/data and PID outputs younger than this',
+              's', min=0.01, max=10.0),
+        Param('max_tilt', math.radians(25.0), 'arming needs a tilt below this', 'rad', min=0.0,
+              max=math.pi),
+        Param('max_arm_throttle', 1300.0, 'arming needs the throttle setpoint below this', 'µs',
+              min=800.0, max=2500.0),
+        Param('auto_arm_after', -1.0, 'arm by itself (same checks) this long after the first '
+              'complete PID set, in stamp time; -1 = never (arm through mixer/arm)', 's',
+              min=-1.0, max=3600.0),
+        Param('throttle_source', 'setpoint', 'setpoint: setpoint/throttle; altitude: the altitude '
+              'loop on sim/state', choices=('setpoint', 'altitude')),
+        Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=-100.0,
+              max=1000.0),
+        Param('alt_kp', 150.0, 'altitude loop P', 'µs/m', min=0.0, max=5000.0),
+        Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0),
+        Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0),
+        Param('hover_throttle', 1450.0, 'altitude loop feed-forward', 'µs', min=800.0,
+              max=2200.0),
+    ]
+
+
+def _cross_check(v):
+    return _config(v).check()
+
+
+def _config(v):
+    return MixerConfig(v['min_throttle'], v['max_throttle'], v['min_command'], v['servo_min'],
+                       v['servo_max'], v['servo_middle_left'], v['servo_middle_right'],
+                       (v['dir_pitch_left'], v['dir_pitch_right'], v['dir_yaw_left'],
+                        v['dir_yaw_right']))
+
+
+class MixerNode(Node):
+    def __init__(self):
+        super().__init__('mixer')
+        self.params = Parameters(self, _specs(), self._on_change, _cross_check)
+        self.lockstep = self.params['lockstep']
+        self.config = _config(self.params.values)
+        self.supervisor = Supervisor(self._arming_config())
+        self.altitude = AltitudeHold(self._altitude_gains())
+        self.combiner = StampCombiner()
+        self.throttle = None
+        self.states = {}  # stamp ns → (z, vz, tilt), altitude source
+        self.waiting = None  # a complete set waiting for its sim/state (lockstep, altitude)
+        self.first_stamp = None
+        self.auto_armed = False
+        self.last_out = None  # (stamp ns, JointState)
+        self.last_mix = None
+        self.counts = {'commands': 0, 'repeated': 0, 'bad': 0, 'saturated': 0}
+
+        qos = loop_qos(self.lockstep)
+        self.pub = self.create_publisher(JointState, 'actuators/command', qos)
+        for axis in AXES:
+            self.create_subscription(JointState, f'control/{axis}',
+                                     lambda m, a=axis: self._on_pid(a, m), qos)
+        self.create_subscription(Imu, 'imu/data', self._on_imu, qos)
+        self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
+        if self.params['throttle_source'] == 'altitude':
+            self.create_subscription(Odometry, 'sim/state', self._on_state,
+                                     qos if self.lockstep else SENSOR)
+        self.create_service(SetBool, 'mixer/arm', self._on_arm)
+        self.create_timer(0.02, self._check)
+        self.diagnostics = Diagnostics(self, 'mixer')
+        self.diagnostics.add('arming', self._status)
+
+    def _arming_config(self):
+        p = self.params
+        return ArmingConfig(p['max_tilt'], p['input_timeout'], p['failsafe_timeout'],
+                            p['max_arm_throttle'])
+
+    def _altitude_gains(self):
+        p = self.params
+        return AltitudeGains(p['alt_kp'], p['alt_ki'], p['alt_kd'], p['hover_throttle'],
+                             min_throttle=p['min_throttle'], max_throttle=p['max_throttle'])
+
+    def _on_change(self, changed):
+        self.config = _config(self.params.values)
+        self.supervisor.config = self._arming_config()
+        self.altitude.gains = self._altitude_gains()
+
+    def _now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _on_throttle(self, msg):
+        if math.isfinite(msg.data):
+            self.throttle = msg.data
+            self.supervisor.note_throttle(msg.data)
+        else:
+            self.counts['bad'] += 1
+
+    def _on_imu(self, msg):
+        q = msg.orientation
+        if not all(math.isfinite(v) for v in (q.w, q.x, q.y, q.z)):
+            self.counts['bad'] += 1
+            return
+        c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+        self.supervisor.note_imu(self._now(), math.acos(max(-1.0, min(1.0, c))))
+
+    def _on_state(self, msg):
+        q = msg.pose.pose.orientation
+        v = msg.twist.twist.linear
+        quat = (q.w, q.x, q.y, q.z)
+        vz = rotate(quat, (v.x, v.y, v.z))[2]
+        c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+        stamp = to_ns(msg.header.stamp)
+        self.states[stamp] = (msg.pose.pose.position.z, vz, math.acos(max(-1.0, min(1.0, c))))
+        if len(self.states) > 64:
+            del self.states[min(self.states)]
+        if self.waiting is not None and self.waiting[0] in self.states:
+            stamp, header, outputs = self.waiting
+            self.waiting = None
+            self._emit(stamp, header, outputs)
+
+    def _on_pid(self, axis, msg):
+        if len(msg.effort) < 1 or not math.isfinite(msg.effort[0]):
+            self.counts['bad'] += 1
+            return
+        stamp = to_ns(msg.header.stamp)
+        if self.last_out is not None and stamp == self.last_out[0]:
+            if axis == 'roll':  # a re-sent step (lockstep): publish the cached command again
+                self.counts['repeated'] += 1
+                self.pub.publish(self.last_out[1])
+            return
+        outputs = self.combiner.add(stamp, axis, float(msg.effort[0]))
+        if outputs is None:
+            return
+        now = self._now()
+        self.supervisor.note_pid(now)
+        if self.lockstep and self.throttle is None and \
+                self.params['throttle_source'] == 'setpoint':
+            self.combiner.last_stamp = -1  # accept this stamp again once the throttle is here
+            return
+        if self.params['throttle_source'] == 'altitude' and stamp not in self.states and \
+                self.lockstep:
+            self.waiting = (stamp, msg.header.stamp, outputs)
+            return
+        self._emit(stamp, msg.header.stamp, outputs)
+
+    def _emit(self, stamp, header_stamp, outputs):
+        now = self._now()
+        if self.first_stamp is None:
+            self.first_stamp = stamp
+        after = self.params['auto_arm_after']
+        if after >= 0.0 and not self.auto_armed and (stamp - self.first_stamp) * 1e-9 >= after:
+            self.auto_armed = True
+            ok, message = self.supervisor.request_arm(True, now)
+            self.get_logger().info(f'auto-arm: {message}')
+        armed = self.supervisor.armed
+        if self.params['throttle_source'] == 'altitude':
+            state = self.states.get(stamp)
+            if state is None and self.states:
+                state = self.states[max(self.states)]
+            if state is None:
+                throttle = self.config.min_command
+            elif armed:
+                z, vz, tilt = state
+                dt = 0.0028 if self.last_out is None else max(
+                    1e-4, min(0.1, (stamp - self.last_out[0]) * 1e-9))
+                throttle = self.altitude.update(self.params['altitude_setpoint'], z, vz, tilt, dt)
+            else:
+                self.altitude.reset()
+                throttle = self.config.min_command
+        else:
+            throttle = self.throttle if self.throttle is not None else self.config.min_command
+        result = mix(self.config, throttle, outputs['roll'], outputs['pitch'], outputs['yaw'],
+                     armed)
+        if self.supervisor.failsafe:
+            result.motor_left = result.motor_right = self.params['failsafe_throttle']
+        out = JointState()
+        out.header.stamp = header_stamp
+        out.header.frame_id = 'base_link'
+        out.name = list(MOTOR_NAMES)
+        out.effort = [float(v) for v in result.as_tuple()]
+        self.last_out = (stamp, out)
+        self.last_mix = result
+        self.counts['commands'] += 1
+        self.counts['saturated'] += int(result.motor_saturated or result.servo_saturated)
+        self.pub.publish(out)
+
+    # -- arming and failsafe ------------------------------------------------------------------
+    def _on_arm(self, request, response):
+        ok, message = self.supervisor.request_arm(bool(request.data), self._now())
+        if ok and request.data:
+            self.altitude.reset()
+        response.success = ok
+        response.message = message
+        self.get_logger().info(f'mixer/arm {request.data}: {message}')
+        return response
+
+    def _check(self):
+        if self.supervisor.check(self._now()):
+            self.get_logger().error(self.supervisor.reason)
+            if self.last_out is not None:  # command the failsafe outputs right away
+                stamp, last = self.last_out
+                out = JointState()
+                out.header = last.header
+                out.name = list(MOTOR_NAMES)
+                ft = self.params['failsafe_throttle']
+                out.effort = [ft, ft, self.config.servo_middle_left,
+                              self.config.servo_middle_right]
+                self.last_out = (stamp, out)
+                self.pub.publish(out)
+
+    def _status(self):
+        s = self.supervisor
+        values = dict(self.counts, armed=s.armed, failsafe=s.failsafe,
+                      failsafe_count=s.failsafe_count, dropped_sets=self.combiner.dropped,
+                      stale_outputs=self.combiner.stale, reason=s.reason)
+        if self.last_mix is not None:
+            values['command_us'] = ' '.join(f'{v:.0f}' for v in self.last_mix.as_tuple())
+        if s.failsafe:
+            return ERROR, s.reason, values
+        if self.counts['commands'] == 0:
+            return WARN, 'no complete PID set yet', values
+        return OK, 'armed' if s.armed else 'disarmed', values
+
+
+def main(args=None):
+    run_node(MixerNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,239 @@
+"""Node ``pid`` (started as ``pid_roll``, ``pid_pitch``, ``pid_yaw``): one attitude axis.
+
+Subscribes ``imu/data`` (orientation → this axis's ZYX Euler angle, body rate), ``setpoint/attitude``
+and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState: position = error
+measured − setpoint in rad, effort = output in µs, FLU torque demand) and ``control/<axis>/terms``
+(Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's stamp.
+
+``form`` picks the textbook PID (gains in µs/rad, µs/(rad·s), µs·s/rad) or MultiWii 2.4's angle
+mode (gains as MultiWii's GUI shows them: kp = P8/10, ki = I8/1000, kd = D8; LEVEL gains
+``level_kp/ki/kd`` likewise). Gains change at runtime, bumplessly, on the next sample.
+"""
+
+import math
+
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64
+
+from bicopter_common.diagnostics import OK, WARN, Diagnostics
+from bicopter_common.node_main import run_node
+from bicopter_common.params import Param, Parameters
+from bicopter_common.qos import RELIABLE, loop_qos
+from bicopter_common.stamps import to_ns
+
+from bicopter_estimation.quaternion import euler_zyx
+
+from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8)
+
+#: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
+TEXTBOOK_DEFAULTS = {
+    'roll': (250.0, 100.0, 25.0),
+    'pitch': (250.0, 100.0, 25.0),
+    'yaw': (300.0, 50.0, 40.0),
+}
+
+
+def _structural_specs():
+    return [
+        Param('axis', 'roll', 'attitude axis this node controls', choices=('roll', 'pitch', 'yaw'),
+              read_only=True),
+        Param('form', 'multiwii', 'PID form: textbook (paper pid_diskrit) or multiwii (2.4 angle '
+              'mode, the paper board)', choices=('textbook', 'multiwii'), read_only=True),
+        Param('lockstep', False, 'lockstep clock mode: reliable loop QoS, repeated stamps '
+              're-publish the cached output', read_only=True),
+    ]
+
+
+def _gain_specs(axis, form):
+    if form == 'multiwii':
+        g = PRESETS['testbed'][axis]
+        kp, ki, kd = g.p8 / 10.0, g.i8 / 1000.0, float(g.d8)
+        units = ('P8/10', 'I8/1000', 'D8')
+    else:
+        kp, ki, kd = TEXTBOOK_DEFAULTS[axis]
+        units = ('µs/rad', 'µs/(rad·s)', 'µs·s/rad')
+    return [
+        Param('kp', kp, 'proportional gain', units[0], min=0.0, max=1000.0),
+        Param('ki', ki, 'integral gain', units[1], min=0.0, max=1000.0),
+        Param('kd', kd, 'derivative gain', units[2], min=0.0, max=1000.0),
+        Param('level_kp', 9.0, 'multiwii LEVEL P (angle error gain) as the GUI shows it', 'P8/10',
+              min=0.0, max=25.5),
+        Param('level_ki', 0.010, 'multiwii LEVEL I as the GUI shows it', 'I8/1000',
+              min=0.0, max=0.255),
+        Param('level_kd', 100.0, 'multiwii LEVEL D (limits the angle P term to ±5·D µs)', 'D8',
+              min=0.0, max=255.0),
+        Param('heading_hold', False, 'multiwii yaw: hold the setpoint heading (MAG mode) instead '
+              'of zero rate'),
+        Param('mag_kp', 40, 'multiwii heading-hold gain PIDMAG P8', min=0, max=255),
+        Param('dyn_thr_pid', 0, 'multiwii throttle PID attenuation (TPA) above 1500 µs', min=0,
+              max=100),
+        Param('i_limit', 200.0, 'textbook: integral term clamp', 'µs', min=0.0, max=1000.0),
+        Param('out_limit', 500.0, 'output clamp', 'µs', min=0.0, max=1000.0),
+        Param('d_source', 'measurement', 'textbook: derivative of error (paper), of measurement, '
+              'or the gyro rate', choices=TextbookPid.D_SOURCES),
+        Param('d_lpf_hz', 0.0, 'textbook: derivative low-pass cut-off, 0 = off', 'Hz', min=0.0,
+              max=1000.0),
+        Param('i_reset_throttle', 1100.0, 'integrators held at zero while the throttle setpoint '
+              'is below this (MultiWii MINCHECK; the disarmed state)', 'µs', min=0.0,
+              max=2000.0),
+        Param('period', 0.0028, 'nominal sample period, used when stamps give no usable dt', 's',
+              min=1e-4, max=1.0),
+    ]
+
+
+class PidNode(Node):
+    def __init__(self):
+        super().__init__('pid')
+        self.structural = Parameters(self, _structural_specs())
+        self.axis = self.structural['axis']
+        self.form = self.structural['form']
+        self.lockstep = self.structural['lockstep']
+        self.params = Parameters(self, _gain_specs(self.axis, self.form), self._on_change,
+                                 self._cross_check)
+        self.index = {'roll': 0, 'pitch': 1, 'yaw': 2}[self.axis]
+        self.controller = self._make_controller()
+        self.setpoint = None
+        self.throttle = None
+        self.last_stamp = None
+        self.cached = None
+        self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'bad': 0, 'saturated': 0}
+        self.last_result = None
+
+        qos = loop_qos(self.lockstep)
+        self.pub = self.create_publisher(JointState, f'control/{self.axis}', qos)
+        self.pub_terms = self.create_publisher(Vector3Stamped, f'control/{self.axis}/terms', qos)
+        self.create_subscription(Imu, 'imu/data', self._on_imu, qos)
+        self.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint, RELIABLE)
+        self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
+        self.diagnostics = Diagnostics(self, 'pid')
+        self.diagnostics.add('loop', self._status)
+
+    # -- parameters ---------------------------------------------------------------------------
+    def _cross_check(self, values):
+        if self.form != 'multiwii':
+            return None
+        try:
+            gui_to_u8(values['kp'], values['ki'], values['kd'])
+            gui_to_u8(values['level_kp'], values['level_ki'], values['level_kd'])
+        except ValueError as exc:
+            return f'multiwii form: {exc}'
+        return None
+
+    def _multiwii_gains(self):
+        p = self.params
+        p8, i8, d8 = gui_to_u8(p['kp'], p['ki'], p['kd'])
+        lp, li, ld = gui_to_u8(p['level_kp'], p['level_ki'], p['level_kd'])
+        return MultiWiiGains(p8, i8, d8, lp, li, ld, p['dyn_thr_pid'], p['mag_kp'])
+
+    def _textbook_gains(self):
+        p = self.params
+        return TextbookGains(p['kp'], p['ki'], p['kd'], p['i_limit'], p['out_limit'],
+                             p['d_source'], p['d_lpf_hz'], wrap=self.axis == 'yaw')
+
+    def _make_controller(self):
+        if self.form == 'multiwii':
+            return MultiWiiSI(self.axis, self._multiwii_gains(), self.params['heading_hold'],
+                              self.params['out_limit'])
+        return TextbookPid(self._textbook_gains())
+
+    def _on_change(self, changed):
+        if self.form == 'multiwii':
+            self.controller.set_gains(self._multiwii_gains())
+            self.controller.core.heading_hold = self.params['heading_hold']
+            self.controller.out_limit = self.params['out_limit']
+        else:
+            self.controller.set_gains(self._textbook_gains())
+
+    # -- inputs -------------------------------------------------------------------------------
+    def _on_setpoint(self, msg):
+        v = (msg.vector.x, msg.vector.y, msg.vector.z)
+        if not all(math.isfinite(x) for x in v):
+            self.counts['bad'] += 1
+            return
+        self.setpoint = v[self.index]
+
+    def _on_throttle(self, msg):
+        if math.isfinite(msg.data):
+            self.throttle = msg.data
+        else:
+            self.counts['bad'] += 1
+
+    def _on_imu(self, msg):
+        stamp = to_ns(msg.header.stamp)
+        if self.last_stamp is not None and stamp <= self.last_stamp:
+            if stamp == self.last_stamp and self.cached is not None:
+                self.counts['repeated'] += 1
+                self.pub.publish(self.cached[0])
+                self.pub_terms.publish(self.cached[1])
+            else:
+                self.counts['old'] += 1
+            return
+        if self.setpoint is None:
+            if self.lockstep:
+                return  # the plant re-sends this step until we have a setpoint: reproducible
+            setpoint = 0.0
+        else:
+            setpoint = self.setpoint
+        q = msg.orientation
+        w = msg.angular_velocity
+        values = (q.w, q.x, q.y, q.z, w.x, w.y, w.z)
+        if not all(math.isfinite(x) for x in values) or (q.w == q.x == q.y == q.z == 0.0):
+            self.counts['bad'] += 1
+            return
+        measured = euler_zyx((q.w, q.x, q.y, q.z))[self.index]
+        rate = (w.x, w.y, w.z)[self.index]
+        dt = self.params['period']
+        if self.last_stamp is not None:
+            d = (stamp - self.last_stamp) * 1e-9
+            if 0.0 < d <= 20.0 * self.params['period']:
+                dt = d
+        if self.throttle is not None and self.throttle < self.params['i_reset_throttle']:
+            self.controller.reset()
+        if self.form == 'multiwii':
+            result = self.controller.update(measured, setpoint, rate, self.throttle or 1000.0)
+        else:
+            result = self.controller.update(measured, setpoint, dt, rate)
+        self.last_stamp = stamp
+        self.counts['samples'] += 1
+        self.counts['saturated'] += int(result.saturated)
+        self.last_result = result
+
+        out = JointState()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = 'base_link'
+        out.name = [self.axis]
+        out.position = [float(result.error)]
+        out.effort = [float(result.output)]
+        terms = Vector3Stamped()
+        terms.header = out.header
+        terms.vector.x, terms.vector.y, terms.vector.z = (
+            float(result.p), float(result.i), float(result.d))
+        self.cached = (out, terms)
+        self.pub.publish(out)
+        self.pub_terms.publish(terms)
+
+    def _status(self):
+        c = self.counts
+        level = OK
+        message = f'{self.form} {self.axis}'
+        if c['samples'] == 0:
+            level, message = WARN, 'no imu/data yet'
+        elif c['bad']:
+            level, message = WARN, f'{c["bad"]} bad input messages ignored'
+        if self.setpoint is None and c['samples']:
+            level, message = WARN, 'no setpoint/attitude: holding 0'
+        values = dict(c)
+        if self.last_result is not None:
+            values.update(error_rad=f'{self.last_result.error:.4f}',
+                          output_us=f'{self.last_result.output:.1f}')
+        return level, message, values
+
+
+def main(args=None):
+    run_node(PidNode, args)
+
+
+if __name__ == '__main__':
+    main()

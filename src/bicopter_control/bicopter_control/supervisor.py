@@ -1,0 +1,130 @@
+"""Arming, failsafe and the per-sample combination of the three PID outputs, ROS-free.
+
+Times are seconds on whatever clock the caller uses (wall clock in real time, sim time in
+lockstep); they are passed in, never read here.
+"""
+
+from dataclasses import dataclass
+import math
+
+AXES = ('roll', 'pitch', 'yaw')
+
+
+class StampCombiner:
+    """Collects the roll, pitch and yaw outputs that belong to one IMU sample (one stamp).
+
+    :meth:`add` returns ``{axis: output}`` once all three outputs of a stamp are in, the newest
+    complete stamp wins, and older incomplete ones are dropped and counted in ``dropped``.
+    ``stale`` counts outputs whose stamp is older than the last combined one.
+    """
+
+    def __init__(self, max_pending=32):
+        self.max_pending = max_pending
+        self.pending = {}
+        self.last_stamp = -1
+        self.dropped = 0
+        self.stale = 0
+
+    def add(self, stamp_ns, axis, value):
+        """Add one axis output; returns the complete set for ``stamp_ns`` or None."""
+        if stamp_ns <= self.last_stamp:
+            self.stale += 1
+            return None
+        entry = self.pending.setdefault(stamp_ns, {})
+        entry[axis] = value
+        if len(entry) < len(AXES):
+            if len(self.pending) > self.max_pending:
+                oldest = min(self.pending)
+                del self.pending[oldest]
+                self.dropped += 1
+            return None
+        for s in [s for s in self.pending if s < stamp_ns]:
+            del self.pending[s]
+            self.dropped += 1
+        del self.pending[stamp_ns]
+        self.last_stamp = stamp_ns
+        return entry
+
+
+@dataclass
+class ArmingConfig:
+    """``max_tilt`` rad for the level check; ``input_timeout`` s for fresh inputs;
+    ``failsafe_timeout`` s without a complete PID set while armed trips the failsafe;
+    ``max_arm_throttle`` µs: the throttle must be below it to arm."""
+
+    max_tilt: float = math.radians(25.0)
+    input_timeout: float = 0.25
+    failsafe_timeout: float = 0.25
+    max_arm_throttle: float = 1300.0
+
+
+class Supervisor:
+    """Disarmed at start; arms on request if level, inputs fresh and throttle low; failsafe.
+
+    The failsafe trips while armed when no complete PID set arrived for ``failsafe_timeout``.
+    A tripped failsafe disarms (motors to the failsafe value, servos to centre) and stays
+    latched until a new, successful arm request.
+    """
+
+    def __init__(self, config=None):
+        self.config = config or ArmingConfig()
+        self.armed = False
+        self.failsafe = False
+        self.failsafe_count = 0
+        self.last_pid_time = None
+        self.last_imu_time = None
+        self.last_tilt = None
+        self.throttle = None
+        self.reason = 'disarmed at start'
+
+    def note_pid(self, now):
+        self.last_pid_time = now
+
+    def note_imu(self, now, tilt):
+        """An attitude sample: ``tilt`` = angle between body z and world z (rad)."""
+        self.last_imu_time = now
+        self.last_tilt = tilt
+
+    def note_throttle(self, throttle):
+        self.throttle = throttle
+
+    def _fresh(self, t, now):
+        return t is not None and now - t <= self.config.input_timeout
+
+    def request_arm(self, arm, now):
+        """Arm (True) or disarm (False); returns (success, message)."""
+        if not arm:
+            self.armed = False
+            self.reason = 'disarmed on request'
+            return True, 'disarmed'
+        c = self.config
+        if not self._fresh(self.last_imu_time, now):
+            return False, 'refused: no fresh attitude (imu/data) within ' \
+                          f'{c.input_timeout:.2f} s'
+        if not self._fresh(self.last_pid_time, now):
+            return False, 'refused: no fresh PID outputs (control/roll, pitch, yaw) within ' \
+                          f'{c.input_timeout:.2f} s'
+        if self.last_tilt > c.max_tilt:
+            return False, (f'refused: not level, tilt {math.degrees(self.last_tilt):.1f}° > '
+                           f'{math.degrees(c.max_tilt):.1f}°')
+        if self.throttle is not None and self.throttle > c.max_arm_throttle:
+            return False, (f'refused: throttle {self.throttle:.0f} µs above '
+                           f'{c.max_arm_throttle:.0f} µs')
+        self.armed = True
+        self.failsafe = False
+        self.reason = 'armed'
+        return True, 'armed'
+
+    def check(self, now):
+        """Run the failsafe check; returns True if it tripped just now."""
+        if not self.armed:
+            return False
+        t = self.last_pid_time
+        if t is None or now - t > self.config.failsafe_timeout:
+            self.armed = False
+            self.failsafe = True
+            self.failsafe_count += 1
+            age = 'never' if t is None else f'{now - t:.3f} s ago'
+            self.reason = f'failsafe: last complete PID set {age}'
+            return True
+        return False

@@ -1,0 +1,97 @@
+"""BI mixer against MultiWii's formulas and saturation cases; arming, failsafe, combining."""
+
+import math
+
+import pytest
+
+from bicopter_control.mixer import (FLU_DIRECTIONS, MULTIWII_DIRECTIONS, MixerConfig, mix,
+                                    mix_multiwii_int)
+from bicopter_control.supervisor import ArmingConfig, StampCombiner, Supervisor
+from bicopter_control.tuning import from_polynomial, from_zeta_omega, to_microseconds
+
+
+def test_multiwii_default_formulas():
+    ml, mr, sl, sr = mix_multiwii_int(1500, 40, 30, 20)
+    assert (ml, mr) == (1540, 1460)
+    assert (sl, sr) == (1500 + 20 + 30, 1500 + 20 - 30)  # LEFT mid+yaw+pitch, RIGHT mid+yaw−pitch
+
+
+def test_flu_directions_reverse_yaw_only():
+    r = mix(MixerConfig(directions=FLU_DIRECTIONS), 1500, 0, 30, 20)
+    assert (r.servo_left, r.servo_right) == (1500 - 20 + 30, 1500 - 20 - 30)
+    assert MULTIWII_DIRECTIONS[:2] == FLU_DIRECTIONS[:2]
+
+
+def test_top_saturation_keeps_roll_difference():
+    ml, mr, _, _ = mix_multiwii_int(1800, 100, 0, 0)
+    assert (ml, mr) == (1850, 1650)
+    assert ml - mr == 200
+
+
+def test_bottom_saturation_lift_and_clamp():
+    cfg = MixerConfig()
+    r = mix(cfg, 1200, 100, 0, 0)
+    assert (r.motor_left, r.motor_right) == (1350, 1150) and r.motor_saturated
+    # the firmware itself only clamps at the bottom
+    assert mix_multiwii_int(1200, 100, 0, 0)[:2] == (1300, 1150)
+    # too much roll for the range: both ends clamp
+    r = mix(cfg, 1500, 1000, 0, 0)
+    assert (r.motor_left, r.motor_right) == (1850, 1150)
+
+
+def test_servo_clamp_and_disarmed():
+    r = mix(MixerConfig(), 1500, 0, 800, 0)
+    assert (r.servo_left, r.servo_right) == (2000, 1020) and r.servo_saturated
+    r = mix(MixerConfig(servo_middle_left=1480), 1700, 100, 50, 50, armed=False)
+    assert r.as_tuple() == (1000, 1000, 1480, 1500)
+
+
+def test_config_check():
+    assert MixerConfig().check() is None
+    assert 'min_throttle' in MixerConfig(min_throttle=1900).check()
+    assert 'servo_middle_left' in MixerConfig(servo_middle_left=900).check()
+
+
+def test_combiner_by_stamp():
+    c = StampCombiner()
+    assert c.add(10, 'roll', 1.0) is None
+    assert c.add(20, 'roll', 2.0) is None
+    assert c.add(20, 'pitch', 3.0) is None
+    assert c.add(10, 'pitch', 4.0) is None
+    assert c.add(20, 'yaw', 5.0) == {'roll': 2.0, 'pitch': 3.0, 'yaw': 5.0}
+    assert c.dropped == 1  # stamp 10 never completed
+    assert c.add(10, 'yaw', 6.0) is None and c.stale == 1
+
+
+def test_arming_refusals_and_failsafe_latch():
+    s = Supervisor(ArmingConfig(input_timeout=0.25, failsafe_timeout=0.25))
+    ok, msg = s.request_arm(True, 1.0)
+    assert not ok and 'imu/data' in msg
+    s.note_imu(1.0, math.radians(40.0))
+    s.note_pid(1.0)
+    ok, msg = s.request_arm(True, 1.1)
+    assert not ok and 'level' in msg
+    s.note_imu(1.1, 0.01)
+    s.note_throttle(1500)
+    ok, msg = s.request_arm(True, 1.1)
+    assert not ok and 'throttle' in msg
+    s.note_throttle(1000)
+    assert s.request_arm(True, 1.1) == (True, 'armed')
+    assert not s.check(1.2)
+    assert s.check(1.26) and s.failsafe and not s.armed
+    assert not s.check(5.0)  # latched, no second trip
+    s.note_pid(5.0)
+    s.note_imu(5.0, 0.0)
+    assert s.failsafe and not s.armed  # recovery needs a new arm
+    assert s.request_arm(True, 5.0)[0] and not s.failsafe
+
+
+def test_pole_placement_reproduces_the_paper():
+    g = from_polynomial(331.0, 1950.0, 1939.7)
+    assert round(g.kd, 4) == 0.1706
+    assert round(g.kp, 4) == 1.0053
+    h = from_zeta_omega(g.zeta, g.omega_n, 1939.7)
+    assert h.kp == pytest.approx(g.kp) and h.kd == pytest.approx(g.kd)
+    assert to_microseconds(1.0, 0.005) == pytest.approx(100.0)
+    with pytest.raises(ValueError):
+        from_polynomial(-1.0, 1.0, 1.0)
