@@ -1,0 +1,287 @@
+"""The host side of an MSP session: identify the board, poll telemetry, run transactions, keep RC alive.
+
+ROS-free and I/O-free: the link thread calls :meth:`BoardClient.on_connect`,
+:meth:`~BoardClient.on_frames` and :meth:`~BoardClient.tick` with the current time, and the
+client writes through the ``send(bytes)`` it was given. Other threads (the ROS executor) call
+:meth:`~BoardClient.transact` and :meth:`~BoardClient.set_rc`; those only queue work under a lock
+and return a ``concurrent.futures.Future``.
+
+Identification: IDENT (MultiWii) and API_VERSION (Betaflight) are both asked; the one the board
+answers (the other gets ``$M!``) fixes the dialect unless it was given. Then the PID table is read
+and polling starts.
+"""
+
+from concurrent.futures import Future
+from dataclasses import dataclass
+import threading
+
+from . import messages as m
+from .codec import TO_BOARD, encode_v1
+from .plan import Poller
+
+DISCONNECTED = 'disconnected'
+IDENTIFYING = 'identifying'
+READY = 'ready'
+
+
+_HANDSHAKE = (m.IDENT, m.API_VERSION, m.FC_VARIANT)
+
+
+class MspRefused(Exception):
+    """The board answered a request with an error frame (``$M!``: command unknown to it)."""
+
+
+class MspTimeout(TimeoutError):
+    """No reply within the transaction's timeout."""
+
+
+@dataclass
+class BoardInfo:
+    """What identification found: ``dialect``, MultiWii ``ident`` or Betaflight ``api`` and
+    ``variant``."""
+
+    dialect: str
+    ident: object = None
+    api: object = None
+    variant: str = ''
+
+    def describe(self):
+        if self.dialect == m.MULTIWII and self.ident is not None:
+            v = self.ident.version
+            return f'MultiWii {v // 100}.{v % 100} multitype {self.ident.multitype}'
+        if self.api is not None:
+            return (f'{self.variant or "Betaflight"} API {self.api.major}.{self.api.minor}')
+        return self.dialect
+
+
+class _Txn:
+    __slots__ = ('frame', 'expect', 'timeout', 'future', 'deadline')
+
+    def __init__(self, frame, expect, timeout):
+        self.frame = frame
+        self.expect = expect
+        self.timeout = timeout
+        self.future = Future()
+        self.deadline = None
+
+
+class BoardClient:
+    """One board session.
+
+    ``send(bytes)``: write to the link (called from the link thread). ``dialect``: ``'auto'``,
+    ``'multiwii'`` or ``'betaflight'``. ``rates``: ``{cmd: Hz}`` telemetry plan. ``rc_hz``:
+    SET_RAW_RC keep-alive rate while RC is set. ``listener``: object with optional
+    ``on_message(msg, now)``, ``on_state(state, info)`` methods, called on the link thread.
+    """
+
+    def __init__(self, send, dialect='auto', rates=None, rc_hz=25.0, reply_timeout=0.1,
+                 max_in_flight=2, handshake_timeout=0.5, listener=None):
+        self._send = send
+        self.requested_dialect = dialect
+        self.poller = Poller(rates or {}, max_in_flight, reply_timeout)
+        self.rc_hz = rc_hz
+        self.handshake_timeout = handshake_timeout
+        self.listener = listener
+        self.state = DISCONNECTED
+        self.info = None
+        self.pid = None
+        self._lock = threading.Lock()
+        self._queue = []
+        self._pending = []
+        self._rc = None
+        self._rc_next = 0.0
+        self._hs_deadline = 0.0
+        self._hs_answers = {}
+        self.last_frame_time = None
+        self.n = {'replies': 0, 'error_replies': 0, 'decode_errors': 0, 'unsolicited': 0,
+                  'acks': 0, 'handshakes': 0, 'txn_timeouts': 0, 'rc_sent': 0,
+                  'requests_sent': 0}
+        self.last_decode_error = ''
+
+    @property
+    def dialect(self):
+        if self.info is not None:
+            return self.info.dialect
+        return m.MULTIWII if self.requested_dialect == 'auto' else self.requested_dialect
+
+    # --- calls from other threads -------------------------------------------------------
+    def transact(self, msg_or_cmd, expect=True, timeout=0.3):
+        """Queue a frame; return a Future for its reply Frame (None when ``expect`` is False).
+
+        ``msg_or_cmd``: a typed message (sent as a command) or a command number (a read
+        request). The future fails with :class:`MspRefused` on an error reply, with
+        :class:`MspTimeout` without a reply, with ``ConnectionError`` if the link is down.
+        """
+        if isinstance(msg_or_cmd, int):
+            cmd, payload = msg_or_cmd, b''
+        else:
+            cmd, payload = msg_or_cmd.CMD, msg_or_cmd.to_payload(self.dialect)
+        txn = _Txn(encode_v1(cmd, payload, TO_BOARD), cmd if expect else None, timeout)
+        with self._lock:
+            if self.state == DISCONNECTED:
+                txn.future.set_exception(ConnectionError('board not connected'))
+            else:
+                self._queue.append(txn)
+        return txn.future
+
+    def set_rc(self, channels):
+        """Channels (wire order, µs) to keep sending as SET_RAW_RC; None stops the override."""
+        with self._lock:
+            self._rc = None if channels is None else tuple(int(c) for c in channels)
+            self._rc_next = 0.0
+
+    @property
+    def rc(self):
+        return self._rc
+
+    def set_rates(self, rates):
+        with self._lock:
+            self.poller.set_rates(rates)
+
+    # --- link-thread side --------------------------------------------------------------
+    def on_connect(self, now):
+        self.poller.reset()
+        self.info = None
+        self._hs_answers = {}
+        self._set_state(IDENTIFYING)
+        self._hs_deadline = 0.0
+
+    def on_disconnect(self, now):
+        with self._lock:
+            dead = self._queue + self._pending
+            self._queue = []
+            self._pending = []
+        for txn in dead:
+            if not txn.future.done():
+                txn.future.set_exception(ConnectionError('link lost'))
+        self.poller.reset()
+        self._set_state(DISCONNECTED)
+
+    def tick(self, now):
+        """Send what is due: handshake, queued transactions, polls, RC keep-alive."""
+        self._expire(now)
+        if self.state == IDENTIFYING and now >= self._hs_deadline:
+            self._handshake(now)
+        with self._lock:
+            queue, self._queue = self._queue, []
+            rc = self._rc
+        for txn in queue:
+            self._send(txn.frame)
+            if txn.expect is None:
+                txn.future.set_result(None)
+            else:
+                txn.deadline = now + txn.timeout
+                self._pending.append(txn)
+        if self.state == READY:
+            for cmd in self.poller.take(now, len(self._pending)):
+                self._send(m.request(cmd))
+                self.n['requests_sent'] += 1
+            if rc is not None and self.rc_hz > 0 and now >= self._rc_next:
+                self._send(encode_v1(m.SET_RAW_RC, m.SetRawRc(rc).to_payload(self.dialect)))
+                self.n['rc_sent'] += 1
+                self._rc_next = max(self._rc_next + 1.0 / self.rc_hz, now)
+
+    def on_frames(self, frames, now):
+        for f in frames:
+            if f.direction == TO_BOARD:
+                continue
+            self.last_frame_time = now
+            self._on_frame(f, now)
+
+    # --- internals ---------------------------------------------------------------------
+    def _set_state(self, state):
+        if state != self.state:
+            self.state = state
+            cb = getattr(self.listener, 'on_state', None)
+            if cb is not None:
+                cb(state, self.info)
+
+    def _handshake(self, now):
+        self.n['handshakes'] += 1
+        want = self.requested_dialect
+        if want in ('auto', m.MULTIWII):
+            self._send(m.request(m.IDENT))
+        if want in ('auto', m.BETAFLIGHT):
+            self._send(m.request(m.API_VERSION))
+            self._send(m.request(m.FC_VARIANT))
+        self._hs_deadline = now + self.handshake_timeout
+
+    def _expire(self, now):
+        self.poller.expire(now)
+        late = [t for t in self._pending if t.deadline < now]
+        if late:
+            self._pending = [t for t in self._pending if t.deadline >= now]
+            for t in late:
+                self.n['txn_timeouts'] += 1
+                t.future.set_exception(MspTimeout(f'no reply to {m.NAMES.get(t.expect, t.expect)}'
+                                                  f' within {t.timeout:.2f} s'))
+
+    def _on_frame(self, f, now):
+        if self.state == IDENTIFYING:
+            self._on_handshake_frame(f, now)
+            return
+        txn = next((t for t in self._pending if t.expect == f.cmd), None)
+        if txn is None and f.cmd in _HANDSHAKE:
+            return  # the dialect's other identification request, answered late or refused
+        if txn is not None:
+            self._pending.remove(txn)
+        polled = txn is None and self.poller.on_reply(f.cmd)
+        if f.is_error:
+            self.n['error_replies'] += 1
+            if txn is not None:
+                txn.future.set_exception(MspRefused(
+                    f'board refused {m.NAMES.get(f.cmd, f.cmd)} (error reply)'))
+            return
+        self.n['replies'] += 1
+        if txn is not None:
+            txn.future.set_result(f)
+        elif not polled:
+            if f.cmd >= 200 and not f.payload:
+                self.n['acks'] += 1
+                return
+            self.n['unsolicited'] += 1
+        self._publish(f, now)
+
+    def _publish(self, f, now):
+        try:
+            msg = m.decode(f, self.dialect)
+        except m.PayloadError as exc:
+            self.n['decode_errors'] += 1
+            self.last_decode_error = str(exc)
+            return
+        if msg is None:
+            return
+        if isinstance(msg, m.Pid):
+            self.pid = msg
+        cb = getattr(self.listener, 'on_message', None)
+        if cb is not None:
+            cb(msg, now)
+
+    def _on_handshake_frame(self, f, now):
+        if f.cmd not in _HANDSHAKE:
+            return
+        self._hs_answers[f.cmd] = f
+        ident = self._hs_answers.get(m.IDENT)
+        api = self._hs_answers.get(m.API_VERSION)
+        try:
+            if ident is not None and not ident.is_error:
+                self.info = BoardInfo(m.MULTIWII, ident=m.Ident.from_payload(ident.payload))
+            elif api is not None and not api.is_error:
+                variant = self._hs_answers.get(m.FC_VARIANT)
+                if variant is None and self.requested_dialect != m.MULTIWII:
+                    return  # wait for FC_VARIANT
+                name = ('' if variant is None or variant.is_error
+                        else m.FcVariant.from_payload(variant.payload).identifier)
+                self.info = BoardInfo(m.BETAFLIGHT, api=m.ApiVersion.from_payload(api.payload),
+                                      variant=name)
+            else:
+                return
+        except m.PayloadError as exc:
+            self.n['decode_errors'] += 1
+            self.last_decode_error = str(exc)
+            return
+        if self.requested_dialect not in ('auto', self.info.dialect):
+            self.info = BoardInfo(self.requested_dialect, self.info.ident, self.info.api,
+                                  self.info.variant)
+        self._set_state(READY)
+        self.transact(m.PID)

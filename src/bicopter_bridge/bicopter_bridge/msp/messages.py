@@ -1,0 +1,404 @@
+"""Typed MSP messages of MultiWii 2.4 and Betaflight: payload ↔ fields, in the board's units.
+
+Every class has ``CMD``, ``to_payload(dialect)`` and ``from_payload(payload, dialect)``. Fields
+keep the firmware's integer units (named in each docstring); :mod:`.units` converts to SI.
+A payload too short for its message raises :class:`PayloadError` (the caller counts it).
+Requests to read are empty frames with the message's ``CMD`` (:func:`request`).
+"""
+
+from dataclasses import dataclass, field
+import struct
+
+from .codec import FROM_BOARD, TO_BOARD, encode_v1
+
+MULTIWII = 'multiwii'
+BETAFLIGHT = 'betaflight'
+DIALECTS = (MULTIWII, BETAFLIGHT)
+
+API_VERSION = 1
+FC_VARIANT = 2
+FC_VERSION = 3
+IDENT = 100
+STATUS = 101
+RAW_IMU = 102
+SERVO = 103
+MOTOR = 104
+RC = 105
+ATTITUDE = 108
+ALTITUDE = 109
+ANALOG = 110
+PID = 112
+SET_RAW_RC = 200
+SET_PID = 202
+SET_MOTOR = 214
+EEPROM_WRITE = 250
+
+NAMES = {API_VERSION: 'API_VERSION', FC_VARIANT: 'FC_VARIANT', FC_VERSION: 'FC_VERSION',
+         IDENT: 'IDENT', STATUS: 'STATUS', RAW_IMU: 'RAW_IMU', SERVO: 'SERVO', MOTOR: 'MOTOR',
+         RC: 'RC', ATTITUDE: 'ATTITUDE', ALTITUDE: 'ALTITUDE', ANALOG: 'ANALOG', PID: 'PID',
+         SET_RAW_RC: 'SET_RAW_RC', SET_PID: 'SET_PID', SET_MOTOR: 'SET_MOTOR',
+         EEPROM_WRITE: 'EEPROM_WRITE'}
+
+#: PID table rows, in payload order.
+PID_AXES = {
+    MULTIWII: ('roll', 'pitch', 'yaw', 'alt', 'pos', 'posr', 'navr', 'level', 'mag', 'vel'),
+    BETAFLIGHT: ('roll', 'pitch', 'yaw', 'level', 'mag'),
+}
+
+#: Largest payload the firmware accepts (bytes).
+MAX_PAYLOAD = {MULTIWII: 64, BETAFLIGHT: 192}
+
+#: MultiWii 2.4 multitype codes (IDENT).
+MULTITYPE_BI = 4
+
+
+class PayloadError(ValueError):
+    """A payload is too short or malformed for its message."""
+
+
+def _need(payload, n, what):
+    if len(payload) < n:
+        raise PayloadError(f'{what}: payload of {len(payload)} bytes, need {n}')
+
+
+def request(cmd):
+    """The v1 frame that asks the board for message ``cmd``."""
+    return encode_v1(cmd, b'', TO_BOARD)
+
+
+def reply(msg, dialect=MULTIWII):
+    """The v1 reply frame carrying ``msg`` (what a board sends)."""
+    return encode_v1(msg.CMD, msg.to_payload(dialect), FROM_BOARD)
+
+
+def command(msg, dialect=MULTIWII):
+    """The v1 frame that sends ``msg`` to the board (SET_* commands)."""
+    return encode_v1(msg.CMD, msg.to_payload(dialect), TO_BOARD)
+
+
+@dataclass(frozen=True)
+class Ident:
+    """MultiWii IDENT: firmware ``version`` (240 = 2.4), ``multitype`` (BI = 4),
+    ``msp_version``, ``capability`` bits. Betaflight does not implement it."""
+
+    CMD = IDENT
+    version: int = 240
+    multitype: int = MULTITYPE_BI
+    msp_version: int = 0
+    capability: int = 0
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack('<BBBI', self.version, self.multitype, self.msp_version,
+                           self.capability)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 7, 'IDENT')
+        return cls(*struct.unpack_from('<BBBI', payload))
+
+
+@dataclass(frozen=True)
+class ApiVersion:
+    """Betaflight API_VERSION: MSP ``protocol`` and API ``major``.``minor``
+    (1.46 = Betaflight 4.5). MultiWii answers with an error frame."""
+
+    CMD = API_VERSION
+    protocol: int = 0
+    major: int = 1
+    minor: int = 46
+
+    def to_payload(self, dialect=BETAFLIGHT):
+        return bytes((self.protocol, self.major, self.minor))
+
+    @classmethod
+    def from_payload(cls, payload, dialect=BETAFLIGHT):
+        _need(payload, 3, 'API_VERSION')
+        return cls(payload[0], payload[1], payload[2])
+
+    @property
+    def version(self):
+        """``(major, minor)`` for comparisons."""
+        return (self.major, self.minor)
+
+
+@dataclass(frozen=True)
+class FcVariant:
+    """Betaflight FC_VARIANT: four ASCII letters (``BTFL``, ``INAV``)."""
+
+    CMD = FC_VARIANT
+    identifier: str = 'BTFL'
+
+    def to_payload(self, dialect=BETAFLIGHT):
+        return self.identifier.encode('ascii', 'replace')[:4].ljust(4, b' ')
+
+    @classmethod
+    def from_payload(cls, payload, dialect=BETAFLIGHT):
+        _need(payload, 4, 'FC_VARIANT')
+        return cls(bytes(payload[:4]).decode('ascii', 'replace'))
+
+
+@dataclass(frozen=True)
+class Status:
+    """STATUS: ``cycle_time`` (µs), ``i2c_errors``, ``sensors`` bits (acc 1, baro 2, mag 4,
+    gps 8, sonar 16), ``mode_flags`` (bit i = box i active; MultiWii box 0 is ARM), ``setting``
+    (MultiWii: current setting; Betaflight: PID profile). Betaflight appends more fields (system
+    load, arming-disable flags…), kept as ``extra`` bytes."""
+
+    CMD = STATUS
+    cycle_time: int = 0
+    i2c_errors: int = 0
+    sensors: int = 0
+    mode_flags: int = 0
+    setting: int = 0
+    extra: bytes = b''
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack('<HHHIB', self.cycle_time, self.i2c_errors, self.sensors,
+                           self.mode_flags, self.setting) + bytes(self.extra)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 11, 'STATUS')
+        return cls(*struct.unpack_from('<HHHIB', payload), extra=bytes(payload[11:]))
+
+    def armed(self, arm_box=0):
+        """Whether the ARM box (``arm_box``, 0 on MultiWii and Betaflight) is active."""
+        return bool(self.mode_flags >> arm_box & 1)
+
+
+@dataclass(frozen=True)
+class RawImu:
+    """RAW_IMU: ``acc``, ``gyro``, ``mag`` — three i16 each, board axes (x, y, z), in the
+    firmware's units (MultiWii/MPU6050: acc 512 per g, gyro ≈ 4.1 per °/s; Betaflight: gyro
+    °/s, acc scale by version — :mod:`.units`)."""
+
+    CMD = RAW_IMU
+    acc: tuple = (0, 0, 0)
+    gyro: tuple = (0, 0, 0)
+    mag: tuple = (0, 0, 0)
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack('<9h', *self.acc, *self.gyro, *self.mag)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 18, 'RAW_IMU')
+        v = struct.unpack_from('<9h', payload)
+        return cls(v[0:3], v[3:6], v[6:9])
+
+
+def _u16_list(payload, what, count=None):
+    n = len(payload) // 2 if count is None else count
+    _need(payload, 2 * n, what)
+    return struct.unpack_from(f'<{n}H', payload)
+
+
+@dataclass(frozen=True)
+class Servo:
+    """SERVO: servo pulses (µs), eight on MultiWii and Betaflight."""
+
+    CMD = SERVO
+    values: tuple = (1500,) * 8
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.values)}H', *self.values)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'SERVO'))
+
+
+@dataclass(frozen=True)
+class Motor:
+    """MOTOR: motor pulses (µs), eight. MultiWii BI: [0] left, [1] right."""
+
+    CMD = MOTOR
+    values: tuple = (1000,) * 8
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.values)}H', *self.values)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'MOTOR'))
+
+
+@dataclass(frozen=True)
+class Rc:
+    """RC: channel pulses (µs). MultiWii order roll, pitch, yaw, throttle, aux1…;
+    Betaflight replies in its internal order (roll, pitch, yaw, throttle, aux…) too."""
+
+    CMD = RC
+    channels: tuple = (1500, 1500, 1500, 1000, 1000, 1000, 1000, 1000)
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.channels)}H', *self.channels)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'RC'))
+
+
+@dataclass(frozen=True)
+class Attitude:
+    """ATTITUDE: ``roll`` and ``pitch`` in 0.1°, ``heading`` in ° (firmware signs:
+    roll right-side-down positive, pitch nose-up positive, heading clockwise from north)."""
+
+    CMD = ATTITUDE
+    roll: int = 0
+    pitch: int = 0
+    heading: int = 0
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack('<3h', self.roll, self.pitch, self.heading)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 6, 'ATTITUDE')
+        return cls(*struct.unpack_from('<3h', payload))
+
+
+@dataclass(frozen=True)
+class Altitude:
+    """ALTITUDE: ``altitude`` (cm, i32), ``vario`` (cm/s, i16)."""
+
+    CMD = ALTITUDE
+    altitude: int = 0
+    vario: int = 0
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack('<ih', self.altitude, self.vario)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 6, 'ALTITUDE')
+        return cls(*struct.unpack_from('<ih', payload))
+
+
+@dataclass(frozen=True)
+class Analog:
+    """ANALOG. MultiWii: ``vbat`` (0.1 V, u8), ``power_meter`` (sum, u16), ``rssi`` (0..1023),
+    ``amperage`` (u16, 0.01 A). Betaflight: ``vbat`` (0.1 V), ``power_meter`` = mAh drawn,
+    ``rssi``, ``amperage`` (i16, 0.01 A), ``voltage`` (0.01 V, u16; None on MultiWii)."""
+
+    CMD = ANALOG
+    vbat: int = 0
+    power_meter: int = 0
+    rssi: int = 0
+    amperage: int = 0
+    voltage: int = None
+
+    def to_payload(self, dialect=MULTIWII):
+        if dialect == BETAFLIGHT:
+            return struct.pack('<BHHhH', self.vbat, self.power_meter, self.rssi, self.amperage,
+                               self.voltage or self.vbat * 10)
+        return struct.pack('<BHHH', self.vbat, self.power_meter, self.rssi, self.amperage)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        if dialect == BETAFLIGHT:
+            _need(payload, 7, 'ANALOG')
+            vbat, mah, rssi, amps = struct.unpack_from('<BHHh', payload)
+            voltage = struct.unpack_from('<H', payload, 7)[0] if len(payload) >= 9 else None
+            return cls(vbat, mah, rssi, amps, voltage)
+        _need(payload, 7, 'ANALOG')
+        return cls(*struct.unpack_from('<BHHH', payload))
+
+
+@dataclass(frozen=True)
+class Pid:
+    """PID table: ``gains`` = ((P8, I8, D8), …) u8 integers, one row per :data:`PID_AXES` entry
+    of the dialect (MultiWii 10 rows, Betaflight 5)."""
+
+    CMD = PID
+    gains: tuple = field(default_factory=tuple)
+
+    def to_payload(self, dialect=MULTIWII):
+        return bytes(v for row in self.gains for v in row)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        rows = len(PID_AXES[dialect])
+        _need(payload, 3 * rows, 'PID')
+        return cls(tuple(tuple(payload[3 * r:3 * r + 3]) for r in range(rows)))
+
+    def axis(self, name, dialect=MULTIWII):
+        """``(P8, I8, D8)`` of axis ``name`` (``roll``, ``level``, …)."""
+        return self.gains[PID_AXES[dialect].index(name)]
+
+    def with_axis(self, name, pid, dialect=MULTIWII):
+        """A copy with axis ``name`` set to ``pid`` = (P8, I8, D8)."""
+        rows = list(self.gains)
+        rows[PID_AXES[dialect].index(name)] = tuple(int(v) for v in pid)
+        return type(self)(tuple(rows))
+
+
+@dataclass(frozen=True)
+class SetPid(Pid):
+    """SET_PID: same layout as PID; RAM only until EEPROM_WRITE. Empty acknowledgement."""
+
+    CMD = SET_PID
+
+
+@dataclass(frozen=True)
+class SetRawRc:
+    """SET_RAW_RC: channel pulses (µs), MultiWii order roll, pitch, yaw, throttle, aux1–4.
+    MultiWii sends no reply; the override lapses without refresh. Betaflight maps the channels
+    through its rcmap (default AETR) and acknowledges with an empty reply."""
+
+    CMD = SET_RAW_RC
+    channels: tuple = (1500, 1500, 1500, 1000, 1000, 1000, 1000, 1000)
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.channels)}H', *self.channels)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'SET_RAW_RC'))
+
+
+@dataclass(frozen=True)
+class SetMotor:
+    """SET_MOTOR: eight motor pulses (µs). Betaflight: accepted only while disarmed;
+    MultiWii: only in its dynamic-balance build. Empty acknowledgement."""
+
+    CMD = SET_MOTOR
+    values: tuple = (1000,) * 8
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.values)}H', *self.values)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'SET_MOTOR'))
+
+
+@dataclass(frozen=True)
+class EepromWrite:
+    """EEPROM_WRITE: empty; stores PIDs and settings. Empty acknowledgement."""
+
+    CMD = EEPROM_WRITE
+
+    def to_payload(self, dialect=MULTIWII):
+        return b''
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls()
+
+
+MESSAGES = {cls.CMD: cls for cls in (
+    Ident, ApiVersion, FcVariant, Status, RawImu, Servo, Motor, Rc, Attitude, Altitude, Analog,
+    Pid, SetPid, SetRawRc, SetMotor, EepromWrite)}
+
+
+def decode(frame, dialect=MULTIWII):
+    """The typed message of a reply ``frame``; None for an unknown command or an empty ack.
+
+    Acks of SET_* commands are empty replies and decode to None. Raises :class:`PayloadError`
+    for a payload too short for its message.
+    """
+    cls = MESSAGES.get(frame.cmd)
+    if cls is None or (frame.direction == FROM_BOARD and frame.cmd >= 200):
+        return None
+    return cls.from_payload(frame.payload, dialect)
