@@ -1,0 +1,420 @@
+"""Node ``ground_station``: the paper's PC GUI as a live web page, plus a Foxglove endpoint.
+
+The rclpy side only fills buffers: raw (serialized) subscriptions store the latest sample of each
+topic the page plots, and forward bytes to Foxglove clients. Those subscriptions exist only while
+a browser tab is connected or a Foxglove client subscribes, so a closed tab costs the graph
+nothing; they are best effort (or reliable where the interface table says so), so the GUI never
+slows a publisher. The HTTP threads (:mod:`.web_server`) decode and decimate at each client's
+display rate, and reach the graph through parameter services, the arm service, the recorder's
+services and the setpoint topics.
+
+Gains go through the nodes' own parameter services (ListParameters, DescribeParameters,
+GetParameters, SetParameters) and ``/parameter_events``, so ``ros2 param set`` / ``bicopter param
+set`` and the page always agree, and a rejected value shows the node's reason.
+"""
+
+import math
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import ParameterEvent, ParameterType
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool, Trigger
+
+from bicopter_common.config import share_dir
+from bicopter_common.diagnostics import OK, WARN, Diagnostics
+from bicopter_common.msgtypes import message_class
+from bicopter_common.node_main import run_node
+from bicopter_common.params import ConfigError, Param, Parameters
+from bicopter_common.qos import RELIABLE, SENSOR
+
+from .telemetry import Telemetry, default_streams
+from .web_server import GroundStationServer
+
+SERVICE_TIMEOUT_S = 5.0
+NUMERIC = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER)
+
+
+def _check_host(value):
+    return None if value.strip() else 'host must not be empty (127.0.0.1 serves on loopback only)'
+
+
+SPECS = [
+    Param('host', '127.0.0.1', 'address the web page is served on; anything but loopback '
+          'exposes arming and gains to the network', read_only=True, check=_check_host),
+    Param('port', 8080, 'TCP port of the web page (0 = any free port, printed at start)',
+          min=0, max=65535, read_only=True),
+    Param('default_rate', 30.0, 'display rate a page gets unless it asks (?rate=)', 'frames/s',
+          min=0.5, max=120.0),
+    Param('max_rate', 60.0, 'highest display rate a page may ask for', 'frames/s', min=1.0,
+          max=120.0, read_only=True),
+    Param('foxglove', True, 'serve a Foxglove WebSocket endpoint', read_only=True),
+    Param('foxglove_host', '127.0.0.1', 'address of the Foxglove endpoint', read_only=True,
+          check=_check_host),
+    Param('foxglove_port', 8765, 'TCP port of the Foxglove endpoint (0 = any free port)',
+          min=0, max=65535, read_only=True),
+    Param('gain_nodes', ['pid_roll', 'pid_pitch', 'pid_yaw', 'serial_bridge'],
+          'nodes whose numeric parameters (gains) the page shows and edits', read_only=True),
+    Param('arm_services', ['mixer/arm', 'serial_bridge/arm'],
+          'std_srvs/SetBool arm services, first one present is used', read_only=True),
+    Param('refresh_period', 0.5, 'how often the graph is looked at for nodes, topics, services '
+          'and watchers', 's', min=0.05, max=10.0, read_only=True),
+]
+
+
+class GroundStation(Node):
+    """The ground-station node; also the backend of :class:`~.web_server.GroundStationServer`."""
+
+    def __init__(self):
+        super().__init__('ground_station')
+        self.params = Parameters(self, SPECS)
+        p = self.params
+        self.telemetry = Telemetry(default_streams(), self._decode,
+                                   {s.type_name: message_class(s.type_name)
+                                    for s in default_streams()})
+        self._page_topics = {}  # absolute topic -> (relative topic, type name, reliable)
+        for st in self.telemetry.streams:
+            name = self.resolve_topic_name(st.topic)
+            self._page_topics.setdefault(name, (st.topic, st.type_name, st.reliable))
+        self._subs = {}  # absolute topic -> (type name, subscription)
+        self._lock = threading.Lock()
+        self._version = 0
+        self.gains = {}  # node name -> {param: {'value', 'type', 'description', 'min', 'max'}}
+        self._gain_clients = {}  # node name -> {'list','describe','get','set': client}
+        self._loading = set()
+        self.diagnostics_seen = {}  # status name -> dict
+        self.graph_services = {'arm': None, 'recorder': False}
+        self._armed = None
+        self._setpoint = [0.0, 0.0, 0.0]
+        self._arm_clients = {n: self.create_client(SetBool, n) for n in p['arm_services']}
+        self._rec_clients = {a: self.create_client(Trigger, f'recorder/{a}')
+                             for a in ('start', 'stop')}
+        self._pub_attitude = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+        self._pub_throttle = self.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, RELIABLE)
+        self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
+                                 RELIABLE)
+
+        self.foxglove = None
+        if p['foxglove']:
+            from .foxglove_endpoint import FoxgloveEndpoint
+            try:
+                self.foxglove = FoxgloveEndpoint(p['foxglove_host'], p['foxglove_port'],
+                                                 name=self.get_fully_qualified_name())
+            except Exception as exc:  # port in use, bad address: a user's mistake
+                raise ConfigError(f'cannot start the Foxglove endpoint on '
+                                  f'{p["foxglove_host"]}:{p["foxglove_port"]}: {exc}') from None
+        try:
+            self.web = GroundStationServer(
+                self, share_dir('bicopter_ground_station') / 'web', p['host'], p['port'],
+                p['default_rate'], p['max_rate'])
+        except OSError as exc:
+            if self.foxglove is not None:
+                self.foxglove.stop()
+            raise ConfigError(f'cannot serve the page on {p["host"]}:{p["port"]}: {exc}') from None
+        self.web.start()
+        msg = f'ground station on {self.web.url}'
+        if self.foxglove is not None:
+            msg += f' ; Foxglove endpoint {self.foxglove.url}'
+        self.get_logger().info(msg)
+
+        self.diag = Diagnostics(self, hardware_id='ground_station')
+        self.diag.add('web page', self._diag_web)
+        self.create_timer(p['refresh_period'], self._refresh)
+
+    # -- shutdown --------------------------------------------------------------------------------
+    def close(self):
+        self.web.stop()
+        if self.foxglove is not None:
+            self.foxglove.stop()
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def _decode(self, msg_type, data):
+        return deserialize_message(data, msg_type)
+
+    def _bump(self):
+        with self._lock:
+            self._version += 1
+
+    def _wait(self, future, what):
+        """Block an HTTP thread until ``future`` is done; (None, reason) on timeout."""
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(SERVICE_TIMEOUT_S):
+            future.cancel()
+            return None, f'{what} did not answer within {SERVICE_TIMEOUT_S:g} s'
+        if future.exception() is not None:
+            return None, f'{what} failed: {future.exception()}'
+        return future.result(), ''
+
+    # -- graph discovery (executor thread) ------------------------------------------------------
+    def _refresh(self):
+        topics = dict((n, t[0]) for n, t in self.get_topic_names_and_types() if t)
+        self._reconcile_subscriptions(topics)
+        self._refresh_gain_nodes()
+        # a client of ours makes a service name appear in the graph: ask for a matched server
+        arm = next((c.srv_name for c in self._arm_clients.values() if c.service_is_ready()), None)
+        recorder = self._rec_clients['start'].service_is_ready()
+        if arm != self.graph_services['arm'] or recorder != self.graph_services['recorder']:
+            self.graph_services = {'arm': arm, 'recorder': recorder}
+            self._bump()
+        if self.foxglove is not None:
+            self.foxglove.broadcast_time(self.get_clock().now().nanoseconds)
+
+    def _reconcile_subscriptions(self, topics):
+        wanted = {}
+        if self.web.clients > 0:
+            for name, (_, type_name, reliable) in self._page_topics.items():
+                wanted[name] = (type_name, reliable)
+        if self.foxglove is not None:
+            for name in list(self.foxglove.channels):
+                if name not in topics:
+                    self.foxglove.unadvertise(name)
+            for name, type_name in topics.items():
+                if name in self._page_topics and self._page_topics[name][1] != type_name:
+                    continue  # a publisher of the wrong type: the page's type wins
+                self.foxglove.advertise(name, type_name)
+            for name, type_name in self.foxglove.wanted().items():
+                wanted.setdefault(name, (type_name, False))
+        for name in list(self._subs):
+            if name not in wanted or wanted[name][0] != self._subs[name][0]:
+                self.destroy_subscription(self._subs.pop(name)[1])
+        for name, (type_name, reliable) in wanted.items():
+            if name in self._subs:
+                continue
+            try:
+                cls = message_class(type_name)
+            except LookupError:
+                continue  # a type this environment has no Python class for
+            sub = self.create_subscription(cls, name, self._raw_callback(name),
+                                           RELIABLE if reliable else SENSOR, raw=True)
+            self._subs[name] = (type_name, sub)
+
+    def _raw_callback(self, topic):
+        page = self._page_topics.get(topic)
+        buffer = self.telemetry.buffers.get(page[0]) if page else None
+        fox = self.foxglove
+
+        def callback(data):
+            if buffer is not None:
+                buffer.put(data)
+            if fox is not None:
+                fox.log(topic, data, time.time_ns())
+        return callback
+
+    # -- gains -----------------------------------------------------------------------------------
+    def _node_names(self):
+        ns = self.get_namespace().rstrip('/')
+        present = {f'{n_ns.rstrip("/")}/{n}' for n, n_ns in self.get_node_names_and_namespaces()}
+        return {name: f'{ns}/{name}' in present for name in self.params['gain_nodes']}
+
+    def _refresh_gain_nodes(self):
+        for name, present in self._node_names().items():
+            if not present:
+                if name in self.gains:
+                    del self.gains[name]
+                    self._bump()
+                continue
+            if name in self.gains or name in self._loading:
+                continue
+            clients = self._gain_clients.get(name)
+            if clients is None:
+                clients = {
+                    'list': self.create_client(ListParameters, f'{name}/list_parameters'),
+                    'describe': self.create_client(DescribeParameters,
+                                                   f'{name}/describe_parameters'),
+                    'get': self.create_client(GetParameters, f'{name}/get_parameters'),
+                    'set': self.create_client(SetParameters, f'{name}/set_parameters'),
+                }
+                self._gain_clients[name] = clients
+            if all(c.service_is_ready() for c in clients.values()):
+                self._loading.add(name)
+                self._load_gains(name, clients)
+
+    def _load_gains(self, name, clients):
+        """List, describe and read ``name``'s parameters asynchronously (executor thread)."""
+        def failed():
+            self._loading.discard(name)
+
+        def on_list(future):
+            if future.result() is None:
+                return failed()
+            names = sorted(future.result().result.names, key=_gain_order)
+            describe = clients['describe'].call_async(DescribeParameters.Request(names=names))
+            describe.add_done_callback(lambda f: on_describe(f, names))
+
+        def on_describe(future, names):
+            if future.result() is None:
+                return failed()
+            descriptors = [d for d in future.result().descriptors
+                           if d.type in NUMERIC and not d.read_only]
+            keep = [d.name for d in descriptors]
+            get = clients['get'].call_async(GetParameters.Request(names=keep))
+            get.add_done_callback(lambda f: on_get(f, descriptors))
+
+        def on_get(future, descriptors):
+            self._loading.discard(name)
+            if future.result() is None:
+                return
+            table = {}
+            for d, v in zip(descriptors, future.result().values):
+                table[d.name] = _describe(d, parameter_value_to_python(v))
+            self.gains[name] = table
+            self._bump()
+
+        clients['list'].call_async(ListParameters.Request(depth=0)).add_done_callback(on_list)
+
+    def _on_parameter_event(self, event):
+        name = event.node.rsplit('/', 1)[-1]
+        ns = event.node[:-len(name)].rstrip('/')
+        if ns != self.get_namespace().rstrip('/') or name not in self.gains:
+            return
+        table = self.gains[name]
+        changed = False
+        for p in list(event.changed_parameters) + list(event.new_parameters):
+            if p.name in table:
+                table[p.name]['value'] = parameter_value_to_python(p.value)
+                changed = True
+        if changed:
+            self._bump()
+
+    # -- diagnostics -----------------------------------------------------------------------------
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            self.diagnostics_seen[s.name] = {
+                'name': s.name, 'level': int.from_bytes(s.level, 'little')
+                if isinstance(s.level, bytes) else int(s.level),
+                'message': s.message, 'hardware_id': s.hardware_id,
+                'values': {kv.key: kv.value for kv in s.values}, 'time': time.monotonic()}
+        self._bump()
+
+    def _diag_web(self):
+        values = {'clients': self.web.clients, 'subscriptions': len(self._subs),
+                  'undecodable samples': self.telemetry.bad_samples, 'url': self.web.url}
+        if self.foxglove is not None:
+            values['foxglove'] = self.foxglove.url
+        if self.telemetry.bad_samples:
+            return WARN, f'{self.telemetry.bad_samples} samples could not be decoded', values
+        return OK, f'{self.web.clients} page(s) open', values
+
+    # -- backend of the web server (HTTP threads) -------------------------------------------------
+    def frame(self, seen):
+        return self.telemetry.frame(seen)
+
+    def state(self):
+        now = time.monotonic()
+        diagnostics = [dict(d, age=round(now - d['time'], 1)) for d in
+                       sorted(self.diagnostics_seen.values(), key=lambda d: d['name'])]
+        for d in diagnostics:
+            del d['time']
+        with self._lock:
+            version = self._version
+        return version, {
+            'gains': {n: {k: dict(v) for k, v in t.items()} for n, t in self.gains.items()},
+            'diagnostics': diagnostics,
+            'services': dict(self.graph_services),
+            'armed': self._armed,
+            'setpoint': [math.degrees(v) for v in self._setpoint],
+            'foxglove': self.foxglove.url if self.foxglove is not None else None,
+            'namespace': self.get_namespace(),
+        }
+
+    def set_parameter(self, node, name, value):
+        table = self.gains.get(node)
+        clients = self._gain_clients.get(node)
+        if table is None or clients is None:
+            return False, f'node {node} is not running (or not among gain_nodes)'
+        entry = table.get(name)
+        if entry is None:
+            return False, f'{node} has no writable numeric parameter {name}'
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False, f'{name} must be a number, got {value!r}'
+        if entry['type'] == 'integer':
+            if float(value) != int(value):
+                return False, f'{name} is an integer parameter, got {value}'
+            value = int(value)
+        else:
+            value = float(value)
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        resp, reason = self._wait(clients['set'].call_async(req), f'{node}/set_parameters')
+        if resp is None:
+            return False, reason
+        result = resp.results[0]
+        if result.successful:
+            entry['value'] = value
+            self._bump()
+            return True, ''
+        return False, result.reason or f'{node} rejected {name} = {value}'
+
+    def arm(self, on):
+        service = self.graph_services['arm']
+        if service is None:
+            return False, 'no arm service in the graph (' + ', '.join(
+                self.params['arm_services']) + ')'
+        client = next(c for c in self._arm_clients.values() if c.srv_name == service)
+        resp, reason = self._wait(client.call_async(SetBool.Request(data=bool(on))), service)
+        if resp is None:
+            return False, reason
+        if resp.success:
+            self._armed = bool(on)
+            self._bump()
+        return resp.success, resp.message
+
+    def setpoint(self, fields):
+        stamp = self.get_clock().now().to_msg()
+        if any(k in fields for k in ('roll', 'pitch', 'yaw')):
+            for i, k in enumerate(('roll', 'pitch', 'yaw')):
+                if k in fields:
+                    self._setpoint[i] = math.radians(fields[k])
+            msg = Vector3Stamped()
+            msg.header.stamp = stamp
+            msg.header.frame_id = 'base_link'
+            msg.vector.x, msg.vector.y, msg.vector.z = self._setpoint
+            self._pub_attitude.publish(msg)
+        if 'throttle' in fields:
+            self._pub_throttle.publish(Float64(data=fields['throttle']))
+        self._bump()
+        return True, ''
+
+    def record(self, action):
+        client = self._rec_clients[action]
+        if not client.service_is_ready():
+            return False, f'no recorder in the graph ({self.resolve_service_name(client.srv_name)})'
+        resp, reason = self._wait(client.call_async(Trigger.Request()), f'recorder/{action}')
+        if resp is None:
+            return False, reason
+        return resp.success, resp.message
+
+
+def _gain_order(name):
+    """Sort key putting ``kp, ki, kd`` (also ``roll.kp`` …) first, in that order."""
+    last = name.rsplit('.', 1)[-1]
+    prefix = name[:-len(last)]
+    return (prefix, {'kp': 0, 'ki': 1, 'kd': 2}.get(last, 3), last)
+
+
+def _describe(d, value):
+    entry = {'value': value, 'description': d.description,
+             'type': 'integer' if d.type == ParameterType.PARAMETER_INTEGER else 'double',
+             'min': None, 'max': None}
+    if d.floating_point_range:
+        r = d.floating_point_range[0]
+        entry['min'], entry['max'] = _finite(r.from_value), _finite(r.to_value)
+    elif d.integer_range:
+        r = d.integer_range[0]
+        entry['min'], entry['max'] = r.from_value, r.to_value
+    return entry
+
+
+def _finite(x):
+    return x if math.isfinite(x) else None
+
+
+def main(args=None):
+    run_node(GroundStation, args)

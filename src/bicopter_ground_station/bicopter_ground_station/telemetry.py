@@ -1,0 +1,231 @@
+"""What the page plots, taken from the graph's messages: ROS-free core of the ground station.
+
+The rclpy callbacks only drop each message's serialized bytes into a :class:`TopicBuffer` (latest
+sample, a receive counter and a short window of receive times for the rate); everything else
+happens on the HTTP side, per browser client, at the display rate the client asked for. A client
+thread calls :meth:`Telemetry.frame` once per display frame: it takes the latest sample of every
+topic that has a new one since the client's previous frame, decodes it and turns it into plot
+points. With no client connected nothing here runs.
+
+Plot points are lists ``[t, v1, v2, …]``: ``t`` is the sample's ``header.stamp`` in seconds (sim
+time in lockstep, wall time in real time), values are in the units humans read (degrees, deg/s,
+m/s², PWM µs), as DESIGN.md asks for plots.
+"""
+
+from collections import deque
+import math
+import threading
+import time
+
+from bicopter_estimation.quaternion import euler_zyx
+
+RATE_WINDOW_S = 2.0
+"""Receive times older than this do not count toward a topic's rate (s)."""
+
+
+class TopicBuffer:
+    """Latest serialized sample of one topic, how many arrived, and when (thread-safe enough).
+
+    ``put`` runs in the rclpy callback and does only a tuple store and a deque append (both atomic
+    under the GIL); readers take the tuple as a whole, so they never see a torn sample.
+    """
+
+    def __init__(self, topic, msg_type, history=256):
+        self.topic = topic
+        self.msg_type = msg_type
+        self.latest = None  # (count, receive monotonic time, serialized bytes)
+        self.count = 0
+        self._times = deque(maxlen=history)
+
+    def put(self, data, now=None):
+        """Store ``data`` (serialized message) received at monotonic time ``now``."""
+        now = time.monotonic() if now is None else now
+        self.count += 1
+        self.latest = (self.count, now, data)
+        self._times.append(now)
+
+    def rate(self, now=None):
+        """Receive rate in Hz over the last :data:`RATE_WINDOW_S` (0 when silent)."""
+        now = time.monotonic() if now is None else now
+        times = [t for t in list(self._times) if now - t <= RATE_WINDOW_S]
+        if len(times) < 2:
+            return 0.0
+        span = max(times[-1] - times[0], now - times[-1])
+        return (len(times) - 1) / span if span > 0 else 0.0
+
+
+def stamp_sec(header):
+    """``header.stamp`` in seconds."""
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _deg(*values):
+    return [round(math.degrees(v), 4) for v in values]
+
+
+def _round(*values, digits=4):
+    return [round(float(v), digits) for v in values]
+
+
+def vector3_points(msg):
+    """``Vector3Stamped`` in rad → ``[t, x°, y°, z°]``."""
+    v = msg.vector
+    return [stamp_sec(msg.header), *_deg(v.x, v.y, v.z)]
+
+
+def odometry_points(msg):
+    """Ground truth ``Odometry`` → ``[t, roll°, pitch°, yaw°]`` of its orientation."""
+    q = msg.pose.pose.orientation
+    return [stamp_sec(msg.header), *_deg(*euler_zyx((q.w, q.x, q.y, q.z)))]
+
+
+def gyro_points(msg):
+    """``Imu`` → ``[t, ωx, ωy, ωz]`` in deg/s."""
+    w = msg.angular_velocity
+    return [stamp_sec(msg.header), *_deg(w.x, w.y, w.z)]
+
+
+def accel_points(msg):
+    """``Imu`` → ``[t, ax, ay, az]`` in m/s²."""
+    a = msg.linear_acceleration
+    return [stamp_sec(msg.header), *_round(a.x, a.y, a.z)]
+
+
+def joint_efforts(msg, names):
+    """``[t, effort of each name…]`` of a ``JointState`` (None for a name it lacks)."""
+    index = {n: i for i, n in enumerate(msg.name)}
+    out = [stamp_sec(msg.header)]
+    for name in names:
+        i = index.get(name)
+        out.append(round(float(msg.effort[i]), 2) if i is not None and i < len(msg.effort)
+                   else None)
+    return out
+
+
+MOTORS = ('motor_left', 'motor_right')
+SERVOS = ('servo_left', 'servo_right')
+
+
+def control_points(msg):
+    """``control/<axis>`` ``JointState`` → ``[t, error°, output µs]``."""
+    err = math.degrees(msg.position[0]) if len(msg.position) else None
+    out = float(msg.effort[0]) if len(msg.effort) else None
+    return [stamp_sec(msg.header), None if err is None else round(err, 4),
+            None if out is None else round(out, 2)]
+
+
+def battery_value(msg):
+    """``BatteryState`` → ``{'voltage': V, 'current': A}`` (NaN fields left out)."""
+    out = {}
+    for key in ('voltage', 'current'):
+        v = float(getattr(msg, key))
+        if math.isfinite(v):
+            out[key] = round(v, 3)
+    return out
+
+
+def float_value(msg):
+    """``Float64`` → its value."""
+    return round(float(msg.data), 3)
+
+
+class Stream:
+    """One thing the page shows: a topic, its message type name and how to turn a sample into
+    what the page gets (``series`` → plot points under ``key``, ``value`` → latest value)."""
+
+    def __init__(self, topic, type_name, key, convert, kind='series', reliable=False):
+        self.topic = topic
+        self.type_name = type_name
+        self.key = key
+        self.convert = convert
+        self.kind = kind
+        self.reliable = reliable
+
+
+def default_streams():
+    """The page's streams (relative topic names, types as ``pkg/msg/Type``), DESIGN.md table."""
+    s = [
+        Stream('attitude', 'geometry_msgs/msg/Vector3Stamped', 'attitude', vector3_points),
+        Stream('setpoint/attitude', 'geometry_msgs/msg/Vector3Stamped', 'setpoint',
+               vector3_points, reliable=True),
+        Stream('sim/state', 'nav_msgs/msg/Odometry', 'truth', odometry_points),
+        Stream('board/attitude', 'geometry_msgs/msg/Vector3Stamped', 'board', vector3_points),
+        Stream('imu/data_raw', 'sensor_msgs/msg/Imu', 'gyro', gyro_points),
+        Stream('imu/data_raw', 'sensor_msgs/msg/Imu', 'accel', accel_points),
+        Stream('actuators/command', 'sensor_msgs/msg/JointState', 'motors',
+               lambda m: joint_efforts(m, MOTORS)),
+        Stream('actuators/command', 'sensor_msgs/msg/JointState', 'servos',
+               lambda m: joint_efforts(m, SERVOS)),
+        Stream('board/actuators', 'sensor_msgs/msg/JointState', 'board_motors',
+               lambda m: joint_efforts(m, MOTORS)),
+        Stream('board/actuators', 'sensor_msgs/msg/JointState', 'board_servos',
+               lambda m: joint_efforts(m, SERVOS)),
+        Stream('setpoint/throttle', 'std_msgs/msg/Float64', 'throttle', float_value,
+               kind='value', reliable=True),
+        Stream('board/battery', 'sensor_msgs/msg/BatteryState', 'battery', battery_value,
+               kind='value', reliable=True),
+    ]
+    for axis in ('roll', 'pitch', 'yaw'):
+        s.append(Stream(f'control/{axis}', 'sensor_msgs/msg/JointState', f'control_{axis}',
+                        control_points))
+    return s
+
+
+class Telemetry:
+    """The topic buffers of the page's streams and per-client frame building.
+
+    ``decode(type_name, data)`` turns serialized bytes into a message (the shell passes rclpy's
+    deserializer); a sample that fails to decode or convert is counted in ``bad_samples`` and
+    skipped, never raised to the client.
+    """
+
+    def __init__(self, streams, decode, types):
+        self.streams = list(streams)
+        self.decode = decode
+        self.buffers = {}
+        for st in self.streams:
+            if st.topic not in self.buffers:
+                self.buffers[st.topic] = TopicBuffer(st.topic, types[st.type_name])
+        self.bad_samples = 0
+        self._lock = threading.Lock()
+
+    def frame(self, seen, now=None):
+        """Plot points and values that are new since ``seen`` (``{topic: count}``, updated).
+
+        Returns ``{'series': {key: points}, 'values': {key: value}, 'rates': {topic: Hz}}``; a
+        topic with no new sample since the client's last frame contributes no points.
+        """
+        now = time.monotonic() if now is None else now
+        series, values = {}, {}
+        decoded = {}
+        for st in self.streams:
+            buf = self.buffers[st.topic]
+            latest = buf.latest
+            if latest is None:
+                continue
+            count, _, data = latest
+            if seen.get(st.topic) == count and st.topic not in decoded:
+                continue
+            if st.topic not in decoded:
+                try:
+                    decoded[st.topic] = self.decode(buf.msg_type, data)
+                except Exception:  # a corrupt or mistyped sample must not end the stream
+                    decoded[st.topic] = None
+                    self._count_bad()
+            msg = decoded[st.topic]
+            if msg is None:
+                continue
+            try:
+                out = st.convert(msg)
+            except (AttributeError, IndexError, TypeError, ValueError):
+                self._count_bad()
+                continue
+            (series if st.kind == 'series' else values)[st.key] = out
+        for topic in decoded:
+            seen[topic] = self.buffers[topic].latest[0]
+        rates = {t: round(b.rate(now), 1) for t, b in self.buffers.items() if b.count}
+        return {'series': series, 'values': values, 'rates': rates}
+
+    def _count_bad(self):
+        with self._lock:
+            self.bad_samples += 1

@@ -1,0 +1,250 @@
+"""The ground station's HTTP side: static page, a Server-Sent-Events stream and a small JSON API.
+
+ROS-free: it talks to a *backend* (the rclpy node in production, a fake in tests) through these
+methods, all called from HTTP threads:
+
+- ``frame(seen) -> dict``: new plot points since ``seen`` (see :mod:`.telemetry`);
+- ``state() -> (version, dict)``: slowly changing state (gains, diagnostics, services present);
+  the stream sends it again only when ``version`` changes;
+- ``set_parameter(node, name, value) -> (ok, reason)``;
+- ``arm(on) -> (ok, message)``; ``setpoint(fields) -> (ok, message)``;
+  ``record(action) -> (ok, message)`` with action ``start`` or ``stop``.
+
+``GET /events?rate=HZ`` streams ``frame`` events at the client's display rate (1…``max_rate``
+frames/s) and ``state`` events when the state changes. Each stream is one server thread that ends
+when the tab closes (the next write fails) or the server stops, so a closed tab costs nothing.
+"""
+
+import json
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+import math
+from pathlib import Path
+import threading
+from urllib.parse import parse_qs, urlsplit
+
+MAX_BODY = 64 * 1024
+CONTENT_TYPES = {
+    '.html': 'text/html; charset=utf-8',
+    '.js': 'text/javascript; charset=utf-8',
+    '.css': 'text/css; charset=utf-8',
+    '.png': 'image/png',
+    '.svg': 'image/svg+xml',
+}
+
+
+class BadRequest(ValueError):
+    """A client's request is unusable; the message goes back as the reason."""
+
+
+def parse_rate(query, default, max_rate):
+    """Display rate in frames/s from a query string ``rate=…``; BadRequest when not usable."""
+    values = parse_qs(query).get('rate')
+    if not values:
+        return float(default)
+    try:
+        rate = float(values[0])
+    except ValueError:
+        raise BadRequest(f'rate must be a number of frames per second, got {values[0]!r}') from None
+    if not math.isfinite(rate) or not 0.5 <= rate <= max_rate:
+        raise BadRequest(f'rate must be between 0.5 and {max_rate:g} frames/s, got {values[0]}')
+    return rate
+
+
+def parse_json_body(raw):
+    """Decode a JSON object body; BadRequest with a reason otherwise."""
+    try:
+        body = json.loads(raw.decode('utf-8') or '{}')
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise BadRequest(f'body is not JSON: {exc}') from None
+    if not isinstance(body, dict):
+        raise BadRequest('body must be a JSON object')
+    return body
+
+
+def _finite_number(body, key):
+    value = body.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise BadRequest(f'{key} must be a finite number, got {value!r}')
+    return float(value)
+
+
+def parse_setpoint(body):
+    """``{'roll','pitch','yaw' (deg), 'throttle' (µs)}`` subset of a body, validated."""
+    out = {}
+    for key in ('roll', 'pitch', 'yaw', 'throttle'):
+        if key in body:
+            out[key] = _finite_number(body, key)
+    if not out:
+        raise BadRequest('setpoint needs at least one of roll, pitch, yaw (deg), throttle (us)')
+    return out
+
+
+def parse_parameter(body):
+    """``(node, name, value)`` of a parameter change request, validated for shape only."""
+    node, name = body.get('node'), body.get('name')
+    if not isinstance(node, str) or not node or not isinstance(name, str) or not name:
+        raise BadRequest('parameter change needs "node" and "name" strings and a "value"')
+    if 'value' not in body:
+        raise BadRequest('parameter change needs a "value"')
+    value = body['value']
+    if not isinstance(value, (bool, int, float, str)):
+        raise BadRequest(f'value must be a number, boolean or string, got {value!r}')
+    return node, name, value
+
+
+class GroundStationServer:
+    """Serve ``web_dir`` and the API of ``backend`` on ``host:port`` (port 0 = any free one)."""
+
+    def __init__(self, backend, web_dir, host='127.0.0.1', port=8080, default_rate=30.0,
+                 max_rate=60.0):
+        self.backend = backend
+        self.web_dir = Path(web_dir)
+        self.files = {'/' + p.name: p for p in self.web_dir.iterdir() if p.is_file()}
+        if '/index.html' not in self.files:
+            raise FileNotFoundError(f'no index.html in {self.web_dir}')
+        self.default_rate = float(default_rate)
+        self.max_rate = float(max_rate)
+        self.stopping = threading.Event()
+        self.clients = 0
+        self._clients_lock = threading.Lock()
+        handler = type('Handler', (_Handler,), {'station': self})
+        self.httpd = ThreadingHTTPServer((host, port), handler)
+        self.httpd.daemon_threads = True
+        self._thread = None
+
+    @property
+    def address(self):
+        """``(host, port)`` actually bound."""
+        return self.httpd.server_address[:2]
+
+    @property
+    def url(self):
+        host, port = self.address
+        return f'http://{host}:{port}/'
+
+    def start(self):
+        """Serve in a background thread."""
+        self._thread = threading.Thread(target=self.httpd.serve_forever, name='ground-station-http',
+                                        daemon=True)
+        self._thread.start()
+
+    def stop(self):
+        """Stop serving, end every stream, release the port."""
+        self.stopping.set()
+        if self._thread is not None:
+            self.httpd.shutdown()
+            self._thread.join(5.0)
+        self.httpd.server_close()
+
+    def _client(self, delta):
+        with self._clients_lock:
+            self.clients += delta
+
+
+class _Handler(BaseHTTPRequestHandler):
+    station = None  # set on the subclass made per server
+    protocol_version = 'HTTP/1.1'
+    server_version = 'bicopter-ground-station'
+
+    def log_message(self, format, *args):  # noqa: A002 (BaseHTTPRequestHandler's name)
+        pass  # one line per request would flood the node's log at the page's polling rate
+
+    # -- replies ---------------------------------------------------------------------------------
+    def _send(self, status, body, content_type):
+        self.send_response(status)
+        self.send_header('Content-Type', content_type)
+        self.send_header('Content-Length', str(len(body)))
+        self.send_header('Cache-Control', 'no-store')
+        self.end_headers()
+        self.wfile.write(body)
+
+    def _json(self, obj, status=HTTPStatus.OK):
+        self._send(status, json.dumps(obj).encode('utf-8'), 'application/json')
+
+    def _error(self, status, reason):
+        self._json({'ok': False, 'reason': reason}, status)
+
+    # -- GET -------------------------------------------------------------------------------------
+    def do_GET(self):  # noqa: N802 (http.server's name)
+        url = urlsplit(self.path)
+        path = '/index.html' if url.path == '/' else url.path
+        try:
+            if path == '/events':
+                rate = parse_rate(url.query, self.station.default_rate, self.station.max_rate)
+                self._stream(rate)
+            elif path == '/api/state':
+                self._json(self.station.backend.state()[1])
+            elif path in self.station.files:
+                file = self.station.files[path]
+                self._send(HTTPStatus.OK, file.read_bytes(),
+                           CONTENT_TYPES.get(file.suffix, 'application/octet-stream'))
+            else:
+                self._error(HTTPStatus.NOT_FOUND, f'no such page: {url.path}')
+        except BadRequest as exc:
+            self._error(HTTPStatus.BAD_REQUEST, str(exc))
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+
+    def _stream(self, rate):
+        station = self.station
+        self.send_response(HTTPStatus.OK)
+        self.send_header('Content-Type', 'text/event-stream')
+        self.send_header('Cache-Control', 'no-store')
+        self.send_header('Connection', 'close')
+        self.end_headers()
+        self.close_connection = True
+        station._client(+1)
+        period = 1.0 / rate
+        seen = {}
+        state_version = None
+        try:
+            while not station.stopping.is_set():
+                version, state = station.backend.state()
+                if version != state_version:
+                    state_version = version
+                    self._event('state', state)
+                self._event('frame', station.backend.frame(seen))
+                station.stopping.wait(period)
+        except (BrokenPipeError, ConnectionResetError, TimeoutError):
+            pass  # the tab was closed
+        finally:
+            station._client(-1)
+
+    def _event(self, name, obj):
+        data = json.dumps(obj, separators=(',', ':'), allow_nan=False, default=str)
+        self.wfile.write(f'event: {name}\ndata: {data}\n\n'.encode('utf-8'))
+        self.wfile.flush()
+
+    # -- POST ------------------------------------------------------------------------------------
+    def do_POST(self):  # noqa: N802
+        path = urlsplit(self.path).path
+        backend = self.station.backend
+        try:
+            try:
+                length = int(self.headers.get('Content-Length') or 0)
+            except ValueError:
+                raise BadRequest('bad Content-Length') from None
+            if not 0 <= length <= MAX_BODY:
+                raise BadRequest(f'body larger than {MAX_BODY} bytes')
+            body = parse_json_body(self.rfile.read(length))
+            if path == '/api/param':
+                ok, reason = backend.set_parameter(*parse_parameter(body))
+            elif path == '/api/arm':
+                if not isinstance(body.get('arm'), bool):
+                    raise BadRequest('arm needs "arm": true or false')
+                ok, reason = backend.arm(body['arm'])
+            elif path == '/api/setpoint':
+                ok, reason = backend.setpoint(parse_setpoint(body))
+            elif path == '/api/record':
+                if body.get('action') not in ('start', 'stop'):
+                    raise BadRequest('record needs "action": "start" or "stop"')
+                ok, reason = backend.record(body['action'])
+            else:
+                self._error(HTTPStatus.NOT_FOUND, f'no such action: {path}')
+                return
+            self._json({'ok': bool(ok), 'reason': reason})
+        except BadRequest as exc:
+            self._error(HTTPStatus.BAD_REQUEST, str(exc))
+        except (BrokenPipeError, ConnectionResetError):
+            pass
