@@ -29,8 +29,8 @@ from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid
 
 #: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
 TEXTBOOK_DEFAULTS = {
-    'roll': (250.0, 100.0, 25.0),
-    'pitch': (250.0, 100.0, 25.0),
+    'roll': (400.0, 200.0, 30.0),
+    'pitch': (400.0, 200.0, 30.0),
     'yaw': (300.0, 50.0, 40.0),
 }
 
@@ -71,7 +71,7 @@ def _gain_specs(axis, form):
               max=100),
         Param('i_limit', 200.0, 'textbook: integral term clamp', 'µs', min=0.0, max=1000.0),
         Param('out_limit', 500.0, 'output clamp', 'µs', min=0.0, max=1000.0),
-        Param('d_source', 'measurement', 'textbook: derivative of error (paper), of measurement, '
+        Param('d_source', 'gyro', 'textbook: derivative of error (paper), of measurement, '
               'or the gyro rate', choices=TextbookPid.D_SOURCES),
         Param('d_lpf_hz', 0.0, 'textbook: derivative low-pass cut-off, 0 = off', 'Hz', min=0.0,
               max=1000.0),

@@ -1,0 +1,70 @@
+"""``bicopter launch PROFILE``: start a profile's nodes, run, print roll and pitch RMSE."""
+
+import sys
+
+from bicopter_common.params import ConfigError
+
+HELP = 'run a launch profile (testbed, flight, …) as a node graph and print the attitude RMSE'
+
+
+def add_arguments(parser):
+    parser.add_argument('profile', nargs='?', help='profile name or YAML path (testbed, flight)')
+    parser.add_argument('--wind', type=float, default=None, metavar='KN',
+                        help='mean wind speed in knots (default: the profile\'s)')
+    parser.add_argument('--duration', type=float, default=None, metavar='S',
+                        help='run length in seconds (sim time in lockstep)')
+    parser.add_argument('--seed', type=int, default=None, metavar='N',
+                        help='random seed of wind and sensor noise')
+    parser.add_argument('--clock', choices=('realtime', 'lockstep'), default=None,
+                        help='real time (wall clock) or lockstep (plant owns time, reproducible)')
+    parser.add_argument('--record', metavar='DIR', default=None,
+                        help='also start the recorder, writing a bag under DIR')
+    parser.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                        help='override a node parameter, e.g. --set pid_roll.kp=2.5 (repeatable)')
+    parser.add_argument('--log-dir', default=None, help='keep node logs here')
+    parser.add_argument('--list', action='store_true', help='list the profiles and exit')
+    parser.add_argument('--print', dest='print_only', action='store_true',
+                        help='print the node commands instead of running them')
+
+
+def _value(text):
+    import yaml
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def main(args):
+    from bicopter_bringup.launcher import launch, plan
+    from bicopter_bringup.profiles import available_profiles, load_profile
+    if args.list or not args.profile:
+        for name in available_profiles():
+            print(f'{name:12s} {load_profile(name).description}')
+        return 0 if args.list else 2
+    overrides = {}
+    for item in args.set:
+        key, sep, val = item.partition('=')
+        if not sep or '.' not in key:
+            print(f'error: --set {item!r}: write NODE.PARAM=VALUE', file=sys.stderr)
+            return 2
+        overrides[key] = _value(val)
+    try:
+        if args.print_only:
+            _, settings, commands = plan(args.profile, args.wind, args.duration, args.seed,
+                                         args.clock, args.record, overrides)
+            for name, argv in commands:
+                print(f'# {name}\n' + ' '.join(argv))
+            return 0
+        result = launch(args.profile, args.wind, args.duration, args.seed, args.clock,
+                        args.record, overrides, log_dir=args.log_dir, echo=print)
+    except ConfigError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    print(result.summary())
+    if result.failed_node:
+        return 1
+    if result.samples == 0:
+        print('error: no attitude samples arrived', file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,337 @@
+"""The launcher: start a profile's nodes, each its own process, watch the run, stop them all.
+
+Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
+
+    from bicopter_bringup.launcher import launch
+    result = launch('testbed', wind_knots=8, duration=30, seed=1, clock='lockstep')
+    print(result.rmse_deg['estimate_vs_setpoint'])   # {'roll': …, 'pitch': …}
+
+Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
+group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
+The run ends when ``duration`` seconds have passed (sim time in lockstep, wall time from the first
+attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
+stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
+``attitude`` (the estimate), ``sim/state`` (ground truth) and ``setpoint/attitude`` and computes
+the roll and pitch RMSE over the run after ``rmse_skip`` seconds.
+"""
+
+from dataclasses import dataclass, field
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+from bicopter_common.env import ros_environment
+from bicopter_common.params import ConfigError
+from bicopter_common.testing import node_command
+
+from .profiles import CLOCKS, load_profile, node_arguments
+
+
+@dataclass
+class RunResult:
+    """What a run measured. Angles in degrees; ``samples`` = attitude samples in the window."""
+
+    profile: str
+    clock: str
+    wind_knots: float
+    seed: int
+    duration: float
+    rmse_deg: dict = field(default_factory=dict)
+    samples: int = 0
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    exit_codes: dict = field(default_factory=dict)
+    stopped_by: str = ''
+    log_dir: str = ''
+    failed_node: str = ''
+    series: dict = field(default_factory=dict)
+
+    @property
+    def ok(self):
+        return not self.failed_node and self.samples > 0
+
+    def summary(self):
+        """Human-readable lines: RMSE table and how the run ended."""
+        lines = [f'profile {self.profile}, {self.clock}, wind {self.wind_knots:g} kn, seed '
+                 f'{self.seed}: {self.sim_time:.1f} s sim in {self.wall_time:.1f} s wall, '
+                 f'{self.samples} attitude samples (ended: {self.stopped_by})']
+        labels = {'estimate_vs_setpoint': 'estimate vs setpoint (paper\'s metric)',
+                  'truth_vs_setpoint': 'ground truth vs setpoint',
+                  'estimate_vs_truth': 'estimate vs ground truth'}
+        if self.rmse_deg:
+            lines.append(f'{"RMSE [deg]":40s} {"roll":>8s} {"pitch":>8s}')
+            for key, label in labels.items():
+                r = self.rmse_deg.get(key)
+                if r:
+                    lines.append(f'{label:40s} {r["roll"]:8.4f} {r["pitch"]:8.4f}')
+        if self.failed_node:
+            lines.append(f'node {self.failed_node} exited early; logs in {self.log_dir}')
+        else:
+            lines.append(f'logs: {self.log_dir}')
+        return '\n'.join(lines)
+
+
+class _Monitor:
+    """An rclpy node on its own context that records the run's attitude, truth and setpoint."""
+
+    def __init__(self, domain_id, clock):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+        from geometry_msgs.msg import Vector3Stamped
+        from nav_msgs.msg import Odometry
+
+        from bicopter_common.qos import RELIABLE
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = Node('launch_monitor', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        # Reliable with a deep queue in lockstep (every sample, reproducible); best effort in real
+        # time (matches both kinds of publisher).
+        if clock == 'lockstep':
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        else:
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                             reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.attitude = []  # (stamp s, roll, pitch)
+        self.truth = []
+        self.setpoint = (0.0, 0.0)
+        self.latest_sim = 0.0
+        self.node.create_subscription(Vector3Stamped, 'attitude', self._on_attitude, qos)
+        self.node.create_subscription(Odometry, 'sim/state', self._on_state, qos)
+        self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
+                                      RELIABLE)
+
+    @staticmethod
+    def _t(stamp):
+        return stamp.sec + stamp.nanosec * 1e-9
+
+    def _on_attitude(self, msg):
+        t = self._t(msg.header.stamp)
+        self.attitude.append((t, msg.vector.x, msg.vector.y, self.setpoint[0], self.setpoint[1]))
+
+    def _on_state(self, msg):
+        from bicopter_estimation.quaternion import euler_zyx
+        q = msg.pose.pose.orientation
+        roll, pitch, _ = euler_zyx((q.w, q.x, q.y, q.z))
+        t = self._t(msg.header.stamp)
+        self.truth.append((t, roll, pitch))
+        self.latest_sim = max(self.latest_sim, t)
+
+    def _on_setpoint(self, msg):
+        self.setpoint = (msg.vector.x, msg.vector.y)
+
+    def spin(self, seconds):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def close(self):
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def rmse_from_series(attitude, truth, t0, t1):
+    """RMSE (deg) of roll and pitch over stamps in [t0, t1].
+
+    ``attitude`` rows: (stamp, roll, pitch, roll_sp, pitch_sp) (rad); ``truth`` rows (stamp,
+    roll, pitch). Truth is matched to each estimate at the same stamp, or the nearest earlier one.
+    Duplicated stamps (re-sent lockstep steps) count once.
+    """
+    if not attitude:
+        return {}, 0
+    a = np.array(sorted({row[0]: row for row in attitude}.values()))
+    a = a[(a[:, 0] >= t0) & (a[:, 0] <= t1)]
+    if len(a) == 0:
+        return {}, 0
+    out = {'estimate_vs_setpoint': {
+        'roll': math.degrees(float(np.sqrt(np.mean((a[:, 1] - a[:, 3]) ** 2)))),
+        'pitch': math.degrees(float(np.sqrt(np.mean((a[:, 2] - a[:, 4]) ** 2))))}}
+    if truth:
+        tr = np.array(sorted({row[0]: row for row in truth}.values()))
+        idx = np.clip(np.searchsorted(tr[:, 0], a[:, 0] + 1e-9) - 1, 0, len(tr) - 1)
+        m = tr[idx]
+        out['truth_vs_setpoint'] = {
+            'roll': math.degrees(float(np.sqrt(np.mean((m[:, 1] - a[:, 3]) ** 2)))),
+            'pitch': math.degrees(float(np.sqrt(np.mean((m[:, 2] - a[:, 4]) ** 2))))}
+        out['estimate_vs_truth'] = {
+            'roll': math.degrees(float(np.sqrt(np.mean((a[:, 1] - m[:, 1]) ** 2)))),
+            'pitch': math.degrees(float(np.sqrt(np.mean((a[:, 2] - m[:, 2]) ** 2))))}
+    return out, len(a)
+
+
+class _Stop:
+    """Set by SIGINT/SIGTERM while a run is in progress (main thread only)."""
+
+    def __init__(self):
+        self.reason = ''
+        self._old = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        self.reason = signal.Signals(signum).name
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def _stop_processes(procs, timeout=8.0):
+    """SIGINT every group, then SIGTERM, then SIGKILL those still running; return exit codes."""
+    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        alive = [p for p in procs.values() if p.poll() is None]
+        if not alive:
+            break
+        for p in alive:
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + wait
+        for p in alive:
+            try:
+                p.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    for p in procs.values():  # leftovers in a group
+        try:
+            os.killpg(p.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return {name: p.returncode for name, p in procs.items()}
+
+
+def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
+         overrides=None):
+    """``(profile, settings, [(node name, argv)])`` of a run, without starting anything."""
+    prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
+    d = prof.defaults
+    settings = {
+        'clock': clock or d['clock'],
+        'wind': float(d['wind'] if wind_knots is None else wind_knots),
+        'seed': int(d['seed'] if seed is None else seed),
+        'duration': float(d['duration'] if duration is None else duration),
+    }
+    if settings['clock'] not in CLOCKS:
+        raise ConfigError(f'clock must be one of {", ".join(CLOCKS)}, not {settings["clock"]!r}')
+    if not settings['duration'] > 0:
+        raise ConfigError('duration must be > 0 s')
+    if settings['wind'] < 0 or not math.isfinite(settings['wind']):
+        raise ConfigError('wind must be ≥ 0 knots')
+    specs = list(prof.nodes)
+    if record is not None:
+        from .profiles import NodeSpec
+        r = prof.record
+        if not r:
+            raise ConfigError(f'profile {prof.name} has no "record" section')
+        specs.append(NodeSpec(r.get('name', 'recorder'), r['package'], r['executable'], False,
+                              list(r.get('param_files') or []),
+                              {r.get('parameter', 'output_dir'): str(Path(record).resolve())}))
+    values = {'wind': settings['wind'], 'seed': settings['seed'],
+              'duration': settings['duration']}
+    commands = [(s.name, node_command(s.package, s.executable,
+                                      *node_arguments(prof, s, settings['clock'], values,
+                                                      overrides)))
+                for s in specs]
+    return prof, settings, commands
+
+
+def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
+           overrides=None, domain_id=None, log_dir=None, echo=None, startup_timeout=60.0,
+           keep_series=False):
+    """Run ``profile`` and return a :class:`RunResult`.
+
+    ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
+    profile's ``defaults``; ``record`` = a directory adds the recorder node; ``overrides`` =
+    ``{'node.parameter': value}``; ``domain_id`` overrides the environment's; ``log_dir`` keeps the
+    nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
+    ``keep_series`` puts the recorded samples into ``result.series``. Raises
+    :class:`ConfigError` for a bad profile or option.
+    """
+    prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides)
+    say = echo or (lambda line: None)
+    log_path = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix=f'bicopter_{prof.name}_'))
+    log_path.mkdir(parents=True, exist_ok=True)
+    env = ros_environment(domain_id=domain_id)
+    result = RunResult(prof.name, settings['clock'], settings['wind'], settings['seed'],
+                       settings['duration'], log_dir=str(log_path))
+    procs, logs = {}, []
+    monitor = None
+    t_wall0 = time.monotonic()
+    with _Stop() as stop:
+        try:
+            monitor = _Monitor(int(env['ROS_DOMAIN_ID']), settings['clock'])
+            for name, argv in commands:
+                log = open(log_path / f'{name}.log', 'wb')
+                logs.append(log)
+                procs[name] = subprocess.Popen(argv, env=env, stdout=log,
+                                               stderr=subprocess.STDOUT,
+                                               stdin=subprocess.DEVNULL, start_new_session=True)
+            say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '
+                f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock; logs in {log_path}')
+            first_wall = None
+            while True:
+                monitor.spin(0.05)
+                if stop.reason:
+                    result.stopped_by = stop.reason
+                    break
+                dead = [n for n, p in procs.items() if p.poll() is not None]
+                if dead:
+                    result.failed_node = dead[0]
+                    result.stopped_by = f'{dead[0]} exited with {procs[dead[0]].returncode}'
+                    break
+                if monitor.attitude and first_wall is None:
+                    first_wall = time.monotonic()
+                    say('graph running')
+                if first_wall is None:
+                    if time.monotonic() - t_wall0 > startup_timeout:
+                        result.stopped_by = f'no attitude sample within {startup_timeout:.0f} s'
+                        break
+                    continue
+                if settings['clock'] == 'lockstep':
+                    if monitor.latest_sim >= settings['duration'] and \
+                            monitor.attitude[-1][0] >= settings['duration'] - 1e-6:
+                        result.stopped_by = 'duration'
+                        break
+                elif time.monotonic() - first_wall >= settings['duration']:
+                    result.stopped_by = 'duration'
+                    break
+        finally:
+            result.exit_codes = _stop_processes(procs)
+            for log in logs:
+                log.close()
+            result.wall_time = time.monotonic() - t_wall0
+            if monitor is not None:
+                att, truth = monitor.attitude, monitor.truth
+                monitor.close()
+                if att:
+                    t_first = min(r[0] for r in att)
+                    if settings['clock'] == 'lockstep':
+                        t0, t1 = prof.rmse_skip, settings['duration']
+                    else:
+                        t0, t1 = t_first + prof.rmse_skip, math.inf
+                    result.rmse_deg, result.samples = rmse_from_series(att, truth, t0, t1)
+                    result.sim_time = max(r[0] for r in att) - (
+                        0.0 if settings['clock'] == 'lockstep' else t_first)
+                if keep_series:
+                    result.series = {'attitude': att, 'truth': truth}
+    if result.failed_node:
+        tail = (log_path / f'{result.failed_node}.log').read_text(errors='replace')[-2000:]
+        say(f'node {result.failed_node} exited early:\n{tail}')
+    return result

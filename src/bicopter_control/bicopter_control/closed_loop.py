@@ -1,0 +1,104 @@
+"""The attitude loop in one process, one IMU period per step, on the real cores.
+
+For tuning, the sign-chain test and quick RMSE numbers without a ROS graph: the simulator's
+:class:`~bicopter_sim.simulated_bicopter.SimulatedBicopter` (plant + MPU6050), an attitude source
+(ground truth, or an estimator core fed with the MPU6050 reading), the three PID cores of this
+package and the BI mixer core. The same order of operations as the lockstep graph: the command
+computed from sample k is applied during step k+1.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .mixer import MixerConfig, mix
+from .pid import PRESETS, MultiWiiSI, TextbookGains, TextbookPid
+
+AXES = ('roll', 'pitch', 'yaw')
+
+
+def make_pids(form='multiwii', gains=None, heading_hold=False):
+    """``{axis: controller}``; ``gains`` = ``{axis: MultiWiiGains | TextbookGains}`` or a preset
+    name ('testbed', 'flight') for the MultiWii form."""
+    if form == 'multiwii':
+        table = PRESETS[gains or 'testbed'] if gains is None or isinstance(gains, str) else gains
+        return {a: MultiWiiSI(a, table[a], heading_hold=heading_hold and a == 'yaw')
+                for a in AXES}
+    return {a: TextbookPid(gains[a] if gains else TextbookGains(wrap=a == 'yaw')) for a in AXES}
+
+
+@dataclass
+class LoopRun:
+    """Series (rad, µs) of a run, one row per IMU period."""
+
+    time: np.ndarray
+    truth: np.ndarray       # (n, 3) roll, pitch, yaw
+    estimate: np.ndarray    # (n, 3)
+    command: np.ndarray     # (n, 4) µs
+    pid: np.ndarray         # (n, 3) µs
+    info: dict = field(default_factory=dict)
+
+    def rmse_deg(self, skip=2.0, which='estimate'):
+        """RMSE (deg) of roll and pitch against a zero setpoint after ``skip`` s."""
+        m = self.time >= skip
+        x = (self.estimate if which == 'estimate' else self.truth)[m]
+        return {ax: math.degrees(float(np.sqrt(np.mean(x[:, i] ** 2))))
+                for i, ax in enumerate(('roll', 'pitch'))}
+
+
+def truth_attitude(sample):
+    """Attitude source: the simulator's true angles and rates."""
+    return sample.rpy, sample.omega
+
+
+class EstimatorAttitude:
+    """Attitude source: ``bicopter_estimation``'s complementary filter on the MPU6050 reading."""
+
+    def __init__(self, dt, **kwargs):
+        from bicopter_estimation.complementary import ComplementaryFilter
+        from bicopter_estimation.quaternion import euler_zyx
+        self._filter = ComplementaryFilter(**kwargs)
+        self._euler = euler_zyx
+        self._dt = dt
+        self._started = False
+
+    def __call__(self, sample):
+        (fx, fy, fz), (wx, wy, wz) = sample.acc, sample.gyro
+        if not self._started:
+            self._filter.start(fx, fy, fz)
+            self._started = True
+        self._filter.update(wx, wy, wz, fx, fy, fz, self._dt)
+        return self._euler(self._filter.quaternion), (wx, wy, wz)
+
+
+def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpoint=(0, 0, 0),
+        arm_after=0.0):
+    """Close the loop for ``seconds`` of sim time and return a :class:`LoopRun`.
+
+    ``sim``: a SimulatedBicopter; ``pids``: :func:`make_pids`; ``throttle`` µs (or a function of
+    (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``.
+    """
+    mixer = mixer or MixerConfig()
+    n = int(round(seconds / sim.imu_period))
+    rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid')}
+    cmd = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
+    for _ in range(n):
+        s = sim.step(cmd)
+        rpy, rates = attitude(s)
+        thr = throttle(s.time, s) if callable(throttle) else throttle
+        out = {}
+        for i, axis in enumerate(AXES):
+            pid = pids[axis]
+            if isinstance(pid, TextbookPid):
+                out[axis] = pid.update(rpy[i], setpoint[i], sim.imu_period, rates[i]).output
+            else:
+                out[axis] = pid.update(rpy[i], setpoint[i], rates[i], thr).output
+        armed = s.time >= arm_after
+        cmd = mix(mixer, thr, out['roll'], out['pitch'], out['yaw'], armed).as_tuple()
+        rows['time'].append(s.time)
+        rows['truth'].append(s.rpy)
+        rows['estimate'].append(rpy)
+        rows['command'].append(cmd)
+        rows['pid'].append((out['roll'], out['pitch'], out['yaw']))
+    return LoopRun(**{k: np.asarray(v, dtype=float) for k, v in rows.items()})
