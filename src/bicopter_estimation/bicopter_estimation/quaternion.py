@@ -1,0 +1,136 @@
+"""Scalar quaternion helpers and attitude conversions (the correct forms of ``eq2w20``–``eq2w22``).
+
+Quaternions are tuples ``(w, x, y, z)``, Hamilton convention, rotating body-frame vectors into the
+world frame (REP-103: body ``base_link`` FLU, world ENU). Plain ``math`` on floats: these run once
+per IMU sample, where numpy's per-call overhead on 3-vectors costs more than the arithmetic.
+
+Sign conventions of the angle outputs:
+
+- :func:`euler_zyx` returns REP-103 ``(roll, pitch, yaw)``: R = Rz(yaw)·Ry(pitch)·Rx(roll); positive
+  roll lowers the right side, positive pitch lowers the nose, positive yaw turns the nose left.
+  This is what the ``attitude`` topic carries.
+- :func:`yaw_pitch_roll` is the MPU6050 DMP library's ``dmpGetYawPitchRoll`` applied to our
+  quaternion: aircraft signs (yaw right positive, pitch nose up positive, roll right side down
+  positive), pitch from the gravity vector so it stays defined through ±90°.
+"""
+
+import math
+
+
+def multiply(a, b):
+    """Hamilton product ``a ⊗ b`` of two ``(w, x, y, z)`` tuples."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)
+
+
+def conjugate(q):
+    """Inverse of a unit quaternion."""
+    return (q[0], -q[1], -q[2], -q[3])
+
+
+def normalize(q):
+    """``q / |q|``; the identity for a zero or non-finite quaternion."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if not n > 0.0 or not math.isfinite(n):
+        return (1.0, 0.0, 0.0, 0.0)
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+def rotate(q, v):
+    """Rotate the 3-vector ``v`` by the unit quaternion ``q`` (``q v q*``)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty,
+            vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
+def gravity(q):
+    """World up (+z) expressed in the body frame, unit length: what a resting accelerometer reads.
+
+    The DMP library's ``dmpGetGravity``, i.e. ``eq2w20`` corrected (``+q_y q_z`` in g_y and the
+    missing ``−q_y²`` in g_z).
+    """
+    w, x, y, z = q
+    return (2.0 * (x * z - w * y),
+            2.0 * (w * x + y * z),
+            w * w - x * x - y * y + z * z)
+
+
+def yaw_pitch_roll(q):
+    """``(yaw, pitch, roll)`` in rad with aircraft signs, ``dmpGetYawPitchRoll`` on our quaternion.
+
+    ``eq2w21`` corrected: the denominator of yaw is ``2q_w² + 2q_x² − 1``, pitch is
+    ``atan2(g_x, √(g_y² + g_z²))`` (there is no ``g_w``), roll ``atan2(g_y, g_z)``; when the body
+    is upside down (g_z < 0) pitch is continued past ±90° as the library does.
+    """
+    w, x, y, z = q
+    gx, gy, gz = gravity(q)
+    yaw = math.atan2(2.0 * (x * y - w * z), 2.0 * (w * w + x * x) - 1.0)
+    pitch = math.atan2(gx, math.sqrt(gy * gy + gz * gz))
+    roll = math.atan2(gy, gz)
+    if gz < 0.0:
+        pitch = (math.pi - pitch) if pitch > 0.0 else (-math.pi - pitch)
+    return yaw, pitch, roll
+
+
+def euler_zyx(q):
+    """REP-103 ``(roll, pitch, yaw)`` in rad of a body→world quaternion (R = Rz·Ry·Rx).
+
+    This is the correct form of ``eq2w22`` for a body→world quaternion. At ±90° pitch roll and yaw
+    are not separable; the split there follows the formula (pitch is clamped into [−π/2, π/2]).
+    """
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = 2.0 * (w * y - x * z)
+    pitch = math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def from_euler_zyx(roll, pitch, yaw):
+    """Body→world quaternion of REP-103 ZYX angles (rad)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy)
+
+
+def from_gravity(ax, ay, az):
+    """The heading-free body→world quaternion whose :func:`gravity` is the direction of ``a``.
+
+    ``a`` is an accelerometer reading (any unit) at rest: it points to world up in the body frame.
+    The result has zero yaw in the sense of the shortest rotation taking body ``a`` to world +z.
+    Raises ``ValueError`` for a zero or non-finite vector.
+    """
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    if not n > 0.0 or not math.isfinite(n):
+        raise ValueError('accelerometer vector is zero or not finite')
+    ax, ay, az = ax / n, ay / n, az / n
+    # Shortest rotation taking body vector a onto world +z: axis a × ez, angle acos(az).
+    w = math.sqrt(max(0.0, 0.5 * (1.0 + az)))
+    if w > 1e-6:
+        return normalize((w, 0.5 * ay / w, -0.5 * ax / w, 0.0))
+    return (0.0, 1.0, 0.0, 0.0)
+
+
+def inclination_angle(q_a, q_b):
+    """Angle (rad) between the body-frame gravity directions of two body→world quaternions.
+
+    Heading-free: it is the inclination error BROAD's authors use.
+    """
+    ax, ay, az = gravity(q_a)
+    bx, by, bz = gravity(q_b)
+    c = (ax * bx + ay * by + az * bz) / math.sqrt(
+        (ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+    return math.acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c))
