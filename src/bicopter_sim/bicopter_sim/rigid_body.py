@@ -1,0 +1,87 @@
+"""Rigid-body kinematics in scalar Python: quaternions [w, x, y, z] body→world, RK4.
+
+Per-step code works on plain floats and tuples: on 3-vectors a numpy call costs more than the
+arithmetic it does (measured in ``benchmarks/bench_sim.py``).
+"""
+
+import math
+
+
+def quat_to_matrix(qw, qx, qy, qz):
+    """Rotation matrix (row-major 9-tuple) of a unit quaternion body→world: v_world = R·v_body."""
+    xx, yy, zz = qx * qx, qy * qy, qz * qz
+    xy, xz, yz = qx * qy, qx * qz, qy * qz
+    wx, wy, wz = qw * qx, qw * qy, qw * qz
+    return (1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+            2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
+            2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy))
+
+
+def rotate(R, x, y, z):
+    """R·v for a row-major 9-tuple R."""
+    return (R[0] * x + R[1] * y + R[2] * z,
+            R[3] * x + R[4] * y + R[5] * z,
+            R[6] * x + R[7] * y + R[8] * z)
+
+
+def rotate_t(R, x, y, z):
+    """Rᵀ·v (world → body for a body→world R)."""
+    return (R[0] * x + R[3] * y + R[6] * z,
+            R[1] * x + R[4] * y + R[7] * z,
+            R[2] * x + R[5] * y + R[8] * z)
+
+
+def cross(ax, ay, az, bx, by, bz):
+    """a × b."""
+    return (ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx)
+
+
+def quat_derivative(qw, qx, qy, qz, wx, wy, wz):
+    """q̇ = ½·q ⊗ (0, ω) for body rates ω (rad/s)."""
+    return (0.5 * (-qx * wx - qy * wy - qz * wz),
+            0.5 * (qw * wx + qy * wz - qz * wy),
+            0.5 * (qw * wy - qx * wz + qz * wx),
+            0.5 * (qw * wz + qx * wy - qy * wx))
+
+
+def quat_normalize(qw, qx, qy, qz):
+    """q/|q| with the sign chosen so that w ≥ 0."""
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    if qw < 0:
+        n = -n
+    return (qw / n, qx / n, qy / n, qz / n)
+
+
+def quat_from_rpy(roll, pitch, yaw):
+    """Quaternion [w, x, y, z] of R = Rz(yaw)·Ry(pitch)·Rx(roll) (ZYX, REP-103)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy)
+
+
+def quat_to_rpy(qw, qx, qy, qz):
+    """ZYX Euler angles (roll, pitch, yaw) in rad of a unit quaternion body→world."""
+    roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+    s = 2 * (qw * qy - qz * qx)
+    pitch = math.asin(1.0 if s > 1 else (-1.0 if s < -1 else s))
+    yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    return roll, pitch, yaw
+
+
+def rpy_to_matrix(roll, pitch, yaw):
+    """Row-major 9-tuple of Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    return quat_to_matrix(*quat_from_rpy(roll, pitch, yaw))
+
+
+def rk4(deriv, y, h):
+    """One classical Runge–Kutta step of ``y' = deriv(y)`` (``y`` a list of floats)."""
+    k1 = deriv(y)
+    k2 = deriv([a + 0.5 * h * b for a, b in zip(y, k1)])
+    k3 = deriv([a + 0.5 * h * b for a, b in zip(y, k2)])
+    k4 = deriv([a + h * b for a, b in zip(y, k3)])
+    h6 = h / 6.0
+    return [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4)]

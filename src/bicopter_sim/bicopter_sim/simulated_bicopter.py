@@ -1,0 +1,104 @@
+"""Plant + MPU6050 in one process, one call per IMU period: for offline tools, in-process tests
+and the virtual flight board (which runs MultiWii's loop on it at 357 Hz).
+
+Same cores as the ``plant`` and ``imu`` nodes, same order of operations: one :meth:`step` is N
+physics substeps of ``imu_period/N`` with the command held, every substep's true specific force
+and rate fed to the MPU6050, and the chip read at the end of the period. The sample for step k is
+stamped k·imu_period, as in lockstep.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .mpu6050 import Mpu6050, Mpu6050Config
+from .plant import Plant
+from .vehicle import load_profile
+from .wind import Wind
+
+
+class Sample(NamedTuple):
+    """One IMU period's outcome. SI units; frames as named.
+
+    time: sample time (s). acc, gyro: MPU6050 reading in imu_link (m/s², rad/s). quaternion: true
+    attitude [w, x, y, z] base_link→world. omega: true body rates (rad/s). rpy: true ZYX roll,
+    pitch, yaw (rad, FLU). position, velocity: CoG, world (m, m/s). rotor_speed: (left, right)
+    rad/s. tilt: (left, right) rad. specific_force: true, base_link (m/s²). state: the full
+    :class:`~bicopter_sim.plant.PlantState`.
+    """
+
+    time: float
+    acc: tuple
+    gyro: tuple
+    quaternion: tuple
+    omega: tuple
+    rpy: tuple
+    position: tuple
+    velocity: tuple
+    rotor_speed: tuple
+    tilt: tuple
+    specific_force: tuple
+    state: object
+
+
+class SimulatedBicopter:
+    """A bicopter with its MPU6050, stepped one IMU period at a time.
+
+    profile: vehicle profile name (``config/vehicle_<name>.yaml``) or a
+    :class:`~bicopter_sim.vehicle.VehicleParams`. mode: 'testbed' or 'flight'. wind_knots,
+    wind_direction (rad, from-direction), turbulence ('dryden'/'none'): the wind. seed: one seed
+    for everything (plant turbulence and sensor get independent streams spawned from it).
+    imu_period (s) and substeps (physics dt = imu_period/substeps). imu_config:
+    :class:`~bicopter_sim.mpu6050.Mpu6050Config` (or a dict of its fields). initial: keyword
+    arguments of :meth:`Plant.initial_state` (e.g. ``rpy=(0.1, 0, 0)``).
+    """
+
+    def __init__(self, profile='default', mode='testbed', wind_knots=0.0, wind_direction=0.0,
+                 turbulence='dryden', seed=0, imu_period=0.0028, substeps=4, imu_config=None,
+                 initial=None):
+        params = load_profile(profile) if isinstance(profile, str) else profile
+        if substeps < 1 or imu_period <= 0:
+            raise ValueError('need substeps ≥ 1 and imu_period > 0')
+        plant_seq, imu_seq = np.random.SeedSequence(seed).spawn(2)
+        wind = Wind(speed_knots=wind_knots, direction=wind_direction, turbulence=turbulence)
+        self.plant = Plant(params, mode=mode, wind=wind, rng=np.random.default_rng(plant_seq))
+        if isinstance(imu_config, dict):
+            imu_config = Mpu6050Config(**imu_config)
+        self.imu = Mpu6050(imu_config or Mpu6050Config(), np.random.default_rng(imu_seq))
+        self.params = params
+        self.imu_period = float(imu_period)
+        self.substeps = int(substeps)
+        self.dt = self.imu_period / self.substeps
+        self.state = self.plant.initial_state(**(initial or {}))
+        self.k = 0
+        f, w = self.plant.ideal_imu(self.state)
+        self.imu.update(f, w, self.dt)
+
+    @property
+    def time(self):
+        """Simulated time (s) of the last sample."""
+        return self.k * self.imu_period
+
+    def hover_pwm(self):
+        """ESC pulse (µs) holding m·g in steady state."""
+        return self.params.hover_pwm()
+
+    def step(self, pwm):
+        """Run one IMU period under ``pwm`` = (motor_left, motor_right, servo_left, servo_right)
+        in µs and return the :class:`Sample` at its end."""
+        plant, imu, dt = self.plant, self.imu, self.dt
+        s = self.state
+        f = w = None
+        for _ in range(self.substeps):
+            s = plant.step(s, pwm, dt)
+            f, w = plant.ideal_imu(s)
+            imu.update(f, w, dt)
+        self.state = s
+        self.k += 1
+        acc, gyro = imu.read()
+        return Sample(self.k * self.imu_period, acc, gyro, s.quaternion, s.omega,
+                      plant.rpy(s), s.position, s.velocity, s.rotor_speed, s.tilt, f, s)
+
+    def run(self, pwm, steps):
+        """``steps`` periods under a constant command; the list of samples."""
+        return [self.step(pwm) for _ in range(steps)]

@@ -1,0 +1,61 @@
+"""The paper's test-bed rig: translation locked, rotation about a pivot within limits, friction.
+
+The body turns about a fixed pivot at ``rig_pivot`` (body frame, m, relative to the CoG; e.g.
+(0, 0, 0.03) is a pivot 3 cm above the CoG, which makes the vehicle hang below it like a
+pendulum). Equations of rotation about a fixed point: I_p·ω̇ = τ_p − ω × (I_p·ω + h_rotors), with
+I_p the inertia about the pivot (parallel-axis theorem) and τ_p the moments of all forces
+(including gravity at the CoG) about the pivot.
+"""
+
+import math
+
+from .rigid_body import quat_to_rpy
+
+
+def inertia_matrix(params, pivot=(0.0, 0.0, 0.0)):
+    """Row-major 3×3 inertia (kg·m²) about ``pivot`` (body, m): I_cg + m(|d|²E − d dᵀ)."""
+    ixx, iyy, izz = params.inertia
+    m = params.mass
+    dx, dy, dz = pivot
+    d2 = dx * dx + dy * dy + dz * dz
+    return (ixx + m * (d2 - dx * dx), -m * dx * dy, -m * dx * dz,
+            -m * dy * dx, iyy + m * (d2 - dy * dy), -m * dy * dz,
+            -m * dz * dx, -m * dz * dy, izz + m * (d2 - dz * dz))
+
+
+def invert3(M):
+    """Inverse of a row-major 3×3 matrix."""
+    a, b, c, d, e, f, g, h, i = M
+    A, B, C = e * i - f * h, -(d * i - f * g), d * h - e * g
+    det = a * A + b * B + c * C
+    if det == 0:
+        raise ValueError('singular inertia')
+    return (A / det, -(b * i - c * h) / det, (b * f - c * e) / det,
+            B / det, (a * i - c * g) / det, -(a * f - c * d) / det,
+            C / det, -(a * h - b * g) / det, (a * e - b * d) / det)
+
+
+COULOMB_SMOOTHING = 0.05  # rad/s: Coulomb friction is τ_c·tanh(ω/this), smooth for RK4
+
+
+def rig_torque(params, q, omega):
+    """Friction and end-stop torques (body, N·m) of the rig at attitude ``q``, rates ``omega``.
+
+    End stops act on the ZYX Euler angles (roll, pitch, yaw) beyond ``rig_limits`` as a spring-
+    damper about the matching body axis (a small-angle mapping, good within the rig's ±30°).
+    """
+    cv, cc, lim = params.rig_viscous, params.rig_coulomb, params.rig_limits
+    out = [0.0, 0.0, 0.0]
+    for i in range(3):
+        w = omega[i]
+        out[i] = -cv[i] * w - cc[i] * math.tanh(w / COULOMB_SMOOTHING)
+    if math.isfinite(lim[0]) or math.isfinite(lim[1]) or math.isfinite(lim[2]):
+        angles = quat_to_rpy(*q)
+        k, c = params.rig_stop_stiffness, params.rig_stop_damping
+        for i in range(3):
+            a = angles[i]
+            if a > lim[i]:
+                out[i] -= k * (a - lim[i]) + c * omega[i]
+            elif a < -lim[i]:
+                out[i] -= k * (a + lim[i]) + c * omega[i]
+    return out

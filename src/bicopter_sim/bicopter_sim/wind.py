@@ -1,0 +1,97 @@
+"""Mean wind plus Dryden turbulence, in the world frame (ENU), seeded.
+
+The wind is the air's velocity w (m/s, world). ``direction`` is where the wind comes FROM,
+measured counter-clockwise from world +x (rad): 0 = blowing at the nose of a vehicle at yaw 0,
+like the paper's fan in front of the test bed. Mean velocity: −V·(cos d, sin d, 0).
+
+Turbulence (Dryden, MIL-F-8785C form, frozen-field with the mean wind speed V as the transport
+speed): along-wind u, cross-wind v (horizontal) and vertical w components with standard
+deviation σ = intensity·V and length scale L, time constant T = L/V:
+    H_u(s) = σ·√(2T/π)/(1 + T s),   H_v(s) = H_w(s) = σ·√(T/π)·(1 + √3 T s)/(1 + T s)².
+Realised exactly per step: u is an Ornstein–Uhlenbeck process; v and w are √3·a + (1 − √3)·b
+with a an OU process of variance σ²/2 and b = a/(1 + T s), which gives variance σ² and the Dryden
+spectrum. 8, 9 and 10 knots are the paper's fan settings (``tab:RMSE static noise``).
+"""
+
+from dataclasses import dataclass
+import math
+
+from .vehicle import KNOT
+
+SQRT3 = math.sqrt(3.0)
+TURBULENCE_MODELS = ('none', 'dryden')
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Wind settings. ``speed_knots`` mean speed (kn), ``direction`` from-direction (rad, world),
+    ``turbulence`` 'dryden' or 'none', ``intensity`` σ/V (dimensionless), ``length_scale`` L (m).
+
+    The defaults describe a desk fan's jet: 15 % turbulence with eddies of its diameter.
+    """
+
+    speed_knots: float = 0.0
+    direction: float = 0.0
+    turbulence: str = 'dryden'
+    intensity: float = 0.15
+    length_scale: float = 0.5
+
+    def __post_init__(self):
+        if self.turbulence not in TURBULENCE_MODELS:
+            raise ValueError(f'turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}')
+        for name in ('speed_knots', 'intensity', 'length_scale'):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v < 0:
+                raise ValueError(f'wind {name} must be a finite number ≥ 0, got {v}')
+        if self.length_scale == 0:
+            raise ValueError('wind length_scale must be > 0')
+
+    @property
+    def speed(self):
+        """Mean speed, m/s."""
+        return self.speed_knots * KNOT
+
+    @property
+    def turbulent(self):
+        return self.turbulence == 'dryden' and self.speed > 0 and self.intensity > 0
+
+    def initial_state(self, rng=None):
+        """Turbulence filter state (u, a_v, b_v, a_w, b_w), drawn from the stationary law."""
+        if not self.turbulent or rng is None:
+            return (0.0, 0.0, 0.0, 0.0, 0.0)
+        s = self.intensity * self.speed
+        n = rng.standard_normal(5)
+        a = s / math.sqrt(2.0)
+        # stationary law of a v/w filter pair: var a = s_a², var b = s_a²/2, cov(a, b) = s_a²/2,
+        # i.e. a = s_a·n1, b = s_a·(n1 + n2)/2, with s_a = σ/√2.
+        return (s * float(n[0]), a * float(n[1]), a * (float(n[1]) + float(n[2])) / 2.0,
+                a * float(n[3]), a * (float(n[3]) + float(n[4])) / 2.0)
+
+    def step(self, state, dt, noise):
+        """Advance the turbulence by ``dt`` (s) with three standard normals ``noise``."""
+        if not self.turbulent:
+            return state
+        V = self.speed
+        s = self.intensity * V
+        T = self.length_scale / V
+        phi = math.exp(-dt / T)
+        kick = math.sqrt(1.0 - phi * phi)
+        u, av, bv, aw, bw = state
+        a_sd = s / math.sqrt(2.0)
+        u = phi * u + s * kick * noise[0]
+        bv = phi * bv + (1.0 - phi) * av
+        bw = phi * bw + (1.0 - phi) * aw
+        av = phi * av + a_sd * kick * noise[1]
+        aw = phi * aw + a_sd * kick * noise[2]
+        return (u, av, bv, aw, bw)
+
+    def velocity(self, state):
+        """Air velocity (m/s, world ENU) = mean + turbulence."""
+        V = self.speed
+        c, s = math.cos(self.direction), math.sin(self.direction)
+        u, av, bv, aw, bw = state
+        gv = SQRT3 * av + (1.0 - SQRT3) * bv
+        gw = SQRT3 * aw + (1.0 - SQRT3) * bw
+        # along-wind axis is −(c, s, 0); cross-wind axis (−s, c, 0); vertical +z
+        along = V + u
+        return (-c * along - s * gv, -s * along + c * gv, gw)
