@@ -1,0 +1,145 @@
+"""HTTP side of the ground station against a fake backend: page, stream, API validation."""
+
+import json
+import socket
+import threading
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+
+from bicopter_common.config import share_dir
+from bicopter_common.testing import wait_until
+from bicopter_ground_station.web_server import GroundStationServer
+
+
+class FakeBackend:
+    def __init__(self):
+        self.calls = []
+        self.version = 1
+        self.frames = 0
+
+    def frame(self, seen):
+        self.frames += 1
+        return {'series': {'attitude': [self.frames * 0.01, 1.0, 2.0, 3.0]}, 'values': {},
+                'rates': {'attitude': 357.0}}
+
+    def state(self):
+        return self.version, {'gains': {}, 'diagnostics': [], 'services': {'arm': None}}
+
+    def set_parameter(self, node, name, value):
+        self.calls.append(('param', node, name, value))
+        return (False, 'kp = -1.0 is below its minimum 0.0') if value < 0 else (True, '')
+
+    def arm(self, on):
+        self.calls.append(('arm', on))
+        return False, 'refused: not level'
+
+    def setpoint(self, fields):
+        self.calls.append(('setpoint', fields))
+        return True, ''
+
+    def record(self, action):
+        self.calls.append(('record', action))
+        return True, f'recording {action}'
+
+
+@pytest.fixture
+def server():
+    backend = FakeBackend()
+    srv = GroundStationServer(backend, share_dir('bicopter_ground_station') / 'web', port=0)
+    srv.start()
+    try:
+        yield srv, backend
+    finally:
+        srv.stop()
+
+
+def post(srv, path, body):
+    data = body if isinstance(body, bytes) else json.dumps(body).encode()
+    req = urllib.request.Request(srv.url + path.lstrip('/'), data=data, method='POST',
+                                 headers={'Content-Type': 'application/json'})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def test_serves_the_page_on_loopback_by_default(server):
+    srv, _ = server
+    assert srv.address[0] == '127.0.0.1'
+    with urllib.request.urlopen(srv.url, timeout=10) as r:
+        assert b'Bicopter ground station' in r.read()
+    with urllib.request.urlopen(srv.url + 'plot.js', timeout=10) as r:
+        assert r.headers['Content-Type'].startswith('text/javascript')
+    with pytest.raises(urllib.error.HTTPError) as err:
+        urllib.request.urlopen(srv.url + '../setup.py', timeout=10)
+    assert err.value.code == 404
+
+
+def test_stream_sends_state_then_frames_and_a_closed_tab_ends_its_thread(server):
+    srv, backend = server
+    sock = socket.create_connection(srv.address, timeout=10)
+    sock.sendall(b'GET /events?rate=50 HTTP/1.1\r\nHost: x\r\n\r\n')
+    data = b''
+    while data.count(b'event: frame') < 3:
+        data += sock.recv(65536)
+    head, _, body = data.partition(b'\r\n\r\n')
+    assert b'text/event-stream' in head
+    events = [block.split(b'\n') for block in body.split(b'\n\n') if block.strip()]
+    assert events[0][0] == b'event: state'
+    frame = json.loads(events[1][1][len(b'data: '):])
+    assert frame['series']['attitude'][1:] == [1.0, 2.0, 3.0]
+    assert srv.clients == 1
+    sock.close()
+    wait_until(lambda: srv.clients == 0, 10, what='the stream thread to end')
+    frames = backend.frames
+    time.sleep(0.2)  # no client: the backend is not asked for frames any more
+    assert backend.frames == frames
+
+
+def test_bad_display_rate_is_refused_with_a_reason(server):
+    srv, _ = server
+    for query in ('rate=fast', 'rate=1000', 'rate=nan'):
+        with pytest.raises(urllib.error.HTTPError) as err:
+            urllib.request.urlopen(srv.url + 'events?' + query, timeout=10)
+        assert err.value.code == 400
+        assert 'rate' in json.loads(err.value.read())['reason']
+
+
+def test_api_passes_valid_requests_and_explains_bad_ones(server):
+    srv, backend = server
+    assert post(srv, 'api/param', {'node': 'pid_roll', 'name': 'kp', 'value': 2.5}) == \
+        (200, {'ok': True, 'reason': ''})
+    assert post(srv, 'api/param', {'node': 'pid_roll', 'name': 'kp', 'value': -1})[1] == \
+        {'ok': False, 'reason': 'kp = -1.0 is below its minimum 0.0'}
+    assert post(srv, 'api/arm', {'arm': True})[1] == {'ok': False, 'reason': 'refused: not level'}
+    assert post(srv, 'api/setpoint', {'roll': 5, 'throttle': 1300})[0] == 200
+    assert post(srv, 'api/record', {'action': 'start'})[1]['reason'] == 'recording start'
+    assert backend.calls == [('param', 'pid_roll', 'kp', 2.5), ('param', 'pid_roll', 'kp', -1),
+                             ('arm', True), ('setpoint', {'roll': 5.0, 'throttle': 1300.0}),
+                             ('record', 'start')]
+    bad = [('api/param', b'{not json'), ('api/param', {'node': 'pid_roll'}),
+           ('api/arm', {'arm': 'yes'}), ('api/setpoint', {'roll': 'level'}),
+           ('api/setpoint', {}), ('api/record', {'action': 'pause'}), ('api/param', [1, 2])]
+    for path, body in bad:
+        status, reply = post(srv, path, body)
+        assert status == 400 and reply['ok'] is False and reply['reason'], (path, body)
+    assert post(srv, 'api/launch', {})[0] == 404
+    assert len(backend.calls) == 5  # nothing bad reached the backend
+
+
+def test_many_requests_at_once_are_served(server):
+    srv, backend = server
+    results = []
+
+    def one(k):
+        results.append(post(srv, 'api/param', {'node': 'pid_roll', 'name': 'kp', 'value': k})[0])
+    threads = [threading.Thread(target=one, args=(k,)) for k in range(20)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(20)
+    assert results == [200] * 20
