@@ -1,0 +1,190 @@
+"""Node ``recorder``: every topic of the graph (or a selection) into a rosbag2 bag.
+
+Subscribes with ``raw=True`` (the serialized CDR bytes go to the bag untouched), with a QoS
+matched to each topic's publishers (reliable where they all are, so nothing that reaches the
+recorder is lost), and scans the graph every ``discovery_period`` for topics that appear later.
+Services ``recorder/start`` and ``recorder/stop`` (std_srvs/Trigger) open and close bags; a
+SIGINT/SIGTERM closes the bag completely (``close`` runs from ``run_node``). Timestamps are receive
+times on the node's clock, so with ``use_sim_time`` the bag is in simulation time.
+"""
+
+import sys
+
+from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from bicopter_common.msgtypes import (message_class, message_definition, qos_matching_publishers,
+                                      qos_to_dict)
+from bicopter_common.node_main import run_node
+from bicopter_common.params import ConfigError, Param, Parameters
+from rcl_interfaces.msg import ParameterType
+from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from .bagfile import BagError
+from .recorder import Recording, TopicSelector, default_bag_name, unique_bag_path
+
+SPECS = [
+    Param('output_dir', 'bags', 'directory in which each bag directory is created',
+          read_only=True),
+    Param('bag_name', '', 'name of the first bag directory; empty = bicopter_<UTC time>',
+          read_only=True),
+    Param('storage', 'mcap', 'bag storage format', choices=('mcap', 'sqlite3'), read_only=True),
+    Param('topics', [''], 'exact topic names to record; [""] = no list (every topic unless '
+          'regex is set)', type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True),
+    Param('regex', '', 'record topics whose absolute name matches this regular expression',
+          read_only=True),
+    Param('exclude', '', 'leave out topics whose absolute name matches this regular expression',
+          read_only=True),
+    Param('include_hidden', False, 'also record hidden topics (a name part starting with _)',
+          read_only=True),
+    Param('autostart', True, 'open a bag at start-up (else wait for recorder/start)',
+          read_only=True),
+    Param('flush_interval', 0.5, 'time between flushes to disk: bound on what a SIGKILL loses',
+          unit='s', min=0.01, max=60.0),
+    Param('discovery_period', 0.25, 'time between graph scans for new topics', unit='s',
+          min=0.02, max=10.0, read_only=True),
+    Param('fsync', True, 'fsync on every flush (survives power loss, not only a crash)'),
+    Param('queue_depth', 1000, 'subscription history depth: messages buffered while busy',
+          min=1, max=100000, read_only=True),
+]
+
+
+class RecorderNode(Node):
+    """Shell around :class:`~bicopter_bridge.recorder.Recording`."""
+
+    def __init__(self):
+        super().__init__('recorder')
+        self.params = Parameters(self, SPECS)
+        p = self.params
+        try:
+            self.selector = TopicSelector(p['topics'], p['regex'], p['exclude'],
+                                          p['include_hidden'])
+        except ValueError as exc:
+            raise ConfigError(f'recorder: {exc}') from None
+        self.recording = None
+        self.subscriptions_by_topic = {}   # topic -> (subscription, reliable?)
+        self.skipped = {}                  # topic -> reason it is not recorded
+        self.bags = []
+        self.create_service(Trigger, 'recorder/start', self._on_start)
+        self.create_service(Trigger, 'recorder/stop', self._on_stop)
+        self.create_timer(p['discovery_period'], self._discover)
+        self.create_timer(min(0.1, p['flush_interval']), self._flush_timer)
+        self.diagnostics = Diagnostics(self, 'recorder')
+        self.diagnostics.add('recording', self._status)
+        if p['autostart']:
+            ok, message = self.start()
+            if not ok:
+                raise ConfigError(message)
+
+    # bags ---------------------------------------------------------------------------------------
+    def start(self):
+        """Open a new bag; ``(ok, message)``."""
+        if self.recording is not None:
+            return False, f'already recording to {self.recording.path}'
+        p = self.params
+        name = p['bag_name'] if p['bag_name'] and not self.bags else \
+            (p['bag_name'] or default_bag_name())
+        path = unique_bag_path(p['output_dir'], name)
+        try:
+            self.recording = Recording(path, p['storage'], p['flush_interval'],
+                                       fsync=p['fsync'])
+        except (BagError, OSError) as exc:
+            return False, f'cannot create bag {path}: {exc}'
+        self.bags.append(path)
+        self.subscriptions_by_topic = {}
+        self._discover()
+        self.get_logger().info(f'recording to {path}')
+        return True, f'recording to {path}'
+
+    def stop(self, log=True):
+        """Close the current bag; ``(ok, message)``."""
+        if self.recording is None:
+            return False, 'not recording'
+        for sub, _ in self.subscriptions_by_topic.values():
+            self.destroy_subscription(sub)
+        self.subscriptions_by_topic = {}
+        rec, self.recording = self.recording, None
+        rec.close()
+        message = f'closed {rec.path}: {rec.message_count} messages'
+        if log:
+            self.get_logger().info(message)
+        else:  # shutting down: the logger's rosout publisher is gone
+            print(message, file=sys.stderr)
+        return True, message
+
+    def _on_start(self, _request, response):
+        response.success, response.message = self.start()
+        return response
+
+    def _on_stop(self, _request, response):
+        response.success, response.message = self.stop()
+        return response
+
+    def close(self):
+        if self.recording is not None:
+            self.stop(log=False)
+
+    # graph ---------------------------------------------------------------------------------------
+    def _discover(self):
+        if self.recording is None:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if not self.selector.wants(topic):
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue  # only subscribers so far: their publisher's QoS is not known yet
+            current = self.subscriptions_by_topic.get(topic)
+            qos = qos_matching_publishers(infos, self.params['queue_depth'])
+            reliable = qos.reliability == ReliabilityPolicy.RELIABLE
+            if current is not None:
+                if current[1] and not reliable:  # a best-effort publisher joined: re-subscribe
+                    self.destroy_subscription(current[0])
+                else:
+                    continue
+            if len(types) != 1:
+                self.skipped[topic] = f'several types {types}'
+                continue
+            self._subscribe(topic, types[0], infos, qos, reliable)
+
+    def _subscribe(self, topic, type_name, infos, qos, reliable):
+        try:
+            cls = message_class(type_name)
+            definition, type_hash = message_definition(type_name)
+        except (LookupError, ValueError) as exc:
+            if topic not in self.skipped:
+                self.get_logger().warning(f'not recording {topic}: {exc}')
+            self.skipped[topic] = str(exc)
+            return
+        bag_topic = self.recording.add_topic(topic, type_name, definition, type_hash,
+                                             [qos_to_dict(i.qos_profile) for i in infos])
+        recording = self.recording
+        clock = self.get_clock()
+
+        def on_message(data):
+            recording.write(bag_topic, clock.now().nanoseconds, data)
+
+        sub = self.create_subscription(cls, topic, on_message, qos, raw=True)
+        self.subscriptions_by_topic[topic] = (sub, reliable)
+        self.skipped.pop(topic, None)
+
+    def _flush_timer(self):
+        if self.recording is not None:
+            self.recording.maybe_flush()
+
+    def _status(self):
+        if self.recording is None:
+            return OK, 'idle', {'bags': len(self.bags)}
+        rec = self.recording
+        values = {'bag': rec.path, 'topics': len(rec.writer.topics),
+                  'messages': rec.message_count, 'flushes': rec.flushes,
+                  'write_errors': rec.write_errors, 'skipped': len(self.skipped)}
+        if rec.write_errors:
+            return ERROR, f'{rec.write_errors} messages could not be written', values
+        if self.skipped:
+            return WARN, 'not recording: ' + ', '.join(sorted(self.skipped)), values
+        return OK, 'recording', values
+
+
+def main(args=None):
+    run_node(RecorderNode, args)
