@@ -1,0 +1,75 @@
+"""The ground-station node as a process: `bicopter gui`, loopback, subscriptions only while
+watched, one-line errors."""
+
+import re
+import socket
+import sys
+import urllib.request
+
+from diagnostic_msgs.msg import DiagnosticArray
+
+from bicopter_common.qos import RELIABLE
+from bicopter_bringup.cli import gui_verb, main as cli_main
+
+
+def gui_argv(*options):
+    return [sys.executable, '-m', 'bicopter_bringup.cli.main', 'gui', *options]
+
+
+def url_of(proc, probe):
+    found = probe.wait_until(lambda: re.search(r'(http://[\d.]+:\d+/)', proc.output()), 30,
+                             'the ground station to print its address')
+    return found.group(1)
+
+
+def subscriptions(diagnostics):
+    for array in reversed(diagnostics):
+        for status in array.status:
+            if status.name == 'ground_station: web page':
+                return int({kv.key: kv.value for kv in status.values}['subscriptions'])
+    return None
+
+
+def test_gui_verb_options_become_node_parameters():
+    args = cli_main.build_parser().parse_args(
+        ['gui', '--port', '9000', '--no-foxglove', '--namespace', 'bicopter1'])
+    argv = gui_verb.node_argv(args)
+    assert argv[:2] == ['ground_station', '--ros-args']
+    assert 'host:=127.0.0.1' in argv and 'port:=9000' in argv and 'foxglove:=false' in argv
+    assert argv[-2:] == ['-r', '__ns:=/bicopter1']
+
+
+def test_serves_on_loopback_and_subscribes_only_while_a_page_is_open(ros_graph):
+    probe = ros_graph.probe
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    proc = ros_graph.start_command(gui_argv('--port', '0', '--foxglove-port', '0'), label='gui')
+    url = url_of(proc, probe)
+    assert url.startswith('http://127.0.0.1:')
+    probe.wait_until(lambda: subscriptions(diagnostics) == 0, 30, 'no subscriptions without page')
+
+    host, port = url[len('http://'):-1].split(':')
+    tab = socket.create_connection((host, int(port)), timeout=10)
+    tab.sendall(b'GET /events?rate=10 HTTP/1.1\r\nHost: x\r\n\r\n')
+    assert tab.recv(4096).startswith(b'HTTP/1.1 200')
+    probe.wait_until(lambda: (subscriptions(diagnostics) or 0) > 0, 30,
+                     'subscriptions while the page is open')
+    tab.close()
+    probe.wait_until(lambda: subscriptions(diagnostics) == 0, 30,
+                     'subscriptions dropped after the tab closed')
+    with urllib.request.urlopen(url, timeout=10) as r:
+        assert r.status == 200
+    assert proc.stop() == 0
+
+
+def test_port_in_use_is_one_line_and_exit_2(ros_graph):
+    with socket.socket() as taken:
+        taken.bind(('127.0.0.1', 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        proc = ros_graph.start_command(gui_argv('--port', str(port), '--no-foxglove'),
+                                       label='gui')
+        ros_graph.probe.wait_until(lambda: not proc.alive(), 30, 'the ground station to exit')
+    out = proc.output()
+    assert proc.proc.returncode == 2, out
+    assert f'cannot serve the page on 127.0.0.1:{port}' in out
+    assert 'Traceback' not in out
