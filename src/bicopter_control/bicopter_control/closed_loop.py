@@ -53,12 +53,19 @@ def truth_attitude(sample):
 
 
 class EstimatorAttitude:
-    """Attitude source: ``bicopter_estimation``'s complementary filter on the MPU6050 reading."""
+    """Attitude source: a ``bicopter_estimation`` filter core on the MPU6050 reading.
 
-    def __init__(self, dt, **kwargs):
-        from bicopter_estimation.complementary import ComplementaryFilter
+    ``kind``: 'multiwii' (the board's gravity-vector filter) or 'complementary' (``eq2w17``–
+    ``eq2w19``); ``kwargs`` go to the filter's constructor.
+    """
+
+    def __init__(self, dt, kind='multiwii', **kwargs):
         from bicopter_estimation.quaternion import euler_zyx
-        self._filter = ComplementaryFilter(**kwargs)
+        if kind == 'multiwii':
+            from bicopter_estimation.multiwii import MultiWiiFilter as Filter
+        else:
+            from bicopter_estimation.complementary import ComplementaryFilter as Filter
+        self._filter = Filter(**kwargs)
         self._euler = euler_zyx
         self._dt = dt
         self._started = False
