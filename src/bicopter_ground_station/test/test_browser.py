@@ -4,7 +4,7 @@ One graph for the module: the ground station, a moving vehicle, a real ``pid_rol
 real ``mixer``. The tests check what a user sees and that it reaches the nodes: the page loads,
 its plots move, a gain typed in the page becomes the node's parameter (and one set from outside
 shows in the page), an out-of-range gain shows the node's own rejection, arm/disarm reaches the
-mixer, a setpoint slider publishes ``setpoint/attitude``, and Foxglove's WebSocket protocol gets
+mixer, the record buttons start and stop a bag, a setpoint slider publishes ``setpoint/attitude``, and Foxglove's WebSocket protocol gets
 the graph's topics as CDR.
 """
 
@@ -34,6 +34,7 @@ pytestmark = pytest.mark.skipif(not os.path.exists(CHROMIUM),
 @pytest.fixture(scope='module')
 def station(tmp_path_factory):
     graph = Graph(tmp_path_factory.mktemp('ground_station'))
+    bags = tmp_path_factory.mktemp('bags')
     try:
         gs = graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
                          '-p', 'port:=0', '-p', 'foxglove_port:=0')
@@ -41,10 +42,13 @@ def station(tmp_path_factory):
         graph.start('bicopter_control', 'pid', '--ros-args', '-r', '__node:=pid_roll',
                     '-p', 'axis:=roll')
         mixer = graph.start('bicopter_control', 'mixer')
+        graph.start('bicopter_bridge', 'recorder', '--ros-args', '-p', 'autostart:=false',
+                    '-p', f'output_dir:={bags}')
         found = graph.probe.wait_until(
             lambda: re.search(r'on (http://127\.0\.0\.1:\d+/) ; Foxglove endpoint (ws://\S+)',
                               gs.output()), 30, 'the ground station to print its address')
-        yield {'graph': graph, 'url': found.group(1), 'foxglove': found.group(2), 'mixer': mixer}
+        yield {'graph': graph, 'url': found.group(1), 'foxglove': found.group(2), 'mixer': mixer,
+               'bags': bags}
     finally:
         graph.close()
 
@@ -155,6 +159,17 @@ def test_setpoint_slider_publishes_the_attitude_setpoint(page, station):
                      'a 10 degree roll setpoint')
     page.click('#sp-zero')
     probe.wait_until(lambda: box and box[-1].vector.x == 0.0, 20, 'the level setpoint')
+
+
+def test_record_buttons_start_and_stop_a_bag(page, station):
+    page.click('#rec-start')
+    page.wait_for_function("document.getElementById('rec-msg').className.includes('ok')",
+                           timeout=20000)
+    station['graph'].probe.wait_until(lambda: any(station['bags'].iterdir()), 20, 'a bag')
+    page.click('#rec-stop')
+    page.wait_for_function("document.getElementById('rec-msg').textContent.startsWith('closed')",
+                           timeout=20000)
+    assert 'messages' in page.text_content('#rec-msg')
 
 
 FOXGLOVE_CLIENT = """
