@@ -47,6 +47,7 @@ class RunResult:
     samples: int = 0
     sim_time: float = 0.0
     wall_time: float = 0.0
+    sim_per_wall: float = 0.0  # simulated s per wall s from the first to the last sample
     exit_codes: dict = field(default_factory=dict)
     stopped_by: str = ''
     log_dir: str = ''
@@ -273,6 +274,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                        settings['duration'], log_dir=str(log_path))
     procs, logs = {}, []
     monitor = None
+    first_wall = first_sim = None
     t_wall0 = time.monotonic()
     with _Stop() as stop:
         try:
@@ -285,7 +287,6 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                                                stdin=subprocess.DEVNULL, start_new_session=True)
             say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '
                 f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock; logs in {log_path}')
-            first_wall = None
             while True:
                 monitor.spin(0.05)
                 if stop.reason:
@@ -298,6 +299,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     break
                 if monitor.attitude and first_wall is None:
                     first_wall = time.monotonic()
+                    first_sim = monitor.attitude[0][0]
                     say('graph running')
                 if first_wall is None:
                     if time.monotonic() - t_wall0 > startup_timeout:
@@ -313,6 +315,10 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     result.stopped_by = 'duration'
                     break
         finally:
+            if first_wall is not None and monitor is not None and monitor.attitude:
+                elapsed = time.monotonic() - first_wall
+                if elapsed > 0:
+                    result.sim_per_wall = (monitor.attitude[-1][0] - first_sim) / elapsed
             result.exit_codes = _stop_processes(procs)
             for log in logs:
                 log.close()

@@ -1,0 +1,221 @@
+"""Latency and throughput of the closed-loop node graph against a zero-work stand-in chain.
+
+    .venv/bin/python benchmarks/bench_graph.py [--seconds 20] [--profile testbed]
+
+Three phases on one private ROS domain, one after the other:
+
+1. stand-in chain (``benchmarks/standin_chain.py``): same processes, topics, message types and QoS
+   as the loop (plant, imu, estimator, pid ×3, mixer), no computation — the floor of rclpy and
+   Fast DDS on this machine;
+2. the real graph of the profile in real time at 357 Hz (every node its own process);
+3. the real graph in lockstep: simulated seconds per wall second.
+
+For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
+QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
+stamp: p50, p99, max), the share of IMU samples whose command never arrived, and CPU per node
+(% of one core, from /proc). Bars (issue 4): graph p50 and p99 within 1.5× of the stand-in's,
+< 0.5 % missed; lockstep ≥ 1× real time.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def _cpu_seconds(pid):
+    """utime + stime (s) of a process and its children that were reaped, from /proc."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    ticks = os.sysconf('SC_CLK_TCK')
+    return (int(fields[11]) + int(fields[12])) / ticks
+
+
+class Probe:
+    """rclpy node on its own context, in a thread: IMU stamps and command latencies."""
+
+    def __init__(self, domain_id):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from sensor_msgs.msg import Imu, JointState
+
+        from bicopter_common.qos import SENSOR
+        from bicopter_common.stamps import to_ns
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = Node('bench_probe', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.imu = []
+        self.cmd = []  # (stamp ns, receive ns)
+        self.recording = False
+        self.node.create_subscription(Imu, 'imu/data_raw', self._on_imu, SENSOR)
+        self.node.create_subscription(JointState, 'actuators/command', self._on_cmd, SENSOR)
+        self._to_ns = to_ns
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _on_imu(self, msg):
+        if self.recording:
+            self.imu.append(self._to_ns(msg.header.stamp))
+
+    def _on_cmd(self, msg):
+        now = time.time_ns()
+        if self.recording:
+            self.cmd.append((self._to_ns(msg.header.stamp), now))
+
+    def _spin(self):
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def reset(self):
+        self.imu, self.cmd = [], []
+
+    def close(self):
+        self._stop = True
+        self.thread.join()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+def _start(commands, env, log_dir):
+    procs = {}
+    for name, argv in commands:
+        log = open(Path(log_dir) / f'{name}.log', 'wb')
+        procs[name] = subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, start_new_session=True)
+    return procs
+
+
+def _stop(procs):
+    from bicopter_bringup.launcher import _stop_processes
+    return _stop_processes(procs)
+
+
+def measure(probe, procs, seconds, warmup=3.0, timeout=60.0):
+    """Wait for commands, record ``seconds``, return the statistics and CPU per node."""
+    probe.reset()
+    probe.recording = True
+    deadline = time.monotonic() + timeout
+    while not probe.cmd:
+        if time.monotonic() > deadline:
+            raise RuntimeError('no actuators/command arrived')
+        dead = [n for n, p in procs.items() if p.poll() is not None]
+        if dead:
+            raise RuntimeError(f'{dead[0]} exited')
+        time.sleep(0.1)
+    time.sleep(warmup)
+    probe.reset()
+    cpu0 = {n: _cpu_seconds(p.pid) for n, p in procs.items()}
+    t0 = time.monotonic()
+    time.sleep(seconds)
+    wall = time.monotonic() - t0
+    cpu1 = {n: _cpu_seconds(p.pid) for n, p in procs.items()}
+    probe.recording = False
+    imu = np.array(probe.imu, dtype=np.int64)
+    cmd = probe.cmd
+    # samples of the window whose command could have arrived (leave out the last 0.5 s)
+    if len(imu) == 0:
+        raise RuntimeError('no imu/data_raw samples')
+    window = imu[imu <= imu.max() - 500_000_000]
+    got = {s for s, _ in cmd}
+    first_cmd = {}
+    for s, r in cmd:
+        first_cmd.setdefault(s, r)
+    lat = np.array([(first_cmd[s] - s) * 1e-6 for s in window if s in first_cmd])
+    missed = 1.0 - len([s for s in window if s in got]) / max(1, len(window))
+    cpu = {n: (100.0 * (cpu1[n] - cpu0[n]) / wall if cpu0[n] is not None and cpu1[n] is not None
+               else float('nan')) for n in procs}
+    return {'samples': len(window), 'rate': len(imu) / wall,
+            'p50': float(np.percentile(lat, 50)) if len(lat) else float('nan'),
+            'p99': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
+            'max': float(lat.max()) if len(lat) else float('nan'), 'missed': missed, 'cpu': cpu}
+
+
+def _report(label, r):
+    print(f'\n{label}: {r["samples"]} samples at {r["rate"]:.0f} Hz of imu/data_raw')
+    print(f'  latency IMU sample → actuators/command: p50 {r["p50"]:.2f} ms, p99 {r["p99"]:.2f} '
+          f'ms, max {r["max"]:.2f} ms; commands missed {100 * r["missed"]:.2f} %')
+    print('  CPU % of one core: ' + ', '.join(f'{n} {c:.0f}' for n, c in r['cpu'].items()))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--seconds', type=float, default=20.0, help='length of each measured phase')
+    p.add_argument('--profile', default='testbed')
+    p.add_argument('--lockstep-seconds', type=float, default=10.0,
+                   help='simulated seconds of the lockstep phase')
+    args = p.parse_args(argv)
+
+    from bicopter_bringup.launcher import launch, plan
+    from bicopter_common.env import ros_environment
+    from bicopter_common.testing import DomainLease
+
+    lease = DomainLease()
+    env = ros_environment(domain_id=lease.domain_id)
+    log_dir = tempfile.mkdtemp(prefix='bench_graph_')
+    probe = Probe(lease.domain_id)
+    results = {}
+    try:
+        py = sys.executable
+        script = str(HERE / 'standin_chain.py')
+        standin = [('plant', [py, script, 'plant']), ('imu', [py, script, 'imu']),
+                   ('attitude_estimator', [py, script, 'estimator'])] + \
+                  [(f'pid_{a}', [py, script, 'pid', a]) for a in ('roll', 'pitch', 'yaw')] + \
+                  [('mixer', [py, script, 'mixer'])]
+        procs = _start(standin, env, log_dir)
+        try:
+            results['standin'] = measure(probe, procs, args.seconds)
+        finally:
+            _stop(procs)
+        _report('stand-in chain (zero work)', results['standin'])
+
+        _, _, commands = plan(args.profile, clock='realtime')
+        loop = [(n, a) for n, a in commands]
+        procs = _start(loop, env, log_dir)
+        try:
+            results['graph'] = measure(probe, procs, args.seconds)
+        finally:
+            _stop(procs)
+        _report(f'graph ({args.profile}, real time)', results['graph'])
+    finally:
+        probe.close()
+
+    r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
+               domain_id=lease.domain_id, log_dir=Path(log_dir) / 'lockstep')
+    lease.release()
+    print(f'\nlockstep ({args.profile}): {r.sim_time:.1f} s simulated, '
+          f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
+
+    s, g = results['standin'], results['graph']
+    print('\nsummary            p50 ms   p99 ms   max ms  missed %')
+    for label, x in (('stand-in', s), ('graph', g)):
+        print(f'{label:16s} {x["p50"]:8.2f} {x["p99"]:8.2f} {x["max"]:8.2f} '
+              f'{100 * x["missed"]:8.2f}')
+    print(f'graph / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, p99 {g["p99"] / s["p99"]:.2f}× '
+          f'(bar 1.5×); missed {100 * g["missed"]:.2f} % (bar 0.5 %); lockstep '
+          f'{r.sim_per_wall:.2f}× real time (bar 1×)')
+    print(f'logs: {log_dir}')
+    return 0
+
+
+if __name__ == '__main__':
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    sys.exit(main())
