@@ -85,6 +85,8 @@ class GroundStation(Node):
         self._subs = {}  # absolute topic -> (type name, subscription)
         self._lock = threading.Lock()
         self._version = 0
+        self._state_cache = None
+        # Replaced, never mutated (copy on write under _lock), so HTTP threads can read them.
         self.gains = {}  # node name -> {param: {'value', 'type', 'description', 'min', 'max'}}
         self._gain_clients = {}  # node name -> {'list','describe','get','set': client}
         self._loading = set()
@@ -218,7 +220,8 @@ class GroundStation(Node):
         for name, present in self._node_names().items():
             if not present:
                 if name in self.gains:
-                    del self.gains[name]
+                    with self._lock:
+                        self.gains = {k: v for k, v in self.gains.items() if k != name}
                     self._bump()
                 continue
             if name in self.gains or name in self._loading:
@@ -265,7 +268,8 @@ class GroundStation(Node):
             table = {}
             for d, v in zip(descriptors, future.result().values):
                 table[d.name] = _describe(d, parameter_value_to_python(v))
-            self.gains[name] = table
+            with self._lock:
+                self.gains = {**self.gains, name: table}
             self._bump()
 
         clients['list'].call_async(ListParameters.Request(depth=0)).add_done_callback(on_list)
@@ -275,23 +279,28 @@ class GroundStation(Node):
         ns = event.node[:-len(name)].rstrip('/')
         if ns != self.get_namespace().rstrip('/') or name not in self.gains:
             return
-        table = self.gains[name]
-        changed = False
         for p in list(event.changed_parameters) + list(event.new_parameters):
-            if p.name in table:
-                table[p.name]['value'] = parameter_value_to_python(p.value)
-                changed = True
-        if changed:
-            self._bump()
+            self._set_gain_value(name, p.name, parameter_value_to_python(p.value))
+
+    def _set_gain_value(self, node, name, value):
+        with self._lock:
+            table = self.gains.get(node)
+            if table is None or name not in table:
+                return
+            table = {**table, name: {**table[name], 'value': value}}
+            self.gains = {**self.gains, node: table}
+        self._bump()
 
     # -- diagnostics -----------------------------------------------------------------------------
     def _on_diagnostics(self, msg):
+        seen = dict(self.diagnostics_seen)
         for s in msg.status:
-            self.diagnostics_seen[s.name] = {
+            seen[s.name] = {
                 'name': s.name, 'level': int.from_bytes(s.level, 'little')
                 if isinstance(s.level, bytes) else int(s.level),
                 'message': s.message, 'hardware_id': s.hardware_id,
                 'values': {kv.key: kv.value for kv in s.values}, 'time': time.monotonic()}
+        self.diagnostics_seen = seen
         self._bump()
 
     def _diag_web(self):
@@ -308,22 +317,42 @@ class GroundStation(Node):
         return self.telemetry.frame(seen)
 
     def state(self):
+        with self._lock:
+            version = self._version
+            cached = self._state_cache
+        if cached is not None and cached[0] == version:
+            return cached  # asked once per display frame per page: build it once per change
+        state = self._build_state(version)
+        with self._lock:
+            self._state_cache = state
+        return state
+
+    def _build_state(self, version):
         now = time.monotonic()
         diagnostics = [dict(d, age=round(now - d['time'], 1)) for d in
                        sorted(self.diagnostics_seen.values(), key=lambda d: d['name'])]
         for d in diagnostics:
             del d['time']
-        with self._lock:
-            version = self._version
         return version, {
-            'gains': {n: {k: dict(v) for k, v in t.items()} for n, t in self.gains.items()},
+            'gains': self.gains,
             'diagnostics': diagnostics,
             'services': dict(self.graph_services),
-            'armed': self._armed,
+            'armed': self._armed_state(),
             'setpoint': [math.degrees(v) for v in self._setpoint],
             'foxglove': self.foxglove.url if self.foxglove is not None else None,
             'namespace': self.get_namespace(),
         }
+
+    def _armed_state(self):
+        """Armed as the arming node reports it on /diagnostics (value ``armed``), else as the
+        last accepted arm/disarm call left it, else None (unknown)."""
+        service = self.graph_services['arm']
+        if service is not None:
+            owner = service.strip('/').split('/')[0]
+            for d in self.diagnostics_seen.values():
+                if d['name'].startswith(owner + ':') and 'armed' in d['values']:
+                    return d['values']['armed'] == 'True'
+        return self._armed
 
     def set_parameter(self, node, name, value):
         table = self.gains.get(node)
@@ -347,8 +376,7 @@ class GroundStation(Node):
             return False, reason
         result = resp.results[0]
         if result.successful:
-            entry['value'] = value
-            self._bump()
+            self._set_gain_value(node, name, value)
             return True, ''
         return False, result.reason or f'{node} rejected {name} = {value}'
 

@@ -147,6 +147,8 @@ def test_arm_and_disarm_reach_the_mixer(page, station):
                            f"{shown!r}", timeout=20000)
     resp = probe.call(SetBool, 'mixer/arm', SetBool.Request(data=False))
     assert page.text_content('#arm-msg') in (resp.message, 'disarmed')
+    page.wait_for_function("document.getElementById('armed').textContent === 'disarmed'",
+                           timeout=20000)  # as the mixer reports it on /diagnostics
 
 
 def test_setpoint_slider_publishes_the_attitude_setpoint(page, station):
