@@ -42,6 +42,19 @@ METADATA_VERSION = 9
 LIBRARY = 'bicopter_bridge'
 
 
+QOS_DEFAULTS = {
+    'history': 'keep_last', 'depth': 10, 'reliability': 'reliable', 'durability': 'volatile',
+    'deadline': {'sec': 0, 'nsec': 0}, 'lifespan': {'sec': 0, 'nsec': 0},
+    'liveliness': 'automatic', 'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
+    'avoid_ros_namespace_conventions': False,
+}
+
+
+def complete_qos(profile):
+    """An offered-QoS dict with every key rosbag2's metadata (v9) has; missing ones default."""
+    return {**QOS_DEFAULTS, **dict(profile)}
+
+
 class BagError(Exception):
     """A bag cannot be used; the message is one line naming the file and what is wrong."""
 
@@ -355,7 +368,7 @@ class BagWriter:
         if name in self.topics:
             return self.topics[name]
         topic = Topic(len(self.topics) + 1, name, type_name, definition, type_hash,
-                      list(offered_qos))
+                      [complete_qos(q) for q in offered_qos])
         self.storage.add_topic(topic)
         self.topics[name] = topic
         return topic

@@ -1,0 +1,124 @@
+"""The ``recorder`` node as a process: nothing lost on reliable topics, services, SIGTERM, SIGKILL."""
+
+import signal
+import sys
+
+import yaml
+from std_srvs.srv import Trigger
+
+from bicopter_bridge.bagfile import bag_info, deserializer, iter_messages, open_bag, repair
+from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+
+# Publishes exactly COUNT reliable messages once a subscriber (the recorder) has matched, then
+# keeps a best-effort stream going; prints DONE when the reliable burst is out.
+TALKER = '''
+import sys
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Int32
+from bicopter_common.qos import LOCKSTEP, SENSOR
+COUNT = int(sys.argv[1])
+rclpy.init()
+n = Node("talker")
+counter = n.create_publisher(Int32, "counter", LOCKSTEP)
+imu = n.create_publisher(Imu, "imu/data_raw", SENSOR)
+state = {"i": 0}
+def tick():
+    imu.publish(Imu())
+    if counter.get_subscription_count() and state["i"] < COUNT:
+        for _ in range(10):
+            if state["i"] < COUNT:
+                counter.publish(Int32(data=state["i"]))
+                state["i"] += 1
+        if state["i"] == COUNT:
+            print("DONE", flush=True)
+n.create_timer(0.01, tick)
+try:
+    rclpy.spin(n)
+except Exception:
+    pass
+'''
+
+
+def start_talker(ros_graph, count):  # noqa: F811
+    return ros_graph.start_command([sys.executable, '-c', TALKER, str(count)], label='talker')
+
+
+def start_recorder(ros_graph, out, *params):  # noqa: F811
+    args = ['--ros-args', '-p', f'output_dir:={out}', '-p', 'bag_name:=run',
+            '-p', 'flush_interval:=0.2', *[x for p in params for x in ('-p', p)]]
+    return ros_graph.start('bicopter_bridge', 'recorder', *args)
+
+
+def recorded(bag):
+    with open_bag(bag) as reader:
+        decode = deserializer(reader)
+        out = {}
+        for conn, _, raw in iter_messages(reader):
+            out.setdefault(conn.topic, []).append(decode(raw, conn))
+        return out
+
+
+def flushed_count(bag, topic):
+    """Messages of ``topic`` in the bag's metadata.yaml as of the last flush."""
+    try:
+        meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    except (OSError, TypeError, KeyError):
+        return 0
+    return sum(t['message_count'] for t in meta['topics_with_message_count']
+               if t['topic_metadata']['name'] == topic)
+
+
+def test_records_every_reliable_message_and_stops_on_service(ros_graph, tmp_path):  # noqa: F811
+    start_recorder(ros_graph, tmp_path)
+    talker = start_talker(ros_graph, 500)
+    probe = ros_graph.probe
+    probe.wait_until(lambda: 'DONE' in talker.output(), timeout=60, what='the reliable burst')
+    bag = tmp_path / 'run'
+    probe.wait_until(lambda: flushed_count(bag, '/counter') >= 500, timeout=30,
+                     what='500 messages flushed')
+    resp = probe.call(Trigger, 'recorder/stop', Trigger.Request())
+    assert resp.success, resp.message
+    assert 'closed' in resp.message
+    msgs = recorded(bag)
+    assert [m.data for m in msgs['/counter']] == list(range(500)), ros_graph.logs()
+    assert len(msgs['/imu/data_raw']) > 0  # best-effort publisher heard too
+    with open_bag(bag) as reader:
+        qos = {c.topic: c.ext.offered_qos_profiles[0].reliability.name
+               for c in reader.connections if c.ext.offered_qos_profiles}
+    assert qos['/counter'] == 'RELIABLE' and qos['/imu/data_raw'] == 'BEST_EFFORT'
+    # a second start makes a new bag next to the first
+    resp = probe.call(Trigger, 'recorder/start', Trigger.Request())
+    assert resp.success and 'run_2' in resp.message
+    assert not probe.call(Trigger, 'recorder/start', Trigger.Request()).success
+
+
+def test_sigterm_closes_a_complete_bag(ros_graph, tmp_path):  # noqa: F811
+    recorder = start_recorder(ros_graph, tmp_path, 'storage:=sqlite3')
+    start_talker(ros_graph, 100)
+    bag = tmp_path / 'run'
+    ros_graph.probe.wait_until(lambda: flushed_count(bag, '/counter') >= 100, timeout=60,
+                               what='100 messages flushed')
+    recorder.signal(signal.SIGTERM)
+    recorder.proc.wait(20)
+    info = bag_info(bag)
+    assert info['storage'] == 'sqlite3'
+    counts = {t['name']: t['count'] for t in info['topics']}
+    assert counts['/counter'] == 100
+    assert counts['/imu/data_raw'] == len(recorded(bag)['/imu/data_raw'])
+
+
+def test_sigkill_loses_at_most_the_last_flush_interval(ros_graph, tmp_path):  # noqa: F811
+    recorder = start_recorder(ros_graph, tmp_path)
+    start_talker(ros_graph, 300)
+    bag = tmp_path / 'run'
+    ros_graph.probe.wait_until(lambda: flushed_count(bag, '/counter') >= 300, timeout=60,
+                               what='300 messages flushed')
+    recorder.signal(signal.SIGKILL)
+    recorder.proc.wait(10)
+    # the file is complete as of the last flush: readable without repair
+    assert [m.data for m in recorded(bag)['/counter']] == list(range(300))
+    report = repair(bag)  # and repair keeps all of it
+    assert report.messages >= 300
+    assert [m.data for m in recorded(bag)['/counter']] == list(range(300))
