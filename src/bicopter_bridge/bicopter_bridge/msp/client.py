@@ -126,9 +126,12 @@ class BoardClient:
 
     def set_rc(self, channels):
         """Channels (wire order, µs) to keep sending as SET_RAW_RC; None stops the override."""
+        new = None if channels is None else tuple(int(c) for c in channels)
         with self._lock:
-            self._rc = None if channels is None else tuple(int(c) for c in channels)
-            self._rc_next = 0.0
+            if new != self._rc:
+                if self._rc is None:
+                    self._rc_next = 0.0  # send the first frame at once; changes wait their turn
+                self._rc = new
 
     @property
     def rc(self):

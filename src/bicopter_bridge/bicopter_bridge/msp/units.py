@@ -11,8 +11,9 @@ estimate that way), Z up, +1 g at rest. In FLU (x forward, y left, z up) that is
 - roll = +roll, pitch = +pitch (FLU roll lowers the right side, FLU pitch lowers the nose),
   yaw = −heading.
 
-Betaflight inherited these layouts from MultiWii through Baseflight; its scales differ
-(:func:`imu_scale`).
+The same layout as ``bicopter_estimation.multiwii`` (whose ``si_to_driver`` is the inverse, used
+by the virtual board). Betaflight inherited these layouts from MultiWii through Baseflight; its
+scales differ (:func:`imu_scale`).
 """
 
 from dataclasses import dataclass
@@ -67,18 +68,6 @@ def imu_to_flu(raw, scale):
     acc, gyro = raw.acc, raw.gyro
     return ((-acc[1] * a, acc[0] * a, acc[2] * a),
             (gyro[0] * w, gyro[1] * w, -gyro[2] * w))
-
-
-def flu_to_board_acc(f, acc_per_g):
-    """Specific force (m/s², FLU) → board accelerometer axes in units of ``acc_per_g`` (floats)."""
-    k = acc_per_g / G
-    return (f[1] * k, -f[0] * k, f[2] * k)
-
-
-def flu_to_board_gyro(w, gyro_per_dps):
-    """Rate (rad/s, FLU) → board gyro axes in units of ``gyro_per_dps`` (floats)."""
-    k = gyro_per_dps / DEG
-    return (w[0] * k, w[1] * k, -w[2] * k)
 
 
 def attitude_to_flu(att):

@@ -1,0 +1,181 @@
+"""The serial link in its own thread: open by URL, read, write, reconnect with backoff.
+
+pyserial's ``serial_for_url`` takes a device path (``/dev/ttyUSB0``, a pty symlink),
+``socket://127.0.0.1:5761`` (flight-controller simulators) or ``rfc2217://host:port``. The
+thread owns the port: it opens it (retrying with exponential backoff from ``backoff_min`` to
+``backoff_max`` seconds while the device is absent), reads with a short timeout, feeds the
+parser, calls the session's ``tick`` every pass, and writes what the session sends. A read or
+write error (device unplugged, pty closed, socket dropped) closes the port and goes back to
+opening it. Nothing here blocks the caller's thread, and nothing raises into it.
+
+No ROS here: the bridge node and the tests drive it with plain callbacks.
+"""
+
+import threading
+import time
+
+import serial
+
+from .msp.parser import StreamParser
+
+CLOSED = 'closed'
+OPENING = 'opening'
+OPEN = 'open'
+
+
+class SerialLink:
+    """A reconnecting serial port running ``session`` on its own thread.
+
+    ``session`` provides ``on_connect(now)``, ``on_disconnect(now)``, ``on_frames(frames, now)``
+    and ``tick(now)``; it writes with the ``send`` function this link passes to it
+    (:meth:`send`). ``on_bytes(data, now)`` (optional) sees every chunk as read.
+    ``silence_reopen``: seconds without any byte while open after which the port is reopened
+    (0 = never), for USB adapters that hang.
+    """
+
+    def __init__(self, url, session=None, baud=115200, read_timeout=0.005, write_timeout=0.5,
+                 backoff_min=0.05, backoff_max=0.5, parser=None, on_bytes=None,
+                 silence_reopen=0.0, clock=time.monotonic):
+        self.url = url
+        self.session = session
+        self.baud = int(baud)
+        self.read_timeout = read_timeout
+        self.write_timeout = write_timeout
+        self.backoff_min = backoff_min
+        self.backoff_max = backoff_max
+        self.parser = parser or StreamParser()
+        self.on_bytes = on_bytes
+        self.silence_reopen = silence_reopen
+        self.clock = clock
+        self.state = CLOSED
+        self.last_error = ''
+        self.n = {'opens': 0, 'open_failures': 0, 'disconnects': 0, 'bytes_in': 0,
+                  'bytes_out': 0, 'write_errors': 0, 'silence_reopens': 0}
+        self.connected_since = None
+        self.last_disconnect = None
+        self.last_reconnect_s = None
+        self._port = None
+        self._out = bytearray()
+        self._out_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = None
+
+    def start(self):
+        """Start the I/O thread (idempotent)."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name=f'msp-link {self.url}',
+                                            daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout=2.0):
+        """Stop the thread and close the port."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def send(self, data):
+        """Queue bytes for the port (any thread); written on the I/O thread's next pass."""
+        with self._out_lock:
+            self._out += data
+
+    # --- the thread ----------------------------------------------------------------------
+    def _run(self):
+        backoff = self.backoff_min
+        while not self._stop.is_set():
+            if self._port is None:
+                if self._open():
+                    backoff = self.backoff_min
+                else:
+                    self._stop.wait(backoff)
+                    backoff = min(backoff * 2.0, self.backoff_max)
+                    continue
+            try:
+                self._pass()
+            except (serial.SerialException, OSError, ValueError, TypeError) as exc:
+                # TypeError/ValueError: pyserial on a fd closed under it
+                self._close(f'{type(exc).__name__}: {exc}')
+        if self._port is not None:
+            self._close('stopped')
+
+    def _open(self):
+        self.state = OPENING
+        try:
+            port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=self.read_timeout,
+                                         write_timeout=self.write_timeout)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            self.n['open_failures'] += 1
+            self.last_error = f'open {self.url}: {exc}'
+            self.state = CLOSED
+            return False
+        try:
+            port.reset_input_buffer()  # replies to a previous session's requests
+        except (serial.SerialException, OSError, AttributeError):
+            pass
+        now = self.clock()
+        self._port = port
+        self.state = OPEN
+        self.n['opens'] += 1
+        if self.last_disconnect is not None:
+            self.last_reconnect_s = now - self.last_disconnect
+        self.connected_since = now
+        self._last_rx = now
+        self.parser.reset()
+        with self._out_lock:
+            self._out.clear()
+        if self.session is not None:
+            self.session.on_connect(now)
+        return True
+
+    def _close(self, reason):
+        now = self.clock()
+        port, self._port = self._port, None
+        try:
+            port.close()
+        except (serial.SerialException, OSError, ValueError, TypeError):
+            pass
+        self.state = CLOSED
+        self.last_error = reason
+        if reason != 'stopped':
+            self.n['disconnects'] += 1
+            self.last_disconnect = now
+        self.connected_since = None
+        if self.session is not None:
+            self.session.on_disconnect(now)
+
+    def _flush(self):
+        with self._out_lock:
+            if not self._out:
+                return
+            data = bytes(self._out)
+            self._out.clear()
+        try:
+            self._port.write(data)
+        except serial.SerialTimeoutException:
+            self.n['write_errors'] += 1
+            return
+        self.n['bytes_out'] += len(data)
+
+    def _pass(self):
+        now = self.clock()
+        if self.session is not None:
+            self.session.tick(now)
+        self._flush()
+        port = self._port
+        waiting = port.in_waiting
+        data = port.read(waiting if waiting else 1)
+        now = self.clock()
+        if data:
+            self._last_rx = now
+            self.n['bytes_in'] += len(data)
+            if self.on_bytes is not None:
+                self.on_bytes(data, now)
+            frames = self.parser.feed(data, now)
+        else:
+            frames = self.parser.poll(now)
+            if self.silence_reopen and now - self._last_rx > self.silence_reopen:
+                self.n['silence_reopens'] += 1
+                self._close(f'no byte for {self.silence_reopen:.1f} s')
+                return
+        if frames and self.session is not None:
+            self.session.on_frames(frames, now)

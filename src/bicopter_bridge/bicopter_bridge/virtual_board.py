@@ -1,0 +1,248 @@
+"""Process ``virtual_board``: a MultiWii 2.4 BI flight board, simulated, speaking MSP.
+
+Runs :class:`~bicopter_bridge.board_firmware.MultiWiiFirmware` (MultiWii's estimator, angle-mode
+PID and BI mixer on the simulated MPU6050 and plant) at 357 Hz in real time, and answers MSP on a
+pseudo-terminal (``--pty PATH``: a symlink to the new ``/dev/pts/N``, opened by the bridge like a
+USB adapter) or a TCP port on 127.0.0.1 (``--tcp PORT``, the bridge's
+``socket://127.0.0.1:PORT``). Replies leave at the configured baud (``--baud``, 0 = unpaced), one
+MSP frame handled per loop, as the firmware does. No ROS: it stands where the hardware stands.
+
+    virtual_board --pty /tmp/bicopter_board
+    virtual_board --tcp 5762 --mode flight --seed 3
+"""
+
+import argparse
+import errno
+import os
+import signal
+import socket
+import sys
+import time
+import tty
+
+from .board_firmware import LOOP_TIME_US, MultiWiiFirmware
+from .board_msp import MspResponder
+
+#: MultiWii stops reading MSP while its TX buffer (128 bytes) has less than 50 free.
+TX_BUSY = 128 - 50
+
+
+class PtyPort:
+    """The board end of a pseudo-terminal, announced through a symlink."""
+
+    def __init__(self, link):
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        tty.setraw(self.master)
+        os.set_blocking(self.master, False)
+        self.name = os.ttyname(self._slave)
+        self.link = link
+        if link:
+            try:
+                os.unlink(link)
+            except FileNotFoundError:
+                pass
+            os.symlink(self.name, link)
+
+    def describe(self):
+        return f'{self.link} -> {self.name}' if self.link else self.name
+
+    def read(self):
+        try:
+            return os.read(self.master, 4096)
+        except BlockingIOError:
+            return b''
+        except OSError as exc:
+            if exc.errno == errno.EIO:
+                return b''
+            raise
+
+    def write(self, data):
+        try:
+            return os.write(self.master, data)
+        except (BlockingIOError, OSError):
+            return 0
+
+    def close(self):
+        if self.link:
+            try:
+                if os.readlink(self.link) == self.name:
+                    os.unlink(self.link)
+            except OSError:
+                pass
+        os.close(self.master)
+        os.close(self._slave)
+
+
+class TcpPort:
+    """One client at a time on 127.0.0.1:port."""
+
+    def __init__(self, port):
+        self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.server.bind(('127.0.0.1', port))
+        self.server.listen(1)
+        self.server.setblocking(False)
+        self.port = self.server.getsockname()[1]
+        self.client = None
+
+    def describe(self):
+        return f'socket://127.0.0.1:{self.port}'
+
+    def _accept(self):
+        try:
+            self.client, _ = self.server.accept()
+            self.client.setblocking(False)
+            self.client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        except BlockingIOError:
+            pass
+
+    def read(self):
+        if self.client is None:
+            self._accept()
+            return b''
+        try:
+            data = self.client.recv(4096)
+        except BlockingIOError:
+            return b''
+        except OSError:
+            data = b''
+        if not data:
+            self.client.close()
+            self.client = None
+        return data
+
+    def write(self, data):
+        if self.client is None:
+            return len(data)  # nobody listening: the UART sends into the void
+        try:
+            return self.client.send(data)
+        except BlockingIOError:
+            return 0
+        except OSError:
+            return len(data)
+
+    def close(self):
+        if self.client is not None:
+            self.client.close()
+        self.server.close()
+
+
+class BoardProcess:
+    """The real-time loop: firmware step, MSP in, one frame answered, bytes out at the baud."""
+
+    def __init__(self, port, firmware, baud=115200, loop_hz=1e6 / LOOP_TIME_US):
+        self.port = port
+        self.fw = firmware
+        self.msp = MspResponder(firmware)
+        self.baud = baud
+        self.period = 1.0 / loop_hz
+        self.tx = bytearray()
+        self._allow = 0.0
+        self.overruns = 0
+        self.running = True
+
+    def run(self, duration=None):
+        period = self.period
+        t0 = time.perf_counter()
+        nxt = t0
+        last = t0
+        while self.running:
+            now = time.perf_counter()
+            if duration is not None and now - t0 > duration:
+                break
+            if now < nxt:
+                time.sleep(nxt - now)
+                now = time.perf_counter()
+            self.fw.step()
+            data = self.port.read()
+            if data:
+                self.msp.receive(data, now)
+            if len(self.tx) <= TX_BUSY:
+                self.tx += self.msp.service()
+            self._write(now - last)
+            last = now
+            nxt += period
+            if now - nxt > 0.1:
+                self.overruns += 1
+                nxt = now
+
+    def _write(self, dt):
+        if not self.tx:
+            self._allow = 0.0
+            return
+        if self.baud <= 0:
+            n = self.port.write(bytes(self.tx))
+        else:
+            self._allow = min(self._allow + dt * self.baud / 10.0, 64.0 + self.baud / 10.0 *
+                              self.period)
+            k = int(self._allow)
+            if k <= 0:
+                return
+            n = self.port.write(bytes(self.tx[:k]))
+            self._allow -= n
+        del self.tx[:n]
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog='virtual_board', description=__doc__.split('\n\n')[0])
+    where = p.add_mutually_exclusive_group()
+    where.add_argument('--pty', metavar='PATH', default=None,
+                       help='create a pseudo-terminal and a symlink PATH to it (default '
+                            '/tmp/bicopter_board unless --tcp)')
+    where.add_argument('--tcp', metavar='PORT', type=int, default=None,
+                       help='listen on 127.0.0.1:PORT instead (0 = any free port)')
+    p.add_argument('--baud', type=int, default=115200, help='pace replies at this baud (0 = off)')
+    p.add_argument('--loop-hz', type=float, default=1e6 / LOOP_TIME_US,
+                   help='firmware loop rate (default 357.14 = LOOP_TIME 2800 µs)')
+    p.add_argument('--mode', choices=('testbed', 'flight'), default='testbed',
+                   help='plant on the paper\'s test-bed rig or in free flight')
+    p.add_argument('--profile', default='default', help='vehicle profile of bicopter_sim')
+    p.add_argument('--wind-knots', type=float, default=0.0, help='mean wind speed (knots)')
+    p.add_argument('--seed', type=int, default=0, help='seed of the plant and sensor noise')
+    p.add_argument('--dynbalance', action='store_true',
+                   help='a DYNBALANCE build: SET_MOTOR drives the motors, no flight mixer')
+    p.add_argument('--arm-aux', type=int, default=0, choices=range(5),
+                   help='AUX channel (1-4) configured for BOXARM; 0 = stick arming')
+    p.add_argument('--rc-rate', type=int, default=100, help='rcRate8 (MultiWii default 90)')
+    p.add_argument('--rc-expo', type=int, default=0, help='rcExpo8 (MultiWii default 65)')
+    p.add_argument('--eeprom', metavar='FILE', default=None,
+                   help='keep the PID table across restarts in FILE (EEPROM_WRITE)')
+    p.add_argument('--duration', type=float, default=None, help='stop after this many seconds')
+    return p
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    try:
+        sim = SimulatedBicopter(profile=args.profile, mode=args.mode,
+                                wind_knots=args.wind_knots, seed=args.seed,
+                                imu_period=LOOP_TIME_US * 1e-6)
+        fw = MultiWiiFirmware(sim, dynbalance=args.dynbalance, arm_aux=args.arm_aux,
+                              rc_rate8=args.rc_rate, rc_expo8=args.rc_expo, eeprom=args.eeprom)
+        port = (TcpPort(args.tcp) if args.tcp is not None
+                else PtyPort(args.pty or '/tmp/bicopter_board'))
+    except (OSError, ValueError, KeyError) as exc:
+        print(f'virtual_board: error: {exc}', file=sys.stderr)
+        return 2
+    proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz)
+
+    def stop(signum, frame):
+        proc.running = False
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    print(f'virtual_board: MultiWii 2.4 BI ({args.mode}) on {port.describe()} at '
+          f'{args.baud} baud, loop {args.loop_hz:.1f} Hz', flush=True)
+    try:
+        proc.run(args.duration)
+    finally:
+        port.close()
+    print(f'virtual_board: stopped after {fw.loops} loops, {proc.msp.n["handled"]} MSP frames, '
+          f'{proc.overruns} overruns', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
