@@ -76,12 +76,10 @@ class Plant:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
         self.params = params
         self.mode = mode
-        self.wind = wind if wind is not None else Wind(speed_knots=0.0, turbulence='none')
-        if self.wind.turbulent and rng is None:
-            raise ValueError('turbulent wind needs an rng (numpy.random.Generator)')
         self.rng = rng
         self.counts = InputCounts()
-        self._noise = _NormalBlock(rng) if self.wind.turbulent else None
+        self._noise = None
+        self.set_wind(wind if wind is not None else Wind(speed_knots=0.0, turbulence='none'))
         p = params
         self._flight = mode == 'flight'
         self._pivot = (0.0, 0.0, 0.0) if self._flight else tuple(p.rig_pivot)
@@ -93,6 +91,15 @@ class Plant:
         self._feet = feet
         self._reach = max(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) for f in feet)
         self._sag = p.mass * p.gravity / (len(feet) * p.ground_stiffness)
+
+    def set_wind(self, wind):
+        """Change the wind from the next step on (the turbulence state in the plant state is
+        kept; a new intensity or speed rescales it from then on)."""
+        if wind.turbulent and self.rng is None:
+            raise ValueError('turbulent wind needs an rng (numpy.random.Generator)')
+        self.wind = wind
+        if wind.turbulent and self._noise is None:
+            self._noise = _NormalBlock(self.rng)
 
     # ----------------------------------------------------------------- state
     def initial_state(self, rpy=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0), position=None,
@@ -146,7 +153,7 @@ class Plant:
         h1 = self._rotor_momentum(wl, wr, gl, gr)
         hdot = ((h1[0] - h0[0]) / dt, (h1[1] - h0[1]) / dt, (h1[2] - h0[2]) / dt)
         gust = state.gust
-        if self._noise is not None:
+        if self.wind.turbulent:
             gust = self.wind.step(gust, dt, self._noise.take3())
         inp = self._inputs(wl, wr, gl, gr, hdot, self.wind.velocity(gust))
         y = [*state.position, *state.velocity, *state.quaternion, *state.omega]

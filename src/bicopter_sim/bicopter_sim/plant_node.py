@@ -1,0 +1,310 @@
+"""Node ``plant``: the bicopter's dynamics as a ROS node (thin shell around :mod:`.plant`).
+
+Subscribes ``actuators/command`` (sensor_msgs/JointState, names motor_left, motor_right,
+servo_left, servo_right in any order, effort = PWM µs). Publishes ``sim/imu_ideal``
+(sensor_msgs/Imu, base_link, one per physics substep), ``sim/state`` (nav_msgs/Odometry, world →
+base_link, twist in the body frame), ``sim/actuators`` (sensor_msgs/JointState: servo position =
+tilt rad, motor velocity = rotor rad/s, effort = applied PWM µs) and, in lockstep, ``/clock``.
+
+Clock modes (docs/lockstep.md): real time — a wall-clock timer runs one IMU period of N substeps
+per tick with the latest command held, stamps on a grid of IMU periods; lockstep — step k covers
+((k−1)·P, k·P], then the plant waits for the command stamped k·P, re-publishing step k every
+``lockstep_resend_s`` of wall time until it comes. Step 0 is the initial state: one
+``sim/imu_ideal`` stamped 0, ``sim/state``, ``sim/actuators`` and ``/clock`` = 0.
+"""
+
+import math
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import Imu, JointState
+
+from bicopter_common import diagnostics as diag
+from bicopter_common.node_main import run_node
+from bicopter_common.params import Param, Parameters
+from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.stamps import from_ns, to_ns
+
+from .actuators import CHANNELS, InputCounts, sanitize
+from .plant import MODES, Plant
+from .rigid_body import quat_to_matrix, rotate_t
+from .vehicle import load_profile
+from .wind import TURBULENCE_MODELS, Wind
+
+_INDEX = {name: i for i, name in enumerate(CHANNELS)}
+MAX_CATCH_UP = 5  # real time: at most this many periods per timer tick
+
+
+def _direction(value):
+    return None if value in (1, -1) else f'must be +1 or -1, got {value}'
+
+
+SPECS = [
+    Param('profile', 'default', 'vehicle profile: config/vehicle_<name>.yaml of bicopter_sim',
+          read_only=True),
+    Param('mode', 'testbed', 'testbed (rig: rotation only) or flight (6-DOF, ground contact)',
+          choices=MODES, read_only=True),
+    Param('imu_period', 0.0028, 'IMU / control period P; one step = one period', 's',
+          min=0.0005, max=0.1, read_only=True),
+    Param('substeps', 4, 'physics substeps N per IMU period (physics dt = P/N, rate ≥ 1 kHz)',
+          min=1, max=200, read_only=True),
+    Param('wind_speed_knots', 0.0, 'mean wind speed (the paper tests 8, 9, 10 kn)', 'kn',
+          min=0.0, max=60.0),
+    Param('wind_direction', 0.0, 'direction the wind comes FROM, counter-clockwise from world +x '
+          '(0 = at the nose of a vehicle at yaw 0)', 'rad', min=-2 * math.pi, max=2 * math.pi),
+    Param('turbulence', 'dryden', 'turbulence model', choices=TURBULENCE_MODELS),
+    Param('turbulence_intensity', 0.15, 'turbulence standard deviation / mean speed', '',
+          min=0.0, max=1.0),
+    Param('turbulence_length_scale', 0.5, 'Dryden length scale (eddy size)', 'm',
+          min=0.01, max=1000.0),
+    Param('seed', 0, 'seed of the turbulence random numbers', min=0, read_only=True),
+    Param('servo_dir_left', 1, 'left servo direction: +1 = PWM above centre tilts forward',
+          check=_direction),
+    Param('servo_dir_right', -1, 'right servo direction: -1 = PWM above centre tilts backward '
+          '(mirror mounting)', check=_direction),
+    Param('lockstep', False, 'lockstep clock mode: publish /clock, wait for each command',
+          read_only=True),
+    Param('lockstep_resend_s', 0.5, 'lockstep: re-publish the step if its command has not come '
+          'within this wall time', 's', min=0.01, max=60.0),
+    Param('command_timeout_s', 0.25, 'real time: without a command for this long the ESCs lose '
+          'their signal and stop the motors (servos hold)', 's', min=0.01, max=60.0),
+]
+
+
+def _cross_check(values):
+    if values['imu_period'] / values['substeps'] > 0.001 + 1e-12:
+        return (f'physics rate must be ≥ 1 kHz: imu_period/substeps = '
+                f'{values["imu_period"] / values["substeps"] * 1e3:.3f} ms; raise substeps')
+    return None
+
+
+class PlantNode(Node):
+    """The ``plant`` executable."""
+
+    def __init__(self):
+        super().__init__('plant')
+        self.params = Parameters(self, SPECS, on_change=self._on_change, cross_check=_cross_check)
+        prm = self.params
+        vehicle = load_profile(prm['profile'])
+        vehicle = vehicle.with_servo_dirs(prm['servo_dir_left'], prm['servo_dir_right'])
+        self.vehicle = vehicle
+        self.plant = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(prm['seed']))
+        self.state = self.plant.initial_state()
+        self.lockstep = prm['lockstep']
+        self.period_ns = round(prm['imu_period'] * 1e9)
+        self.substeps = prm['substeps']
+        self.dt = self.period_ns / self.substeps * 1e-9
+        self.k = 0
+        self.command = self.state.pwm
+        self.counts = InputCounts()
+        self.stats = {'steps': 0, 'commands': 0, 'unknown_names': 0, 'malformed': 0,
+                      'stale_events': 0, 'old_stamps': 0, 'resends': 0, 'late_periods': 0}
+        self._last_cmd_ns = None
+        self._stale = False
+
+        qos = loop_qos(self.lockstep)
+        self.pub_imu = self.create_publisher(Imu, 'sim/imu_ideal', qos)
+        self.pub_state = self.create_publisher(Odometry, 'sim/state', SENSOR)
+        self.pub_act = self.create_publisher(JointState, 'sim/actuators', SENSOR)
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE) if self.lockstep else None
+        self.create_subscription(JointState, 'actuators/command', self._on_command, qos)
+        self._imu_msgs = [self._new_imu() for _ in range(self.substeps)]
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
+        self.diagnostics.add('actuator commands', self._diag_commands)
+        self.diagnostics.add('stepping', self._diag_stepping)
+        self._rate_mark = (self._wall.now().nanoseconds, 0)
+        self._rate = 0.0
+        if self.lockstep:
+            self._published = []  # step k's messages, for re-sending
+            self._publish_step([(0, self.state)], initial=True)
+            self._resend_timer = self.create_timer(prm['lockstep_resend_s'], self._resend,
+                                                   clock=self._wall)
+        else:
+            now = self.get_clock().now().nanoseconds
+            self.epoch_ns = -(-now // self.period_ns) * self.period_ns
+            self._timer = self.create_timer(prm['imu_period'], self._tick)
+        self.get_logger().info(
+            f'plant: profile {vehicle.name}, {prm["mode"]}, '
+            f'{"lockstep" if self.lockstep else "real time"}, P = {prm["imu_period"] * 1e3:.2f} ms '
+            f'× {self.substeps} substeps, wind {prm["wind_speed_knots"]} kn')
+
+    # ------------------------------------------------------------ parameters
+    def _wind(self):
+        prm = self.params
+        return Wind(speed_knots=prm['wind_speed_knots'], direction=prm['wind_direction'],
+                    turbulence=prm['turbulence'], intensity=prm['turbulence_intensity'],
+                    length_scale=prm['turbulence_length_scale'])
+
+    def _on_change(self, changed):
+        if any(k.startswith(('wind', 'turbulence')) for k in changed):
+            self.plant.set_wind(self._wind())
+        if 'servo_dir_left' in changed or 'servo_dir_right' in changed:
+            self.vehicle = self.vehicle.with_servo_dirs(self.params['servo_dir_left'],
+                                                        self.params['servo_dir_right'])
+            self.plant.params = self.vehicle
+        if 'lockstep_resend_s' in changed and self.lockstep:
+            self._resend_timer.cancel()
+            self._resend_timer = self.create_timer(self.params['lockstep_resend_s'],
+                                                   self._resend, clock=self._wall)
+
+    # -------------------------------------------------------------- commands
+    def _parse(self, msg):
+        cmd = list(self.command)
+        if len(msg.effort) < len(msg.name):
+            self.stats['malformed'] += 1
+        for name, value in zip(msg.name, msg.effort):
+            i = _INDEX.get(name)
+            if i is None:
+                self.stats['unknown_names'] += 1
+                continue
+            cmd[i] = value
+        return sanitize(cmd, self.command, self.vehicle, self.counts)
+
+    def _on_command(self, msg):
+        if not self.lockstep:
+            self.command = self._parse(msg)
+            self.stats['commands'] += 1
+            self._last_cmd_ns = self._wall.now().nanoseconds
+            return
+        stamp = to_ns(msg.header.stamp)
+        if stamp != self.k * self.period_ns:
+            self.stats['old_stamps'] += 1  # a re-sent answer to an older step, or garbage
+            return
+        self.command = self._parse(msg)
+        self.stats['commands'] += 1
+        self._last_cmd_ns = self._wall.now().nanoseconds
+        self._run_period(self.k * self.period_ns)
+        self._resend_timer.reset()
+
+    # -------------------------------------------------------------- stepping
+    def _run_period(self, base_ns):
+        """One IMU period after ``base_ns`` (ns): N substeps under the held command, published."""
+        plant, s, cmd, dt = self.plant, self.state, self.command, self.dt
+        out = []
+        for j in range(1, self.substeps + 1):
+            s = plant.step(s, cmd, dt)
+            out.append((base_ns + (j * self.period_ns) // self.substeps, s))
+        self.state = s
+        self.k += 1
+        self.stats['steps'] += 1
+        self._publish_step(out)
+
+    def _tick(self):
+        """Real time: catch the simulation up with the wall clock, one period at a time."""
+        now = self.get_clock().now().nanoseconds
+        self._check_stale()
+        behind = (now - self.epoch_ns) // self.period_ns - self.k
+        if behind > 4 * MAX_CATCH_UP:
+            # too slow for real time: skip ahead in stamps, keep the physics continuous
+            skip = behind - 1
+            self.epoch_ns += skip * self.period_ns
+            self.stats['late_periods'] += skip
+            behind = 1
+        for _ in range(max(0, min(behind, MAX_CATCH_UP))):
+            self._run_period(self.epoch_ns + self.k * self.period_ns)
+
+    def _check_stale(self):
+        if self._last_cmd_ns is None:
+            return
+        age = (self._wall.now().nanoseconds - self._last_cmd_ns) * 1e-9
+        if age > self.params['command_timeout_s']:
+            if not self._stale:
+                self._stale = True
+                self.stats['stale_events'] += 1
+                self.get_logger().warning(
+                    f'no actuator command for {age:.2f} s: ESC signal lost, motors stopped, '
+                    'servos holding')
+            v = self.vehicle
+            self.command = (v.esc_pwm_min, v.esc_pwm_min, self.command[2], self.command[3])
+        else:
+            self._stale = False
+
+    def _resend(self):
+        if self._published:
+            self.stats['resends'] += 1
+            for pub, msg in self._published:
+                pub.publish(msg)
+
+    # ------------------------------------------------------------ publishing
+    def _new_imu(self):
+        m = Imu()
+        m.header.frame_id = 'base_link'
+        m.orientation_covariance[0] = -1.0
+        return m
+
+    def _publish_step(self, out, initial=False):
+        plant = self.plant
+        sent = []
+        msgs = self._imu_msgs if not self.lockstep else [self._new_imu() for _ in out]
+        for (stamp_ns, s), m in zip(out, msgs):
+            f, w = plant.ideal_imu(s)
+            m.header.stamp = from_ns(stamp_ns)
+            a, g = m.linear_acceleration, m.angular_velocity
+            a.x, a.y, a.z = f
+            g.x, g.y, g.z = w
+            self.pub_imu.publish(m)
+            sent.append((self.pub_imu, m))
+        stamp_ns, s = out[-1]
+        stamp = from_ns(stamp_ns)
+        odo = Odometry()
+        odo.header.stamp = stamp
+        odo.header.frame_id = 'world'
+        odo.child_frame_id = 'base_link'
+        p, q = odo.pose.pose.position, odo.pose.pose.orientation
+        p.x, p.y, p.z = s.position
+        q.w, q.x, q.y, q.z = s.quaternion
+        vb = rotate_t(quat_to_matrix(*s.quaternion), *s.velocity)
+        tl, ta = odo.twist.twist.linear, odo.twist.twist.angular
+        tl.x, tl.y, tl.z = vb
+        ta.x, ta.y, ta.z = s.omega
+        act = JointState()
+        act.header.stamp = stamp
+        act.name = list(CHANNELS)
+        nan = math.nan
+        act.position = [nan, nan, s.tilt[0], s.tilt[1]]
+        act.velocity = [s.rotor_speed[0], s.rotor_speed[1], nan, nan]
+        act.effort = [float(v) for v in s.pwm]
+        self.pub_state.publish(odo)
+        self.pub_act.publish(act)
+        sent += [(self.pub_state, odo), (self.pub_act, act)]
+        if self.pub_clock is not None:
+            clk = ClockMsg()
+            clk.clock = stamp
+            self.pub_clock.publish(clk)
+            sent.append((self.pub_clock, clk))
+            self._published = sent
+
+    # ----------------------------------------------------------- diagnostics
+    def _diag_commands(self):
+        c = {**self.counts.as_dict(), **{k: self.stats[k] for k in (
+            'commands', 'unknown_names', 'malformed', 'stale_events', 'old_stamps')}}
+        c['applied_pwm'] = ' '.join(f'{v:.0f}' for v in self.command)
+        bad = self.counts.nonfinite + self.counts.clamped + self.stats['unknown_names'] \
+            + self.stats['malformed']
+        if self._stale:
+            return diag.WARN, 'no actuator command: motors stopped (ESC signal lost)', c
+        if bad:
+            return diag.WARN, f'{bad} bad command value(s) held or clamped', c
+        return diag.OK, 'ok', c
+
+    def _diag_stepping(self):
+        now = self._wall.now().nanoseconds
+        t0, k0 = self._rate_mark
+        if now > t0:
+            self._rate = (self.stats['steps'] - k0) / ((now - t0) * 1e-9)
+        self._rate_mark = (now, self.stats['steps'])
+        values = {'steps': self.stats['steps'], 'sim_time_s': f'{self.k * self.period_ns * 1e-9:.4f}',
+                  'steps_per_s': f'{self._rate:.1f}', 'resends': self.stats['resends'],
+                  'late_periods': self.stats['late_periods']}
+        if self.stats['late_periods']:
+            return diag.WARN, f'{self.stats["late_periods"]} period(s) behind real time skipped', values
+        return diag.OK, 'ok', values
+
+
+def main(args=None):
+    run_node(PlantNode, args)
+

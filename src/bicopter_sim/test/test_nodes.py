@@ -1,0 +1,102 @@
+"""The plant and imu nodes as processes: sample timing, static reading, lockstep, bad input."""
+
+import statistics
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Header
+
+from bicopter_common.qos import LOCKSTEP, RELIABLE
+from bicopter_common.stamps import to_ns
+
+PERIOD_NS = 2_800_000
+QUIET_IMU = ['-p', 'gyro_bias_sigma:=0.0', '-p', 'accel_bias_sigma:=0.0',
+             '-p', 'gyro_bias_walk:=0.0', '-p', 'accel_bias_walk:=0.0']
+NAMES = ['servo_right', 'motor_left', 'servo_left', 'motor_right']  # any order, by name
+
+
+def test_imu_samples_are_one_period_apart_and_read_gravity(ros_graph):
+    ros_graph.start('bicopter_sim', 'plant')
+    ros_graph.start('bicopter_sim', 'imu', '--ros-args', *QUIET_IMU)
+    msgs = ros_graph.probe.wait_messages(Imu, 'imu/data_raw', count=300, timeout=60)
+    stamps = [to_ns(m.header.stamp) for m in msgs]
+    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert all(g > 0 and g % PERIOD_NS == 0 for g in gaps), [g for g in gaps if g % PERIOD_NS]
+    assert statistics.median(gaps) == PERIOD_NS
+    assert stamps[0] % PERIOD_NS == 0
+    m = msgs[-1]
+    assert m.header.frame_id == 'imu_link' and m.orientation_covariance[0] == -1.0
+    assert m.linear_acceleration_covariance[0] > 0 and m.angular_velocity_covariance[8] > 0
+    z = statistics.fmean(m.linear_acceleration.z for m in msgs)
+    x = statistics.fmean(m.linear_acceleration.x for m in msgs)
+    wx = statistics.fmean(m.angular_velocity.x for m in msgs)
+    assert abs(z - 9.81) < 0.02 and abs(x) < 0.02 and abs(wx) < 0.005
+
+
+def test_lockstep_waits_for_each_command_and_advances_one_period(ros_graph):
+    ros_graph.start('bicopter_sim', 'plant', '--ros-args', '-p', 'lockstep:=true',
+                    '-p', 'lockstep_resend_s:=0.1')
+    ros_graph.start('bicopter_sim', 'imu', '--ros-args', '-p', 'lockstep:=true')
+    probe = ros_graph.probe
+    clocks = probe.collect(Clock, '/clock', RELIABLE)
+    raw = probe.collect(Imu, 'imu/data_raw', LOCKSTEP)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    pub = probe.node.create_publisher(JointState, 'actuators/command', LOCKSTEP)
+    probe.wait_until(lambda: raw, 60, 'the first imu/data_raw sample')
+    assert to_ns(raw[0].header.stamp) == 0
+    # no command: the plant re-sends step 0 (same stamps), time does not move
+    probe.wait_until(lambda: len(clocks) >= 3 and len(raw) >= 2, 30, 're-sends of step 0')
+    assert {to_ns(c.clock) for c in clocks} == {0}
+    assert {to_ns(m.header.stamp) for m in raw} == {0}  # the imu node re-publishes its sample
+    assert len({m.linear_acceleration.z for m in raw}) == 1  # unchanged, no new noise drawn
+    seen = []
+    for k in range(20):
+        stamp = raw[-1].header.stamp
+        effort = [1500.0, 1600.0, 1500.0, 1600.0] if k != 5 else [float('nan')] * 4
+        pub.publish(JointState(header=Header(stamp=stamp), name=NAMES, effort=effort))
+        probe.wait_until(lambda: to_ns(raw[-1].header.stamp) > to_ns(stamp), 30,
+                         f'the sample after command {k}')
+        seen.append(to_ns(raw[-1].header.stamp))
+    assert seen == [(k + 1) * PERIOD_NS for k in range(20)]
+    assert to_ns(clocks[-1].clock) == 20 * PERIOD_NS
+    # a command with an old stamp does not step the plant
+    pub.publish(JointState(header=Header(stamp=raw[0].header.stamp), name=NAMES,
+                           effort=[1500.0] * 4))
+
+    def plant_status():
+        for arr in reversed(diags):
+            for st in arr.status:
+                if st.name == 'plant: actuator commands':
+                    return {kv.key: kv.value for kv in st.values}
+        return None
+
+    probe.wait_until(lambda: (plant_status() or {}).get('old_stamps', '0') != '0', 30,
+                     'the old command counted on /diagnostics')
+    status = plant_status()
+    assert status['nonfinite'] == '4' and status['commands'] == '20'
+    assert to_ns(clocks[-1].clock) == 20 * PERIOD_NS
+
+
+def test_bad_start_up_parameters_exit_with_one_line(ros_graph):
+    proc = ros_graph.start('bicopter_sim', 'plant', '--ros-args', '-p', 'substeps:=1')
+    proc.proc.wait(60)
+    out = proc.output()
+    assert proc.proc.returncode == 2
+    assert 'physics rate must be ≥ 1 kHz' in out and 'Traceback' not in out
+    proc = ros_graph.start('bicopter_sim', 'plant', '--ros-args', '-p', 'profile:=nope')
+    proc.proc.wait(60)
+    assert proc.proc.returncode == 2 and "no vehicle profile 'nope'" in proc.output()
+
+
+def test_runtime_parameter_changes_are_checked(ros_graph):
+    ros_graph.start('bicopter_sim', 'plant')
+    probe = ros_graph.probe
+    probe.wait_messages(Imu, 'sim/imu_ideal', count=1, timeout=60)
+    [(ok, reason)] = probe.set_parameters('plant', {'servo_dir_left': 0})
+    assert not ok and '+1 or -1' in reason
+    [(ok, reason)] = probe.set_parameters('plant', {'turbulence': 'karman'})
+    assert not ok and 'dryden' in reason
+    [(ok, _)] = probe.set_parameters('plant', {'wind_speed_knots': 9.0})
+    assert ok
+    assert probe.get_parameters('plant', ['wind_speed_knots']) == {'wind_speed_knots': 9.0}
