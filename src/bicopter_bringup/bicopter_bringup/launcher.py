@@ -8,11 +8,12 @@ Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
 
 Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
 group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
-The run ends when ``duration`` seconds have passed (sim time in lockstep, wall time from the first
-attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
+The run ends when ``duration`` seconds have passed since the first attitude sample (sim time in
+lockstep, wall time in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
 stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
 ``attitude`` (the estimate), ``sim/state`` (ground truth) and ``setpoint/attitude`` and computes
-the roll and pitch RMSE over the run after ``rmse_skip`` seconds.
+the roll and pitch RMSE over the run, leaving out the first ``rmse_skip`` seconds (arming,
+spin-up).
 """
 
 from dataclasses import dataclass, field
@@ -97,8 +98,8 @@ class _Monitor:
         self.node = Node('launch_monitor', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        # Reliable with a deep queue in lockstep (every sample, reproducible); best effort in real
-        # time (matches both kinds of publisher).
+        # attitude: reliable with a deep queue in lockstep (every sample, reproducible), best
+        # effort in real time (matches both kinds of publisher); sim/state is always best effort.
         if clock == 'lockstep':
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -110,7 +111,9 @@ class _Monitor:
         self.setpoint = (0.0, 0.0)
         self.latest_sim = 0.0
         self.node.create_subscription(Vector3Stamped, 'attitude', self._on_attitude, qos)
-        self.node.create_subscription(Odometry, 'sim/state', self._on_state, qos)
+        best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                                 reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(Odometry, 'sim/state', self._on_state, best_effort)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
 
@@ -307,8 +310,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                         break
                     continue
                 if settings['clock'] == 'lockstep':
-                    if monitor.latest_sim >= settings['duration'] and \
-                            monitor.attitude[-1][0] >= settings['duration'] - 1e-6:
+                    if monitor.attitude[-1][0] - first_sim >= settings['duration'] - 1e-6:
                         result.stopped_by = 'duration'
                         break
                 elif time.monotonic() - first_wall >= settings['duration']:
@@ -328,13 +330,10 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                 monitor.close()
                 if att:
                     t_first = min(r[0] for r in att)
-                    if settings['clock'] == 'lockstep':
-                        t0, t1 = prof.rmse_skip, settings['duration']
-                    else:
-                        t0, t1 = t_first + prof.rmse_skip, math.inf
-                    result.rmse_deg, result.samples = rmse_from_series(att, truth, t0, t1)
-                    result.sim_time = max(r[0] for r in att) - (
-                        0.0 if settings['clock'] == 'lockstep' else t_first)
+                    t1 = t_first + settings['duration'] + 1e-6
+                    result.rmse_deg, result.samples = rmse_from_series(
+                        att, truth, t_first + prof.rmse_skip, t1)
+                    result.sim_time = min(max(r[0] for r in att), t1) - t_first
                 if keep_series:
                     result.series = {'attitude': att, 'truth': truth}
     if result.failed_node:

@@ -63,9 +63,12 @@ def _specs():
               max=math.pi),
         Param('max_arm_throttle', 1300.0, 'arming needs the throttle setpoint below this', 'µs',
               min=800.0, max=2500.0),
-        Param('auto_arm_after', -1.0, 'arm by itself (same checks) this long after the first '
-              'complete PID set, in stamp time; -1 = never (arm through mixer/arm)', 's',
-              min=-1.0, max=3600.0),
+        Param('max_attitude_stddev', math.radians(5.0), 'arming needs the roll/pitch standard '
+              'deviation of imu/data (orientation_covariance) below this', 'rad', min=0.0,
+              max=math.pi),
+        Param('auto_arm_after', -1.0, 'arm by itself (same checks, retried every sample until '
+              'they pass) this long after the first complete PID set, in stamp time; -1 = never '
+              '(arm through mixer/arm)', 's', min=-1.0, max=3600.0),
         Param('throttle_source', 'setpoint', 'setpoint: setpoint/throttle; altitude: the altitude '
               'loop on sim/state', choices=('setpoint', 'altitude')),
         Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=-100.0,
@@ -100,9 +103,11 @@ class MixerNode(Node):
         self.combiner = StampCombiner()
         self.throttle = None
         self.states = {}  # stamp ns → (z, vz, tilt), altitude source
+        self.imu_by_stamp = {}  # stamp ns → (tilt, stddev) of imu/data
         self.waiting = None  # a complete set waiting for its sim/state (lockstep, altitude)
         self.first_stamp = None
         self.auto_armed = False
+        self.last_refusal = None
         self.last_out = None  # (stamp ns, JointState)
         self.last_mix = None
         self.counts = {'commands': 0, 'repeated': 0, 'bad': 0, 'saturated': 0}
@@ -115,8 +120,8 @@ class MixerNode(Node):
         self.create_subscription(Imu, 'imu/data', self._on_imu, qos)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
-            self.create_subscription(Odometry, 'sim/state', self._on_state,
-                                     qos if self.lockstep else SENSOR)
+            # the plant publishes sim/state best effort in both clock modes
+            self.create_subscription(Odometry, 'sim/state', self._on_state, SENSOR)
         self.create_service(SetBool, 'mixer/arm', self._on_arm)
         self.create_timer(0.02, self._check)
         self.diagnostics = Diagnostics(self, 'mixer')
@@ -125,7 +130,7 @@ class MixerNode(Node):
     def _arming_config(self):
         p = self.params
         return ArmingConfig(p['max_tilt'], p['input_timeout'], p['failsafe_timeout'],
-                            p['max_arm_throttle'])
+                            p['max_arm_throttle'], p['max_attitude_stddev'])
 
     def _altitude_gains(self):
         p = self.params
@@ -154,7 +159,14 @@ class MixerNode(Node):
             self.counts['bad'] += 1
             return
         c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
-        self.supervisor.note_imu(self._now(), math.acos(max(-1.0, min(1.0, c))))
+        cov = msg.orientation_covariance
+        stddev = math.sqrt(max(cov[0], cov[4])) if cov[0] >= 0.0 and math.isfinite(
+            cov[0] + cov[4]) else None
+        tilt = math.acos(max(-1.0, min(1.0, c)))
+        self.imu_by_stamp[to_ns(msg.header.stamp)] = (tilt, stddev)
+        if len(self.imu_by_stamp) > 64:
+            del self.imu_by_stamp[min(self.imu_by_stamp)]
+        self.supervisor.note_imu(self._now(), tilt, stddev)
 
     def _on_state(self, msg):
         q = msg.pose.pose.orientation
@@ -202,9 +214,13 @@ class MixerNode(Node):
             self.first_stamp = stamp
         after = self.params['auto_arm_after']
         if after >= 0.0 and not self.auto_armed and (stamp - self.first_stamp) * 1e-9 >= after:
-            self.auto_armed = True
+            if stamp in self.imu_by_stamp:  # judge by this very sample (reproducible)
+                self.supervisor.note_imu(now, *self.imu_by_stamp[stamp])
             ok, message = self.supervisor.request_arm(True, now)
-            self.get_logger().info(f'auto-arm: {message}')
+            if ok or message != self.last_refusal:
+                self.get_logger().info(f'auto-arm: {message}')
+            self.last_refusal = message
+            self.auto_armed = ok
         armed = self.supervisor.armed
         if self.params['throttle_source'] == 'altitude':
             state = self.states.get(stamp)

@@ -50,12 +50,15 @@ class StampCombiner:
 class ArmingConfig:
     """``max_tilt`` rad for the level check; ``input_timeout`` s for fresh inputs;
     ``failsafe_timeout`` s without a complete PID set while armed trips the failsafe;
-    ``max_arm_throttle`` µs: the throttle must be below it to arm."""
+    ``max_arm_throttle`` µs: the throttle must be below it to arm; ``max_attitude_stddev`` rad:
+    the estimate's roll/pitch standard deviation must be below it (an estimator still
+    calibrating reports a large one)."""
 
     max_tilt: float = math.radians(25.0)
     input_timeout: float = 0.25
     failsafe_timeout: float = 0.25
     max_arm_throttle: float = 1300.0
+    max_attitude_stddev: float = math.radians(5.0)
 
 
 class Supervisor:
@@ -74,16 +77,19 @@ class Supervisor:
         self.last_pid_time = None
         self.last_imu_time = None
         self.last_tilt = None
+        self.last_stddev = None
         self.throttle = None
         self.reason = 'disarmed at start'
 
     def note_pid(self, now):
         self.last_pid_time = now
 
-    def note_imu(self, now, tilt):
-        """An attitude sample: ``tilt`` = angle between body z and world z (rad)."""
+    def note_imu(self, now, tilt, stddev=None):
+        """An attitude sample: ``tilt`` = angle between body z and world z (rad); ``stddev`` =
+        the estimate's roll/pitch standard deviation (rad) if known."""
         self.last_imu_time = now
         self.last_tilt = tilt
+        self.last_stddev = stddev
 
     def note_throttle(self, throttle):
         self.throttle = throttle
@@ -104,6 +110,10 @@ class Supervisor:
         if not self._fresh(self.last_pid_time, now):
             return False, 'refused: no fresh PID outputs (control/roll, pitch, yaw) within ' \
                           f'{c.input_timeout:.2f} s'
+        if self.last_stddev is not None and self.last_stddev > c.max_attitude_stddev:
+            return False, (f'refused: attitude estimate not ready (stddev '
+                           f'{math.degrees(self.last_stddev):.1f}° > '
+                           f'{math.degrees(c.max_attitude_stddev):.1f}°, still calibrating?)')
         if self.last_tilt > c.max_tilt:
             return False, (f'refused: not level, tilt {math.degrees(self.last_tilt):.1f}° > '
                            f'{math.degrees(c.max_tilt):.1f}°')
