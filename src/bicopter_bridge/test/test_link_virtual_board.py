@@ -1,0 +1,118 @@
+"""Link thread + MSP session against the virtual board over a real pty and TCP (no ROS)."""
+
+import threading
+import time
+
+import pytest
+
+from bicopter_bridge.board_firmware import MultiWiiFirmware
+from bicopter_bridge.link import OPEN, SerialLink
+from bicopter_bridge.msp import messages as m
+from bicopter_bridge.msp.client import DISCONNECTED, READY, BoardClient, MspRefused
+from bicopter_bridge.virtual_board import BoardProcess, PtyPort, TcpPort
+from bicopter_sim.simulated_bicopter import SimulatedBicopter
+
+
+class Board:
+    def __init__(self, port):
+        self.port = port
+        self.proc = BoardProcess(port, MultiWiiFirmware(SimulatedBicopter(seed=4)))
+        self.thread = threading.Thread(target=self.proc.run, daemon=True)
+        self.thread.start()
+
+    def stop(self):
+        self.proc.running = False
+        self.thread.join(5)
+        self.port.close()
+
+
+class Collector:
+    def __init__(self):
+        self.msgs = []
+
+    def on_message(self, msg, now):
+        self.msgs.append(msg)
+
+    def count(self, cls):
+        return sum(isinstance(x, cls) for x in self.msgs)
+
+
+def wait(pred, timeout=20.0, what='condition'):
+    deadline = time.monotonic() + timeout
+    while not pred():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out waiting for {what}')
+        time.sleep(0.01)
+
+
+@pytest.fixture
+def session():
+    made = []
+
+    def make(url):
+        col = Collector()
+        client = BoardClient(None, rates={m.RAW_IMU: 100, m.ATTITUDE: 50}, listener=col)
+        link = SerialLink(url, session=client, backoff_max=0.2)
+        client._send = link.send
+        link.start()
+        made.append(link)
+        return link, client, col
+
+    yield make
+    for link in made:
+        link.stop()
+
+
+def test_pty_identify_poll_refuse_and_set_gains(tmp_path, session):
+    path = tmp_path / 'board'
+    board = Board(PtyPort(str(path)))
+    try:
+        link, client, col = session(str(path))
+        wait(lambda: client.state == READY, what='identification')
+        assert client.info.dialect == m.MULTIWII and client.info.ident.multitype == 4
+        wait(lambda: col.count(m.RawImu) >= 50 and col.count(m.Attitude) >= 25,
+             what='telemetry')
+        imu = [x for x in col.msgs if isinstance(x, m.RawImu)][-1]
+        assert 480 < imu.acc[2] < 540  # ~512 per g, z up at rest
+        with pytest.raises(MspRefused):
+            client.transact(150).result(5)  # a command MultiWii does not know → $M!
+        wait(lambda: client.pid is not None, what='PID table')
+        table = client.pid.with_axis('roll', (40, 31, 22))
+        client.transact(m.SetPid(table.gains), expect=False)
+        back = m.Pid.from_payload(client.transact(m.PID).result(5).payload)
+        assert back.axis('roll') == (40, 31, 22)
+        assert link.parser.counts()['bad_checksum'] == 0
+    finally:
+        board.stop()
+
+
+def test_pty_vanishes_and_comes_back(tmp_path, session):
+    path = tmp_path / 'board'
+    board = Board(PtyPort(str(path)))
+    link, client, col = session(str(path))
+    wait(lambda: client.state == READY, what='first connection')
+    board.stop()
+    wait(lambda: client.state == DISCONNECTED, what='the link noticing the board is gone')
+    assert link.n['disconnects'] == 1
+    with pytest.raises(ConnectionError):
+        client.transact(m.STATUS).result(1)
+    n_before = col.count(m.RawImu)
+    board = Board(PtyPort(str(path)))
+    try:
+        wait(lambda: client.state == READY and col.count(m.RawImu) > n_before + 10,
+             what='reconnection and telemetry')
+        assert link.state == OPEN and link.n['opens'] == 2
+        assert link.n['open_failures'] >= 1
+        assert link.last_reconnect_s is not None
+    finally:
+        board.stop()
+
+
+def test_tcp_socket_url(session):
+    port = TcpPort(0)
+    board = Board(port)
+    try:
+        link, client, col = session(f'socket://127.0.0.1:{port.port}')
+        wait(lambda: client.state == READY and col.count(m.RawImu) >= 20, what='TCP telemetry')
+    finally:
+        board.stop()

@@ -1,0 +1,138 @@
+"""Typed messages of both dialects, units, gains, RC mapping and poll-plan budgets."""
+
+import math
+
+import pytest
+
+from bicopter_bridge.msp import gains, messages as m, units
+from bicopter_bridge.msp.codec import FROM_BOARD, Frame, V1
+from bicopter_bridge.msp.plan import PLANS, Poller, budget
+from bicopter_bridge.msp.rc import RcMapper, check_order
+from bicopter_estimation.multiwii import si_to_driver
+
+SAMPLES = [
+    m.Ident(240, 4, 0, 4), m.ApiVersion(0, 1, 46), m.FcVariant('BTFL'),
+    m.Status(2800, 1, 1, 3, 0), m.RawImu((1, -2, 512), (3, -4, 5), (0, 0, 0)),
+    m.Servo((1500,) * 8), m.Motor((1150, 1200) + (1000,) * 6), m.Rc((1500,) * 8),
+    m.Attitude(-12, 34, 270), m.Altitude(-150, 12),
+    m.Pid(tuple((i, i + 1, i + 2) for i in range(10))), m.SetRawRc((1500,) * 8),
+    m.SetMotor((1000,) * 8), m.EepromWrite(),
+]
+
+
+@pytest.mark.parametrize('msg', SAMPLES, ids=lambda x: type(x).__name__)
+def test_roundtrip_multiwii(msg):
+    assert type(msg).from_payload(msg.to_payload(m.MULTIWII), m.MULTIWII) == msg
+
+
+def test_raw_imu_payload_by_hand():
+    # little-endian i16: 1 → 01 00, -2 → fe ff, 512 → 00 02
+    assert m.RawImu((1, -2, 512), (0, 0, 0), (0, 0, 0)).to_payload()[:6] == bytes.fromhex(
+        '0100feff0002')
+
+
+def test_analog_dialects():
+    mw = m.Analog(111, 5, 0, 250)
+    assert len(mw.to_payload(m.MULTIWII)) == 7
+    assert units.battery_volts(m.Analog.from_payload(mw.to_payload()), m.MULTIWII) == \
+        pytest.approx(11.1)
+    bf = m.Analog(111, 320, 0, -150, 1112)
+    back = m.Analog.from_payload(bf.to_payload(m.BETAFLIGHT), m.BETAFLIGHT)
+    assert back == bf
+    assert units.battery_volts(back, m.BETAFLIGHT) == pytest.approx(11.12)
+    assert units.battery_amps(back) == pytest.approx(-1.5)
+
+
+def test_pid_rows_per_dialect():
+    mw = m.Pid.from_payload(bytes(range(30)), m.MULTIWII)
+    assert len(mw.gains) == 10 and mw.axis('level') == (21, 22, 23)
+    bf = m.Pid.from_payload(bytes(range(15)), m.BETAFLIGHT)
+    assert len(bf.gains) == 5 and bf.axis('level', m.BETAFLIGHT) == (9, 10, 11)
+    assert mw.with_axis('roll', (40, 30, 23)).axis('roll') == (40, 30, 23)
+
+
+def test_short_payload_raises_payload_error():
+    with pytest.raises(m.PayloadError):
+        m.RawImu.from_payload(b'\x00' * 17)
+    with pytest.raises(m.PayloadError):
+        m.decode(Frame(V1, FROM_BOARD, m.ATTITUDE, b'\x00'))
+
+
+def test_decode_treats_set_replies_as_acks():
+    assert m.decode(Frame(V1, FROM_BOARD, m.SET_PID, b'')) is None
+    assert m.decode(Frame(V1, FROM_BOARD, m.ATTITUDE, bytes(6))) == m.Attitude(0, 0, 0)
+
+
+def test_imu_units_invert_the_virtual_boards_conversion():
+    f = (0.7, -1.3, 9.5)
+    w = (0.2, -0.4, 0.6)
+    acc, gyro = si_to_driver(*w, *f)
+    scale = units.imu_scale(m.MULTIWII)
+    f2, w2 = units.imu_to_flu(m.RawImu(acc, gyro, (0, 0, 0)), scale)
+    assert f2 == pytest.approx(f, abs=units.G / 512)
+    assert w2 == pytest.approx(w, abs=math.radians(1 / 4.1))
+
+
+def test_imu_scale_by_dialect_and_version():
+    assert units.imu_scale(m.MULTIWII) == units.ImuScale(512.0, 4.1)
+    assert units.imu_scale(m.BETAFLIGHT, (1, 45)).acc_per_g == 512.0
+    assert units.imu_scale(m.BETAFLIGHT, (1, 46)).acc_per_g == 2048.0
+    assert units.imu_scale(m.BETAFLIGHT, (1, 46), acc_per_g=4096).acc_per_g == 4096
+    assert units.imu_scale(m.BETAFLIGHT).gyro_per_dps == 1.0
+
+
+def test_attitude_to_flu():
+    r, p, y = units.attitude_to_flu(m.Attitude(100, -50, 90))
+    assert (r, p, y) == pytest.approx((math.radians(10), math.radians(-5), math.radians(-90)))
+
+
+def test_gains_gui_units():
+    assert gains.to_board(3.3, 'kp', m.MULTIWII) == (33, None)
+    assert gains.to_board(0.03, 'ki', m.MULTIWII) == (30, None)
+    assert gains.to_board(23, 'kd', m.MULTIWII) == (23, None)
+    n, reason = gains.to_board(3.33, 'kp', m.MULTIWII)
+    assert n is None and 'step' in reason
+    n, reason = gains.to_board(30.0, 'kp', m.MULTIWII)
+    assert n is None and 'range' in reason
+    assert gains.to_board(45, 'kp', m.BETAFLIGHT) == (45, None)
+    assert gains.from_board(68, 'kp', m.MULTIWII) == pytest.approx(6.8)
+
+
+def test_rc_mapping():
+    mw = RcMapper(m.MULTIWII)
+    # 10° roll at 0.2°/µs → +50 µs; MultiWii order roll, pitch, yaw, throttle
+    assert mw.setpoint(math.radians(10), 0.0, 1400) == (1550, 1500, 1500, 1400, 1000, 1000,
+                                                        1000, 1000)
+    bf = RcMapper(m.BETAFLIGHT)
+    assert bf.setpoint(0.0, 0.0, 1400)[:4] == (1500, 1500, 1400, 1500)
+    assert mw.arm_sticks()[:4] == (1500, 1500, 2000, 1000)
+    assert check_order('AERT1234') is None and check_order('AAAT1234')
+    assert mw.setpoint(10.0, 0.0, 5000)[:4] == (2000, 1500, 1500, 2000)  # pulses clamped
+
+
+def test_budget_of_the_default_plan_by_hand():
+    # replies: RAW_IMU 24 B ×100, ATTITUDE 12×50, MOTOR 22×20, SERVO 22×20, ANALOG 13×5,
+    # STATUS 17×5 = 2400+600+440+440+65+85 = 4030 B/s; requests 6 B × 200/s = 1200 B/s,
+    # SET_RAW_RC 22 B × 25/s = 550 B/s
+    b = budget(PLANS['default'], m.MULTIWII, 115200, rc_hz=25)
+    assert b['down'] == pytest.approx(4030)
+    assert b['up'] == pytest.approx(1750)
+    assert b['capacity'] == pytest.approx(11520)
+    assert b['frames'] == pytest.approx(225)
+
+
+def test_poller_spreads_requests_and_counts_timeouts():
+    p = Poller({m.RAW_IMU: 100, m.ATTITUDE: 10}, max_in_flight=1, reply_timeout=0.05)
+    sent = []
+    t = 0.0
+    while t < 1.0:
+        p.expire(t)
+        for c in p.take(t):
+            sent.append(c)
+            p.on_reply(c)
+        t += 0.001
+    assert 95 <= sent.count(m.RAW_IMU) <= 101
+    assert 9 <= sent.count(m.ATTITUDE) <= 11
+    assert p.take(2.0) and p.take(2.0) == []  # window of one
+    p.expire(2.1)
+    assert sum(p.timeouts.values()) == 1

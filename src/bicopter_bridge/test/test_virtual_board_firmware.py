@@ -1,0 +1,114 @@
+"""The virtual board's firmware loop and its MSP answers, in process (no ports, no ROS)."""
+
+import pytest
+
+from bicopter_bridge.board_firmware import MultiWiiFirmware
+from bicopter_bridge.board_msp import MspResponder
+from bicopter_bridge.msp import messages as m
+from bicopter_bridge.msp.codec import encode_v1
+from bicopter_bridge.msp.parser import StreamParser
+from bicopter_sim.simulated_bicopter import SimulatedBicopter
+
+ARM = (1500, 1500, 2000, 1000, 1000, 1000, 1000, 1000)
+DISARM = (1500, 1500, 1000, 1000, 1000, 1000, 1000, 1000)
+
+
+def board(**kw):
+    return MultiWiiFirmware(SimulatedBicopter(mode='testbed', seed=1), **kw)
+
+
+def run(fw, loops, rc=None):
+    for i in range(loops):
+        if rc is not None and i % 7 == 0:  # refresh every 19.6 ms, like a 50 Hz sender
+            fw.set_raw_rc(rc)
+        fw.step()
+
+
+def ask(responder, data):
+    responder.receive(data, 0.0)
+    out = b''
+    while responder.backlog:
+        out += responder.service()
+    return StreamParser().feed(out, 0.0)
+
+
+def test_stick_arming_waits_for_gyro_calibration_then_arms_and_disarms():
+    fw = board()
+    run(fw, 200, ARM)  # 0.56 s, still calibrating the gyro (512 loops)
+    assert not fw.armed and fw.arm_refusals >= 1
+    run(fw, 400)
+    run(fw, 250, ARM)
+    assert fw.armed
+    assert fw.motor[0] >= 1150 and fw.motor[1] >= 1150  # MINTHROTTLE while armed
+    run(fw, 250, DISARM)
+    assert not fw.armed and fw.motor[:2] == [1000, 1000]
+
+
+def test_rc_override_lapses_without_refresh():
+    fw = board()
+    fw.set_raw_rc((1600, 1500, 1500, 1300, 1000, 1000, 1000, 1000))
+    run(fw, 8)  # one RC cycle
+    assert fw.rc_data[0] == 1600
+    run(fw, 8 * 7)  # MultiWii counts rcSerialCount 50 down by 8 per 20 ms cycle: ~0.14 s
+    assert fw.rc_data[0] == 1500 and fw.rc_data[3] == 1000
+
+
+def test_msp_answers_like_multiwii():
+    fw = board()
+    run(fw, 10)
+    r = MspResponder(fw)
+    frames = ask(r, m.request(m.IDENT) + m.request(m.API_VERSION) + m.request(m.PID))
+    assert m.Ident.from_payload(frames[0].payload) == m.Ident(240, 4, 0, 0)
+    assert frames[1].is_error and frames[1].cmd == m.API_VERSION
+    assert m.Pid.from_payload(frames[2].payload).axis('roll') == (33, 30, 23)
+    # SET_PID is acknowledged (empty reply) and read back
+    table = m.Pid.from_payload(frames[2].payload).with_axis('roll', (40, 30, 23))
+    frames = ask(r, m.command(m.SetPid(table.gains)) + m.request(m.PID))
+    assert frames[0].cmd == m.SET_PID and frames[0].payload == b''
+    assert m.Pid.from_payload(frames[1].payload).axis('roll') == (40, 30, 23)
+    assert fw.pids['roll'].gains.p8 == 40
+    # SET_RAW_RC has no reply; SET_MOTOR is unknown without DYNBALANCE
+    frames = ask(r, m.command(m.SetRawRc(ARM)) + m.command(m.SetMotor((1200,) * 8)))
+    assert len(frames) == 1 and frames[0].is_error and frames[0].cmd == m.SET_MOTOR
+
+
+def test_one_frame_per_loop_and_bad_frames_dropped_silently():
+    r = MspResponder(board())
+    bad = bytearray(m.request(m.STATUS))
+    bad[-1] ^= 0xFF
+    r.receive(bytes(bad) + m.request(m.STATUS) * 3 + encode_v1(m.RC, bytes(65)), 0.0)
+    assert r.backlog == 3  # the bad checksum and the 65-byte payload are gone
+    assert StreamParser().feed(r.service(), 0.0)[0].cmd == m.STATUS
+    assert r.backlog == 2
+
+
+def test_dynbalance_build_takes_set_motor(tmp_path):
+    fw = board(dynbalance=True, eeprom=tmp_path / 'eeprom.json')
+    r = MspResponder(fw)
+    frames = ask(r, m.command(m.SetMotor((1300, 1250) + (1000,) * 6)) +
+                 m.command(m.EepromWrite()))
+    assert [f.payload for f in frames] == [b'', b'']
+    run(fw, 3)
+    assert fw.pwm()[:2] == (1300, 1250)
+    assert (tmp_path / 'eeprom.json').exists()
+
+
+def test_eeprom_keeps_gains_across_restart(tmp_path):
+    path = tmp_path / 'eeprom.json'
+    fw = board(eeprom=path)
+    fw.set_pid([[50, 30, 23]] + [list(r) for r in fw.pid[1:]])
+    fw.eeprom_write()
+    assert board(eeprom=path).pid[0] == [50, 30, 23]
+    path.write_text('not json')
+    assert board(eeprom=path).pid[0] == [33, 30, 23]
+
+
+def test_closed_loop_levels_the_testbed_after_a_disturbance():
+    fw = MultiWiiFirmware(SimulatedBicopter(mode='testbed', seed=2, initial={'rpy': (0.2, 0, 0)}))
+    run(fw, 600)
+    run(fw, 250, ARM)
+    assert fw.armed
+    run(fw, 1500, (1500, 1500, 1500, 1600, 1000, 1000, 1000, 1000))
+    roll = fw.sample.rpy[0]
+    assert abs(roll) < 0.2 * 0.5, f'roll {roll:.3f} rad did not come back towards level'
+    assert fw.angle[0] == pytest.approx(roll * 1800 / 3.14159, abs=40)
