@@ -501,8 +501,15 @@ def deserializer(reader):
                                f'{conn.msgtype} ({_reason(exc)})') from None
 
     def deserialize(raw, conn):
+        # rosbags' deserialize_cdr refuses more than 3 bytes after the message; Fast-CDR (what
+        # rclpy and the nodes use) pads some messages (e.g. JointState) with up to 8, so the
+        # size check is left out here and only the decoding itself must succeed.
         try:
-            return store.deserialize_cdr(raw, conn.msgtype)
+            if len(raw) < 4 or bytes(raw[:2]) not in (b'\x00\x00', b'\x00\x01'):
+                raise ValueError('not CDR (bad encapsulation header)')
+            msgdef = store.get_msgdef(conn.msgtype)
+            func = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
+            return func(memoryview(raw)[4:], 0, msgdef.cls, store)[0]
         except Exception as exc:
             raise BagError(f'{reader.path}: a {conn.topic} message does not decode as '
                            f'{conn.msgtype} ({_reason(exc)})') from None
