@@ -119,6 +119,21 @@ class MultiWiiIMU:
         self.small_angles_25 = False
         self.angle_roll = self.angle_pitch = 0
         self.heading = 0
+        self._attitude()
+
+    def _attitude(self):
+        """Angles and heading of the current ``EstG``/``EstM`` (end of getEstimatedAttitude)."""
+        g = self.est_g
+        m = self.est_m
+        gx, gy, gz = g[0] >> 16, g[1] >> 16, g[2] >> 16
+        self.small_angles_25 = gz > self._accz_25deg
+        sq_xz = gx * gx + gz * gz
+        inv_g = inv_sqrt(float(sq_xz + gy * gy))
+        self.angle_roll = mw_atan2(gx, gz)
+        self.angle_pitch = mw_atan2(gy, int(inv_sqrt(float(sq_xz)) * sq_xz))
+        mx, my, mz = m[0] >> 16, m[1] >> 16, m[2] >> 16
+        heading = mw_atan2(mz * gx - mx * gz, int((my * sq_xz - (mx * gx + mz * gz) * gy) * inv_g))
+        self.heading = int(heading / 10)  # C integer division truncates toward zero
 
     @staticmethod
     def _rotate(v, d):
@@ -152,15 +167,7 @@ class MultiWiiIMU:
             k = 16 - self.gyr_cmpf_factor
             for axis in (0, 1, 2):
                 g[axis] += (smooth[axis] - (g[axis] >> 16)) << k
-        gx, gy, gz = g[0] >> 16, g[1] >> 16, g[2] >> 16
-        self.small_angles_25 = gz > self._accz_25deg
-        sq_xz = gx * gx + gz * gz
-        inv_g = inv_sqrt(float(sq_xz + gy * gy))
-        self.angle_roll = mw_atan2(gx, gz)
-        self.angle_pitch = mw_atan2(gy, int(inv_sqrt(float(sq_xz)) * sq_xz))
-        mx, my, mz = m[0] >> 16, m[1] >> 16, m[2] >> 16
-        heading = mw_atan2(mz * gx - mx * gz, int((my * sq_xz - (mx * gx + mz * gz) * gy) * inv_g))
-        self.heading = int(heading / 10)  # C integer division truncates toward zero
+        self._attitude()
         return self.angle_roll, self.angle_pitch, self.heading
 
 

@@ -9,8 +9,8 @@ Sign conventions of the angle outputs:
 - :func:`euler_zyx` returns REP-103 ``(roll, pitch, yaw)``: R = Rz(yaw)·Ry(pitch)·Rx(roll); positive
   roll lowers the right side, positive pitch lowers the nose, positive yaw turns the nose left.
   This is what the ``attitude`` topic carries.
-- :func:`yaw_pitch_roll` is the MPU6050 DMP library's ``dmpGetYawPitchRoll`` applied to our
-  quaternion: aircraft signs (yaw right positive, pitch nose up positive, roll right side down
+- :func:`yaw_pitch_roll` is the MPU6050 DMP library's ``dmpGetYawPitchRoll`` (yaw sign made
+  consistent): aircraft signs (yaw right positive, pitch nose up positive, roll right side down
   positive), pitch from the gravity vector so it stays defined through ±90°.
 """
 
@@ -65,15 +65,18 @@ def gravity(q):
 
 
 def yaw_pitch_roll(q):
-    """``(yaw, pitch, roll)`` in rad with aircraft signs, ``dmpGetYawPitchRoll`` on our quaternion.
+    """``(yaw, pitch, roll)`` in rad with aircraft signs: the DMP library's ``dmpGetYawPitchRoll``.
 
-    ``eq2w21`` corrected: the denominator of yaw is ``2q_w² + 2q_x² − 1``, pitch is
-    ``atan2(g_x, √(g_y² + g_z²))`` (there is no ``g_w``), roll ``atan2(g_y, g_z)``; when the body
-    is upside down (g_z < 0) pitch is continued past ±90° as the library does.
+    ``eq2w21`` corrected: pitch is ``atan2(g_x, √(g_y² + g_z²))`` (there is no ``g_w``), roll
+    ``atan2(g_y, g_z)``, and when the body is upside down (g_z < 0) pitch is continued past ±90°
+    as the library does. Yaw: the library's ``atan2(2q_xq_y − 2q_wq_z, 2q_w² + 2q_x² − 1)`` is the
+    yaw of the *conjugate* quaternion, inconsistent with its own gravity formula (it agrees only
+    when q_x q_y = 0); with one convention throughout the numerator is ``−2(q_xq_y + q_wq_z)``.
+    For an upright body this gives exactly ``(−yaw, −pitch, roll)`` of :func:`euler_zyx`.
     """
     w, x, y, z = q
     gx, gy, gz = gravity(q)
-    yaw = math.atan2(2.0 * (x * y - w * z), 2.0 * (w * w + x * x) - 1.0)
+    yaw = math.atan2(-2.0 * (x * y + w * z), 2.0 * (w * w + x * x) - 1.0)
     pitch = math.atan2(gx, math.sqrt(gy * gy + gz * gz))
     roll = math.atan2(gy, gz)
     if gz < 0.0:

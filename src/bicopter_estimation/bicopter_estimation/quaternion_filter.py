@@ -29,7 +29,8 @@ written from scratch and reduced to what a scalar Python loop affords at > 50 00
    rotated into the world frame; mapping it back through the (equally low-passed) body→world
    rotation gives a bias error signal that is integrated with time constant
    ``tau_motion_bias``. The vertical (heading) component is unobservable without a magnetometer
-   and is only learned at rest. The bias is clipped to ±``bias_clip``.
+   and is only learned at rest. The bias stays within ±``bias_clip`` of the value given to
+   :meth:`QuaternionFilter.set_bias` (0 by default, or the start-up calibration).
 
 Units: gyro rad/s, accelerometer m/s² (any consistent unit works for the direction, but the
 rejection and rest thresholds are in m/s²), dt s. ``update`` takes six floats, not arrays.
@@ -71,7 +72,7 @@ class QuaternionFilter:
         '_dt', '_b0', '_b1', '_b2', '_a1', '_a2', '_k_rest', '_k_rest_bias', '_k_motion',
         '_k_mag', '_k_rlp',
         'gw', 'gx', 'gy', 'gz', 'aw', 'ax', 'ay', 'az',
-        'bx', 'by', 'bz',
+        'bx', 'by', 'bz', 'cx', 'cy', 'cz',
         '_s', '_last_in', '_g_norm',
         '_glx', '_gly', '_glz', '_alx', '_aly', '_alz', 'rest_time',
         '_r', 'initialized', 'rejected', 'rest', 'reject_max_t', 'disturbed_time',
@@ -91,6 +92,7 @@ class QuaternionFilter:
         self.reject_max_t = float(reject_max_t)
         self._dt = 0.0
         self.bx = self.by = self.bz = 0.0
+        self.cx = self.cy = self.cz = 0.0
         self.reset()
 
     # -- state -----------------------------------------------------------------------------
@@ -101,6 +103,7 @@ class QuaternionFilter:
         self.aw, self.ax, self.ay, self.az = 1.0, 0.0, 0.0, 0.0
         if not keep_bias:
             self.bx = self.by = self.bz = 0.0
+            self.cx = self.cy = self.cz = 0.0
         self._s = None
         self._last_in = (0.0, 0.0, 0.0)
         self._g_norm = 9.81
@@ -114,8 +117,13 @@ class QuaternionFilter:
         self.rest = False
 
     def set_bias(self, bx, by, bz):
-        """Set the gyro bias (rad/s), e.g. from a start-up calibration."""
+        """Set the gyro bias (rad/s), e.g. from a start-up calibration.
+
+        It also becomes the centre of the ±``bias_clip`` band the estimators stay in, so a large
+        calibrated offset (an MPU6050 may have ±20 °/s) is not clipped away.
+        """
         self.bx, self.by, self.bz = float(bx), float(by), float(bz)
+        self.cx, self.cy, self.cz = self.bx, self.by, self.bz
 
     @property
     def bias(self):
@@ -158,7 +166,6 @@ class QuaternionFilter:
         self._s = [(b1 - a1 + b2 - a2) * v for v in (ax, ay, az)] + [(b2 - a2) * v
                                                                      for v in (ax, ay, az)]
         self._last_in = (ax, ay, az)
-        self._g_norm = math.sqrt(ax * ax + ay * ay + az * az)
         self._alx, self._aly, self._alz = ax, ay, az
         self._r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
         self.initialized = True
@@ -192,8 +199,11 @@ class QuaternionFilter:
         th_g = self.rest_th_gyr
         th_a = self.rest_th_acc
         clip = self.bias_clip
+        ox, oy, oz = self.cx, self.cy, self.cz  # centre of the bias band
+        ux, uy, uz = glx - ox, gly - oy, glz - oz
         if (acc_ok and dx * dx + dy * dy + dz * dz < th_g * th_g
-                and ex * ex + ey * ey + ez * ez < th_a * th_a and glx * glx + gly * gly + glz * glz < clip * clip):
+                and ex * ex + ey * ey + ez * ez < th_a * th_a
+                and ux * ux + uy * uy + uz * uz < clip * clip):
             self.rest_time += dt
         else:
             self.rest_time = 0.0
@@ -313,16 +323,17 @@ class QuaternionFilter:
                 bx -= r[0] * ux + r[3] * uy
                 by -= r[1] * ux + r[4] * uy
                 bz -= r[2] * ux + r[5] * uy
-        if bx > clip:
-            bx = clip
-        elif bx < -clip:
-            bx = -clip
-        if by > clip:
-            by = clip
-        elif by < -clip:
-            by = -clip
-        if bz > clip:
-            bz = clip
-        elif bz < -clip:
-            bz = -clip
+        ox, oy, oz = self.cx, self.cy, self.cz
+        if bx > ox + clip:
+            bx = ox + clip
+        elif bx < ox - clip:
+            bx = ox - clip
+        if by > oy + clip:
+            by = oy + clip
+        elif by < oy - clip:
+            by = oy - clip
+        if bz > oz + clip:
+            bz = oz + clip
+        elif bz < oz - clip:
+            bz = oz - clip
         self.bx, self.by, self.bz = bx, by, bz

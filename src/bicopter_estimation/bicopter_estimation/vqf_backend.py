@@ -1,7 +1,7 @@
 """The ``vqf`` package (Laidig & Seel's VQF, 6-D) behind the common filter interface.
 
 VQF works at a fixed sample time: it is taken from ``sample_time`` or, when that is 0, from the
-``dt`` of the first sample; later samples are fed as if they had that period (the estimator node
+``dt`` of the first update; later samples are fed as if they had that period (the estimator node
 passes the period it measured during start-up calibration).
 """
 
@@ -24,7 +24,7 @@ class VqfFilter:
         self.rest_bias = bool(rest_bias)
         self._gyr = np.zeros(3)
         self._acc = np.zeros(3)
-        self._bias = (0.0, 0.0, 0.0)
+        self._offset = (0.0, 0.0, 0.0)
         self.filter = None
         self.initialized = False
 
@@ -33,38 +33,46 @@ class VqfFilter:
         self.filter = self._vqf_module.VQF(ts, tauAcc=self.tau_acc,
                                            motionBiasEstEnabled=self.motion_bias,
                                            restBiasEstEnabled=self.rest_bias)
-        self.filter.setBiasEstimate(np.array(self._bias, dtype=float), -1.0)
         self.initialized = True
 
     def reset(self, keep_bias=True):
         if not keep_bias:
-            self._bias = (0.0, 0.0, 0.0)
-        elif self.filter is not None:
-            self._bias = self.bias
+            self._offset = (0.0, 0.0, 0.0)
         self.filter = None
         self.initialized = False
 
     def set_bias(self, bx, by, bz):
-        self._bias = (float(bx), float(by), float(bz))
-        if self.filter is not None:
-            self.filter.setBiasEstimate(np.array(self._bias, dtype=float), -1.0)
+        """A known gyro offset (rad/s, e.g. start-up calibration), subtracted before VQF.
+
+        VQF clips its own estimate to ±2 °/s; subtracting the calibrated offset first keeps a
+        larger MPU6050 zero-rate offset from being clipped away.
+        """
+        self._offset = (float(bx), float(by), float(bz))
 
     @property
     def bias(self):
+        """Calibrated offset plus VQF's own bias estimate (rad/s)."""
+        o = self._offset
         if self.filter is None:
-            return self._bias
+            return o
         b, _ = self.filter.getBiasEstimate()
-        return float(b[0]), float(b[1]), float(b[2])
+        return o[0] + float(b[0]), o[1] + float(b[1]), o[2] + float(b[2])
 
-    def start(self, fx, fy, fz, dt):
-        """Create the filter with period ``dt`` (s) and let its first update align gravity."""
-        self._make(dt)
+    def start(self, fx, fy, fz, dt=None):
+        """Create the filter (period ``dt`` unless ``sample_time`` is set) aligned to ``f``."""
+        self.reset()
+        if dt or self.sample_time > 0.0:
+            self._make(dt or self.sample_time)
+            a = self._acc
+            a[0], a[1], a[2] = fx, fy, fz
+            self.filter.updateAcc(a)
 
     def update(self, wx, wy, wz, fx, fy, fz, dt, acc_ok=True):
         if self.filter is None:
             self._make(dt)
         g = self._gyr
-        g[0], g[1], g[2] = wx, wy, wz
+        o = self._offset
+        g[0], g[1], g[2] = wx - o[0], wy - o[1], wz - o[2]
         if acc_ok:
             a = self._acc
             a[0], a[1], a[2] = fx, fy, fz

@@ -1,0 +1,193 @@
+"""Node ``attitude_estimator``: ``imu/data_raw`` → ``imu/data`` + ``attitude`` (base_link).
+
+Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
+
+- subscribes ``imu/data_raw`` (sensor_msgs/Imu, REP-145 raw, frame ``imu_link``);
+- publishes ``imu/data`` (orientation body→ENU of ``base_link`` with covariance, bias-corrected
+  rates, specific force, all rotated from ``imu_link`` by ``mounting_rpy``) and ``attitude``
+  (geometry_msgs/Vector3Stamped: x roll, y pitch, z yaw in rad, ZYX Euler of ``imu/data``), both
+  stamped with the IMU sample's stamp;
+- QoS ``loop_qos(lockstep)``; a sample whose stamp repeats the last one re-publishes the cached
+  output unchanged (docs/lockstep.md);
+- ``/diagnostics``: method, bias, sample rate, every rejection counter; WARN while the estimate is
+  unreliable (calibrating, no usable accelerometer, after a stamp jump or saturation).
+"""
+
+import math
+
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from sensor_msgs.msg import Imu
+
+from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from bicopter_common.node_main import run_node
+from bicopter_common.params import ConfigError, Param, Parameters
+from bicopter_common.qos import loop_qos
+from bicopter_common.stamps import to_ns
+
+from .estimator import METHODS, AttitudeEstimator, EstimatorConfig, rotate_covariance
+from .quaternion import euler_zyx
+
+_D = EstimatorConfig()
+_DEG = math.pi / 180.0
+
+
+def _check_rpy(value):
+    if len(value) != 3 or not all(math.isfinite(v) for v in value):
+        return f'mounting_rpy must be three finite angles [roll, pitch, yaw] in rad, got {value}'
+    return None
+
+
+def structural_specs():
+    """Parameters fixed at start-up."""
+    return [
+        Param('method', _D.method, 'attitude filter: complementary (paper eq2w17-19), multiwii '
+              '(the board\'s IMU.cpp), quaternion (ours, bias-estimating), vqf (vqf package)',
+              choices=METHODS, read_only=True),
+        Param('lockstep', False, 'lockstep clock mode: reliable loop QoS, repeated stamps '
+              're-publish the cached output', read_only=True),
+        Param('mounting_rpy', [0.0, 0.0, 0.0], 'ZYX roll, pitch, yaw of imu_link relative to '
+              'base_link (same value as the imu node, from the profile YAML)', 'rad',
+              check=_check_rpy, read_only=True),
+        Param('frame_id', 'base_link', 'frame of imu/data and attitude', read_only=True),
+        Param('calibration_time', _D.calibration_time, 'start-up gyro-bias calibration at rest, '
+              '0 = off', 's', min=0.0, max=60.0, read_only=True),
+    ]
+
+
+def tunable_specs():
+    """Parameters that may change while running (take effect on the next sample)."""
+    d = _D
+    return [
+        Param('calibration_gyro_tolerance', d.calibration_gyro_tolerance, 'gyro deviation from '
+              'its mean that restarts the calibration (not at rest)', 'rad/s', min=1e-4, max=1.0),
+        Param('calibration_timeout', d.calibration_timeout, 'start uncalibrated after this long '
+              'without a full rest period', 's', min=0.1, max=600.0),
+        Param('cutoff_hz', d.cutoff_hz, 'complementary: LPF/HPF cut-off frequency', 'Hz',
+              min=1e-3, max=50.0),
+        Param('euler_kinematics', d.euler_kinematics, 'complementary: integrate Euler-angle '
+              'rates instead of the body rates (paper: body rates)'),
+        Param('tau_acc', d.tau_acc, 'quaternion: accelerometer time constant', 's',
+              min=0.05, max=100.0),
+        Param('tau_rest_bias', d.tau_rest_bias, 'quaternion: bias time constant at rest, 0 = off',
+              's', min=0.0, max=1000.0),
+        Param('tau_motion_bias', d.tau_motion_bias, 'quaternion: bias time constant in motion, '
+              '0 = off', 's', min=0.0, max=10000.0),
+        Param('rest_th_gyr', d.rest_th_gyr, 'quaternion: rest detection gyro threshold',
+              'rad/s', min=0.0, max=1.0),
+        Param('rest_th_acc', d.rest_th_acc, 'quaternion: rest detection accelerometer threshold',
+              'm/s²', min=0.0, max=10.0),
+        Param('rest_min_t', d.rest_min_t, 'quaternion: time below both thresholds before rest',
+              's', min=0.0, max=60.0),
+        Param('bias_clip', d.bias_clip, 'quaternion: largest gyro bias estimated', 'rad/s',
+              min=0.0, max=1.0),
+        Param('acc_reject', d.acc_reject, 'quaternion: skip accelerometer spikes deviating from '
+              'g by more than this, 0 = off', 'm/s²', min=0.0, max=100.0),
+        Param('reject_max_t', d.reject_max_t, 'quaternion: longest stretch of spike rejection',
+              's', min=0.0, max=10.0),
+        Param('vqf_tau_acc', d.vqf_tau_acc, 'vqf: accelerometer time constant', 's',
+              min=0.05, max=100.0),
+        Param('max_gap', d.max_gap, 'a stamp step above this is a jump (counted, not integrated)',
+              's', min=1e-4, max=10.0),
+        Param('recovery_time', d.recovery_time, 'unreliable this long after a jump or '
+              'saturation', 's', min=0.0, max=60.0),
+        Param('acc_min_g', d.acc_min_g, 'accelerometer magnitude below this is not used', 'g',
+              min=0.0, max=1.0),
+        Param('acc_max_g', d.acc_max_g, 'accelerometer magnitude above this is not used', 'g',
+              min=1.0, max=20.0),
+        Param('acc_range', d.acc_range, 'accelerometer axis at or above this counts as '
+              'saturated', 'm/s²', min=1.0, max=2000.0),
+        Param('gyro_range', d.gyro_range, 'gyro axis at or above this counts as saturated',
+              'rad/s', min=0.1, max=100.0),
+        Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation when '
+              'all is well', 'rad', min=1e-5, max=1.0),
+        Param('tilt_drift_rate', d.tilt_drift_rate, 'growth of the roll/pitch stddev while no '
+              'accelerometer sample is usable', 'rad/s', min=0.0, max=1.0),
+        Param('yaw_drift_rate', d.yaw_drift_rate, 'growth of the yaw stddev (no magnetometer)',
+              'rad/s', min=0.0, max=1.0),
+        Param('unreliable_after', d.unreliable_after, 'unreliable after this long without a '
+              'usable accelerometer sample', 's', min=0.0, max=60.0),
+    ]
+
+
+class AttitudeEstimatorNode(Node):
+    def __init__(self):
+        super().__init__('attitude_estimator')
+        self.structural = Parameters(self, structural_specs())
+        self.params = Parameters(self, tunable_specs(), self._on_change, self._cross_check)
+        values = dict(self.structural.values)
+        values.update(self.params.values)
+        values.pop('lockstep')
+        self.frame_id = values.pop('frame_id')
+        values['mounting_rpy'] = tuple(values['mounting_rpy'])
+        try:
+            self.core = AttitudeEstimator(EstimatorConfig(**values))
+        except (ImportError, ValueError) as exc:
+            raise ConfigError(f'attitude_estimator: {exc}') from None
+        self.cached = None
+        qos = loop_qos(self.structural['lockstep'])
+        self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
+        self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
+        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, qos)
+        self.diagnostics = Diagnostics(self, 'imu')
+        self.diagnostics.add('attitude', self._status)
+
+    @staticmethod
+    def _cross_check(values):
+        if values['acc_min_g'] >= values['acc_max_g']:
+            return 'acc_min_g must be below acc_max_g'
+        return None
+
+    def _on_change(self, changed):
+        self.core.reconfigure(**changed)
+
+    def _on_imu(self, msg):
+        w, a = msg.angular_velocity, msg.linear_acceleration
+        status, est = self.core.process(to_ns(msg.header.stamp), (w.x, w.y, w.z),
+                                        (a.x, a.y, a.z))
+        if status == 'repeat':
+            if self.cached is not None:
+                self.pub_imu.publish(self.cached[0])
+                self.pub_att.publish(self.cached[1])
+            return
+        if status != 'ok':
+            return
+        mount = self.core.mounting_quaternion()
+        out = Imu()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = self.frame_id
+        q = est.quaternion
+        out.orientation.w, out.orientation.x, out.orientation.y, out.orientation.z = q
+        out.orientation_covariance = [float(v) for v in est.orientation_covariance]
+        r = est.angular_velocity
+        out.angular_velocity.x, out.angular_velocity.y, out.angular_velocity.z = r
+        out.angular_velocity_covariance = [
+            float(v) for v in rotate_covariance(mount, msg.angular_velocity_covariance)]
+        f = est.linear_acceleration
+        out.linear_acceleration.x, out.linear_acceleration.y, out.linear_acceleration.z = f
+        out.linear_acceleration_covariance = [
+            float(v) for v in rotate_covariance(mount, msg.linear_acceleration_covariance)]
+        att = Vector3Stamped()
+        att.header = out.header
+        roll, pitch, yaw = euler_zyx(q)
+        att.vector.x, att.vector.y, att.vector.z = roll, pitch, yaw
+        self.pub_imu.publish(out)
+        self.pub_att.publish(att)
+        self.cached = (out, att)
+
+    def _status(self):
+        code, message = self.core.status()
+        level = (OK, WARN, ERROR)[code]
+        c = self.core
+        bias = c.filter.bias if c.filter is not None else c.bias
+        dt = c.sample_period()
+        values = {'method': c.config.method,
+                  'calibrated': c.calibrated,
+                  'bias_dps': ' '.join(f'{v / _DEG:.3f}' for v in bias),
+                  'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0'}
+        values.update(c.counts)
+        return level, message, values
+
+
+def main(args=None):
+    run_node(AttitudeEstimatorNode, args)
