@@ -1,12 +1,14 @@
 """Node ``ground_station``: the paper's PC GUI as a live web page, plus a Foxglove endpoint.
 
-The rclpy side only fills buffers: raw (serialized) subscriptions store the latest sample of each
-topic the page plots, and forward bytes to Foxglove clients. Those subscriptions exist only while
-a browser tab is connected or a Foxglove client subscribes, so a closed tab costs the graph
-nothing; they are best effort (or reliable where the interface table says so), so the GUI never
-slows a publisher. The HTTP threads (:mod:`.web_server`) decode and decimate at each client's
-display rate, and reach the graph through parameter services, the arm service, the recorder's
-services and the setpoint topics.
+The page's topics are read without callbacks: depth-1 raw subscriptions on a helper node that no
+executor spins, from which the HTTP threads (:mod:`.web_server`) take the newest sample once per
+display frame. DDS drops everything in between, so the GUI's work follows the display rate (30
+frames/s), not the graph's 357 Hz, and nothing in the rclpy executor runs per message. Those
+subscriptions exist only while a page is open; Foxglove's (callbacks that forward every message's
+bytes) only while a Foxglove client subscribes. A closed tab costs the graph nothing. All are best
+effort (reliable where the interface table says so), so the GUI never slows a publisher. The HTTP
+threads reach the graph through parameter services, the arm service, the recorder's services and
+the setpoint topics.
 
 Gains go through the nodes' own parameter services (ListParameters, DescribeParameters,
 GetParameters, SetParameters) and ``/parameter_events``, so ``ros2 param set`` / ``bicopter param
@@ -22,6 +24,7 @@ from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import ParameterEvent, ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
@@ -38,6 +41,11 @@ from .telemetry import Telemetry, default_streams
 from .web_server import GroundStationServer
 
 SERVICE_TIMEOUT_S = 5.0
+LATEST = {reliable: QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, durability=DurabilityPolicy.VOLATILE,
+    reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+    for reliable in (False, True)}
+"""Page subscriptions keep only the newest sample: the rest is dropped by DDS, not by Python."""
 NUMERIC = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER)
 
 
@@ -82,7 +90,14 @@ class GroundStation(Node):
         for st in self.telemetry.streams:
             name = self.resolve_topic_name(st.topic)
             self._page_topics.setdefault(name, (st.topic, st.type_name, st.reliable))
-        self._subs = {}  # absolute topic -> (type name, subscription)
+        self._subs = {}  # Foxglove: absolute topic -> (type name, subscription with callback)
+        self._page_subs = {}  # page: absolute topic -> (relative topic, subscription to take from)
+        self._page_lock = threading.Lock()
+        # Not added to any executor: its subscriptions are only read by take() in HTTP threads.
+        # No global arguments, so a `-r __node:=…` of this process does not rename it too.
+        self._sampler = Node(f'{self.get_name()}_sampler', namespace=self.get_namespace(),
+                             context=self.context, use_global_arguments=False,
+                             enable_rosout=False, start_parameter_services=False)
         self._lock = threading.Lock()
         self._version = 0
         self._state_cache = None
@@ -135,6 +150,9 @@ class GroundStation(Node):
         self.web.stop()
         if self.foxglove is not None:
             self.foxglove.stop()
+        with self._page_lock:
+            self._page_subs.clear()
+            self._sampler.destroy_node()
 
     # -- helpers ---------------------------------------------------------------------------------
     def _decode(self, msg_type, data):
@@ -169,11 +187,22 @@ class GroundStation(Node):
         if self.foxglove is not None:
             self.foxglove.broadcast_time(self.get_clock().now().nanoseconds)
 
+    def _reconcile_page_subscriptions(self):
+        with self._page_lock:
+            if self.web.clients == 0:
+                for _, sub in self._page_subs.values():
+                    self._sampler.destroy_subscription(sub)
+                self._page_subs.clear()
+                return
+            for name, (relative, type_name, reliable) in self._page_topics.items():
+                if name not in self._page_subs:
+                    sub = self._sampler.create_subscription(
+                        message_class(type_name), name, _never_called, LATEST[reliable], raw=True)
+                    self._page_subs[name] = (relative, sub)
+
     def _reconcile_subscriptions(self, topics):
+        self._reconcile_page_subscriptions()
         wanted = {}
-        if self.web.clients > 0:
-            for name, (_, type_name, reliable) in self._page_topics.items():
-                wanted[name] = (type_name, reliable)
         if self.foxglove is not None:
             for name in list(self.foxglove.channels):
                 if name not in topics:
@@ -194,20 +223,15 @@ class GroundStation(Node):
                 cls = message_class(type_name)
             except LookupError:
                 continue  # a type this environment has no Python class for
-            sub = self.create_subscription(cls, name, self._raw_callback(name),
+            sub = self.create_subscription(cls, name, self._forward(name),
                                            RELIABLE if reliable else SENSOR, raw=True)
             self._subs[name] = (type_name, sub)
 
-    def _raw_callback(self, topic):
-        page = self._page_topics.get(topic)
-        buffer = self.telemetry.buffers.get(page[0]) if page else None
+    def _forward(self, topic):
         fox = self.foxglove
 
         def callback(data):
-            if buffer is not None:
-                buffer.put(data)
-            if fox is not None:
-                fox.log(topic, data, time.time_ns())
+            fox.log(topic, data, time.time_ns())
         return callback
 
     # -- gains -----------------------------------------------------------------------------------
@@ -304,7 +328,8 @@ class GroundStation(Node):
         self._bump()
 
     def _diag_web(self):
-        values = {'clients': self.web.clients, 'subscriptions': len(self._subs),
+        values = {'clients': self.web.clients,
+                  'subscriptions': len(self._subs) + len(self._page_subs),
                   'undecodable samples': self.telemetry.bad_samples, 'url': self.web.url}
         if self.foxglove is not None:
             values['foxglove'] = self.foxglove.url
@@ -314,7 +339,23 @@ class GroundStation(Node):
 
     # -- backend of the web server (HTTP threads) -------------------------------------------------
     def frame(self, seen):
+        self._take_latest()
         return self.telemetry.frame(seen)
+
+    def _take_latest(self):
+        """Move the newest sample of each page subscription into its buffer (HTTP thread)."""
+        now = time.monotonic()
+        with self._page_lock:
+            for relative, sub in self._page_subs.values():
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except Exception:  # InvalidHandle / RCLError while the node shuts down
+                    continue
+                if taken is not None:
+                    data, info = taken
+                    self.telemetry.buffers[relative].put(
+                        data, now, info.get('publication_sequence_number'))
 
     def state(self):
         with self._lock:
@@ -334,7 +375,7 @@ class GroundStation(Node):
         for d in diagnostics:
             del d['time']
         return version, {
-            'gains': self.gains,
+            'gains': {n: self.gains[n] for n in self.params['gain_nodes'] if n in self.gains},
             'diagnostics': diagnostics,
             'services': dict(self.graph_services),
             'armed': self._armed_state(),
@@ -418,6 +459,10 @@ class GroundStation(Node):
         if resp is None:
             return False, reason
         return resp.success, resp.message
+
+
+def _never_called(_):
+    """Callback of the page subscriptions, which no executor spins (they are read by take)."""
 
 
 def _gain_order(name):

@@ -1,11 +1,11 @@
 """What the page plots, taken from the graph's messages: ROS-free core of the ground station.
 
-The rclpy callbacks only drop each message's serialized bytes into a :class:`TopicBuffer` (latest
-sample, a receive counter and a short window of receive times for the rate); everything else
-happens on the HTTP side, per browser client, at the display rate the client asked for. A client
-thread calls :meth:`Telemetry.frame` once per display frame: it takes the latest sample of every
-topic that has a new one since the client's previous frame, decodes it and turns it into plot
-points. With no client connected nothing here runs.
+The shell drops each topic's newest serialized sample into a :class:`TopicBuffer` (latest sample,
+and publisher sequence numbers for the rate) once per display frame; everything else happens on
+the HTTP side, per browser client, at the display rate the client asked for. A client thread
+calls :meth:`Telemetry.frame` once per display frame: it takes the latest sample of every topic
+that has a new one since the client's previous frame, decodes it and turns it into plot points.
+With no client connected nothing here runs.
 
 Plot points are lists ``[t, v1, v2, …]``: ``t`` is the sample's ``header.stamp`` in seconds (sim
 time in lockstep, wall time in real time), values are in the units humans read (degrees, deg/s,
@@ -24,10 +24,14 @@ RATE_WINDOW_S = 2.0
 
 
 class TopicBuffer:
-    """Latest serialized sample of one topic, how many arrived, and when (thread-safe enough).
+    """Latest serialized sample of one topic, and how fast the topic is published.
 
-    ``put`` runs in the rclpy callback and does only a tuple store and a deque append (both atomic
-    under the GIL); readers take the tuple as a whole, so they never see a torn sample.
+    The shell takes the newest sample from a depth-1 subscription once per display frame (DDS
+    drops the ones in between, so the GUI's work follows the display rate, not the graph's rate)
+    and calls :meth:`put` with the publisher's sequence number: the rate is the growth of that
+    number over time, so it counts the messages the GUI never looked at. Without a sequence
+    number, each ``put`` counts as one message. ``latest`` is replaced as a whole tuple, so a
+    reader never sees a torn sample.
     """
 
     def __init__(self, topic, msg_type, history=256):
@@ -35,23 +39,29 @@ class TopicBuffer:
         self.msg_type = msg_type
         self.latest = None  # (count, receive monotonic time, serialized bytes)
         self.count = 0
-        self._times = deque(maxlen=history)
+        self._marks = deque(maxlen=history)  # (monotonic time, sequence number)
 
-    def put(self, data, now=None):
-        """Store ``data`` (serialized message) received at monotonic time ``now``."""
+    def put(self, data, now=None, sequence=None):
+        """Store ``data`` (serialized message) taken at monotonic time ``now``.
+
+        ``sequence``: the publisher's sequence number of this sample (None: count puts).
+        """
         now = time.monotonic() if now is None else now
         self.count += 1
         self.latest = (self.count, now, data)
-        self._times.append(now)
+        seq = self.count if sequence is None else sequence
+        if self._marks and seq < self._marks[-1][1]:
+            self._marks.clear()  # the publisher restarted
+        self._marks.append((now, seq))
 
     def rate(self, now=None):
-        """Receive rate in Hz over the last :data:`RATE_WINDOW_S` (0 when silent)."""
+        """Publish rate in Hz over the last :data:`RATE_WINDOW_S` (0 when silent)."""
         now = time.monotonic() if now is None else now
-        times = [t for t in list(self._times) if now - t <= RATE_WINDOW_S]
-        if len(times) < 2:
+        marks = [m for m in list(self._marks) if now - m[0] <= RATE_WINDOW_S]
+        if len(marks) < 2:
             return 0.0
-        span = max(times[-1] - times[0], now - times[-1])
-        return (len(times) - 1) / span if span > 0 else 0.0
+        span = max(marks[-1][0] - marks[0][0], now - marks[-1][0])
+        return (marks[-1][1] - marks[0][1]) / span if span > 0 else 0.0
 
 
 def stamp_sec(header):

@@ -1,7 +1,8 @@
-"""A stand-in for the simulator in page tests: attitude, IMU, ground truth and actuators as sines.
+"""A stand-in for the vehicle in page tests: attitude, IMU, truth, PID outputs, actuators as sines.
 
-``python sine_publisher.py`` publishes at 100 Hz on the interface table's topics (sensor QoS)
-until SIGINT; values move so a plot that receives them visibly moves.
+``python sine_publisher.py [--ros-args -p rate:=357.0]`` publishes at ``rate`` Hz (default 100) on
+the interface table's topics (sensor QoS) until SIGINT; values move so a plot that receives them
+visibly moves.
 """
 
 import math
@@ -22,7 +23,10 @@ class SinePublisher(Node):
         self.imu = self.create_publisher(Imu, 'imu/data_raw', SENSOR)
         self.state = self.create_publisher(Odometry, 'sim/state', SENSOR)
         self.act = self.create_publisher(JointState, 'actuators/command', SENSOR)
-        self.create_timer(0.01, self.tick)
+        self.control = {axis: self.create_publisher(JointState, f'control/{axis}', SENSOR)
+                        for axis in ('roll', 'pitch', 'yaw')}
+        rate = self.declare_parameter('rate', 100.0).value
+        self.create_timer(1.0 / rate, self.tick)
 
     def tick(self):
         now = self.get_clock().now()
@@ -49,6 +53,10 @@ class SinePublisher(Node):
         j.name = ['motor_left', 'motor_right', 'servo_left', 'servo_right']
         j.effort = [1400 + 50 * math.sin(t), 1400 - 50 * math.sin(t), 1500.0, 1500.0]
         self.act.publish(j)
+        for k, (axis, pub) in enumerate(self.control.items()):
+            c = JointState(name=[axis], position=[0.01 * k], effort=[100.0 * math.sin(t + k)])
+            c.header.stamp = stamp
+            pub.publish(c)
 
 
 def main():

@@ -79,3 +79,14 @@ def test_undecodable_sample_is_counted_not_raised():
     assert 'attitude' not in frame['series']
     assert tel.bad_samples == 1
     assert frame['rates']['attitude'] >= 0.0
+
+
+def test_rate_counts_published_messages_between_sparse_takes():
+    buf = TopicBuffer('imu/data_raw', Imu)
+    # taken 30 times a second from a depth-1 subscription of a 357 Hz topic
+    for k in range(31):
+        buf.put(b'x', now=5.0 + k / 30.0, sequence=1000 + round(k * 357 / 30))
+    assert math.isclose(buf.rate(now=6.0), 357.0, rel_tol=0.01)
+    buf.put(b'x', now=6.01, sequence=3)  # the publisher restarted: start over
+    buf.put(b'x', now=6.51, sequence=3 + 178)
+    assert math.isclose(buf.rate(now=6.51), 356.0, rel_tol=0.01)
