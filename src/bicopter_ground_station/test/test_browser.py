@@ -1,23 +1,24 @@
 """The page in a real headless browser (Debian's chromium, driven by playwright) on a live graph.
 
-One graph for the module: the ground station, a moving vehicle, a real ``pid_roll`` node and the
-real ``mixer``. The tests check what a user sees and that it reaches the nodes: the page loads,
-its plots move, a gain typed in the page becomes the node's parameter (and one set from outside
-shows in the page), an out-of-range gain shows the node's own rejection, arm/disarm reaches the
-mixer, the record buttons start and stop a bag, a setpoint slider publishes ``setpoint/attitude``, and Foxglove's WebSocket protocol gets
+One graph for the module: the ground station, the test-bed profile's real nodes (plant with 8 kn
+wind, imu, attitude_estimator, pid_roll/pitch/yaw, mixer; not its setpoint node, the page is the
+setpoint source here, and the mixer does not arm itself) and the recorder. The tests check what a
+user sees and that it reaches the nodes: the page loads, its plots move, a gain typed in the page
+becomes the node's parameter (and one set from outside shows in the page), an out-of-range gain
+shows the node's own rejection, arm/disarm reaches the mixer, the record buttons start and stop
+a bag, a setpoint slider publishes ``setpoint/attitude``, and Foxglove's WebSocket protocol gets
 the graph's topics as CDR.
 """
 
 import math
 import os
-from pathlib import Path
 import re
-import sys
 
 import pytest
 from geometry_msgs.msg import Vector3Stamped
 from std_srvs.srv import SetBool
 
+from bicopter_bringup.profiles import load_profile, node_arguments
 from bicopter_common.qos import RELIABLE
 from bicopter_common.testing import Graph
 
@@ -25,7 +26,6 @@ CHROMIUM = '/usr/bin/chromium'
 CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
                  '--disable-background-networking', '--disable-component-update',
                  '--disable-sync']
-HERE = Path(__file__).resolve().parent
 
 pytestmark = pytest.mark.skipif(not os.path.exists(CHROMIUM),
                                 reason='chromium is not installed (apt-get install chromium)')
@@ -38,10 +38,15 @@ def station(tmp_path_factory):
     try:
         gs = graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
                          '-p', 'port:=0', '-p', 'foxglove_port:=0')
-        graph.start_command([sys.executable, str(HERE / 'sine_publisher.py')], label='vehicle')
-        graph.start('bicopter_control', 'pid', '--ros-args', '-r', '__node:=pid_roll',
-                    '-p', 'axis:=roll')
-        mixer = graph.start('bicopter_control', 'mixer')
+        profile = load_profile('testbed')
+        mixer = None
+        for spec in profile.nodes:
+            if spec.name == 'setpoint':
+                continue
+            proc = graph.start(spec.package, spec.executable, *node_arguments(
+                profile, spec, 'realtime', {'wind': 8.0, 'seed': 1},
+                {'mixer.auto_arm_after': -1.0}))
+            mixer = proc if spec.name == 'mixer' else mixer
         graph.start('bicopter_bridge', 'recorder', '--ros-args', '-p', 'autostart:=false',
                     '-p', f'output_dir:={bags}')
         found = graph.probe.wait_until(
@@ -140,6 +145,10 @@ def test_arm_and_disarm_reach_the_mixer(page, station):
     probe.wait_until(lambda: 'mixer/arm True' in station['mixer'].output(), 20,
                      'the mixer to log the arm request')
     assert shown in station['mixer'].output()  # the mixer's own answer, shown as it gave it
+    assert shown == 'armed' or shown.startswith('refused: '), shown
+    if shown == 'armed':  # the arming checks passed on the simulated test bed
+        page.wait_for_function("document.getElementById('armed').textContent === 'ARMED'",
+                               timeout=20000)
     page.click('#disarm')
     probe.wait_until(lambda: 'mixer/arm False' in station['mixer'].output(), 20,
                      'the mixer to log the disarm request')
