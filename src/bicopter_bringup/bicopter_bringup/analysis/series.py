@@ -1,7 +1,7 @@
 """A recorded run as numpy time series: estimate, ground truth, setpoint, PID terms, actuators.
 
-Times are seconds from the first estimate sample (header stamps; messages whose stamp is zero use
-the bag's receive time). Angles are FLU radians (REP-103) as on the topics; humans get degrees
+Times are seconds from the first estimate sample, or from a given origin (header stamps; messages
+whose stamp is zero use the bag's receive time). Angles are FLU radians (REP-103) as on the topics; humans get degrees
 through :mod:`bicopter_common.conventions`.
 """
 
@@ -68,10 +68,13 @@ def _dedup(t, values):
 
 
 def load_run(path, attitude_topic='attitude', truth_topic='sim/state',
-             setpoint_topic='setpoint/attitude', actuators_topic='actuators/command'):
+             setpoint_topic='setpoint/attitude', actuators_topic='actuators/command',
+             origin=None):
     """Read a run from the bag at ``path``; :class:`BagError` for an unusable bag or topic.
 
     The estimate topic must exist (the error lists the bag's topics); the others are optional.
+    Times are seconds from ``origin`` (an absolute stamp in s; default: the first estimate
+    sample). A lockstep run's sim time starts at 0, so ``origin=0`` gives sim time.
     """
     names = {'attitude': _absolute(attitude_topic), 'truth': _absolute(truth_topic),
              'setpoint': _absolute(setpoint_topic), 'actuators': _absolute(actuators_topic)}
@@ -108,7 +111,7 @@ def load_run(path, attitude_topic='attitude', truth_topic='sim/state',
     if not raw['attitude'][0]:
         raise BagError(f'{path}: topic {names["attitude"]} has no messages')
     est_t, est = _dedup(*raw['attitude'])
-    t0 = float(est_t[0])
+    t0 = float(est_t[0]) if origin is None else float(origin)
 
     def angles(key):
         if not raw[key][0]:

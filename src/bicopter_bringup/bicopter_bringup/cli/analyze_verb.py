@@ -16,6 +16,9 @@ def add_arguments(parser):
     parser.add_argument('--start', type=float, default=0.0,
                         help='leave out the first seconds of the run (default %(default)s)')
     parser.add_argument('--end', type=float, help='stop at this time (s from the start)')
+    parser.add_argument('--origin', type=float,
+                        help='stamp (s) that counts as t = 0 (default: the first estimate '
+                        'sample; 0 = sim time of a lockstep run)')
     parser.add_argument('--plot', metavar='PNG',
                         help='write the roll/pitch/yaw figure here (default: BAG_attitude.png '
                         'beside the bag)')
@@ -29,7 +32,8 @@ def main(args):
     from bicopter_bringup.analysis import metrics, report
     from bicopter_bringup.analysis.series import load_run
     try:
-        run = load_run(args.bag, args.attitude_topic, args.truth_topic, args.setpoint_topic)
+        run = load_run(args.bag, args.attitude_topic, args.truth_topic, args.setpoint_topic,
+                       origin=args.origin)
     except BagError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1
