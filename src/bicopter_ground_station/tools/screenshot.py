@@ -1,0 +1,61 @@
+"""Screenshot of the ground station under the test bed with wind, for the README.
+
+Runs ``bicopter launch testbed --wind 8`` and ``bicopter gui`` on a private domain, opens the
+page in headless chromium, lets the plots fill for ``--settle`` seconds and writes the PNG::
+
+    .venv/bin/python src/bicopter_ground_station/tools/screenshot.py docs/images/ground_station.png
+"""
+
+import argparse
+from pathlib import Path
+import re
+import sys
+import tempfile
+import time
+
+from bicopter_common.testing import Graph, wait_until
+
+CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+                 '--disable-background-networking', '--disable-component-update',
+                 '--disable-sync']
+
+
+def bicopter(*args):
+    return [sys.executable, '-m', 'bicopter_bringup.cli.main', *args]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('output', type=Path)
+    parser.add_argument('--wind', type=float, default=8.0, help='knots')
+    parser.add_argument('--settle', type=float, default=15.0, help='seconds of plots')
+    parser.add_argument('--size', default='1500x1000', help='viewport WxH')
+    args = parser.parse_args(argv)
+    width, height = (int(v) for v in args.size.split('x'))
+    graph = Graph(Path(tempfile.mkdtemp(prefix='gs-shot-')))
+    try:
+        graph.start_command(bicopter('launch', 'testbed', '--wind', str(args.wind), '--duration',
+                                     str(args.settle + 60)), label='launch')
+        gs = graph.start_command(bicopter('gui', '--port', '0', '--foxglove-port', '0'),
+                                 label='gui')
+        url = wait_until(lambda: re.search(r'http://127\.0\.0\.1:\d+/', gs.output()), 60,
+                         what='the ground station address').group(0)
+        from playwright.sync_api import sync_playwright
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path='/usr/bin/chromium', args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={'width': width, 'height': height})
+            page.goto(url)
+            page.wait_for_function("Number(document.getElementById('chart-roll').dataset.points"
+                                   " || 0) > 0", timeout=120000)
+            time.sleep(args.settle)
+            args.output.parent.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(args.output))
+            browser.close()
+        print(f'wrote {args.output}')
+    finally:
+        graph.close()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
