@@ -1,0 +1,105 @@
+"""serial_bridge against the virtual board over a pty: real processes, a private ROS domain."""
+
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import BatteryState, Imu, JointState
+from std_srvs.srv import SetBool
+
+from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_common.qos import RELIABLE, SENSOR
+
+pytestmark = pytest.mark.process
+
+
+def start_board(graph, path):
+    proc = graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
+    graph.probe.wait_until(lambda: path.exists() or not proc.alive(), 30.0, 'the pty symlink')
+    assert proc.alive(), graph.logs()
+    return proc
+
+
+def start_bridge(graph, path, *params):
+    args = ['--ros-args', '-p', f'port:={path}']
+    for p in params:
+        args += ['-p', p]
+    return graph.start('bicopter_bridge', 'serial_bridge', *args)
+
+
+def status(diags, task):
+    for arr in reversed(diags):
+        for s in arr.status:
+            if s.name == f'serial_bridge: {task}':
+                return s
+    return None
+
+
+def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
+    path = tmp_path / 'board'
+    start_board(ros_graph, path)
+    start_bridge(ros_graph, path)
+    probe = ros_graph.probe
+    imu = probe.collect(Imu, 'imu/data_raw', SENSOR)
+    att = probe.collect(Vector3Stamped, 'board/attitude', SENSOR)
+    act = probe.collect(JointState, 'board/actuators', SENSOR)
+    bat = probe.collect(BatteryState, 'board/battery', RELIABLE)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    probe.wait_until(lambda: len(imu) >= 100 and att and act and bat, 60.0,
+                     'board telemetry on every topic')
+    m = imu[-1]
+    assert m.header.frame_id == 'imu_link' and m.orientation_covariance[0] == -1.0
+    assert 9.0 < m.linear_acceleration.z < 10.6, m.linear_acceleration  # +g on z at rest
+    assert m.angular_velocity_covariance[0] > 0
+    assert list(act[-1].name) == ['motor_left', 'motor_right', 'servo_left', 'servo_right']
+    assert act[-1].effort[0] == 1000.0  # disarmed: MINCOMMAND
+    assert 10.0 < bat[-1].voltage < 12.5
+
+    # gains in the GUI's units, written with SET_PID and read back
+    assert probe.get_parameters('serial_bridge', ['roll.kp'])['roll.kp'] == pytest.approx(3.3)
+    assert probe.set_parameters('serial_bridge', {'roll.kp': 4.0, 'yaw.ki': 0.05}) == [
+        (True, ''), (True, '')]
+    got = probe.get_parameters('serial_bridge', ['roll.kp', 'yaw.ki'])
+    assert got == {'roll.kp': pytest.approx(4.0), 'yaw.ki': pytest.approx(0.05)}
+    [(ok, reason)] = probe.set_parameters('serial_bridge', {'roll.kp': 3.33})
+    assert not ok and 'step' in reason
+
+    # arming through RC sticks, as the MultiWii GUI's user would with a transmitter
+    probe.wait_until(lambda: (s := status(diags, 'telemetry')) is not None and s.level == DiagnosticStatus.OK,
+                     60.0, 'telemetry at plan')
+    resp = probe.call(SetBool, 'serial_bridge/arm', SetBool.Request(data=True), timeout=30.0)
+    assert resp.success, resp.message
+    n = len(act)
+    probe.wait_until(lambda: len(act) > n + 5 and act[-1].effort[0] >= 1150, 30.0,
+                     'armed motors at MINTHROTTLE')
+    resp = probe.call(SetBool, 'serial_bridge/arm', SetBool.Request(data=False), timeout=30.0)
+    assert resp.success, resp.message
+    rates = {kv.key: kv.value for kv in status(diags, 'telemetry').values}
+    print('telemetry rates:', {k: v for k, v in rates.items() if k.endswith('_hz')})
+
+
+def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F811
+    path = tmp_path / 'board'
+    board = start_board(ros_graph, path)
+    start_bridge(ros_graph, path)
+    probe = ros_graph.probe
+    imu = probe.collect(Imu, 'imu/data_raw', SENSOR)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    probe.wait_until(lambda: len(imu) >= 20, 60.0, 'first telemetry')
+    board.stop()
+    probe.wait_until(lambda: (s := status(diags, 'link')) is not None and s.level == DiagnosticStatus.ERROR,
+                     30.0,
+                     'link error on /diagnostics')
+    n = len(imu)
+    start_board(ros_graph, path)
+    t_back = time.monotonic()  # the device path exists again
+    probe.wait_until(lambda: len(imu) > n, 60.0, 'telemetry after the board came back')
+    print(f'telemetry back {time.monotonic() - t_back:.2f} s after the device reappeared')
+    probe.wait_until(lambda: (s := status(diags, 'link')) is not None and s.level == DiagnosticStatus.OK,
+                     30.0,
+                     'link OK again')
+    values = {kv.key: kv.value for kv in status(diags, 'link').values}
+    assert int(values['opens']) == 2 and int(values['disconnects']) == 1
+    print('disconnect to reopen (includes the board process restart):',
+          values['last_reconnect_s'], 's')
