@@ -28,19 +28,12 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
-def station_pid(proc):
-    """The python process of the node (``bicopter_common.run`` runs it in-process)."""
-    return proc.pid
-
-
 def open_page(address, rate, stop):
     sock = socket.create_connection(address, timeout=10)
     sock.sendall(f'GET /events?rate={rate} HTTP/1.1\r\nHost: x\r\n\r\n'.encode())
-    received = 0
     while not stop.is_set():
-        received += len(sock.recv(65536))
+        sock.recv(65536)
     sock.close()
-    return received
 
 
 def measure(pid, window):

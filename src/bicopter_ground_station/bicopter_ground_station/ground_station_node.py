@@ -333,6 +333,9 @@ class GroundStation(Node):
                   'undecodable samples': self.telemetry.bad_samples, 'url': self.web.url}
         if self.foxglove is not None:
             values['foxglove'] = self.foxglove.url
+            values['foxglove channels'] = len(self.foxglove.channels)
+            if self.foxglove.unknown_types:  # topics Foxglove cannot be offered (no definition)
+                values['types without definition'] = ', '.join(sorted(self.foxglove.unknown_types))
         if self.telemetry.bad_samples:
             return WARN, f'{self.telemetry.bad_samples} samples could not be decoded', values
         return OK, f'{self.web.clients} page(s) open', values
