@@ -2,18 +2,26 @@
 
 import statistics
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from bicopter_common.qos import LOCKSTEP, RELIABLE
+from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
 from bicopter_common.stamps import to_ns
 
 PERIOD_NS = 2_800_000
 QUIET_IMU = ['-p', 'gyro_bias_sigma:=0.0', '-p', 'accel_bias_sigma:=0.0',
              '-p', 'gyro_bias_walk:=0.0', '-p', 'accel_bias_walk:=0.0']
 NAMES = ['servo_right', 'motor_left', 'servo_left', 'motor_right']  # any order, by name
+
+
+def _status(diags, name):
+    for arr in reversed(diags):
+        for st in arr.status:
+            if st.name == name:
+                return st.level, {kv.key: kv.value for kv in st.values}
+    return None, {}
 
 
 def test_imu_samples_are_one_period_apart_and_read_gravity(ros_graph):
@@ -65,13 +73,9 @@ def test_lockstep_waits_for_each_command_and_advances_one_period(ros_graph):
                            effort=[1500.0] * 4))
 
     def plant_status():
-        for arr in reversed(diags):
-            for st in arr.status:
-                if st.name == 'plant: actuator commands':
-                    return {kv.key: kv.value for kv in st.values}
-        return None
+        return _status(diags, 'plant: actuator commands')[1]
 
-    probe.wait_until(lambda: (plant_status() or {}).get('old_stamps', '0') != '0', 30,
+    probe.wait_until(lambda: plant_status().get('old_stamps', '0') != '0', 30,
                      'the old command counted on /diagnostics')
     status = plant_status()
     assert status['nonfinite'] == '4' and status['commands'] == '20'
@@ -89,10 +93,32 @@ def test_bad_start_up_parameters_exit_with_one_line(ros_graph):
     assert proc.proc.returncode == 2 and "no vehicle profile 'nope'" in proc.output()
 
 
-def test_runtime_parameter_changes_are_checked(ros_graph):
-    ros_graph.start('bicopter_sim', 'plant')
+def test_real_time_bad_and_stale_commands_and_parameter_checks(ros_graph):
+    ros_graph.start('bicopter_sim', 'plant', '--ros-args', '-p', 'command_timeout_s:=0.3')
     probe = ros_graph.probe
     probe.wait_messages(Imu, 'sim/imu_ideal', count=1, timeout=60)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    acts = probe.collect(JointState, 'sim/actuators')
+    pub = probe.node.create_publisher(JointState, 'actuators/command', SENSOR)
+    probe.wait_until(lambda: pub.get_subscription_count() > 0, 30, 'the plant subscribing')
+
+    def command_until_applied(effort, applied):
+        def sent_and_seen():
+            pub.publish(JointState(name=NAMES, effort=effort))
+            return acts and list(acts[-1].effort) == applied
+        probe.wait_until(sent_and_seen, 30, f'{applied} applied')
+
+    command_until_applied([1700.0, 1700.0, 1600.0, 1400.0], [1700.0, 1400.0, 1600.0, 1700.0])
+    # by name: servo_right keeps 1700 through its NaN, motor_left 9999 is clamped to 2000
+    command_until_applied([float('nan'), 9999.0, 1600.0, 1400.0], [2000.0, 1400.0, 1600.0, 1700.0])
+    # commands stop: after the timeout the ESCs stop the motors, servos hold
+    probe.wait_until(lambda: _status(diags, 'plant: actuator commands')[1].get('stale_events')
+                     == '1', 30, 'the stale command reported')
+    level, values = _status(diags, 'plant: actuator commands')
+    assert level == DiagnosticStatus.WARN
+    assert int(values['nonfinite']) >= 1 and int(values['clamped']) >= 1
+    probe.wait_until(lambda: list(acts[-1].effort) == [1000.0, 1000.0, 1600.0, 1700.0], 30,
+                     'motors stopped, servos holding')
     [(ok, reason)] = probe.set_parameters('plant', {'servo_dir_left': 0})
     assert not ok and '+1 or -1' in reason
     [(ok, reason)] = probe.set_parameters('plant', {'turbulence': 'karman'})
