@@ -105,6 +105,8 @@ def _specs():
               choices=('auto', 'sticks', 'aux')),
         Param('arm_aux_channel', 1, 'AUX channel (1-4) that arms with arm_method aux', min=1,
               max=4),
+        Param('auto_arm', False, 'arm once the board is identified and the gyro calibrated '
+              '(for the simulated board; skips the throttle-setpoint check)'),
         Param('arm_timeout', 2.0, 'how long to wait for the board to report armed', 's',
               min=0.2, max=10.0),
         Param('bench_test', False, 'drive motors from actuators/command via SET_MOTOR while '
@@ -243,6 +245,8 @@ class SerialBridge(Node):
             self.get_logger().info(f'board: {info.describe()}')
             if self.params['push_gains_on_connect']:
                 self._push_gains_async()
+            if self.params['auto_arm']:
+                threading.Thread(target=self._auto_arm, daemon=True).start()
 
     def _on_bytes(self, data, now):
         self._raw += data
@@ -391,12 +395,22 @@ class SerialBridge(Node):
         resp.success, resp.message = self._arm(bool(req.data))
         return resp
 
-    def _arm(self, arm):
+    def _auto_arm(self):
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and self.client.state == READY:
+            ok, message = self._arm(True, check_throttle=False)
+            if ok:
+                self.get_logger().info(f'auto_arm: {message}')
+                return
+            time.sleep(0.5)  # MultiWii refuses while it calibrates the gyro after power-up
+        self.get_logger().warning('auto_arm: the board did not arm within 30 s')
+
+    def _arm(self, arm, check_throttle=True):
         if self.client.state != READY:
             return False, 'board not connected'
         if not self.params['rc_override']:
             return False, 'rc_override is off: the board is armed from its own receiver'
-        if arm and self._sp_thr is not None and self._sp_thr > MINCHECK:
+        if (check_throttle and arm and self._sp_thr is not None and self._sp_thr > MINCHECK):
             return False, f'throttle setpoint {self._sp_thr:.0f} µs is not low (≤ {MINCHECK})'
         method = self._arm_method()
         self._want_armed = arm

@@ -9,6 +9,11 @@ MSP frame handled per loop, as the firmware does. No ROS: it stands where the ha
 
     virtual_board --pty /tmp/bicopter_board
     virtual_board --tcp 5762 --mode flight --seed 3
+
+Started by the launcher like a node (``--ros-args -r __node:=NAME --params-file F -p k:=v``),
+it takes its options from the ``-p`` values and from ``ros__parameters`` of its name in the
+parameter files (keys as the long options with underscores: ``pty``, ``tcp``, ``baud``,
+``mode``, ``wind_knots``, ``seed``, …); it does not join the ROS graph.
 """
 
 import argparse
@@ -212,7 +217,46 @@ def _parser():
     return p
 
 
+def _ros_args_to_options(ros_args):
+    """``--ros-args`` items → long options; node name from ``-r __node:=``."""
+    from bicopter_common.config import node_parameters
+    name = 'virtual_board'
+    values = {}
+    files = []
+    i = 0
+    while i < len(ros_args):
+        a = ros_args[i]
+        nxt = ros_args[i + 1] if i + 1 < len(ros_args) else ''
+        if a in ('-r', '--remap') and nxt.startswith('__node:='):
+            name = nxt.split(':=', 1)[1]
+        elif a == '--params-file':
+            files.append(nxt)
+        elif a in ('-p', '--param') and ':=' in nxt:
+            k, v = nxt.split(':=', 1)
+            values[k] = v
+        i += 2 if a in ('-r', '--remap', '--params-file', '-p', '--param') else 1
+    merged = {}
+    for f in files:
+        merged.update(node_parameters(f, name))
+    merged.update(values)
+    out = []
+    for k, v in merged.items():
+        if isinstance(v, bool) or str(v).lower() in ('true', 'false'):
+            if str(v).lower() == 'true':
+                out.append('--' + k.replace('_', '-'))
+        else:
+            out += ['--' + k.replace('_', '-'), str(v)]
+    return out
+
+
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        rest = argv[i + 1:]
+        if '--' in rest:
+            rest = rest[:rest.index('--')]
+        argv = argv[:i] + _ros_args_to_options(rest)
     args = _parser().parse_args(argv)
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
     try:
