@@ -40,7 +40,9 @@ from bicopter_common.qos import RELIABLE, SENSOR
 from .telemetry import Telemetry, default_streams
 from .web_server import GroundStationServer
 
-SERVICE_TIMEOUT_S = 5.0
+SERVICE_TIMEOUT_S = 10.0
+ARM_TIMEOUT_S = 30.0
+"""The bridge arms a MultiWii board with RC sticks, which takes seconds."""
 LATEST = {reliable: QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1, durability=DurabilityPolicy.VOLATILE,
     reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
@@ -162,13 +164,13 @@ class GroundStation(Node):
         with self._lock:
             self._version += 1
 
-    def _wait(self, future, what):
+    def _wait(self, future, what, timeout=SERVICE_TIMEOUT_S):
         """Block an HTTP thread until ``future`` is done; (None, reason) on timeout."""
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
-        if not done.wait(SERVICE_TIMEOUT_S):
+        if not done.wait(timeout):
             future.cancel()
-            return None, f'{what} did not answer within {SERVICE_TIMEOUT_S:g} s'
+            return None, f'{what} did not answer within {timeout:g} s'
         if future.exception() is not None:
             return None, f'{what} failed: {future.exception()}'
         return future.result(), ''
@@ -430,7 +432,8 @@ class GroundStation(Node):
             return False, 'no arm service in the graph (' + ', '.join(
                 self.params['arm_services']) + ')'
         client = next(c for c in self._arm_clients.values() if c.srv_name == service)
-        resp, reason = self._wait(client.call_async(SetBool.Request(data=bool(on))), service)
+        resp, reason = self._wait(client.call_async(SetBool.Request(data=bool(on))), service,
+                                  ARM_TIMEOUT_S)
         if resp is None:
             return False, reason
         if resp.success:
