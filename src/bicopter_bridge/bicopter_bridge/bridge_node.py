@@ -37,7 +37,7 @@ from .msp import units
 from .msp.client import READY, BoardClient, MspRefused, MspTimeout
 from .msp.parser import StreamParser
 from .msp.plan import PLANS, POLLABLE, budget
-from .msp.rc import MAXCHECK, MINCHECK, RcMapper, check_order
+from .msp.rc import MINCHECK, RcMapper, check_order
 
 ACTUATOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 
@@ -450,7 +450,8 @@ class SerialBridge(Node):
             resp.success, resp.message = True, 'EEPROM_WRITE acknowledged'
         except (MspTimeout, TimeoutError):
             resp.success = True
-            resp.message = 'EEPROM_WRITE sent; the board sent no acknowledgement (MultiWii builds without acks)'
+            resp.message = ('EEPROM_WRITE sent; the board sent no acknowledgement '
+                            '(MultiWii builds without acks)')
         except (MspRefused, ConnectionError) as exc:
             resp.success, resp.message = False, f'EEPROM_WRITE failed: {exc}'
         return resp

@@ -3,12 +3,18 @@
 Subscribes with ``raw=True`` (the serialized CDR bytes go to the bag untouched), with a QoS
 matched to each topic's publishers (reliable where they all are, so nothing that reaches the
 recorder is lost), and scans the graph every ``discovery_period`` for topics that appear later.
+
+rclpy's executor costs a wait-set rebuild per callback, which caps a Python subscriber at about
+a thousand messages per second in all. So the subscriptions live on a hidden intake node that is
+in no executor, and an intake thread drains them directly (``take_message`` until empty, then
+a 1 ms nap when nothing came), writing each message and flushing on schedule.
 Services ``recorder/start`` and ``recorder/stop`` (std_srvs/Trigger) open and close bags; a
 SIGINT/SIGTERM closes the bag completely (``close`` runs from ``run_node``). Timestamps are receive
 times on the node's clock, so with ``use_sim_time`` the bag is in simulation time.
 """
 
 import sys
+import threading
 
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.msgtypes import (message_class, message_definition, qos_matching_publishers,
@@ -16,6 +22,7 @@ from bicopter_common.msgtypes import (message_class, message_definition, qos_mat
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from rcl_interfaces.msg import ParameterType
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -62,15 +69,23 @@ class RecorderNode(Node):
         except ValueError as exc:
             raise ConfigError(f'recorder: {exc}') from None
         self.recording = None
-        self.subscriptions_by_topic = {}   # topic -> (subscription, reliable?)
+        self.subscriptions_by_topic = {}   # topic -> (subscription, reliable?, bag topic)
         self.skipped = {}                  # topic -> reason it is not recorded
         self.bags = []
+        self._lock = threading.Lock()      # recording and subscriptions: executor vs intake
+        self._intake = Node('_recorder_intake', namespace=self.get_namespace(),
+                            context=self.context, use_global_arguments=False,
+                            start_parameter_services=False, enable_rosout=False)
+        self._sim_time = self.get_parameter('use_sim_time').value
+        self._stop_intake = threading.Event()
+        self._intake_thread = threading.Thread(target=self._intake_loop, name='recorder_intake',
+                                               daemon=True)
         self.create_service(Trigger, 'recorder/start', self._on_start)
         self.create_service(Trigger, 'recorder/stop', self._on_stop)
         self.create_timer(p['discovery_period'], self._discover)
-        self.create_timer(min(0.1, p['flush_interval']), self._flush_timer)
         self.diagnostics = Diagnostics(self, 'recorder')
         self.diagnostics.add('recording', self._status)
+        self._intake_thread.start()
         if p['autostart']:
             ok, message = self.start()
             if not ok:
@@ -86,25 +101,28 @@ class RecorderNode(Node):
             (p['bag_name'] or default_bag_name())
         path = unique_bag_path(p['output_dir'], name)
         try:
-            self.recording = Recording(path, p['storage'], p['flush_interval'],
-                                       fsync=p['fsync'])
+            recording = Recording(path, p['storage'], p['flush_interval'], fsync=p['fsync'])
         except (BagError, OSError) as exc:
             return False, f'cannot create bag {path}: {exc}'
+        with self._lock:
+            self.recording = recording
+            self.subscriptions_by_topic = {}
         self.bags.append(path)
-        self.subscriptions_by_topic = {}
         self._discover()
         self.get_logger().info(f'recording to {path}')
         return True, f'recording to {path}'
 
     def stop(self, log=True):
         """Close the current bag; ``(ok, message)``."""
-        if self.recording is None:
-            return False, 'not recording'
-        for sub, _ in self.subscriptions_by_topic.values():
-            self.destroy_subscription(sub)
-        self.subscriptions_by_topic = {}
-        rec, self.recording = self.recording, None
-        rec.close()
+        with self._lock:
+            if self.recording is None:
+                return False, 'not recording'
+            self._drain(self.recording)  # what arrived up to now goes in
+            for entry in self.subscriptions_by_topic.values():
+                self._intake.destroy_subscription(entry[0])
+            self.subscriptions_by_topic = {}
+            rec, self.recording = self.recording, None
+            rec.close()
         message = f'closed {rec.path}: {rec.message_count} messages'
         if log:
             self.get_logger().info(message)
@@ -121,13 +139,49 @@ class RecorderNode(Node):
         return response
 
     def close(self):
+        self._stop_intake.set()
+        self._intake_thread.join(timeout=5.0)
         if self.recording is not None:
             self.stop(log=False)
+        self._intake.destroy_node()
+
+    # intake --------------------------------------------------------------------------------------
+    def _drain(self, rec, limit=1000):
+        """Take up to ``limit`` waiting messages per subscription into ``rec``; return count."""
+        got = 0
+        clock = self.get_clock()
+        for sub, _, bag_topic in self.subscriptions_by_topic.values():
+            for _ in range(limit):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except (InvalidHandle, RuntimeError):  # destroyed, or context shut down
+                    break
+                if taken is None:
+                    break
+                data, info = taken
+                stamp = clock.now().nanoseconds if self._sim_time else info['received_timestamp']
+                rec.write(bag_topic, stamp, data)
+                got += 1
+        return got
+
+    def _intake_loop(self):
+        while not self._stop_intake.is_set():
+            with self._lock:
+                rec = self.recording
+                got = self._drain(rec) if rec is not None else 0
+                if rec is not None:
+                    rec.maybe_flush()
+            if not got:
+                self._stop_intake.wait(0.001)
 
     # graph ---------------------------------------------------------------------------------------
     def _discover(self):
-        if self.recording is None:
-            return
+        with self._lock:
+            if self.recording is not None:
+                self._discover_locked()
+
+    def _discover_locked(self):
         for topic, types in self.get_topic_names_and_types():
             if not self.selector.wants(topic):
                 continue
@@ -139,7 +193,8 @@ class RecorderNode(Node):
             reliable = qos.reliability == ReliabilityPolicy.RELIABLE
             if current is not None:
                 if current[1] and not reliable:  # a best-effort publisher joined: re-subscribe
-                    self.destroy_subscription(current[0])
+                    self._drain(self.recording)
+                    self._intake.destroy_subscription(current[0])
                 else:
                     continue
             if len(types) != 1:
@@ -158,19 +213,10 @@ class RecorderNode(Node):
             return
         bag_topic = self.recording.add_topic(topic, type_name, definition, type_hash,
                                              [qos_to_dict(i.qos_profile) for i in infos])
-        recording = self.recording
-        clock = self.get_clock()
-
-        def on_message(data):
-            recording.write(bag_topic, clock.now().nanoseconds, data)
-
-        sub = self.create_subscription(cls, topic, on_message, qos, raw=True)
-        self.subscriptions_by_topic[topic] = (sub, reliable)
+        # the callback is never called: the intake thread takes the messages itself
+        sub = self._intake.create_subscription(cls, topic, _never_called, qos, raw=True)
+        self.subscriptions_by_topic[topic] = (sub, reliable, bag_topic)
         self.skipped.pop(topic, None)
-
-    def _flush_timer(self):
-        if self.recording is not None:
-            self.recording.maybe_flush()
 
     def _status(self):
         if self.recording is None:
@@ -184,6 +230,10 @@ class RecorderNode(Node):
         if self.skipped:
             return WARN, 'not recording: ' + ', '.join(sorted(self.skipped)), values
         return OK, 'recording', values
+
+
+def _never_called(_data):
+    raise RuntimeError('recorder intake subscriptions are drained by the intake thread')
 
 
 def main(args=None):

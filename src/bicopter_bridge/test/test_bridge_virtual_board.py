@@ -36,6 +36,11 @@ def status(diags, task):
     return None
 
 
+def level(diags, task):
+    s = status(diags, task)
+    return None if s is None else s.level
+
+
 def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     path = tmp_path / 'board'
     start_board(ros_graph, path)
@@ -66,7 +71,7 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     assert not ok and 'step' in reason
 
     # arming through RC sticks, as the MultiWii GUI's user would with a transmitter
-    probe.wait_until(lambda: (s := status(diags, 'telemetry')) is not None and s.level == DiagnosticStatus.OK,
+    probe.wait_until(lambda: level(diags, 'telemetry') == DiagnosticStatus.OK,
                      60.0, 'telemetry at plan')
     resp = probe.call(SetBool, 'serial_bridge/arm', SetBool.Request(data=True), timeout=30.0)
     assert resp.success, resp.message
@@ -88,7 +93,7 @@ def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F81
     diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
     probe.wait_until(lambda: len(imu) >= 20, 60.0, 'first telemetry')
     board.stop()
-    probe.wait_until(lambda: (s := status(diags, 'link')) is not None and s.level == DiagnosticStatus.ERROR,
+    probe.wait_until(lambda: level(diags, 'link') == DiagnosticStatus.ERROR,
                      30.0,
                      'link error on /diagnostics')
     n = len(imu)
@@ -96,7 +101,7 @@ def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F81
     t_back = time.monotonic()  # the device path exists again
     probe.wait_until(lambda: len(imu) > n, 60.0, 'telemetry after the board came back')
     print(f'telemetry back {time.monotonic() - t_back:.2f} s after the device reappeared')
-    probe.wait_until(lambda: (s := status(diags, 'link')) is not None and s.level == DiagnosticStatus.OK,
+    probe.wait_until(lambda: level(diags, 'link') == DiagnosticStatus.OK,
                      30.0,
                      'link OK again')
     values = {kv.key: kv.value for kv in status(diags, 'link').values}

@@ -1,4 +1,4 @@
-"""The host side of an MSP session: identify the board, poll telemetry, run transactions, keep RC alive.
+"""The host side of an MSP session: identify, poll telemetry, run transactions, keep RC alive.
 
 ROS-free and I/O-free: the link thread calls :meth:`BoardClient.on_connect`,
 :meth:`~BoardClient.on_frames` and :meth:`~BoardClient.tick` with the current time, and the

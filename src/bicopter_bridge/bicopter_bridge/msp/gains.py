@@ -18,7 +18,7 @@ AXES = ('roll', 'pitch', 'yaw', 'level')
 
 
 def to_board(value, term, dialect):
-    """``(integer, None)`` for a GUI-unit gain, or ``(None, reason)`` when the board cannot hold it."""
+    """``(integer, None)`` for a GUI-unit gain, or ``(None, reason)`` if the board cannot hold it."""
     scale = SCALE[dialect][term]
     x = float(value) * scale
     n = round(x)

@@ -65,7 +65,7 @@ class StreamParser:
         return frames
 
     def poll(self, now):
-        """Apply the inter-byte timeout at time ``now``; return frames found behind a dropped one."""
+        """Apply the inter-byte timeout at ``now``; return frames found behind a dropped one."""
         frames = []
         if (self.timeout is not None and self._buf and self._last_rx is not None
                 and now - self._last_rx > self.timeout):

@@ -6,7 +6,7 @@ control loop (2.8 ms → 357 frames/s), SET_RAW_RC keep-alives included.
 """
 
 from .messages import (ALTITUDE, ANALOG, ATTITUDE, BETAFLIGHT, MOTOR, MULTIWII, NAMES, PID, RAW_IMU,
-                       RC, SERVO, SET_RAW_RC, STATUS)
+                       RC, SERVO, STATUS)
 
 V1_OVERHEAD = 6
 
