@@ -64,7 +64,7 @@ class Plant:
     """Bicopter dynamics for one vehicle.
 
     ``params``: :class:`~bicopter_sim.vehicle.VehicleParams`. ``mode``: 'testbed' (rotation about
-    the rig's pivot, translation locked) or 'flight' (6-DOF, ground contact at the feet, ground
+    the rig's pivot, translation locked) or 'flight' (6-DOF, ground contact at the feet and hard points, ground
     z = 0). ``wind``: :class:`~bicopter_sim.wind.Wind` or None (still air). ``rng``:
     ``numpy.random.Generator`` for the turbulence (needed only with turbulent wind).
 
@@ -87,10 +87,12 @@ class Plant:
         self._Iinv = invert3(self._I)
         self._kT, self._kQ = p.k_thrust, p.k_torque
         self._g = p.gravity
-        feet = p.feet
-        self._feet = feet
-        self._reach = max(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) for f in feet)
-        self._sag = p.mass * p.gravity / (len(feet) * p.ground_stiffness)
+        self._feet = p.feet + p.contact_points
+        self._reach = max(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) for f in self._feet)
+        lowest = min(f[2] for f in p.feet)
+        standing = sum(1 for f in p.feet if f[2] == lowest)
+        self._sag = p.mass * p.gravity / (standing * p.ground_stiffness)
+        self._lowest = lowest
 
     def set_wind(self, wind):
         """Change the wind from the next step on (the turbulence state in the plant state is
@@ -118,7 +120,7 @@ class Plant:
                     servo_target(p, pwm[3], p.servo_dir_right))
         if self._flight:
             if position is None:
-                position = (0.0, 0.0, -min(f[2] for f in self._feet) - self._sag)
+                position = (0.0, 0.0, -self._lowest - self._sag)
             vel = tuple(float(v) for v in velocity)
         else:
             position = self._rig_position(q)
@@ -284,7 +286,7 @@ class Plant:
                 Ii[6] * Mx + Ii[7] * My + Ii[8] * Mz]
 
     def _contact(self, y, R):
-        """Ground reaction (world force, body moment about the CoG) of the feet below z = 0."""
+        """Ground reaction (world force, body moment about the CoG) of the contact points below z = 0."""
         p = self.params
         k, c, mu = p.ground_stiffness, p.ground_damping, p.ground_friction
         wx, wy, wz = y[10], y[11], y[12]

@@ -47,7 +47,8 @@ class VehicleParams:
         (N·m·s/rad) and Coulomb ``rig_coulomb`` (N·m) friction per body axis; end stops at
         ``rig_limits`` (roll, pitch, yaw; rad, ``inf`` = free) with ``rig_stop_stiffness``
         (N·m/rad) and ``rig_stop_damping`` (N·m·s/rad).
-    Ground (flight mode): contact points ``feet`` (body, m), per-point spring ``ground_stiffness``
+    Ground (flight mode): landing ``feet`` and further hard points ``contact_points`` (rotor
+        hubs, top of the frame; body, m) touch the ground z = 0, each a spring ``ground_stiffness``
         (N/m), damping ``ground_damping`` (N·s/m), friction coefficient ``ground_friction``.
     """
 
@@ -88,6 +89,7 @@ class VehicleParams:
     rig_stop_stiffness: float
     rig_stop_damping: float
     feet: tuple  # tuple of (x, y, z) body, m
+    contact_points: tuple  # tuple of (x, y, z) body, m
     ground_stiffness: float
     ground_damping: float
     ground_friction: float
@@ -201,7 +203,8 @@ def load_profile(name='default'):
     try:
         for key in _TUPLES:
             data[key] = tuple(float(v) for v in data[key])
-        data['feet'] = tuple(tuple(float(v) for v in f) for f in data['feet'])
+        for key in ('feet', 'contact_points'):
+            data[key] = tuple(tuple(float(v) for v in f) for f in data[key])
         params = VehicleParams(**data)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f'vehicle profile {name!r}: {exc}') from None
@@ -236,6 +239,6 @@ def check_params(p):
                 'rig_limits'):
         if len(getattr(p, key)) != 3:
             return f'{key} must have three entries'
-    if not p.feet or any(len(f) != 3 for f in p.feet):
-        return 'feet must be a list of [x, y, z] points'
+    if not p.feet or any(len(f) != 3 for f in p.feet + p.contact_points):
+        return 'feet and contact_points must be lists of [x, y, z] points'
     return None

@@ -49,6 +49,7 @@ rig_limits: [0.5236, 0.5236, .inf]   # +-30 deg roll and pitch, yaw free
 rig_stop_stiffness: 5.0
 rig_stop_damping: 0.05
 feet: [[0.06, 0.08, -0.08], [0.06, -0.08, -0.08], [-0.06, 0.08, -0.08], [-0.06, -0.08, -0.08]]
+contact_points: [[0.0, 0.225, 0.06], [0.0, -0.225, 0.06], [0.06, 0.0, 0.04], [-0.06, 0.0, 0.04]]
 ground_stiffness: 2000.0
 ground_damping: 10.0
 ground_friction: 0.6
