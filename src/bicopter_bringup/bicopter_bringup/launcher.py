@@ -8,8 +8,8 @@ Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
 
 Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
 group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
-The run ends when ``duration`` seconds have passed since the first attitude sample (sim time in
-lockstep, wall time in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
+The run ends when ``duration`` seconds have passed (sim time from 0 in lockstep, wall time since
+the first attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
 stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
 ``attitude`` (the estimate), ``sim/state`` (ground truth) and ``setpoint/attitude`` and computes
 the roll and pitch RMSE over the run, leaving out the first ``rmse_skip`` seconds (arming,
@@ -258,14 +258,15 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
 
 def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
            overrides=None, domain_id=None, log_dir=None, echo=None, startup_timeout=60.0,
-           keep_series=False):
+           keep_series=False, rmse_skip=None):
     """Run ``profile`` and return a :class:`RunResult`.
 
     ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
     profile's ``defaults``; ``record`` = a directory adds the recorder node; ``overrides`` =
     ``{'node.parameter': value}``; ``domain_id`` overrides the environment's; ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
-    ``keep_series`` puts the recorded samples into ``result.series``. Raises
+    ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
+    the profile's. Raises
     :class:`ConfigError` for a bad profile or option.
     """
     prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides)
@@ -310,7 +311,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                         break
                     continue
                 if settings['clock'] == 'lockstep':
-                    if monitor.attitude[-1][0] - first_sim >= settings['duration'] - 1e-6:
+                    if monitor.attitude[-1][0] >= settings['duration'] - 1e-6:
                         result.stopped_by = 'duration'
                         break
                 elif time.monotonic() - first_wall >= settings['duration']:
@@ -329,10 +330,13 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                 att, truth = monitor.attitude, monitor.truth
                 monitor.close()
                 if att:
-                    t_first = min(r[0] for r in att)
+                    # lockstep: sim time from 0 (stamps k·P, the same in every run); real time:
+                    # from the first sample that arrived
+                    t_first = 0.0 if settings['clock'] == 'lockstep' else min(r[0] for r in att)
                     t1 = t_first + settings['duration'] + 1e-6
+                    skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
                     result.rmse_deg, result.samples = rmse_from_series(
-                        att, truth, t_first + prof.rmse_skip, t1)
+                        att, truth, t_first + skip, t1)
                     result.sim_time = min(max(r[0] for r in att), t1) - t_first
                 if keep_series:
                     result.series = {'attitude': att, 'truth': truth}

@@ -80,8 +80,11 @@ class EstimatorAttitude:
 
 
 def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpoint=(0, 0, 0),
-        arm_after=0.0):
+        arm_after=0.0, delay_steps=0):
     """Close the loop for ``seconds`` of sim time and return a :class:`LoopRun`.
+
+    ``delay_steps`` holds each command back that many extra IMU periods (transport latency of a
+    real-time graph).
 
     ``sim``: a SimulatedBicopter; ``pids``: :func:`make_pids`; ``throttle`` µs (or a function of
     (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``.
@@ -90,8 +93,10 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
     n = int(round(seconds / sim.imu_period))
     rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid')}
     cmd = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
+    queue = [cmd] * delay_steps
     for _ in range(n):
-        s = sim.step(cmd)
+        queue.append(cmd)
+        s = sim.step(queue.pop(0))
         rpy, rates = attitude(s)
         thr = throttle(s.time, s) if callable(throttle) else throttle
         out = {}

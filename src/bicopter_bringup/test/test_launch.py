@@ -1,0 +1,85 @@
+"""Launcher without processes: profiles, the commands they give, options, RMSE arithmetic."""
+
+import math
+
+import pytest
+
+from bicopter_bringup.launcher import plan, rmse_from_series
+from bicopter_bringup.profiles import available_profiles, load_profile
+from bicopter_common.params import ConfigError
+
+
+def test_profiles_are_installed_and_valid():
+    names = available_profiles()
+    assert {'testbed', 'flight'} <= set(names)
+    for name in names:
+        prof = load_profile(name)
+        assert {n.name for n in prof.nodes} >= {'plant', 'imu', 'attitude_estimator', 'pid_roll',
+                                               'pid_pitch', 'pid_yaw', 'mixer', 'setpoint'}
+
+
+def _args(commands, name):
+    return dict(commands)[name]
+
+
+def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
+    _, settings, commands = plan('testbed', wind_knots=8, seed=7, clock='lockstep')
+    assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0}
+    for name, argv in commands:
+        assert 'use_sim_time:=true' in argv
+        assert ('lockstep:=true' in argv) == (name != 'setpoint')
+        assert argv[argv.index('-r') + 1] == f'__node:={name}'
+    plant = _args(commands, 'plant')
+    assert 'wind_speed_knots:=8.0' in plant and 'seed:=7' in plant
+    assert 'seed:=7' in _args(commands, 'imu')
+    _, _, realtime = plan('testbed')
+    assert not any('use_sim_time:=true' in a for _, a in realtime)
+
+
+def test_overrides_record_and_param_files():
+    _, _, commands = plan('flight', overrides={'pid_roll.kp': 2.5}, record='/tmp/bags')
+    roll = _args(commands, 'pid_roll')
+    assert 'kp:=2.5' in roll
+    assert any(a.endswith('pid_flight.yaml') for a in roll)
+    assert 'kp:=2.5' not in _args(commands, 'pid_pitch')
+    rec = _args(commands, 'recorder')
+    assert 'output_dir:=/tmp/bags' in rec
+    assert 'throttle_source:=altitude' in _args(commands, 'mixer')
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    ({'clock': 'sometimes'}, 'clock'), ({'duration': 0}, 'duration'),
+    ({'wind_knots': -1}, 'wind')])
+def test_bad_options_are_config_errors(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        plan('testbed', **kwargs)
+
+
+def test_bad_profiles(tmp_path):
+    with pytest.raises(ConfigError, match='no profile'):
+        load_profile('nonexistent')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('nodes: [{name: a}]\n')
+    with pytest.raises(ConfigError, match='needs name, package and executable'):
+        load_profile(str(bad))
+    bad.write_text('nodes: [{name: a, package: p, executable: e}]\n'
+                   'options: {wind: [{node: b, parameter: w}]}\n')
+    with pytest.raises(ConfigError, match='unknown node'):
+        load_profile(str(bad))
+    bad.write_text('nodes: [unclosed\n')
+    with pytest.raises(ConfigError, match='bad.yaml'):
+        load_profile(str(bad))
+
+
+def test_rmse_window_matching_and_duplicates():
+    d = math.radians(1.0)
+    att = [(0.0, 9 * d, 0, 0, 0), (1.0, d, -d, 0, 0), (2.0, -d, d, 0, 0), (2.0, -d, d, 0, 0),
+           (3.0, d, 0, 0, 0)]
+    truth = [(0.0, 0, 0), (1.0, 2 * d, 0), (2.0, 0, 0), (2.5, 0, 0)]
+    rmse, n = rmse_from_series(att, truth, 0.5, 3.0)
+    assert n == 3  # the duplicate stamp 2.0 counts once; t = 0 is outside the window
+    assert rmse['estimate_vs_setpoint']['roll'] == pytest.approx(1.0)
+    assert rmse['estimate_vs_setpoint']['pitch'] == pytest.approx(math.sqrt(2 / 3))
+    # truth at 1.0 → 2°, at 2.0 → 0, at 3.0 → the one at 2.5 (nearest earlier): 0
+    assert rmse['truth_vs_setpoint']['roll'] == pytest.approx(math.sqrt(4 / 3))
+    assert rmse['estimate_vs_truth']['roll'] == pytest.approx(1.0)
