@@ -62,7 +62,8 @@ def _specs():
               choices=tuple(PLANS) + ('custom',)),
         Param('reply_timeout', 0.1, 'a poll without reply after this long is counted lost', 's',
               min=0.005, max=5.0),
-        Param('max_in_flight', 2, 'requests awaiting replies at once', min=1, max=16),
+        Param('max_in_flight', 4, 'requests awaiting replies at once (MultiWii buffers 64 '
+              'bytes of input)', min=1, max=16),
         Param('parser_timeout', 0.05, 'inter-byte timeout dropping a half-received frame', 's',
               min=0.001, max=5.0),
         Param('read_timeout', 0.005, 'serial read timeout of the I/O thread', 's', min=0.001,

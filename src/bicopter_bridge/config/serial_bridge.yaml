@@ -6,7 +6,7 @@ serial_bridge:
     dialect: auto                 # auto | multiwii | betaflight
     plan: default                 # default | imu_fast | telemetry | custom (poll.*)
     reply_timeout: 0.1
-    max_in_flight: 2
+    max_in_flight: 4
     parser_timeout: 0.05
     backoff_min: 0.05
     backoff_max: 0.5

@@ -75,7 +75,7 @@ class BoardClient:
     """
 
     def __init__(self, send, dialect='auto', rates=None, rc_hz=25.0, reply_timeout=0.1,
-                 max_in_flight=2, handshake_timeout=0.5, listener=None):
+                 max_in_flight=4, handshake_timeout=0.5, listener=None):
         self._send = send
         self.requested_dialect = dialect
         self.poller = Poller(rates or {}, max_in_flight, reply_timeout)
