@@ -23,7 +23,7 @@ def _args(commands, name):
 
 
 def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
-    _, settings, commands = plan('testbed', wind_knots=8, seed=7, clock='lockstep')
+    _, settings, commands = plan('testbed', wind_knots=8, seed=7)
     assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0}
     for name, argv in commands:
         assert 'use_sim_time:=true' in argv
@@ -32,7 +32,7 @@ def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
     plant = _args(commands, 'plant')
     assert 'wind_speed_knots:=8.0' in plant and 'seed:=7' in plant
     assert 'seed:=7' in _args(commands, 'imu')
-    _, _, realtime = plan('testbed')
+    _, _, realtime = plan('testbed', clock='realtime')
     assert not any('use_sim_time:=true' in a for _, a in realtime)
 
 

@@ -1,5 +1,5 @@
 description: simulated bicopter in free flight (6-DOF, ground contact), MultiWii 2.4 angle mode with the paper's flight gains, altitude hold at 1 m on ground truth
-defaults: {clock: realtime, duration: 30.0, wind: 0.0, seed: 1}
+defaults: {clock: lockstep, duration: 30.0, wind: 0.0, seed: 1}   # lockstep: reproducible, load-proof
 rmse_skip: 5.0          # s after the first attitude sample: arming, take-off and climb to 1 m
 nodes:
   - name: plant
