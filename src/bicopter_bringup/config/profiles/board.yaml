@@ -1,5 +1,5 @@
 description: the virtual MultiWii 2.4 BI board (its own estimator, angle-mode PID and mixer at 357 Hz on the simulated test bed) on a pty, read over MSP by serial_bridge; its IMU feeds the estimator as real data would (docs/bridge.md)
-defaults: {clock: lockstep, duration: 30.0, wind: 0.0, seed: 1}   # lockstep: reproducible, load-proof
+defaults: {clock: realtime, duration: 30.0, wind: 0.0, seed: 1}
 rmse_skip: 4.0          # s: gyro calibration (1.4 s) and stick arming
 nodes:
   - name: virtual_board
