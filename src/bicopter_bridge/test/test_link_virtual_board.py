@@ -116,3 +116,31 @@ def test_tcp_socket_url(session):
         wait(lambda: client.state == READY and col.count(m.RawImu) >= 20, what='TCP telemetry')
     finally:
         board.stop()
+
+
+def test_garbage_and_silence_are_counted_not_fatal(tmp_path, session):
+    """A 'board' that sends noise and bad frames, then nothing: the link stays up, counts it,
+    keeps asking, and reopens the port after the silence limit."""
+    import os
+    import random
+    port = PtyPort(str(tmp_path / 'noisy'))
+    link, client, col = session(str(tmp_path / 'noisy'))
+    link.silence_reopen = 0.5
+    wait(lambda: link.state == OPEN, what='open')
+    rnd = random.Random(3)
+    bad = bytearray(m.reply(m.Ident()))
+    bad[-1] ^= 0x55
+    for _ in range(20):
+        os.write(port.master, bytes(rnd.getrandbits(8) for _ in range(50)) + bytes(bad) +
+                 b'$M>\xff')
+        time.sleep(0.01)
+    try:
+        wait(lambda: link.parser.counts()['bad_checksum'] >= 5, what='bad checksums counted')
+        wait(lambda: client.n['handshakes'] >= 2, what='identification retried')
+        assert client.state != READY
+        wait(lambda: link.n['silence_reopens'] >= 1, what='reopen after silence')
+        c = link.parser.counts()
+        assert c['garbage_bytes'] > 500 and c['frames'] == 0
+        assert link._thread.is_alive()
+    finally:
+        port.close()
