@@ -194,6 +194,17 @@ class Mpu6050:
                      for i in range(3))
         return acc, gyro
 
+    def to_counts(self, acc, gyro):
+        """A reading (SI, as from :meth:`read`) as the chip's signed 16-bit register counts:
+        (ax, ay, az, gx, gy, gz) ints at the configured full scales."""
+        c = self.config
+        out = []
+        for values, lsb in ((acc, c.accel_lsb), (gyro, c.gyro_lsb)):
+            for v in values:
+                n = round(v / lsb)
+                out.append(32767 if n > 32767 else (-32768 if n < -32768 else n))
+        return tuple(out)
+
     def noise_std(self, dt):
         """Standard deviation (accel m/s², gyro rad/s) of the filtered white noise, one axis, for
         input samples ``dt`` apart (exact for the discrete filter, stationary)."""

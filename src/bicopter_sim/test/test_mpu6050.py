@@ -72,6 +72,12 @@ def test_accel_quantisation_step():
     assert acc[0, 2] == pytest.approx(round(9.81 / G0 * 4096) * G0 / 4096)
 
 
+def test_register_counts_of_a_reading():
+    imu = Mpu6050(Mpu6050Config(gyro_fs_sel=3, accel_afs_sel=2), np.random.default_rng(0))
+    counts = imu.to_counts((0.0, 0.0, G0), (DEG, 0.0, -1e4))
+    assert counts == (0, 0, 4096, 16, 0, -32768)  # 4096 LSB/g; 16.4 LSB/(°/s); saturated
+
+
 def test_saturation_at_full_scale():
     cfg = Mpu6050Config(gyro_fs_sel=0, accel_afs_sel=0, **QUIET)
     imu = Mpu6050(cfg, np.random.default_rng(0))
