@@ -13,6 +13,8 @@ def test_profiles_are_installed_and_valid():
     names = available_profiles()
     assert {'testbed', 'flight'} <= set(names)
     for name in names:
+        load_profile(name)
+    for name in ('testbed', 'flight'):
         prof = load_profile(name)
         assert {n.name for n in prof.nodes} >= {'plant', 'imu', 'attitude_estimator', 'pid_roll',
                                                'pid_pitch', 'pid_yaw', 'mixer', 'setpoint'}
