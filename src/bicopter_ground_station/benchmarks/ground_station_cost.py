@@ -30,7 +30,8 @@ def cpu_seconds(pid):
 
 def open_page(address, rate, stop):
     sock = socket.create_connection(address, timeout=10)
-    sock.sendall(f'GET /events?rate={rate} HTTP/1.1\r\nHost: x\r\n\r\n'.encode())
+    host, port = address
+    sock.sendall(f'GET /events?rate={rate} HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
     while not stop.is_set():
         sock.recv(65536)
     sock.close()

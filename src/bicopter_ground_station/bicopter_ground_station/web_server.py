@@ -10,6 +10,11 @@ methods, all called from HTTP threads:
 - ``arm(on) -> (ok, message)``; ``setpoint(fields) -> (ok, message)``;
   ``record(action) -> (ok, message)`` with action ``start`` or ``stop``.
 
+Requests from other web sites are refused, since the page can arm the vehicle: a POST must be
+``application/json`` (a cross-site form cannot send that without a CORS preflight, which is never
+answered) and carry no foreign ``Origin``; on a loopback address the ``Host`` must be a loopback
+name, which defeats DNS rebinding.
+
 ``GET /events?rate=HZ`` streams ``frame`` events at the client's display rate (1…``max_rate``
 frames/s) and ``state`` events when the state changes. Each stream is one server thread that ends
 when the tab closes (the next write fails) or the server stops, so a closed tab costs nothing.
@@ -93,6 +98,25 @@ def parse_parameter(body):
     return node, name, value
 
 
+LOOPBACK_NAMES = ('127.0.0.1', 'localhost', '[::1]')
+
+
+def host_allowed(host_header, bound_host, port):
+    """Whether a request's ``Host`` may reach a server bound to ``bound_host:port``.
+
+    On loopback only loopback names are accepted (a DNS-rebinding site arrives with its own
+    name); a server bound elsewhere on purpose accepts any name.
+    """
+    if bound_host not in ('127.0.0.1', 'localhost', '::1'):
+        return True
+    return host_header in {f'{name}:{port}' for name in LOOPBACK_NAMES}
+
+
+def origin_allowed(origin, host_header):
+    """A request with an ``Origin`` must come from the page itself (same scheme, host, port)."""
+    return origin is None or origin == f'http://{host_header}'
+
+
 class GroundStationServer:
     """Serve ``web_dir`` and the API of ``backend`` on ``host:port`` (port 0 = any free one)."""
 
@@ -163,10 +187,26 @@ class _Handler(BaseHTTPRequestHandler):
         self._send(status, json.dumps(obj).encode('utf-8'), 'application/json')
 
     def _error(self, status, reason):
+        self.close_connection = True  # an unread body must not be parsed as the next request
         self._json({'ok': False, 'reason': reason}, status)
+
+    def _foreign(self):
+        """Refuse (403) a request that does not come from the page on this machine."""
+        host = self.headers.get('Host', '')
+        bound, port = self.station.address
+        if not host_allowed(host, bound, port):
+            self._error(HTTPStatus.FORBIDDEN, f'unexpected Host {host!r}: open the page as '
+                        f'http://127.0.0.1:{port}/')
+            return True
+        if not origin_allowed(self.headers.get('Origin'), host):
+            self._error(HTTPStatus.FORBIDDEN, 'requests from other sites are refused')
+            return True
+        return False
 
     # -- GET -------------------------------------------------------------------------------------
     def do_GET(self):  # noqa: N802 (http.server's name)
+        if self._foreign():
+            return
         url = urlsplit(self.path)
         path = '/index.html' if url.path == '/' else url.path
         try:
@@ -220,6 +260,12 @@ class _Handler(BaseHTTPRequestHandler):
     def do_POST(self):  # noqa: N802
         path = urlsplit(self.path).path
         backend = self.station.backend
+        if self._foreign():
+            return
+        content_type = self.headers.get('Content-Type', '').split(';')[0].strip().lower()
+        if content_type != 'application/json':
+            self._error(HTTPStatus.UNSUPPORTED_MEDIA_TYPE, 'POST bodies must be application/json')
+            return
         try:
             try:
                 length = int(self.headers.get('Content-Length') or 0)

@@ -28,7 +28,8 @@ def stream_keys(url, wanted, timeout=60.0):
     host, port = url[len('http://'):-1].split(':')
     seen = set()
     with socket.create_connection((host, int(port)), timeout=timeout) as s:
-        s.sendall(b'GET /events?rate=20 HTTP/1.1\r\nHost: x\r\n\r\n')
+        s.sendall(f'GET /events?rate=20 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'
+                  .encode())
         buf = b''
 
         def more():

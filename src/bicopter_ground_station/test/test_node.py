@@ -49,7 +49,7 @@ def test_serves_on_loopback_and_subscribes_only_while_a_page_is_open(ros_graph):
 
     host, port = url[len('http://'):-1].split(':')
     tab = socket.create_connection((host, int(port)), timeout=10)
-    tab.sendall(b'GET /events?rate=10 HTTP/1.1\r\nHost: x\r\n\r\n')
+    tab.sendall(f'GET /events?rate=10 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
     assert tab.recv(4096).startswith(b'HTTP/1.1 200')
     probe.wait_until(lambda: (subscriptions(diagnostics) or 0) > 0, 30,
                      'subscriptions while the page is open')

@@ -56,10 +56,10 @@ def server():
         srv.stop()
 
 
-def post(srv, path, body):
+def post(srv, path, body, **headers):
     data = body if isinstance(body, bytes) else json.dumps(body).encode()
     req = urllib.request.Request(srv.url + path.lstrip('/'), data=data, method='POST',
-                                 headers={'Content-Type': 'application/json'})
+                                 headers={'Content-Type': 'application/json', **headers})
     try:
         with urllib.request.urlopen(req, timeout=10) as r:
             return r.status, json.loads(r.read())
@@ -82,7 +82,8 @@ def test_serves_the_page_on_loopback_by_default(server):
 def test_stream_sends_state_then_frames_and_a_closed_tab_ends_its_thread(server):
     srv, backend = server
     sock = socket.create_connection(srv.address, timeout=10)
-    sock.sendall(b'GET /events?rate=50 HTTP/1.1\r\nHost: x\r\n\r\n')
+    host, port = srv.address
+    sock.sendall(f'GET /events?rate=50 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
     data = b''
     while data.count(b'event: frame') < 3:
         data += sock.recv(65536)
@@ -143,3 +144,21 @@ def test_many_requests_at_once_are_served(server):
     for t in threads:
         t.join(20)
     assert results == [200] * 20
+
+
+def test_other_sites_cannot_drive_the_vehicle(server):
+    srv, backend = server
+    host, port = srv.address
+    arm = {'arm': True}
+    # a cross-site form or fetch without preflight can only send "simple" content types
+    assert post(srv, 'api/arm', arm, **{'Content-Type': 'text/plain'})[0] == 415
+    assert post(srv, 'api/arm', arm, Origin='http://evil.example')[0] == 403
+    # DNS rebinding: the attacker's name resolves to 127.0.0.1, the Host header still says it
+    assert post(srv, 'api/arm', arm, Host=f'evil.example:{port}')[0] == 403
+    req = urllib.request.Request(srv.url + 'api/state', headers={'Host': f'evil.example:{port}'})
+    with pytest.raises(urllib.error.HTTPError) as err:
+        urllib.request.urlopen(req, timeout=10)
+    assert err.value.code == 403
+    assert backend.calls == []
+    assert post(srv, 'api/arm', arm, Origin=f'http://{host}:{port}')[0] == 200  # the page itself
+    assert post(srv, 'api/arm', arm, Host=f'localhost:{port}')[0] == 200

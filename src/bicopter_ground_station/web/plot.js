@@ -66,6 +66,9 @@ class StripChart {
       return;
     }
     this._trim(tEnd);
+    let tFirst = tEnd;
+    for (const s of this.series) if (s.t.length) tFirst = Math.min(tFirst, s.t[0]);
+    this.canvas.dataset.span = (tEnd - tFirst).toFixed(2);  // seconds of data held (for tools)
     const t0 = tEnd - this.window;
     let lo = Infinity, hi = -Infinity;
     for (const s of this.series) for (let k = 0; k < s.t.length; k++) {
