@@ -49,7 +49,11 @@ def rig_torque(params, q, omega):
     for i in range(3):
         w = omega[i]
         out[i] = -cv[i] * w - cc[i] * math.tanh(w / COULOMB_SMOOTHING)
-    if math.isfinite(lim[0]) or math.isfinite(lim[1]) or math.isfinite(lim[2]):
+    # cos(tilt) = cos(roll)·cos(pitch): below the smaller roll/pitch limit no stop can touch
+    qw, qx, qy, qz = q
+    cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
+    near = cos_tilt < math.cos(min(lim[0], lim[1], math.pi))
+    if near or math.isfinite(lim[2]):
         angles = quat_to_rpy(*q)
         k, c = params.rig_stop_stiffness, params.rig_stop_damping
         for i in range(3):
