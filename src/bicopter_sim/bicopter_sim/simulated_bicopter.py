@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .actuators import sanitize
 from .mpu6050 import Mpu6050, Mpu6050Config
 from .plant import Plant
 from .vehicle import load_profile
@@ -79,15 +80,22 @@ class SimulatedBicopter:
         """Simulated time (s) of the last sample."""
         return self.k * self.imu_period
 
+    @property
+    def input_counts(self):
+        """Bad-command counters (``nonfinite``, ``clamped``) of the plant."""
+        return self.plant.counts
+
     def hover_pwm(self):
         """ESC pulse (µs) holding m·g in steady state."""
         return self.params.hover_pwm()
 
     def step(self, pwm):
         """Run one IMU period under ``pwm`` = (motor_left, motor_right, servo_left, servo_right)
-        in µs and return the :class:`Sample` at its end."""
+        in µs and return the :class:`Sample` at its end. Bad values are held or clamped and
+        counted once in :attr:`input_counts`."""
         plant, imu, dt = self.plant, self.imu, self.dt
         s = self.state
+        pwm = sanitize(pwm, s.pwm, self.params, plant.counts)  # count a bad command once
         f = w = None
         for _ in range(self.substeps):
             s = plant.step(s, pwm, dt)

@@ -36,3 +36,11 @@ def test_flight_hover_stays_near_the_ground_point():
     s = sim.run((hp, hp, 1500, 1500), 357)[-1]
     assert s.position[2] == pytest.approx(2.0, abs=1e-3)
     assert math.isclose(s.time, 357 * 0.0028)
+
+
+def test_a_bad_command_is_held_and_counted_once_per_period():
+    sim = SimulatedBicopter(seed=0)
+    sim.step((1600, 1600, 1500, 1500))
+    s = sim.step((float('nan'), 1600, 1500, 3000))
+    assert s.state.pwm == (1600, 1600, 1500, 2000)
+    assert sim.input_counts.as_dict() == {'nonfinite': 1, 'clamped': 1}
