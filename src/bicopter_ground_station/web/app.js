@@ -71,6 +71,7 @@ function onFrame(f) {
   const rows = Object.entries(f.rates).sort().map(([t, hz]) =>
     `<tr><td>${esc(t)}</td><td class="num">${hz.toFixed(1)} Hz</td></tr>`);
   $('rates').tBodies[0].innerHTML = rows.join('') || '<tr><td class="dim">no topics yet</td></tr>';
+  followGraph(f);
   const v = [];
   if (f.values.throttle !== undefined) v.push(`throttle setpoint ${f.values.throttle.toFixed(0)} µs`);
   if (f.values.battery && f.values.battery.voltage !== undefined) v.push(`battery ${f.values.battery.voltage.toFixed(2)} V`);
@@ -174,8 +175,26 @@ $('rec-start').addEventListener('click', () => record('start'));
 $('rec-stop').addEventListener('click', () => record('stop'));
 
 const sliders = ['roll', 'pitch', 'yaw', 'throttle'];
-let pending = {}, timer = null;
+let pending = {}, timer = null, lastTouch = 0;
+
+// Sliders show the graph's current setpoint (the setpoint node's, another station's) unless the
+// user moved one in the last 2 s.
+function followGraph(f) {
+  if (performance.now() - lastTouch < 2000) return;
+  const sp = f.series.setpoint;
+  const values = {throttle: f.values.throttle};
+  if (sp) Object.assign(values, {roll: sp[1], pitch: sp[2], yaw: sp[3]});
+  for (const [key, v] of Object.entries(values)) {
+    if (v === undefined || v === null) continue;
+    const el = $(`sp-${key}`);
+    if (document.activeElement === el) continue;
+    el.value = v;
+    $(`sp-${key}-val`).textContent = key === 'throttle' ? `${v.toFixed(0)} µs` : `${v.toFixed(1)}°`;
+  }
+}
+
 function sliderChanged(key) {
+  lastTouch = performance.now();
   const v = Number($(`sp-${key}`).value);
   $(`sp-${key}-val`).textContent = key === 'throttle' ? `${v.toFixed(0)} µs` : `${v.toFixed(1)}°`;
   pending[key] = v;
