@@ -221,6 +221,26 @@ def _stop_processes(procs, timeout=8.0):
     return {name: p.returncode for name, p in procs.items()}
 
 
+def _running_nodes(domain_id, names, wait=1.0):
+    """Which of ``names`` already run on ``domain_id`` (another graph would mix with ours)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        node = Node('launch_domain_check', context=context)
+        deadline = time.monotonic() + wait
+        found = set()
+        while time.monotonic() < deadline:
+            found |= {n for n, _ns in node.get_node_names_and_namespaces()} & set(names)
+            time.sleep(0.1)
+        node.destroy_node()
+        return found
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
          overrides=None):
     """``(profile, settings, [(node name, argv)])`` of a run, without starting anything."""
@@ -263,17 +283,32 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
 
     ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
     profile's ``defaults``; ``record`` = a directory adds the recorder node; ``overrides`` =
-    ``{'node.parameter': value}``; ``domain_id`` overrides the environment's; ``log_dir`` keeps the
+    ``{'node.parameter': value}``; ``domain_id`` overrides the environment's (without it, a run
+    whose domain already has nodes of the same names moves to a free leased domain, so two
+    runs never mix); ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
     ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
     the profile's. Raises
     :class:`ConfigError` for a bad profile or option.
     """
     prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides)
+    skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
+    if settings['duration'] <= skip:
+        raise ConfigError(f'duration {settings["duration"]:g} s must exceed the {skip:g} s that '
+                          f'the RMSE leaves out at the start (profile {prof.name})')
     say = echo or (lambda line: None)
     log_path = Path(log_dir) if log_dir else Path(tempfile.mkdtemp(prefix=f'bicopter_{prof.name}_'))
     log_path.mkdir(parents=True, exist_ok=True)
     env = ros_environment(domain_id=domain_id)
+    lease = None
+    if domain_id is None:
+        busy = _running_nodes(int(env['ROS_DOMAIN_ID']), {n for n, _ in commands})
+        if busy:
+            from bicopter_common.testing import DomainLease
+            lease = DomainLease()
+            say(f'ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]} already runs {", ".join(sorted(busy))}: '
+                f'using domain {lease.domain_id} for this run')
+            env = ros_environment(domain_id=lease.domain_id)
     result = RunResult(prof.name, settings['clock'], settings['wind'], settings['seed'],
                        settings['duration'], log_dir=str(log_path))
     procs, logs = {}, []
@@ -334,12 +369,13 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     # from the first sample that arrived
                     t_first = 0.0 if settings['clock'] == 'lockstep' else min(r[0] for r in att)
                     t1 = t_first + settings['duration'] + 1e-6
-                    skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
                     result.rmse_deg, result.samples = rmse_from_series(
                         att, truth, t_first + skip, t1)
                     result.sim_time = min(max(r[0] for r in att), t1) - t_first
                 if keep_series:
                     result.series = {'attitude': att, 'truth': truth}
+    if lease is not None:
+        lease.release()
     if result.failed_node:
         tail = (log_path / f'{result.failed_node}.log').read_text(errors='replace')[-2000:]
         say(f'node {result.failed_node} exited early:\n{tail}')
