@@ -67,7 +67,7 @@ def test_replay_node_publishes_with_filter_offset_and_clock(ros_graph, tmp_path)
                            '-p', 'rate:=2.0', '-p', 'delay:=2.0')
     probe.wait_until(lambda: len(chatter) >= 10, timeout=30, what='10 replayed messages')
     probe.wait_until(lambda: not proc.alive(), timeout=30, what='replay to exit when done')
-    assert proc.stop() == 0
+    assert proc.proc.returncode == 0, ros_graph.logs()
     assert [m.data for m in chatter] == [str(i) for i in range(10, 20)], ros_graph.logs()
     assert other == []
     times = [to_sec(c.clock) for c in clock]
