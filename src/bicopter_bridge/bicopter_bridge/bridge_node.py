@@ -38,6 +38,7 @@ from .msp.client import READY, BoardClient, MspRefused, MspTimeout
 from .msp.parser import StreamParser
 from .msp.plan import PLANS, POLLABLE, budget
 from .msp.rc import MINCHECK, RcMapper, check_order
+from .msp.safety import bench_refusal
 
 ACTUATOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 
@@ -459,17 +460,9 @@ class SerialBridge(Node):
 
     # --- bench test ------------------------------------------------------------------------
     def _bench_allowed(self):
-        if not self.params['bench_test']:
-            return 'bench_test is off'
-        if self.client.state != READY:
-            return 'board not connected'
-        if self._status is None:
-            return 'board state unknown (no STATUS yet)'
-        if self._armed():
-            return 'board is armed'
-        if self.client.dialect == m.MULTIWII and not self.params['multiwii_dynbalance']:
-            return 'MultiWii has SET_MOTOR only in its DYNBALANCE build (multiwii_dynbalance)'
-        return None
+        return bench_refusal(self.params['bench_test'], self.client.state == READY,
+                             self._status, self.client.dialect,
+                             self.params['multiwii_dynbalance'])
 
     def _on_actuators(self, msg):
         if not self.params['bench_test']:
@@ -526,15 +519,16 @@ class SerialBridge(Node):
         return out
 
     def _cross_check(self, values):
+        """Gain changes go to the board before they are accepted; others pass through."""
         if not self._ready:
             return None
         names = [f'{a}.{t}' for a in gains_mod.AXES for t in gains_mod.TERMS]
-        current = self._gain_values(self.client.pid) if self.client.pid else None
-        if current is not None and all(abs(values[n] - current.get(n, values[n])) < 1e-9
-                                       for n in names):
+        if all(abs(values[n] - self.params[n]) < 1e-12 for n in names):
             return None
-        if current is None and all(values[n] == self.params[n] for n in names):
-            return None
+        board = self._gain_values(self.client.pid) if self.client.pid else None
+        if board is not None and all(abs(values[n] - board.get(n, values[n])) < 1e-9
+                                     for n in names):
+            return None  # mirroring what the board already holds
         if self.client.state != READY:
             return 'board not connected: gains are read from the board on connect'
         return self._write_gains(values)

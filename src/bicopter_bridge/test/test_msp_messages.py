@@ -136,3 +136,16 @@ def test_poller_spreads_requests_and_counts_timeouts():
     assert p.take(2.0) and p.take(2.0) == []  # window of one
     p.expire(2.1)
     assert sum(p.timeouts.values()) == 1
+
+
+def test_bench_test_refusals():
+    from bicopter_bridge.msp.safety import bench_refusal
+    disarmed, armed = m.Status(mode_flags=0), m.Status(mode_flags=1)
+    assert bench_refusal(False, True, disarmed, m.BETAFLIGHT, False) == 'bench_test is off'
+    assert 'not connected' in bench_refusal(True, False, disarmed, m.BETAFLIGHT, False)
+    assert 'unknown' in bench_refusal(True, True, None, m.BETAFLIGHT, False)
+    assert 'armed' in bench_refusal(True, True, armed, m.BETAFLIGHT, False)
+    assert bench_refusal(True, True, disarmed, m.BETAFLIGHT, False) is None
+    assert 'DYNBALANCE' in bench_refusal(True, True, disarmed, m.MULTIWII, False)
+    assert bench_refusal(True, True, disarmed, m.MULTIWII, True) is None
+    assert 'armed' in bench_refusal(True, True, armed, m.MULTIWII, True)
