@@ -46,7 +46,7 @@ class ComplementaryFilter:
     rates (paper) or Euler-angle rates for the gyro integration.
     """
 
-    def __init__(self, cutoff_hz=0.1, euler_kinematics=False):
+    def __init__(self, cutoff_hz=1.0, euler_kinematics=False):
         if not cutoff_hz > 0.0:
             raise ValueError('cutoff_hz must be > 0')
         self.cutoff_hz = float(cutoff_hz)

@@ -24,7 +24,7 @@ import math
 
 from .complementary import ComplementaryFilter
 from .multiwii import MultiWiiFilter
-from .quaternion import from_euler_zyx, from_gravity, rotate
+from .quaternion import from_euler_zyx, rotate
 from .quaternion_filter import QuaternionFilter
 from .vqf_backend import VqfFilter
 
@@ -41,14 +41,15 @@ class EstimatorConfig:
     # start-up
     calibration_time: float = 2.0           # s of rest to average the gyro bias (0 = off)
     calibration_gyro_tolerance: float = math.radians(3.0)  # rad/s deviation allowed at rest
-    calibration_timeout: float = 10.0       # s; then start uncalibrated
+    calibration_timeout: float = 10.0       # s; then go on uncalibrated
     # complementary filter (paper)
-    cutoff_hz: float = 0.1
+    cutoff_hz: float = 1.0
     euler_kinematics: bool = False
     # quaternion filter
     tau_acc: float = 4.5
     tau_rest_bias: float = 1.0
     tau_motion_bias: float = 20.0
+    tau_motion_bias_min: float = 2.0
     rest_th_gyr: float = math.radians(2.0)
     rest_th_acc: float = 0.5
     rest_min_t: float = 1.5
@@ -82,7 +83,8 @@ def make_filter(cfg, sample_time=0.0):
             tau_acc=cfg.tau_acc, acc_reject=cfg.acc_reject, rest_th_gyr=cfg.rest_th_gyr,
             rest_th_acc=cfg.rest_th_acc, rest_min_t=cfg.rest_min_t,
             tau_rest_bias=cfg.tau_rest_bias, tau_motion_bias=cfg.tau_motion_bias,
-            bias_clip=cfg.bias_clip, reject_max_t=cfg.reject_max_t)
+            bias_clip=cfg.bias_clip, reject_max_t=cfg.reject_max_t,
+            tau_motion_bias_min=cfg.tau_motion_bias_min)
     if cfg.method == 'vqf':
         return VqfFilter(sample_time=sample_time, tau_acc=cfg.vqf_tau_acc)
     raise ValueError(f'unknown method {cfg.method!r}; one of {", ".join(METHODS)}')
@@ -95,7 +97,8 @@ def apply_settings(filt, cfg):
         filt.euler_kinematics = cfg.euler_kinematics
     elif isinstance(filt, QuaternionFilter):
         for name in ('tau_acc', 'acc_reject', 'rest_th_gyr', 'rest_th_acc', 'rest_min_t',
-                     'tau_rest_bias', 'tau_motion_bias', 'bias_clip', 'reject_max_t'):
+                     'tau_rest_bias', 'tau_motion_bias', 'bias_clip', 'reject_max_t',
+                     'tau_motion_bias_min'):
             setattr(filt, name, float(getattr(cfg, name)))
         filt._dt = 0.0  # recompute coefficients on the next sample; filter states are kept
     elif isinstance(filt, VqfFilter) and filt.filter is not None:
@@ -143,7 +146,6 @@ class AttitudeEstimator:
         self.last = None
         self._last_ns = None
         self._dt = 0.0
-        self._elapsed = 0.0
         self._calib = _Calibration()
         self._calib_total = 0.0
         self._no_acc_time = 0.0
@@ -213,19 +215,23 @@ class AttitudeEstimator:
         if not gyro_ok:
             self._mark_recovery('gyro sample not finite')
 
-        self._elapsed += dt
         self._recovery = max(0.0, self._recovery - dt)
         self._no_acc_time = 0.0 if acc_ok else self._no_acc_time + dt
 
-        if not self.calibrated and not self.calibration_failed and cfg.calibration_time > 0.0:
-            est = self._calibrate(stamp_ns, dt, (wx, wy, wz), (fx, fy, fz), gyro_ok, acc_ok)
-        else:
-            if self.filter is None:
-                self._start_filter((fx, fy, fz) if acc_ok else (0.0, 0.0, GRAVITY))
-            elif gyro_ok and dt > 0.0:
-                self.filter.update(wx, wy, wz, fx, fy, fz, dt, acc_ok)
-            self._since_start += dt
-            est = self._estimate(stamp_ns, (wx, wy, wz) if gyro_ok else None, (fx, fy, fz))
+        if self.filter is None:
+            self._start_filter((fx, fy, fz) if acc_ok else (0.0, 0.0, GRAVITY))
+        elif gyro_ok and dt > 0.0:
+            self.filter.update(wx, wy, wz, fx, fy, fz, dt, acc_ok)
+        self._since_start += dt
+        calibrating = (not self.calibrated and not self.calibration_failed
+                       and cfg.calibration_time > 0.0)
+        if calibrating:
+            self._calibrate(dt, (wx, wy, wz), (fx, fy, fz), gyro_ok, acc_ok)
+        est = self._estimate(stamp_ns, (wx, wy, wz) if gyro_ok else None, (fx, fy, fz))
+        if calibrating and not self.calibrated:
+            big = (0.1 ** 2, 0.0, 0.0, 0.0, 0.1 ** 2, 0.0, 0.0, 0.0, math.pi ** 2)
+            est = replace(est, orientation_covariance=big, reliable=False,
+                          reason='calibrating gyro bias')
         self.last = est
         self.counts['published'] += 1
         return 'ok', est
@@ -234,7 +240,13 @@ class AttitudeEstimator:
         self._recovery = self.config.recovery_time
         self._recovery_reason = reason
 
-    def _calibrate(self, stamp_ns, dt, w, f, gyro_ok, acc_ok):
+    def _calibrate(self, dt, w, f, gyro_ok, acc_ok):
+        """Average the gyro over ``calibration_time`` of rest; then restart the filter with it.
+
+        The filter runs meanwhile (bias 0, flagged unreliable), so a vehicle that moves during
+        start-up still gets an estimate; a rest period restarts the average (counted); after
+        ``calibration_timeout`` the filter simply continues and relies on its own bias estimate.
+        """
         cfg = self.config
         c = self._calib
         self._calib_total += dt
@@ -253,26 +265,15 @@ class AttitudeEstimator:
             self.bias = tuple(v / c.n for v in c.gyro)
             self.calibrated = True
             self._start_filter(tuple(v / c.n for v in c.acc))
-            return self._estimate(stamp_ns, w if gyro_ok else None, f)
-        if self._calib_total >= cfg.calibration_timeout:
+        elif self._calib_total >= cfg.calibration_timeout:
             self.calibration_failed = True
-            self._start_filter(tuple(v / c.n for v in c.acc) if c.n else f)
-            return self._estimate(stamp_ns, w if gyro_ok else None, f)
-        # While calibrating: accelerometer attitude, large covariance, flagged.
-        acc = tuple(v / c.n for v in c.acc) if c.n else f
-        try:
-            q = from_gravity(*acc)
-        except ValueError:
-            q = (1.0, 0.0, 0.0, 0.0)
-        b = tuple(v / c.n for v in c.gyro) if c.n else (0.0, 0.0, 0.0)
-        rates = tuple(w[i] - b[i] for i in range(3)) if gyro_ok else (0.0, 0.0, 0.0)
-        big = (0.1 ** 2, 0.0, 0.0, 0.0, 0.1 ** 2, 0.0, 0.0, 0.0, math.pi ** 2)
-        return Estimate(stamp_ns, q, rates, f, big, False, 'calibrating gyro bias')
 
     def _start_filter(self, acc):
+        """A new filter with the current bias, its attitude from ``acc`` (base_link)."""
         self.filter = make_filter(self.config, sample_time=self._dt)
-        self.filter.set_bias(*self.bias)
-        dt = self._dt if self._dt > 0.0 else 0.0028
+        if self.calibrated:
+            self.filter.set_bias(*self.bias)
+        dt = self._dt if self._dt > 0.0 else None
         try:
             self.filter.start(acc[0], acc[1], acc[2], dt)
         except ValueError:

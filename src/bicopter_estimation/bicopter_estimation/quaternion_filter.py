@@ -68,19 +68,19 @@ class QuaternionFilter:
 
     __slots__ = (
         'tau_acc', 'acc_reject', 'rest_th_gyr', 'rest_th_acc', 'rest_min_t', 'tau_rest_bias',
-        'tau_motion_bias', 'bias_clip',
+        'tau_motion_bias', 'bias_clip', 'tau_motion_bias_min', '_learn_t',
         '_dt', '_b0', '_b1', '_b2', '_a1', '_a2', '_k_rest', '_k_rest_bias', '_k_motion',
         '_k_mag', '_k_rlp',
         'gw', 'gx', 'gy', 'gz', 'aw', 'ax', 'ay', 'az',
         'bx', 'by', 'bz', 'cx', 'cy', 'cz',
-        '_s', '_last_in', '_g_norm',
+        '_s', '_last_in', '_start_in', '_g_norm',
         '_glx', '_gly', '_glz', '_alx', '_aly', '_alz', 'rest_time',
         '_r', 'initialized', 'rejected', 'rest', 'reject_max_t', 'disturbed_time',
     )
 
     def __init__(self, tau_acc=4.5, acc_reject=0.0, rest_th_gyr=math.radians(2.0),
                  rest_th_acc=0.5, rest_min_t=1.5, tau_rest_bias=1.0, tau_motion_bias=20.0,
-                 bias_clip=math.radians(2.0), reject_max_t=0.05):
+                 bias_clip=math.radians(2.0), reject_max_t=0.05, tau_motion_bias_min=2.0):
         self.tau_acc = float(tau_acc)
         self.acc_reject = float(acc_reject)
         self.rest_th_gyr = float(rest_th_gyr)
@@ -88,6 +88,8 @@ class QuaternionFilter:
         self.rest_min_t = float(rest_min_t)
         self.tau_rest_bias = float(tau_rest_bias)
         self.tau_motion_bias = float(tau_motion_bias)
+        self.tau_motion_bias_min = float(tau_motion_bias_min)
+        self._learn_t = 0.0  # bias unknown: motion bias estimation starts fast
         self.bias_clip = float(bias_clip)
         self.reject_max_t = float(reject_max_t)
         self._dt = 0.0
@@ -104,6 +106,7 @@ class QuaternionFilter:
         if not keep_bias:
             self.bx = self.by = self.bz = 0.0
             self.cx = self.cy = self.cz = 0.0
+            self._learn_t = 0.0
         self._s = None
         self._last_in = (0.0, 0.0, 0.0)
         self._g_norm = 9.81
@@ -124,6 +127,7 @@ class QuaternionFilter:
         """
         self.bx, self.by, self.bz = float(bx), float(by), float(bz)
         self.cx, self.cy, self.cz = self.bx, self.by, self.bz
+        self._learn_t = self.tau_motion_bias  # bias known: learn at the slow rate
 
     @property
     def bias(self):
@@ -150,22 +154,19 @@ class QuaternionFilter:
         self._k_mag = min(1.0, dt / 10.0)
         self._k_rlp = min(1.0, dt / self.tau_acc) if self.tau_acc > 0 else 1.0
 
-    def start(self, ax, ay, az, dt):
-        """Initial attitude from a resting accelerometer reading; filter states at steady state.
+    def start(self, ax, ay, az, dt=None):
+        """Initial attitude from a resting accelerometer reading (any unit).
 
         ``update`` calls this on its first sample; call it yourself to start from an averaged
-        reading (e.g. after a start-up calibration). ``dt`` is the sample period (s).
+        reading (e.g. after a start-up calibration). The low-pass filter starts settled on this
+        reading, with the coefficients of the first ``update``'s ``dt`` (``dt`` here is unused).
         """
-        if dt != self._dt:
-            self._coefficients(dt)
         q = from_gravity(ax, ay, az)
         # q_g stays the gyro's (identity at start); the initial inclination goes into q_a.
         self.gw, self.gx, self.gy, self.gz = 1.0, 0.0, 0.0, 0.0
         self.aw, self.ax, self.ay, self.az = q
-        b0, b1, b2, a1, a2 = self._b0, self._b1, self._b2, self._a1, self._a2
-        self._s = [(b1 - a1 + b2 - a2) * v for v in (ax, ay, az)] + [(b2 - a2) * v
-                                                                     for v in (ax, ay, az)]
-        self._last_in = (ax, ay, az)
+        self._s = None
+        self._last_in = self._start_in = (ax, ay, az)
         self._alx, self._aly, self._alz = ax, ay, az
         self._r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
         self.initialized = True
@@ -181,7 +182,7 @@ class QuaternionFilter:
         if dt != self._dt:
             self._coefficients(dt)
         if not self.initialized:
-            self.start(fx, fy, fz, dt)
+            self.start(fx, fy, fz)
         bx, by, bz = self.bx, self.by, self.bz
 
         # -- rest detection (body frame, first-order 0.5 s low-passes) ----------------------
@@ -210,6 +211,7 @@ class QuaternionFilter:
         rest = self.rest_time >= self.rest_min_t
         self.rest = rest
         if rest and self._k_rest_bias > 0.0:
+            self._learn_t = self.tau_motion_bias
             k = self._k_rest_bias
             bx += k * (glx - bx)
             by += k * (gly - by)
@@ -261,6 +263,11 @@ class QuaternionFilter:
         # -- second-order Butterworth in I (direct form II transposed) --------------------------
         b0, b1, b2, a1, a2 = self._b0, self._b1, self._b2, self._a1, self._a2
         st = self._s
+        if st is None:  # first sample: settled on the reading given to start()
+            sx, sy, sz = self._start_in
+            st = self._s = [(b1 - a1 + b2 - a2) * sx, (b1 - a1 + b2 - a2) * sy,
+                            (b1 - a1 + b2 - a2) * sz, (b2 - a2) * sx, (b2 - a2) * sy,
+                            (b2 - a2) * sz]
         lx = b0 * ix + st[0]
         ly = b0 * iy + st[1]
         lz = b0 * iz + st[2]
@@ -304,6 +311,13 @@ class QuaternionFilter:
             # -- bias in motion: world correction rate → body through the low-passed rotation --
             km = self._k_motion
             if km > 0.0 and not rest:
+                lt = self._learn_t
+                if lt < self.tau_motion_bias:  # 1/t-like schedule while the bias is unknown
+                    lt += dt
+                    self._learn_t = lt
+                    tm = self.tau_motion_bias_min + lt
+                    if tm < self.tau_motion_bias:
+                        km = dt / tm
                 # rows 0 and 1 of R(q_a ⊗ q_g), low-passed like the accelerometer (first order)
                 qw = aw * gw - ax * gx - ay * gy - az * gz
                 qx = aw * gx + ax * gw + ay * gz - az * gy

@@ -10,7 +10,7 @@ attitude_estimator:
     calibration_gyro_tolerance: 0.0523599   # 3 °/s
     calibration_timeout: 10.0
     # complementary filter (paper eq2w17-19)
-    cutoff_hz: 0.1
+    cutoff_hz: 1.0                # alpha = 0.017 at 2.8 ms (the classic 0.98 filter)
     euler_kinematics: false
     # quaternion filter (tuned on BROAD trials 02, 07, 10; docs/estimation.md)
     tau_acc: 4.5
