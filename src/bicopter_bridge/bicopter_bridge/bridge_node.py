@@ -628,6 +628,7 @@ class SerialBridge(Node):
     def _diag_link(self):
         lk = self.link
         values = {'url': lk.url, 'state': lk.state, **lk.n, 'last_error': lk.last_error,
+                  'last_session_error': lk.last_session_error,
                   'last_reconnect_s': (f'{lk.last_reconnect_s:.3f}'
                                        if lk.last_reconnect_s is not None else '')}
         if lk.state != OPEN:

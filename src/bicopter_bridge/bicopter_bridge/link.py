@@ -50,7 +50,8 @@ class SerialLink:
         self.state = CLOSED
         self.last_error = ''
         self.n = {'opens': 0, 'open_failures': 0, 'disconnects': 0, 'bytes_in': 0,
-                  'bytes_out': 0, 'write_errors': 0, 'silence_reopens': 0}
+                  'bytes_out': 0, 'write_errors': 0, 'silence_reopens': 0, 'session_errors': 0}
+        self.last_session_error = ''
         self.connected_since = None
         self.last_disconnect = None
         self.last_reconnect_s = None
@@ -124,7 +125,7 @@ class SerialLink:
         with self._out_lock:
             self._out.clear()
         if self.session is not None:
-            self.session.on_connect(now)
+            self._call(self.session.on_connect, now)
         return True
 
     def _close(self, reason):
@@ -141,7 +142,7 @@ class SerialLink:
             self.last_disconnect = now
         self.connected_since = None
         if self.session is not None:
-            self.session.on_disconnect(now)
+            self._call(self.session.on_disconnect, now)
 
     def _flush(self):
         with self._out_lock:
@@ -156,10 +157,20 @@ class SerialLink:
             return
         self.n['bytes_out'] += len(data)
 
+    def _call(self, fn, *args):
+        """Run a session callback; its own bugs are counted, never the port's problem."""
+        try:
+            fn(*args)
+        except (serial.SerialException, OSError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - the I/O thread must outlive a callback bug
+            self.n['session_errors'] += 1
+            self.last_session_error = f'{type(exc).__name__}: {exc}'
+
     def _pass(self):
         now = self.clock()
         if self.session is not None:
-            self.session.tick(now)
+            self._call(self.session.tick, now)
         self._flush()
         port = self._port
         waiting = port.in_waiting
@@ -169,7 +180,7 @@ class SerialLink:
             self._last_rx = now
             self.n['bytes_in'] += len(data)
             if self.on_bytes is not None:
-                self.on_bytes(data, now)
+                self._call(self.on_bytes, data, now)
             frames = self.parser.feed(data, now)
         else:
             frames = self.parser.poll(now)
@@ -178,4 +189,4 @@ class SerialLink:
                 self._close(f'no byte for {self.silence_reopen:.1f} s')
                 return
         if frames and self.session is not None:
-            self.session.on_frames(frames, now)
+            self._call(self.session.on_frames, frames, now)

@@ -144,3 +144,32 @@ def test_garbage_and_silence_are_counted_not_fatal(tmp_path, session):
         assert link._thread.is_alive()
     finally:
         port.close()
+
+
+def test_a_failing_session_callback_does_not_kill_the_link(tmp_path):
+    class Broken:
+        calls = 0
+
+        def on_connect(self, now):
+            pass
+
+        def on_disconnect(self, now):
+            pass
+
+        def on_frames(self, frames, now):
+            pass
+
+        def tick(self, now):
+            Broken.calls += 1
+            raise KeyError('bug')
+
+    port = PtyPort(str(tmp_path / 'p'))
+    link = SerialLink(str(tmp_path / 'p'), session=Broken())
+    link.start()
+    try:
+        wait(lambda: Broken.calls > 10, what='ticks')
+        assert link.state == OPEN and link.n['session_errors'] > 10
+        assert 'KeyError' in link.last_session_error
+    finally:
+        link.stop()
+        port.close()

@@ -4,7 +4,7 @@
 - :mod:`.parser`: the streaming parser (resync on every byte, timeouts, counted events).
 - :mod:`.messages`: typed payloads of both dialects.
 - :mod:`.units`: board units and axes ↔ SI / FLU.
-- :mod:`.gains`, :mod:`.rc`: GUI-unit gains and RC pulses.
+- :mod:`.gains`, :mod:`.rc`, :mod:`.safety`: GUI-unit gains, RC pulses, the bench-test rule.
 - :mod:`.plan`: poll plans, their byte budget, the poll scheduler.
 - :mod:`.client`: the host side of a session (identify, poll, transactions, RC keep-alive).
 """
