@@ -6,6 +6,7 @@ The node part starts ``plant`` and ``imu`` as processes on a private loopback do
 """
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -14,23 +15,25 @@ import numpy as np
 
 
 def rate(fn, n):
-    t0 = time.perf_counter()
+    """Calls per second of CPU time of this process (the machine is shared: CPU time is what the
+    code costs; wall time also counts other processes)."""
+    t0 = time.process_time()
     fn(n)
-    return n / (time.perf_counter() - t0)
+    return n / (time.process_time() - t0)
 
 
-def bench_vectors(n=200_000):
+def bench_vectors(n=50_000):
     """Why the per-step code is scalar: a 3-vector cross product, numpy vs plain floats."""
     from bicopter_sim.rigid_body import cross
     a, b = np.array([0.1, 0.2, 0.3]), np.array([1.0, -2.0, 0.5])
-    ta = time.perf_counter()
+    ta = time.process_time()
     for _ in range(n):
         np.cross(a, b)
-    t_np = (time.perf_counter() - ta) / n
-    ta = time.perf_counter()
+    t_np = (time.process_time() - ta) / n
+    ta = time.process_time()
     for _ in range(n):
         cross(0.1, 0.2, 0.3, 1.0, -2.0, 0.5)
-    t_py = (time.perf_counter() - ta) / n
+    t_py = (time.process_time() - ta) / n
     return t_np, t_py
 
 
@@ -74,6 +77,13 @@ def bench_simulated_bicopter():
     return out
 
 
+def cpu_seconds(pid):
+    """User + system CPU time (s) of a process, from /proc."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def bench_nodes(seconds):
     from sensor_msgs.msg import Imu
 
@@ -93,9 +103,12 @@ def bench_nodes(seconds):
         probe.node.create_subscription(Imu, 'imu/data_raw', on_msg, SENSOR)
         probe.wait_until(lambda: len(arrivals) > 50, 60, 'imu/data_raw')
         arrivals.clear()
-        t_end = time.monotonic() + seconds
-        while time.monotonic() < t_end:
+        cpu0 = [cpu_seconds(p.pid) for p in graph.processes]
+        t0 = time.monotonic()
+        while time.monotonic() < t0 + seconds:
             probe.spin(0.05)
+        wall = time.monotonic() - t0
+        cpu = [(cpu_seconds(p.pid) - c) / wall * 100 for p, c in zip(graph.processes, cpu0)]
     finally:
         graph.close()
     recv = np.array([a for a, _ in arrivals], dtype=np.int64)
@@ -113,6 +126,7 @@ def bench_nodes(seconds):
         'arrival_gap_ms': (float(np.mean(gaps)), float(np.std(gaps)), float(np.percentile(gaps, 99)),
                            float(np.max(gaps))),
         'latency_ms': (float(np.median(latency)), float(np.percentile(latency, 99))),
+        'cpu_pct': cpu,
     }
 
 
@@ -122,12 +136,14 @@ def main(argv=None):
     ap.add_argument('--no-nodes', action='store_true', help='skip the node processes')
     args = ap.parse_args(argv)
 
+    print('load average %.1f %.1f %.1f on %d CPUs; rates are per second of CPU time'
+          % (*os.getloadavg(), os.cpu_count()))
     t_np, t_py = bench_vectors()
     print('3-vector cross product: numpy %.2f µs, scalar Python %.2f µs (%.0f× faster)'
           % (t_np * 1e6, t_py * 1e6, t_np / t_py))
     print('\nPlant core (one RK4 physics step of 0.7 ms, default profile):')
     for label, r in bench_plant():
-        print(f'  {label:26s} {r:9.0f} steps/s  ({r * 0.0007:5.1f}× real time at 1428 Hz)')
+        print(f'  {label:26s} {r:9.0f} steps/s  ({r * 0.0007:5.1f}× real time at the 1428 Hz physics rate)')
     print('\nSimulatedBicopter (plant + MPU6050, one 2.8 ms IMU period per step):')
     for label, r, rt in bench_simulated_bicopter():
         print(f'  {label:32s} {r:7.0f} periods/s  ({rt:5.1f}× real time)')
@@ -145,6 +161,7 @@ def main(argv=None):
     print('  arrival gap mean %.3f ms, jitter (std) %.3f ms, p99 %.3f ms, max %.3f ms'
           % r['arrival_gap_ms'])
     print('  latency receive − stamp: median %.3f ms, p99 %.3f ms' % r['latency_ms'])
+    print('  CPU: plant %.0f %%, imu %.0f %% of one core' % tuple(r['cpu_pct']))
     return 0
 
 
