@@ -65,12 +65,14 @@ class RunOutcome:
     plot: str = ''
 
 
-def measure(bag, skip, duration):
-    """RMSE of a recorded run over sim time [skip, skip + duration], the paper's way and ours.
+def measure(bag, skip, duration, origin=0.0):
+    """RMSE of a recorded run over [skip, skip + duration] s after ``origin``, the paper's way
+    and ours. ``origin`` 0 = sim time of a lockstep run; None = the first recorded estimate.
 
-    Returns ``(estimate vs 0, truth vs 0, estimate vs truth, yaw amplitude, samples, window)``.
+    Returns ``((estimate vs 0, truth vs 0, estimate vs truth, yaw amplitude, samples, window),
+    run series)``.
     """
-    run = load_run(bag, origin=0.0)
+    run = load_run(bag, origin=origin)
     run.setpoint = None  # the paper measured against a zero setpoint
     end = skip + duration
     table = metrics.rmse_table(run, start=skip, end=end)
@@ -129,7 +131,8 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
             try:
                 (outcome.rmse_estimate_deg, outcome.rmse_truth_deg,
                  outcome.rmse_estimate_vs_truth_deg, outcome.yaw_amplitude_deg,
-                 outcome.samples, outcome.window_s), series = measure(bag, run_skip, duration)
+                 outcome.samples, outcome.window_s), series = measure(
+                    bag, run_skip, duration, 0.0 if clock == 'lockstep' else None)
                 outcome.ok = outcome.samples > 0
                 outcome.message = '' if outcome.ok else 'no estimate samples in the window'
                 if plots and outcome.ok:
