@@ -31,6 +31,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from bicopter_common.config import share_dir
+from bicopter_common.conventions import AIRCRAFT_SIGNS
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.msgtypes import message_class
 from bicopter_common.node_main import run_node
@@ -343,9 +344,9 @@ class GroundStation(Node):
         return OK, f'{self.web.clients} page(s) open', values
 
     # -- backend of the web server (HTTP threads) -------------------------------------------------
-    def frame(self, seen):
+    def frame(self, seen, signs='rep103'):
         self._take_latest()
-        return self.telemetry.frame(seen)
+        return self.telemetry.frame(seen, signs=signs)
 
     def _take_latest(self):
         """Move the newest sample of each page subscription into its buffer (HTTP thread)."""
@@ -444,9 +445,11 @@ class GroundStation(Node):
     def setpoint(self, fields):
         stamp = self.get_clock().now().to_msg()
         if any(k in fields for k in ('roll', 'pitch', 'yaw')):
+            aircraft = fields.get('signs') == 'aircraft'
             for i, k in enumerate(('roll', 'pitch', 'yaw')):
-                if k in fields:
-                    self._setpoint[i] = math.radians(fields[k])
+                if k in fields:  # AIRCRAFT_SIGNS is its own inverse
+                    sign = AIRCRAFT_SIGNS[i] if aircraft else 1.0
+                    self._setpoint[i] = math.radians(fields[k] * sign)
             msg = Vector3Stamped()
             msg.header.stamp = stamp
             msg.header.frame_id = 'base_link'

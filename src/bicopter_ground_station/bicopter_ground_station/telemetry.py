@@ -17,7 +17,14 @@ import math
 import threading
 import time
 
+from bicopter_common.conventions import AIRCRAFT_SIGNS
 from bicopter_estimation.quaternion import euler_zyx
+
+SIGNS = ('rep103', 'aircraft')
+"""Sign conventions a page may ask for: REP-103 (FLU, as on the topics) or the paper's aircraft
+signs (pitch nose up, yaw nose right positive), mapped by :mod:`bicopter_common.conventions`."""
+ANGLE_KEYS = ('attitude', 'setpoint', 'truth', 'board')
+"""Series holding ``[t, roll°, pitch°, yaw°]``, the ones the sign convention applies to."""
 
 RATE_WINDOW_S = 2.0
 """Receive times older than this do not count toward a topic's rate (s)."""
@@ -199,11 +206,12 @@ class Telemetry:
         self.bad_samples = 0
         self._lock = threading.Lock()
 
-    def frame(self, seen, now=None):
+    def frame(self, seen, now=None, signs='rep103'):
         """Plot points and values that are new since ``seen`` (``{topic: count}``, updated).
 
         Returns ``{'series': {key: points}, 'values': {key: value}, 'rates': {topic: Hz}}``; a
-        topic with no new sample since the client's last frame contributes no points.
+        topic with no new sample since the client's last frame contributes no points. With
+        ``signs='aircraft'`` the attitude series are in the paper's aircraft signs.
         """
         now = time.monotonic() if now is None else now
         series, values = {}, {}
@@ -233,6 +241,11 @@ class Telemetry:
             (series if st.kind == 'series' else values)[st.key] = out
         for topic in decoded:
             seen[topic] = self.buffers[topic].latest[0]
+        if signs == 'aircraft':
+            for key in ANGLE_KEYS:
+                if key in series:
+                    t, *angles = series[key]
+                    series[key] = [t, *(a * k for a, k in zip(angles, AIRCRAFT_SIGNS))]
         rates = {t: round(b.rate(now), 1) for t, b in self.buffers.items() if b.count}
         return {'series': series, 'values': values, 'rates': rates}
 

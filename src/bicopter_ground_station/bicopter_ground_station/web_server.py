@@ -3,7 +3,8 @@
 ROS-free: it talks to a *backend* (the rclpy node in production, a fake in tests) through these
 methods, all called from HTTP threads:
 
-- ``frame(seen) -> dict``: new plot points since ``seen`` (see :mod:`.telemetry`);
+- ``frame(seen, signs) -> dict``: new plot points since ``seen``, attitude in ``signs``
+  (``rep103`` or ``aircraft``, see :mod:`.telemetry`);
 - ``state() -> (version, dict)``: slowly changing state (gains, diagnostics, services present);
   the stream sends it again only when ``version`` changes;
 - ``set_parameter(node, name, value) -> (ok, reason)``;
@@ -27,6 +28,8 @@ import math
 from pathlib import Path
 import threading
 from urllib.parse import parse_qs, urlsplit
+
+from .telemetry import SIGNS
 
 MAX_BODY = 64 * 1024
 CONTENT_TYPES = {
@@ -56,6 +59,14 @@ def parse_rate(query, default, max_rate):
     return rate
 
 
+def parse_signs(query):
+    """Sign convention ``signs=rep103|aircraft`` of a query string (default rep103)."""
+    values = parse_qs(query).get('signs', ['rep103'])
+    if values[0] not in SIGNS:
+        raise BadRequest(f'signs must be one of {", ".join(SIGNS)}, got {values[0]!r}')
+    return values[0]
+
+
 def parse_json_body(raw):
     """Decode a JSON object body; BadRequest with a reason otherwise."""
     try:
@@ -82,6 +93,11 @@ def parse_setpoint(body):
             out[key] = _finite_number(body, key)
     if not out:
         raise BadRequest('setpoint needs at least one of roll, pitch, yaw (deg), throttle (us)')
+    signs = body.get('signs', 'rep103')
+    if signs not in SIGNS:
+        raise BadRequest(f'signs must be one of {", ".join(SIGNS)}, got {signs!r}')
+    if signs != 'rep103':
+        out['signs'] = signs
     return out
 
 
@@ -212,7 +228,7 @@ class _Handler(BaseHTTPRequestHandler):
         try:
             if path == '/events':
                 rate = parse_rate(url.query, self.station.default_rate, self.station.max_rate)
-                self._stream(rate)
+                self._stream(rate, parse_signs(url.query))
             elif path == '/api/state':
                 self._json(self.station.backend.state()[1])
             elif path in self.station.files:
@@ -226,7 +242,7 @@ class _Handler(BaseHTTPRequestHandler):
         except (BrokenPipeError, ConnectionResetError):
             pass
 
-    def _stream(self, rate):
+    def _stream(self, rate, signs):
         station = self.station
         self.send_response(HTTPStatus.OK)
         self.send_header('Content-Type', 'text/event-stream')
@@ -244,7 +260,7 @@ class _Handler(BaseHTTPRequestHandler):
                 if version != state_version:
                     state_version = version
                     self._event('state', state)
-                self._event('frame', station.backend.frame(seen))
+                self._event('frame', station.backend.frame(seen, signs))
                 station.stopping.wait(period)
         except (BrokenPipeError, ConnectionResetError, TimeoutError):
             pass  # the tab was closed

@@ -6,7 +6,7 @@ setpoint source here, and the mixer does not arm itself) and the recorder. The t
 user sees and that it reaches the nodes: the page loads, its plots move, a gain typed in the page
 becomes the node's parameter (and one set from outside shows in the page), an out-of-range gain
 shows the node's own rejection, arm/disarm reaches the mixer, the record buttons start and stop
-a bag, a setpoint slider publishes ``setpoint/attitude``, and Foxglove's WebSocket protocol gets
+a bag, a setpoint slider publishes ``setpoint/attitude`` (in either sign convention), and Foxglove's WebSocket protocol gets
 the graph's topics as CDR.
 """
 
@@ -170,6 +170,14 @@ def test_setpoint_slider_publishes_the_attitude_setpoint(page, station):
                      'a 10 degree roll setpoint')
     page.click('#sp-zero')
     probe.wait_until(lambda: box and box[-1].vector.x == 0.0, 20, 'the level setpoint')
+
+    # in the paper's aircraft signs, nose up is positive: 10° on the slider is -10° FLU pitch
+    page.select_option('#signs', 'aircraft')
+    page.fill('#sp-pitch', '10')
+    probe.wait_until(lambda: any(abs(m.vector.y + math.radians(10.0)) < 1e-9 for m in box), 20,
+                     'a nose-up pitch setpoint')
+    page.click('#sp-zero')
+    page.select_option('#signs', 'rep103')
 
 
 def test_record_buttons_start_and_stop_a_bag(page, station):

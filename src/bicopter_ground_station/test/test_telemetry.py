@@ -90,3 +90,12 @@ def test_rate_counts_published_messages_between_sparse_takes():
     buf.put(b'x', now=6.01, sequence=3)  # the publisher restarted: start over
     buf.put(b'x', now=6.51, sequence=3 + 178)
     assert math.isclose(buf.rate(now=6.51), 356.0, rel_tol=0.01)
+
+
+def test_aircraft_signs_mirror_pitch_and_yaw_only():
+    tel = make_telemetry()
+    tel.buffers['attitude'].put(serialize_message(attitude(1.0, 0.1, 0.2, 0.3)))
+    flu = tel.frame({})['series']['attitude']
+    aircraft = tel.frame({}, signs='aircraft')['series']['attitude']
+    assert aircraft[:2] == flu[:2]
+    assert aircraft[2:] == [-flu[2], -flu[3]]

@@ -20,8 +20,9 @@ class FakeBackend:
         self.version = 1
         self.frames = 0
 
-    def frame(self, seen):
+    def frame(self, seen, signs):
         self.frames += 1
+        self.signs = signs
         return {'series': {'attitude': [self.frames * 0.01, 1.0, 2.0, 3.0]}, 'values': {},
                 'rates': {'attitude': 357.0}}
 
@@ -103,11 +104,11 @@ def test_stream_sends_state_then_frames_and_a_closed_tab_ends_its_thread(server)
 
 def test_bad_display_rate_is_refused_with_a_reason(server):
     srv, _ = server
-    for query in ('rate=fast', 'rate=1000', 'rate=nan'):
+    for query in ('rate=fast', 'rate=1000', 'rate=nan', 'signs=ned'):
         with pytest.raises(urllib.error.HTTPError) as err:
             urllib.request.urlopen(srv.url + 'events?' + query, timeout=10)
         assert err.value.code == 400
-        assert 'rate' in json.loads(err.value.read())['reason']
+        assert query.split('=')[0] in json.loads(err.value.read())['reason']
 
 
 def test_api_passes_valid_requests_and_explains_bad_ones(server):
@@ -118,18 +119,21 @@ def test_api_passes_valid_requests_and_explains_bad_ones(server):
         {'ok': False, 'reason': 'kp = -1.0 is below its minimum 0.0'}
     assert post(srv, 'api/arm', {'arm': True})[1] == {'ok': False, 'reason': 'refused: not level'}
     assert post(srv, 'api/setpoint', {'roll': 5, 'throttle': 1300})[0] == 200
+    assert post(srv, 'api/setpoint', {'pitch': 5, 'signs': 'aircraft'})[0] == 200
     assert post(srv, 'api/record', {'action': 'start'})[1]['reason'] == 'recording start'
     assert backend.calls == [('param', 'pid_roll', 'kp', 2.5), ('param', 'pid_roll', 'kp', -1),
                              ('arm', True), ('setpoint', {'roll': 5.0, 'throttle': 1300.0}),
+                             ('setpoint', {'pitch': 5.0, 'signs': 'aircraft'}),
                              ('record', 'start')]
     bad = [('api/param', b'{not json'), ('api/param', {'node': 'pid_roll'}),
            ('api/arm', {'arm': 'yes'}), ('api/setpoint', {'roll': 'level'}),
-           ('api/setpoint', {}), ('api/record', {'action': 'pause'}), ('api/param', [1, 2])]
+           ('api/setpoint', {}), ('api/setpoint', {'roll': 1, 'signs': 'ned'}),
+           ('api/record', {'action': 'pause'}), ('api/param', [1, 2])]
     for path, body in bad:
         status, reply = post(srv, path, body)
         assert status == 400 and reply['ok'] is False and reply['reason'], (path, body)
     assert post(srv, 'api/launch', {})[0] == 404
-    assert len(backend.calls) == 5  # nothing bad reached the backend
+    assert len(backend.calls) == 6  # nothing bad reached the backend
 
 
 def test_many_requests_at_once_are_served(server):

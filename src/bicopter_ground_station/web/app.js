@@ -51,13 +51,21 @@ let source = null;
 
 function connect() {
   if (source) source.close();
-  source = new EventSource(`events?rate=${$('rate').value}`);
+  source = new EventSource(`events?rate=${$('rate').value}&signs=${$('signs').value}`);
   source.addEventListener('open', () => setPill('stream-status', 'ok', 'live'));
   source.addEventListener('error', () => setPill('stream-status', 'bad', 'reconnecting…'));
   source.addEventListener('frame', e => onFrame(JSON.parse(e.data)));
   source.addEventListener('state', e => onState(JSON.parse(e.data)));
 }
 $('rate').addEventListener('change', connect);
+$('signs').addEventListener('change', () => {
+  const suffix = $('signs').value === 'aircraft' ? ', aircraft signs' : '';
+  for (const [key, title] of [['roll', 'Roll'], ['pitch', 'Pitch'], ['yaw', 'Yaw']]) {
+    charts[key].title = title + suffix;
+    charts[key].clear();
+  }
+  connect();
+});
 
 function setPill(id, cls, text) { const el = $(id); el.className = `pill ${cls}`; el.textContent = text; }
 function setMsg(id, ok, text) { const el = $(id); el.className = `msg ${ok ? 'ok' : 'err'}`; el.textContent = text; }
@@ -202,7 +210,7 @@ function sliderChanged(key) {
 }
 async function flushSetpoint() {
   timer = null;
-  const body = pending; pending = {};
+  const body = {...pending, signs: $('signs').value}; pending = {};
   const r = await post('api/setpoint', body);
   setMsg('sp-msg', r.ok, r.ok ? 'sent' : r.reason);
 }

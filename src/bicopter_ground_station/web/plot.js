@@ -19,6 +19,12 @@ class StripChart {
     this.points = 0;                       // points received, for tests (data-points)
   }
 
+  /** Forget every point (e.g. when the sign convention changes). */
+  clear() {
+    for (const s of this.series) { s.t.length = 0; s.v.length = 0; s.active = false; }
+    this.dirty = true;
+  }
+
   /** Append one point to series i; a stamp going backwards (restart, replay) clears it. */
   add(i, t, v) {
     const s = this.series[i];
