@@ -24,6 +24,7 @@ setup(
             'pid = bicopter_control.pid_node:main',
             'mixer = bicopter_control.mixer_node:main',
             'setpoint = bicopter_control.setpoint_node:main',
+            'loop = bicopter_control.composed:main',
         ],
     },
 )

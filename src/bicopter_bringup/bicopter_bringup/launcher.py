@@ -241,9 +241,16 @@ def _running_nodes(domain_id, names, wait=1.0):
         rclpy.try_shutdown(context=context)
 
 
+COMPOSABLE = ('pid', 'mixer')
+
+
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
-         overrides=None):
-    """``(profile, settings, [(node name, argv)])`` of a run, without starting anything."""
+         overrides=None, composed=False):
+    """``(profile, settings, [(node name, argv)])`` of a run, without starting anything.
+
+    ``composed``: the profile's ``bicopter_control`` pid and mixer nodes run in one process
+    (``control_loop``, one executor, ``bicopter_control.composed``) instead of one each.
+    """
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
     d = prof.defaults
     settings = {
@@ -269,16 +276,24 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
                               {r.get('parameter', 'output_dir'): str(Path(record).resolve())}))
     values = {'wind': settings['wind'], 'seed': settings['seed'],
               'duration': settings['duration']}
-    commands = [(s.name, node_command(s.package, s.executable,
-                                      *node_arguments(prof, s, settings['clock'], values,
-                                                      overrides)))
-                for s in specs]
+    commands, group = [], []
+    for s in specs:
+        args = node_arguments(prof, s, settings['clock'], values, overrides)
+        if composed and s.package == 'bicopter_control' and s.executable in COMPOSABLE:
+            group.append({'executable': s.executable, 'args': args})
+        else:
+            commands.append((s.name, node_command(s.package, s.executable, *args)))
+    if group:
+        import json
+        import sys
+        commands.append(('control_loop', [sys.executable, '-m', 'bicopter_control.composed',
+                                          json.dumps(group)]))
     return prof, settings, commands
 
 
 def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
            overrides=None, domain_id=None, log_dir=None, echo=None, startup_timeout=60.0,
-           keep_series=False, rmse_skip=None):
+           keep_series=False, rmse_skip=None, composed=False):
     """Run ``profile`` and return a :class:`RunResult`.
 
     ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
@@ -288,10 +303,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     runs never mix); ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
     ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
-    the profile's. Raises
+    the profile's; ``composed`` runs the PIDs and the mixer in one process (:func:`plan`). Raises
     :class:`ConfigError` for a bad profile or option.
     """
-    prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides)
+    prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides,
+                                    composed)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
     if settings['duration'] <= skip:
         raise ConfigError(f'duration {settings["duration"]:g} s must exceed the {skip:g} s that '

@@ -85,3 +85,21 @@ def test_rmse_window_matching_and_duplicates():
     # truth at 1.0 → 2°, at 2.0 → 0, at 3.0 → the one at 2.5 (nearest earlier): 0
     assert rmse['truth_vs_setpoint']['roll'] == pytest.approx(math.sqrt(4 / 3))
     assert rmse['estimate_vs_truth']['roll'] == pytest.approx(1.0)
+
+
+def test_composed_plan_puts_pids_and_mixer_in_one_process():
+    import json
+    _, _, commands = plan('testbed', composed=True)
+    names = [n for n, _ in commands]
+    assert 'control_loop' in names and not {'pid_roll', 'mixer'} & set(names)
+    group = json.loads(dict(commands)['control_loop'][-1])
+    assert [g['executable'] for g in group] == ['pid', 'pid', 'pid', 'mixer']
+    assert group[0]['args'][:3] == ['--ros-args', '-r', '__node:=pid_roll']
+
+
+def test_composed_rejects_a_bad_node_list():
+    from bicopter_control.composed import parse
+    with pytest.raises(ConfigError, match='JSON'):
+        parse('[')
+    with pytest.raises(ConfigError, match='executable'):
+        parse('[{"executable": "plant"}]')

@@ -93,8 +93,8 @@ def _config(v):
 
 
 class MixerNode(Node):
-    def __init__(self):
-        super().__init__('mixer')
+    def __init__(self, **node_kwargs):
+        super().__init__('mixer', **node_kwargs)
         self.params = Parameters(self, _specs(), self._on_change, _cross_check)
         self.lockstep = self.params['lockstep']
         self.config = _config(self.params.values)

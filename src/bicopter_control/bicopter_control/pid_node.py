@@ -84,8 +84,8 @@ def _gain_specs(axis, form):
 
 
 class PidNode(Node):
-    def __init__(self):
-        super().__init__('pid')
+    def __init__(self, **node_kwargs):
+        super().__init__('pid', **node_kwargs)
         self.structural = Parameters(self, _structural_specs())
         self.axis = self.structural['axis']
         self.form = self.structural['form']

@@ -47,8 +47,8 @@ def _specs():
 
 
 class SetpointNode(Node):
-    def __init__(self):
-        super().__init__('setpoint')
+    def __init__(self, **node_kwargs):
+        super().__init__('setpoint', **node_kwargs)
         self.params = Parameters(self, _specs())
         self.mode = self.params['mode']
         self.pub_att = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
