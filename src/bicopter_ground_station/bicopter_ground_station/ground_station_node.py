@@ -84,11 +84,12 @@ class GroundStation(Node):
 
     def __init__(self):
         super().__init__('ground_station')
-        self.params = Parameters(self, SPECS)
+        self.web = None
+        self.params = Parameters(self, SPECS, on_change=self._on_change, cross_check=_cross_check)
         p = self.params
-        self.telemetry = Telemetry(default_streams(), self._decode,
-                                   {s.type_name: message_class(s.type_name)
-                                    for s in default_streams()})
+        streams = default_streams()
+        self.telemetry = Telemetry(streams, self._decode,
+                                   {s.type_name: message_class(s.type_name) for s in streams})
         self._page_topics = {}  # absolute topic -> (relative topic, type name, reliable)
         for st in self.telemetry.streams:
             name = self.resolve_topic_name(st.topic)
@@ -147,6 +148,10 @@ class GroundStation(Node):
         self.diag = Diagnostics(self, hardware_id='ground_station')
         self.diag.add('web page', self._diag_web)
         self.create_timer(p['refresh_period'], self._refresh)
+
+    def _on_change(self, changed):
+        if 'default_rate' in changed and self.web is not None:
+            self.web.default_rate = float(changed['default_rate'])  # for pages opened from now
 
     # -- shutdown --------------------------------------------------------------------------------
     def close(self):
@@ -468,6 +473,13 @@ class GroundStation(Node):
         if resp is None:
             return False, reason
         return resp.success, resp.message
+
+
+def _cross_check(values):
+    if values['default_rate'] > values['max_rate']:
+        return (f'default_rate {values["default_rate"]:g} is above max_rate '
+                f'{values["max_rate"]:g} frames/s')
+    return None
 
 
 def _never_called(_):
