@@ -70,11 +70,17 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     [(ok, reason)] = probe.set_parameters('serial_bridge', {'roll.kp': 3.33})
     assert not ok and 'step' in reason
 
-    # arming through RC sticks, as the MultiWii GUI's user would with a transmitter
-    probe.wait_until(lambda: level(diags, 'telemetry') == DiagnosticStatus.OK,
-                     60.0, 'telemetry at plan')
-    resp = probe.call(SetBool, 'serial_bridge/arm', SetBool.Request(data=True), timeout=30.0)
-    assert resp.success, resp.message
+    # arming through RC sticks, as the MultiWii GUI's user would with a transmitter; the board
+    # refuses while it calibrates its gyro after power-up, so ask until it arms
+    answers = []
+
+    def arm():
+        resp = probe.call(SetBool, 'serial_bridge/arm', SetBool.Request(data=True), timeout=30.0)
+        answers.append(resp.message)
+        return resp.success
+
+    probe.wait_until(arm, 60.0, 'the board to arm')
+    assert 'armed' in answers[-1]
     n = len(act)
     probe.wait_until(lambda: len(act) > n + 5 and act[-1].effort[0] >= 1150, 30.0,
                      'armed motors at MINTHROTTLE')
