@@ -10,8 +10,8 @@ only; 15, 24 and 27 are reported apart as held out.
 Printed, per method and on the same samples in the same run: inclination RMSE per trial (deg,
 BROAD's definition, movement phases, NaN ground truth skipped), the mean over all trials, over the
 tuned and the held-out ones and their ratio, mean roll and pitch RMSE, and updates per second of
-the per-sample Python API (fastest chunk of 4000 samples, quaternion read included; see
-estimation_runners.py). Then the simulated bicopter (estimation_sim.py): test bed in 10-knot wind
+the per-sample Python API (CPU time of this process, fastest chunk of 4000 samples, quaternion
+read included; see estimation_runners.py). Then the simulated bicopter (estimation_sim.py): test bed in 10-knot wind
 and free flight, our methods through the node's core (with its start-up calibration), the
 anchors directly.
 """
@@ -79,7 +79,7 @@ def evaluate(methods, recordings):
 
 
 def _mean(res, names, key='incl'):
-    vals = [res['trials'][n][key] for n in res['trials'] if n[:2] in names or names is None]
+    vals = [res['trials'][n][key] for n in res['trials'] if n[:2] in names]
     return float(np.mean(vals)) if vals else float('nan')
 
 

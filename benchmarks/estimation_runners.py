@@ -1,9 +1,10 @@
 """Per-sample runners of every method in bench_estimation.py, timed the same way.
 
 Each runner feeds a recording one sample at a time through the method's Python API (as a node
-would) and returns the (n, 4) body→world quaternions and the update rate. The rate is measured
-per chunk of samples and the fastest chunk is reported, so that other processes on the machine
-disturb the figure as little as possible; it includes reading the quaternion each sample.
+would) and returns the (n, 4) body→world quaternions and the update rate. The rate is this
+process's CPU time (``time.process_time``) per sample, measured per chunk of samples, fastest
+chunk reported, so that other processes sharing the machine disturb the figure as little as
+possible; it includes reading the quaternion each sample.
 """
 
 import math
@@ -20,10 +21,10 @@ def _timed(n, step):
     i = 0
     while i < n:
         j = min(n, i + CHUNK)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for k in range(i, j):
             step(k)
-        el = time.perf_counter() - t0
+        el = time.process_time() - t0
         if j - i == CHUNK:
             best = min(best, el / CHUNK)
         elif best == math.inf:
@@ -81,9 +82,9 @@ def run_vqf(rec):
 
 def run_vqf_batch(rec):
     import vqf
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     out = vqf.VQF(rec.dt).updateBatch(rec.gyro, rec.acc)['quat6D']
-    return out, len(out) / (time.perf_counter() - t0)
+    return out, len(out) / max(time.process_time() - t0, 1e-9)
 
 
 def run_imufusion(rec):
