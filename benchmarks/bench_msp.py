@@ -107,6 +107,7 @@ def bench_board(seconds):
     tmp = Path(tempfile.mkdtemp())
     path = tmp / 'board'
     board = start_board(path)
+    t_board = time.monotonic()
     col = Count()
     client = BoardClient(None, listener=col)
     link = SerialLink(str(path), session=client)
@@ -135,6 +136,15 @@ def bench_board(seconds):
               f'{link.parser.counts()}')
         # reconnect: the board process dies and comes back on the same path
         out = stop_board(board)
+        elapsed = time.monotonic() - t_board
+        last = out.strip().splitlines()[-1] if out.strip() else ''
+        try:
+            loops = int(last.split('after ')[1].split(' loops')[0])
+            frames = int(last.split('loops, ')[1].split(' MSP')[0])
+            print(f'\nboard process: {loops / elapsed:.0f} loops/s (357 nominal), '
+                  f'{frames / elapsed:.0f} MSP frames/s handled — achieved rates follow it')
+        except (IndexError, ValueError):
+            pass
         wait(lambda: client.state != READY, 10)
         t_gone = time.monotonic()
         board = start_board(path)
@@ -147,11 +157,9 @@ def bench_board(seconds):
         print(f'\n## Reconnect\nboard gone → device back after {t_back - t_gone:.2f} s '
               f'(process start); device back → session ready {t_ready - t_back:.3f} s, '
               f'→ first RAW_IMU {t_imu - t_back:.3f} s (backoff ≤ {link.backoff_max} s)')
-        print(out.strip().splitlines()[-1] if out.strip() else '')
     finally:
         link.stop()
-        out = stop_board(board)
-        print(out.strip().splitlines()[-1] if out.strip() else '')
+        stop_board(board)
         try:
             os.unlink(path)
         except OSError:

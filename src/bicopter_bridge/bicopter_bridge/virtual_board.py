@@ -173,20 +173,33 @@ class BoardProcess:
                 nxt = now
 
     def _write(self, dt):
+        """Send queued bytes at the baud on average, a whole reply at a time.
+
+        A UART drains a reply from the firmware's TX buffer by interrupt, so its bytes arrive
+        back to back; writing whole frames keeps that true even when this process is late.
+        """
         if not self.tx:
             self._allow = 0.0
             return
         if self.baud <= 0:
             n = self.port.write(bytes(self.tx))
-        else:
-            self._allow = min(self._allow + dt * self.baud / 10.0, 64.0 + self.baud / 10.0 *
-                              self.period)
-            k = int(self._allow)
-            if k <= 0:
-                return
+            del self.tx[:n]
+            return
+        self._allow = min(self._allow + dt * self.baud / 10.0, self.baud / 10.0 * self.period)
+        while self.tx and self._allow > 0:
+            k = self._frame_length()
             n = self.port.write(bytes(self.tx[:k]))
+            if n <= 0:
+                return
             self._allow -= n
-        del self.tx[:n]
+            del self.tx[:n]
+
+    def _frame_length(self):
+        """Bytes of the first queued frame (the whole queue if it does not start with one)."""
+        tx = self.tx
+        if len(tx) >= 5 and tx[:2] == b'$M':
+            return min(len(tx), 6 + tx[3])
+        return len(tx)
 
 
 def _parser():
