@@ -252,6 +252,9 @@ def _ros_args_to_options(ros_args):
     for f in files:
         merged.update(node_parameters(f, name))
     merged.update(values)
+    if str(merged.pop('use_sim_time', False)).lower() == 'true':
+        raise ValueError('the virtual board stands for hardware and runs on the wall clock only; '
+                         'use the realtime clock')
     out = []
     for k, v in merged.items():
         if isinstance(v, bool) or str(v).lower() in ('true', 'false'):
@@ -269,7 +272,11 @@ def main(argv=None):
         rest = argv[i + 1:]
         if '--' in rest:
             rest = rest[:rest.index('--')]
-        argv = argv[:i] + _ros_args_to_options(rest)
+        try:
+            argv = argv[:i] + _ros_args_to_options(rest)
+        except ValueError as exc:
+            print(f'virtual_board: error: {exc}', file=sys.stderr)
+            return 2
     args = _parser().parse_args(argv)
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
     try:
