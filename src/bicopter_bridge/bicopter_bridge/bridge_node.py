@@ -195,7 +195,6 @@ class SerialBridge(Node):
                   'gain_sets': 0, 'gain_refusals': 0}
         self._pending_gains = None
         self._raw = bytearray()
-        self._raw_time = 0.0
 
         self.client = BoardClient(self._send, dialect=p['dialect'], rates=self._plan_rates(),
                                   rc_hz=p['rc_rate'], reply_timeout=p['reply_timeout'],
@@ -251,11 +250,8 @@ class SerialBridge(Node):
                 threading.Thread(target=self._auto_arm, daemon=True).start()
 
     def _on_bytes(self, data, now):
-        self._raw += data
-        if now - self._raw_time >= 0.02 or len(self._raw) > 4096:
-            self.pub_raw.publish(UInt8MultiArray(data=bytes(self._raw)))
-            self._raw.clear()
-            self._raw_time = now
+        with self._lock:
+            self._raw += data
 
     def on_message(self, msg, now):
         stamp = self.get_clock().now().to_msg()
@@ -575,9 +571,13 @@ class SerialBridge(Node):
         threading.Thread(target=push, daemon=True).start()
 
     def _housekeeping(self):
-        """Executor side: mirror a PID table read from the board into the gain parameters."""
+        """Executor side, every 50 ms: publish the bytes read since last time on board/raw;
+        mirror a PID table read from the board into the gain parameters."""
         with self._lock:
+            raw, self._raw = self._raw, bytearray()
             pid, self._pending_gains = self._pending_gains, None
+        if raw:
+            self.pub_raw.publish(UInt8MultiArray(data=bytes(raw)))
         if pid is None:
             return
         values = self._gain_values(pid)

@@ -6,7 +6,10 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import BatteryState, Imu, JointState
+from std_msgs.msg import UInt8MultiArray
 from std_srvs.srv import SetBool
+
+from bicopter_bridge.msp.parser import StreamParser
 
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE, SENSOR
@@ -51,6 +54,7 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     act = probe.collect(JointState, 'board/actuators', SENSOR)
     bat = probe.collect(BatteryState, 'board/battery', RELIABLE)
     diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    raw = probe.collect(UInt8MultiArray, 'board/raw', RELIABLE)
     probe.wait_until(lambda: len(imu) >= 100 and att and act and bat, 60.0,
                      'board telemetry on every topic')
     m = imu[-1]
@@ -60,6 +64,11 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     assert list(act[-1].name) == ['motor_left', 'motor_right', 'servo_left', 'servo_right']
     assert act[-1].effort[0] == 1000.0  # disarmed: MINCOMMAND
     assert 10.0 < bat[-1].voltage < 12.5
+    # the raw bytes re-decode into the same kind of frames, none corrupt
+    parser = StreamParser(timeout=None)
+    frames = parser.feed(b''.join(bytes(r.data) for r in raw[1:]), 0.0)
+    assert sum(f.cmd == 102 for f in frames) >= 50
+    assert parser.counts()['bad_checksum'] == 0
 
     # gains in the GUI's units, written with SET_PID and read back
     assert probe.get_parameters('serial_bridge', ['roll.kp'])['roll.kp'] == pytest.approx(3.3)

@@ -83,3 +83,15 @@ def test_replay_of_a_broken_bag_is_one_line(ros_graph, tmp_path):  # noqa: F811
     assert proc.proc.wait(30) == 2
     out = proc.output().strip()
     assert out.startswith('error: ') and 'bad.mcap' in out and 'Traceback' not in out
+
+
+def test_replay_loops(ros_graph, tmp_path):  # noqa: F811
+    bag = make_bag(tmp_path / 'bag')
+    chatter = ros_graph.probe.collect(String, 'chatter', RELIABLE)
+    proc = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={bag}',
+                           '-p', 'topics:=[/chatter]', '-p', 'loop:=true', '-p', 'rate:=4.0',
+                           '-p', 'clock:=false', '-p', 'delay:=2.0')
+    ros_graph.probe.wait_until(lambda: len(chatter) >= 45, timeout=60, what='three passes')
+    assert proc.alive()  # looping: not done
+    assert [m.data for m in chatter[:45]] == [str(i % 20) for i in range(45)]
+    assert proc.stop() == 0
