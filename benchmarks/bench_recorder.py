@@ -95,9 +95,11 @@ while True:
             p[0].publish(p[1])
             p[3] += 1
     step += 1
-    if step % 357 == 0:
-        print('COUNTS ' + json.dumps({t: p[3] for t, p in pubs.items()}), flush=True)
-print('COUNTS ' + json.dumps({t: p[3] for t, p in pubs.items()}), flush=True)
+    if step % 18 == 0:  # every 50 ms, with the (system-wide) monotonic time
+        print('COUNTS %.4f ' % time.monotonic() + json.dumps({t: p[3] for t, p in pubs.items()}),
+              flush=True)
+print('COUNTS %.4f ' % time.monotonic() + json.dumps({t: p[3] for t, p in pubs.items()}),
+      flush=True)
 print('ACHIEVED %.1f' % (step / (time.monotonic() - t0)), flush=True)
 time.sleep(2.0)  # let the last messages reach the recorder
 node.destroy_node()
@@ -105,9 +107,15 @@ rclpy.shutdown()
 '''
 
 
-def last_counts(text):
-    lines = [line for line in text.splitlines() if line.startswith('COUNTS ')]
-    return json.loads(lines[-1][7:]) if lines else {}
+def last_counts(text, before=None):
+    """Publisher counts of the last report (at or before monotonic time ``before``)."""
+    out = {}
+    for line in text.splitlines():
+        if line.startswith('COUNTS '):
+            _, t, data = line.split(' ', 2)
+            if before is None or float(t) <= before:
+                out = json.loads(data)
+    return out
 
 
 def main():
@@ -138,7 +146,7 @@ def main():
             time.sleep(0.1)
         if args.kill:
             time.sleep(args.duration / 2 + 0.37)
-            published_at_kill = last_counts(publisher.output())  # counts ≤ 1 s old
+            kill_time = time.monotonic()
             recorder.signal(signal.SIGKILL)
             recorder.proc.wait(10)
         publisher.proc.wait(args.duration + 60)
@@ -148,6 +156,8 @@ def main():
         lease.release()
     out = publisher.log_path.read_text(errors='replace')
     published = last_counts(out)
+    if args.kill:
+        published_at_kill = last_counts(out, kill_time)  # ≤ 50 ms before the kill
     achieved = [line for line in out.splitlines() if line.startswith('ACHIEVED')]
     with open_bag(bag) as reader:
         recorded = {}
@@ -158,8 +168,8 @@ def main():
           f'{args.storage}, flush_interval {args.flush_interval} s; publisher steps/s '
           f'{achieved[0].split()[1] if achieved else "?"} (nominal {1 / PERIOD:.1f})')
     if args.kill:
-        print(f'SIGKILL after {args.duration / 2 + 0.37:.2f} s; "lost" = published before the '
-              'kill (snapshot ≤ 1 step-second old) minus recorded, in seconds of the stream')
+        print(f'SIGKILL after {args.duration / 2 + 0.37:.2f} s; "lost" = published up to the '
+              'kill (count ≤ 50 ms before it) minus recorded, in seconds of the stream')
         print(f'{"topic":24} {"rate Hz":>8} {"pub@kill":>9} {"recorded":>9} {"lost s":>7}')
         worst = 0.0
         for t in sorted(published_at_kill):
@@ -167,8 +177,8 @@ def main():
             lost = max(0.0, (published_at_kill[t] - r) / rate[t]) if rate[t] else 0.0
             worst = max(worst, lost)
             print(f'{t:24} {rate[t]:8.1f} {published_at_kill[t]:9d} {r:9d} {lost:7.3f}')
-        print(f'worst loss: {worst:.3f} s of stream (snapshot taken before the kill, so the '
-              f'true loss is up to ~1 s of stream less); flush bound {args.flush_interval} s')
+        print(f'worst loss: {worst:.3f} s of stream (within 50 ms); flush_interval '
+              f'{args.flush_interval} s + delivery and intake lag')
         return
     total_p = sum(published.values())
     total_r = sum(recorded.get(t, 0) for t in published)
