@@ -73,8 +73,9 @@ def _specs():
               read_only=True),
         Param('backoff_max', 0.5, 'longest reconnect delay', 's', min=0.01, max=60.0,
               read_only=True),
-        Param('silence_reopen', 3.0, 'reopen the port after this long without a byte (0 = never)',
-              's', min=0.0, max=600.0, read_only=True),
+        Param('silence_reopen', 0.0, 'reopen the port after this long without a byte (0 = '
+              'never; reopening resets an Arduino board through DTR)', 's', min=0.0, max=600.0,
+              read_only=True),
         Param('max_payload', 1024, 'longest payload the parser accepts', 'bytes', min=64,
               max=65535, read_only=True),
         Param('frame_id', 'imu_link', 'frame of imu/data_raw', read_only=True),

@@ -10,7 +10,7 @@ serial_bridge:
     parser_timeout: 0.05
     backoff_min: 0.05
     backoff_max: 0.5
-    silence_reopen: 3.0
+    silence_reopen: 0.0           # >0 reopens a silent port; that resets an Arduino (DTR)!
     frame_id: imu_link
     acc_per_g: 0.0                # 0: by dialect and API version
     gyro_per_dps: 0.0
