@@ -112,3 +112,17 @@ def test_closed_loop_levels_the_testbed_after_a_disturbance():
     roll = fw.sample.rpy[0]
     assert abs(roll) < 0.2 * 0.5, f'roll {roll:.3f} rad did not come back towards level'
     assert fw.angle[0] == pytest.approx(roll * 1800 / 3.14159, abs=40)
+
+
+def test_board_attitude_through_the_bridge_units_matches_the_plant():
+    """Sign chain: plant truth → MPU6050 → MultiWii estimator → ATTITUDE → FLU radians."""
+    import math
+    from bicopter_bridge.msp import units
+    fw = MultiWiiFirmware(SimulatedBicopter(mode='testbed', seed=3,
+                                            initial={'rpy': (0.15, -0.1, 0.0)}))
+    run(fw, 4000)  # 11 s: the gravity filter's 2.9 s time constant has settled
+    roll, pitch, _ = units.attitude_to_flu(m.Attitude(*fw.angle))
+    true_roll, true_pitch, _ = fw.sample.rpy
+    assert abs(true_roll) > math.radians(3) and abs(true_pitch) > math.radians(3)
+    assert roll == pytest.approx(true_roll, abs=math.radians(1.5))
+    assert pitch == pytest.approx(true_pitch, abs=math.radians(1.5))
