@@ -36,7 +36,7 @@ from .msp import messages as m
 from .msp import units
 from .msp.client import READY, BoardClient, MspRefused, MspTimeout
 from .msp.parser import StreamParser
-from .msp.plan import PLANS, POLLABLE, budget
+from .msp.plan import PLANS, POLLABLE, budget, plan_refusal
 from .msp.rc import MINCHECK, RcMapper, check_order
 from .msp.safety import bench_refusal
 
@@ -516,9 +516,11 @@ class SerialBridge(Node):
         return out
 
     def _cross_check(self, values):
-        """Gain changes go to the board before they are accepted; others pass through."""
-        if not self._ready:
-            return None
+        """A poll plan must fit the link; gain changes go to the board before they are
+        accepted."""
+        reason = self._plan_reason(values)
+        if reason or not self._ready:
+            return reason
         names = [f'{a}.{t}' for a in gains_mod.AXES for t in gains_mod.TERMS]
         if all(abs(values[n] - self.params[n]) < 1e-12 for n in names):
             return None
@@ -529,6 +531,16 @@ class SerialBridge(Node):
         if self.client.state != READY:
             return 'board not connected: gains are read from the board on connect'
         return self._write_gains(values)
+
+    @staticmethod
+    def _plan_reason(values):
+        """Why the poll plan in ``values`` does not fit the link, or None."""
+        plan = values['plan']
+        items = ({i: values[f'poll.{i}'] for i in POLLABLE} if plan == 'custom'
+                 else PLANS[plan])
+        reason = plan_refusal(items, values['baud'],
+                              values['rc_rate'] if values['rc_override'] else 0.0)
+        return f'poll plan {plan}: {reason}' if reason else None
 
     def _write_gains(self, values):
         """SET_PID then PID read-back; a reason on failure, None when the board holds them."""

@@ -149,3 +149,12 @@ def test_bench_test_refusals():
     assert 'DYNBALANCE' in bench_refusal(True, True, disarmed, m.MULTIWII, False)
     assert bench_refusal(True, True, disarmed, m.MULTIWII, True) is None
     assert 'armed' in bench_refusal(True, True, armed, m.MULTIWII, True)
+
+
+def test_plans_that_do_not_fit_the_link_are_refused():
+    from bicopter_bridge.msp.plan import plan_refusal
+    for rates in PLANS.values():
+        assert plan_refusal(rates, 115200, rc_hz=25) is None
+    assert 'B/s' in plan_refusal({'raw_imu': 450}, 115200, rc_hz=25)  # 10 800 B/s > 90 %
+    assert 'frames/s' in plan_refusal({'raw_imu': 300, 'attitude': 50}, 115200, rc_hz=25)
+    assert plan_refusal({'raw_imu': 100}, 9600) is not None  # 2400 B/s > 960 B/s

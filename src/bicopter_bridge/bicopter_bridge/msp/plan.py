@@ -70,6 +70,19 @@ def budget(rates, dialect=MULTIWII, baud=115200, rc_hz=0.0, loop_hz=357.0):
             'load': max(up, down) / cap, 'frame_load': frames / loop_hz}
 
 
+def plan_refusal(rates, baud=115200, rc_hz=0.0, max_load=0.9, loop_hz=357.0):
+    """Why a plan does not fit the link, or None: more than ``max_load`` of the UART's bytes in
+    either direction, or more frames per second than MultiWii's one per loop."""
+    b = budget(rates, MULTIWII, baud, rc_hz, loop_hz)
+    if b['load'] > max_load:
+        return (f'needs {max(b["down"], b["up"]):.0f} B/s, more than {100 * max_load:.0f}% of '
+                f'the {b["capacity"]:.0f} B/s of {baud} baud')
+    if b['frame_load'] > 1.0:
+        return (f'needs {b["frames"]:.0f} frames/s; MultiWii answers one per loop '
+                f'({loop_hz:.0f}/s)')
+    return None
+
+
 class Poller:
     """Decides which telemetry request to send when; ROS-free, time passed in (s).
 
