@@ -38,8 +38,9 @@ nodes:
     loop: true
     param_files: [bicopter_control/mixer.yaml]
     # the simulated run arms itself 0.5 s after the first PID set (same checks as mixer/arm),
-    # at the hover throttle, so the throttle-low arming check is opened up here
-    parameters: {auto_arm_after: 0.5, max_arm_throttle: 2000.0}
+    # at the hover throttle, so the throttle-low arming check is opened up here; in the wind the
+    # unpowered vehicle rests against the rig's ±30° stop, so the level check allows 35° on the rig
+    parameters: {auto_arm_after: 0.5, max_arm_throttle: 2000.0, max_tilt: 0.6109}
   - name: setpoint
     package: bicopter_control
     executable: setpoint
