@@ -11,6 +11,7 @@ from pathlib import Path
 import re
 import sys
 import tempfile
+import time
 
 from bicopter_common.testing import Graph, wait_until
 
@@ -23,6 +24,15 @@ def bicopter(*args):
     return [sys.executable, '-m', 'bicopter_bringup.cli.main', *args]
 
 
+def arm_from_page(page, timeout):
+    """Press ARM until the mixer reports armed (it refuses while the estimate calibrates)."""
+    deadline = time.monotonic() + timeout
+    while page.text_content('#armed') != 'ARMED' and time.monotonic() < deadline:
+        page.click('#arm')
+        page.wait_for_timeout(1000)
+        print('arm:', page.text_content('#arm-msg'))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('output', type=Path)
@@ -30,6 +40,11 @@ def main(argv=None):
     parser.add_argument('--settle', type=float, default=10.0,
                         help='seconds of graph time on the plots before the shot')
     parser.add_argument('--timeout', type=float, default=900.0, help='give up after (s, wall)')
+    parser.add_argument('--launch-arg', action='append', default=[],
+                        help='more `bicopter launch` arguments, e.g. --launch-arg=--composed')
+    parser.add_argument('--no-arm', dest='arm', action='store_false',
+                        help="leave arming to the profile (default: press the page's ARM until "
+                             'the mixer accepts)')
     parser.add_argument('--clock', choices=('realtime', 'lockstep'), default='lockstep',
                         help='lockstep (default) keeps the loop exact on a loaded machine; the '
                              'plots run on sim time')
@@ -39,7 +54,8 @@ def main(argv=None):
     graph = Graph(Path(tempfile.mkdtemp(prefix='gs-shot-')))
     try:
         graph.start_command(bicopter('launch', 'testbed', '--wind', str(args.wind), '--clock',
-                                     args.clock, '--duration', str(args.settle + 3600)),
+                                     args.clock, '--duration', str(args.settle + 3600),
+                                     *args.launch_arg),
                             label='launch')
         gs = graph.start_command(bicopter('gui', '--port', '0', '--foxglove-port', '0'),
                                  label='gui')
@@ -50,6 +66,8 @@ def main(argv=None):
             browser = pw.chromium.launch(executable_path='/usr/bin/chromium', args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={'width': width, 'height': height})
             page.goto(url)
+            if args.arm:
+                arm_from_page(page, args.timeout)
             # settle = seconds of the graph's time on the plots (sim time in lockstep, which may
             # run slower than the wall clock on a loaded machine)
             page.wait_for_function(

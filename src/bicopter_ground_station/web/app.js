@@ -68,7 +68,12 @@ $('signs').addEventListener('change', () => {
 });
 
 function setPill(id, cls, text) { const el = $(id); el.className = `pill ${cls}`; el.textContent = text; }
-function setMsg(id, ok, text) { const el = $(id); el.className = `msg ${ok ? 'ok' : 'err'}`; el.textContent = text; }
+function setMsg(id, ok, text) {
+  const el = $(id);
+  el.className = `msg ${ok ? 'ok' : 'err'}`;
+  el.textContent = text;
+  el.title = text;  // the whole answer, when the header cuts it
+}
 
 function onFrame(f) {
   frames += 1;
