@@ -16,7 +16,7 @@ Requests from other web sites are refused, since the page can arm the vehicle: a
 answered) and carry no foreign ``Origin``; on a loopback address the ``Host`` must be a loopback
 name, which defeats DNS rebinding.
 
-``GET /events?rate=HZ`` streams ``frame`` events at the client's display rate (1…``max_rate``
+``GET /events?rate=HZ`` streams ``frame`` events at the client's display rate (0.5…``max_rate``
 frames/s) and ``state`` events when the state changes. Each stream is one server thread that ends
 when the tab closes (the next write fails) or the server stops, so a closed tab costs nothing.
 """
