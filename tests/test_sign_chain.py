@@ -6,8 +6,6 @@ for MultiWii's rate-only yaw, turning); the loop runs 0.1 s with the PID outputs
 PID outputs forced to zero. The PID must make the body rate move against the error.
 """
 
-import math
-
 import pytest
 
 from bicopter_control.closed_loop import EstimatorAttitude, make_pids, run

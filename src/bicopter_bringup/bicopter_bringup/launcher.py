@@ -9,8 +9,8 @@ Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
 Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
 group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
 The run ends when ``duration`` seconds have passed (sim time from 0 in lockstep, wall time since
-the first attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all groups are
-stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
+the first attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all
+groups are stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
 ``attitude`` (the estimate), ``sim/state`` (ground truth) and ``setpoint/attitude`` and computes
 the roll and pitch RMSE over the run, leaving out the first ``rmse_skip`` seconds (arming,
 spin-up).

@@ -1,7 +1,7 @@
 """Node ``pid`` (started as ``pid_roll``, ``pid_pitch``, ``pid_yaw``): one attitude axis.
 
-Subscribes ``imu/data`` (orientation → this axis's ZYX Euler angle, body rate), ``setpoint/attitude``
-and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState: position = error
+Subscribes ``imu/data`` (orientation → this axis's ZYX Euler angle, body rate),
+``setpoint/attitude`` and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState: position = error
 measured − setpoint in rad, effort = output in µs, FLU torque demand) and ``control/<axis>/terms``
 (Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's stamp.
 

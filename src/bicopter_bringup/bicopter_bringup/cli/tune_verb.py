@@ -49,7 +49,8 @@ def main(args):
           f'omega_n = {g.omega_n:.3f} rad/s, b = {args.b:g}')
     print(f'Kd = {g.a1:g} / {args.b:g} = {g.kd:.4f}')
     print(f'Kp = {g.a0:g} / {args.b:g} = {g.kp:.4f}')
-    print('units: the model input u is the paper\'s u2 = F_R − F_L in N (roll: phi\'\' = L/Ixx·u2),')
+    print('units: the model input u is the paper\'s u2 = F_R − F_L in N '
+          '(roll: phi\'\' = L/Ixx·u2),')
     print('       so Kp is N/rad and Kd N·s/rad; the textbook PID node outputs µs added to the')
     print('       left motor and taken from the right one.')
     if args.thrust_slope is not None:
