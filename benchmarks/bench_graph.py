@@ -13,7 +13,8 @@ Three phases on one private ROS domain, one after the other:
 For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
 QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
 stamp: p50, p99, max), the share of IMU samples whose command never arrived, and CPU per node
-(% of one core, from /proc). Bars (issue 4): graph p50 and p99 within 1.5× of the stand-in's,
+(% of one core, from /proc), and the largest gaps between successive commands (the margin of the
+mixer's 0.25 s failsafe timeout). Bars (issue 4): graph p50 and p99 within 1.5× of the stand-in's,
 < 0.5 % missed; lockstep ≥ 1× real time.
 """
 
@@ -141,18 +142,23 @@ def measure(probe, procs, seconds, warmup=3.0, timeout=60.0):
         first_cmd.setdefault(s, r)
     lat = np.array([(first_cmd[s] - s) * 1e-6 for s in window if s in first_cmd])
     missed = 1.0 - len([s for s in window if s in got]) / max(1, len(window))
+    rx = np.sort(np.array([r for _, r in cmd], dtype=np.int64))
+    gaps = np.diff(rx) * 1e-6 if len(rx) > 1 else np.array([float('nan')])
     cpu = {n: (100.0 * (cpu1[n] - cpu0[n]) / wall if cpu0[n] is not None and cpu1[n] is not None
                else float('nan')) for n in procs}
     return {'samples': len(window), 'rate': len(imu) / wall,
             'p50': float(np.percentile(lat, 50)) if len(lat) else float('nan'),
             'p99': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
-            'max': float(lat.max()) if len(lat) else float('nan'), 'missed': missed, 'cpu': cpu}
+            'max': float(lat.max()) if len(lat) else float('nan'), 'missed': missed, 'cpu': cpu,
+            'gap_p999': float(np.percentile(gaps, 99.9)), 'gap_max': float(gaps.max())}
 
 
 def _report(label, r):
     print(f'\n{label}: {r["samples"]} samples at {r["rate"]:.0f} Hz of imu/data_raw')
     print(f'  latency IMU sample → actuators/command: p50 {r["p50"]:.2f} ms, p99 {r["p99"]:.2f} '
           f'ms, max {r["max"]:.2f} ms; commands missed {100 * r["missed"]:.2f} %')
+    print(f'  gap between commands (what the failsafe times): p99.9 {r["gap_p999"]:.1f} ms, '
+          f'max {r["gap_max"]:.1f} ms (failsafe_timeout 250 ms)')
     print('  CPU % of one core: ' + ', '.join(f'{n} {c:.0f}' for n, c in r['cpu'].items()))
 
 
