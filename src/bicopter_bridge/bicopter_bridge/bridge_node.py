@@ -58,7 +58,7 @@ def _specs():
         Param('baud', 115200, 'serial baud rate', 'bit/s', min=1200, max=4000000,
               read_only=True),
         Param('dialect', 'auto', 'firmware dialect; auto asks IDENT and API_VERSION',
-              choices=('auto', m.MULTIWII, m.BETAFLIGHT), read_only=True),
+              choices=('auto',) + m.DIALECTS, read_only=True),
         Param('plan', 'default', 'telemetry poll plan (docs/bridge.md); custom uses poll.*',
               choices=tuple(PLANS) + ('custom',)),
         Param('reply_timeout', 0.1, 'a poll without reply after this long is counted lost', 's',

@@ -34,7 +34,3 @@ def from_board(n, term, dialect):
     """GUI-unit value of a board integer gain."""
     return n / SCALE[dialect][term]
 
-
-def max_value(term, dialect):
-    """Largest GUI-unit value the board holds for ``term``."""
-    return 255 / SCALE[dialect][term]

@@ -5,8 +5,8 @@ A v1 frame costs 6 bytes plus its payload. MultiWii also handles at most one MSP
 control loop (2.8 ms → 357 frames/s), SET_RAW_RC keep-alives included.
 """
 
-from .messages import (ALTITUDE, ANALOG, ATTITUDE, BETAFLIGHT, MOTOR, MULTIWII, NAMES, PID, RAW_IMU,
-                       RC, SERVO, STATUS)
+from .messages import (ALTITUDE, ANALOG, ATTITUDE, BETAFLIGHT, MOTOR, MULTIWII, PID, RAW_IMU, RC,
+                       SERVO, STATUS)
 
 V1_OVERHEAD = 6
 
@@ -94,19 +94,19 @@ class Poller:
     def __init__(self, rates, max_in_flight=2, reply_timeout=0.1):
         self.max_in_flight = max_in_flight
         self.reply_timeout = reply_timeout
-        self.set_rates(rates)
         self.in_flight = []  # [(cmd, deadline)]
-        self.sent = dict.fromkeys(self._period, 0)
-        self.received = dict.fromkeys(self._period, 0)
-        self.timeouts = dict.fromkeys(self._period, 0)
+        self.sent = {}
+        self.received = {}
+        self.timeouts = {}
+        self.set_rates(rates)
 
     def set_rates(self, rates):
+        """A new plan ``{cmd: Hz}``; counters of known commands are kept."""
         self._period = {cmd: 1.0 / hz for cmd, hz in rates.items() if hz > 0}
         self._due = dict.fromkeys(self._period, 0.0)
-        for d in ('sent', 'received', 'timeouts'):
-            if hasattr(self, d):
-                for cmd in self._period:
-                    getattr(self, d).setdefault(cmd, 0)
+        for cmd in self._period:
+            for counter in (self.sent, self.received, self.timeouts):
+                counter.setdefault(cmd, 0)
 
     def reset(self):
         """Forget requests in flight (after a reconnect)."""
@@ -150,7 +150,3 @@ class Poller:
                 return True
         return False
 
-
-def describe(rates):
-    """``{NAME: Hz}`` of a ``{cmd: Hz}`` plan, for logs."""
-    return {NAMES.get(c, str(c)): hz for c, hz in rates.items()}
