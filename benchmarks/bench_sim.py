@@ -161,7 +161,10 @@ def main(argv=None):
     print('  arrival gap mean %.3f ms, jitter (std) %.3f ms, p99 %.3f ms, max %.3f ms'
           % r['arrival_gap_ms'])
     print('  latency receive − stamp: median %.3f ms, p99 %.3f ms' % r['latency_ms'])
-    print('  CPU: plant %.0f %%, imu %.0f %% of one core' % tuple(r['cpu_pct']))
+    per = [c / 100 / r['rate_hz'] * 1e3 for c in r['cpu_pct']]
+    print('  CPU: plant %.0f %%, imu %.0f %% of one core = %.2f / %.2f ms per delivered sample '
+          '(real time needs < 2.8 ms together, plus the rest of the graph)'
+          % (*r['cpu_pct'], *per))
     return 0
 
 
