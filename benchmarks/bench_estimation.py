@@ -10,10 +10,10 @@ only; 15, 24 and 27 are reported apart as held out.
 Printed, per method and on the same samples in the same run: inclination RMSE per trial (deg,
 BROAD's definition, movement phases, NaN ground truth skipped), the mean over all trials, over the
 tuned and the held-out ones and their ratio, mean roll and pitch RMSE, and updates per second of
-the per-sample Python API (CPU time of this process, fastest chunk of 4000 samples, quaternion
-read included; see estimation_runners.py). Then the simulated bicopter (estimation_sim.py): test bed in 10-knot wind
-and free flight, our methods through the node's core (with its start-up calibration), the
-anchors directly.
+the per-sample Python API (CPU time of this process, fastest chunk of 4000 samples, quaternion read
+included; see estimation_runners.py). Then the simulated bicopter (estimation_sim.py): test bed in
+10-knot wind and free flight, our methods through the node's core (with its start-up calibration),
+the anchors directly.
 """
 
 import argparse

@@ -1,8 +1,8 @@
 """The paper's complementary filter (``eq2w17``–``eq2w19``), as the equations intend.
 
-Per axis, roll and pitch: the accelerometer angle goes through the RC low-pass filter of
-``eq2w18`` and the integrated gyro angle through the RC high-pass filter of ``eq2w19``; the estimate
-is their sum. Both use the same cut-off ``fc`` (RC = 1/(2π fc)) and the measured ΔT of each sample:
+Per axis, roll and pitch: the accelerometer angle goes through the RC low-pass filter of ``eq2w18``
+and the integrated gyro angle through the RC high-pass filter of ``eq2w19``; the estimate is their
+sum. Both use the same cut-off ``fc`` (RC = 1/(2π fc)) and the measured ΔT of each sample:
 
 - LPF: ``y_i = α x_i + (1 − α) y_{i−1}``, ``α = ΔT / (RC + ΔT)``;
 - HPF, derived from the RC equation ``y = RC (dx/dt − dy/dt)``:

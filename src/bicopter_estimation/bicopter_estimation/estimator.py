@@ -68,7 +68,7 @@ class EstimatorConfig:
     # output
     orientation_stddev: float = math.radians(1.0)     # rad, roll/pitch when all is well
     tilt_drift_rate: float = math.radians(0.5)        # rad/s growth without accelerometer
-    yaw_drift_rate: float = math.radians(0.05)        # rad/s growth of yaw stddev (no magnetometer)
+    yaw_drift_rate: float = math.radians(0.05)        # rad/s growth of yaw stddev (no mag)
     unreliable_after: float = 1.0           # s without a usable accelerometer sample
 
 

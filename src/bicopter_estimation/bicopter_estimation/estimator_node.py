@@ -73,6 +73,9 @@ def tunable_specs():
               's', min=0.0, max=1000.0),
         Param('tau_motion_bias', d.tau_motion_bias, 'quaternion: bias time constant in motion, '
               '0 = off', 's', min=0.0, max=10000.0),
+        Param('tau_motion_bias_min', d.tau_motion_bias_min, 'quaternion: starting motion-bias '
+              'time constant while the bias is unknown (not calibrated, no rest seen)', 's',
+              min=0.5, max=10000.0),
         Param('rest_th_gyr', d.rest_th_gyr, 'quaternion: rest detection gyro threshold',
               'rad/s', min=0.0, max=1.0),
         Param('rest_th_acc', d.rest_th_acc, 'quaternion: rest detection accelerometer threshold',

@@ -6,9 +6,9 @@ per IMU sample, where numpy's per-call overhead on 3-vectors costs more than the
 
 Sign conventions of the angle outputs:
 
-- :func:`euler_zyx` returns REP-103 ``(roll, pitch, yaw)``: R = Rz(yaw)·Ry(pitch)·Rx(roll); positive
-  roll lowers the right side, positive pitch lowers the nose, positive yaw turns the nose left.
-  This is what the ``attitude`` topic carries.
+- :func:`euler_zyx` returns REP-103 ``(roll, pitch, yaw)``: R = Rz(yaw)·Ry(pitch)·Rx(roll);
+  positive roll lowers the right side, positive pitch lowers the nose, positive yaw turns the
+  nose left. This is what the ``attitude`` topic carries.
 - :func:`yaw_pitch_roll` is the MPU6050 DMP library's ``dmpGetYawPitchRoll`` (yaw sign made
   consistent): aircraft signs (yaw right positive, pitch nose up positive, roll right side down
   positive), pitch from the gravity vector so it stays defined through ±90°.

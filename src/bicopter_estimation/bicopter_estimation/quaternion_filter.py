@@ -100,7 +100,7 @@ class QuaternionFilter:
     # -- state -----------------------------------------------------------------------------
 
     def reset(self, keep_bias=True):
-        """Forget the attitude (the next sample starts it again); keep the bias unless told not to."""
+        """Forget the attitude (the next sample starts it again); keep the bias unless told."""
         self.gw, self.gx, self.gy, self.gz = 1.0, 0.0, 0.0, 0.0
         self.aw, self.ax, self.ay, self.az = 1.0, 0.0, 0.0, 0.0
         if not keep_bias:

@@ -12,7 +12,7 @@ from .quaternion import conjugate, from_euler_zyx, gravity as gravity_dir, multi
 
 
 def body_rate(q0, q1, dt):
-    """Constant body rate (rad/s) turning ``q0`` into ``q1`` in ``dt``: ``q1 = q0 ⊗ exp(ω dt/2)``."""
+    """Constant body rate (rad/s) turning ``q0`` into ``q1`` in ``dt`` (q1 = q0 ⊗ exp(ω dt/2))."""
     d = multiply(conjugate(q0), q1)
     if d[0] < 0.0:
         d = (-d[0], -d[1], -d[2], -d[3])

@@ -16,6 +16,7 @@ attitude_estimator:
     tau_acc: 4.5
     tau_rest_bias: 1.0
     tau_motion_bias: 20.0
+    tau_motion_bias_min: 2.0
     rest_th_gyr: 0.0349066      # 2 °/s
     rest_th_acc: 0.5
     rest_min_t: 1.5
