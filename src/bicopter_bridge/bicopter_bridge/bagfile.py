@@ -7,9 +7,13 @@ it (metadata version 9, Jazzy):
   memory until it closes. Messages go into an in-memory chunk; every :meth:`BagWriter.flush` writes
   the chunk with its message indexes to the file and then the data-end record, the summary
   (schemas, channels, chunk indexes, statistics, the rosbag2 metadata record) and the footer, and
-  fsyncs. The next flush seeks back over the summary and writes on. So the file is a complete,
-  indexed MCAP after every flush: a SIGKILL or power loss loses at most the messages since the last
-  flush, and a reader needs no repair unless the kill hit the flush itself. Schemas (the ``.msg``
+  hands an fsync to a background thread (so a slow disk never stalls the writer). The next flush
+  seeks back over the summary and writes on. So the file is a complete, indexed MCAP after every
+  flush: a SIGKILL loses at most the messages since the last flush (a power loss: since the last
+  finished fsync), and a reader needs no repair unless the kill hit the flush itself. Once the
+  summary outgrows ``SUMMARY_REWRITE_LIMIT`` (a long recording: it grows by one chunk index per
+  flush) it is written only at close; the chunks still reach the disk at every flush and
+  :func:`repair` makes such a killed file whole. Schemas (the ``.msg``
   text, ``ros2msg`` encoding) and channels (with ``offered_qos_profiles`` and
   ``topic_type_hash`` metadata) are also written in the data section when added.
 - **sqlite3**: rosbag2's schema (version 4 tables), one transaction per flush.
@@ -37,6 +41,7 @@ OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x01, 0x02, 
 OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_STATISTICS, OP_METADATA = 0x07, 0x08, 0x0B, 0x0C
 OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 0x0D, 0x0E, 0x0F
 
+SUMMARY_REWRITE_LIMIT = 1 << 20   # bytes of summary rewritten per flush before it waits for close
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
 LIBRARY = 'bicopter_bridge'
@@ -125,6 +130,8 @@ class McapStorage:
         self.path = Path(path)
         self.fsync = fsync
         self.file = open(self.path, 'xb')
+        self.summary_size = 0
+        self._syncer = _Syncer(self.file.fileno()) if fsync else None
         self.file.write(MAGIC + _record(OP_HEADER, _str('ros2') + _str(LIBRARY)))
         self.schemas = {}           # type name -> (id, record bytes)
         self.channels = {}          # topic id -> record bytes
@@ -229,18 +236,56 @@ class McapStorage:
         f.write(MAGIC)
         f.truncate()
 
-    def flush(self, metadata_text):
-        """Write the pending chunk, the summary and the footer; fsync."""
+    def flush(self, metadata_text, final=False):
+        """Write the pending chunk, the summary and the footer; start an fsync."""
         self.metadata_text = metadata_text
         self._close_chunk()
-        self._write_summary()
+        if final or self.summary_size <= SUMMARY_REWRITE_LIMIT:
+            self._write_summary()
+            self.summary_size = self.file.tell() - self.data_end
+        else:
+            self.file.truncate()  # no stale summary behind the new chunk
         self.file.flush()
-        if self.fsync:
-            os.fsync(self.file.fileno())
+        if self._syncer is not None:
+            self._syncer.request()
 
     def close(self, metadata_text):
-        self.flush(metadata_text)
+        self.flush(metadata_text, final=True)
+        if self._syncer is not None:
+            self._syncer.stop()
+            os.fsync(self.file.fileno())
         self.file.close()
+
+
+class _Syncer:
+    """fsyncs a file descriptor in a background thread whenever asked (requests coalesce)."""
+
+    def __init__(self, fd):
+        import threading
+        self.fd = fd
+        self._wanted = threading.Event()
+        self._stopped = False
+        self._thread = threading.Thread(target=self._run, name='bag_fsync', daemon=True)
+        self._thread.start()
+
+    def request(self):
+        self._wanted.set()
+
+    def _run(self):
+        while True:
+            self._wanted.wait()
+            self._wanted.clear()
+            if self._stopped:
+                return
+            try:
+                os.fsync(self.fd)
+            except OSError:
+                return  # the file is gone (closed); nothing left to make durable
+
+    def stop(self):
+        self._stopped = True
+        self._wanted.set()
+        self._thread.join(timeout=10.0)
 
 
 class Sqlite3Storage:

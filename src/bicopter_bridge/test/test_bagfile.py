@@ -163,3 +163,15 @@ def test_recording_flushes_on_schedule(tmp_path):
     rec.close()
     assert bag_info(tmp_path / 'bag')['message_count'] == 10
     assert unique_bag_path(tmp_path, 'bag').name == 'bag_2'
+
+
+def test_long_recording_stops_rewriting_the_summary(tmp_path, monkeypatch):
+    import bicopter_bridge.bagfile as bagfile
+    monkeypatch.setattr(bagfile, 'SUMMARY_REWRITE_LIMIT', 600)  # a few chunk indexes
+    writer = write_bag(tmp_path / 'bag', n=100, flush_every=5, close=False)
+    shutil.copytree(tmp_path / 'bag', tmp_path / 'killed')
+    writer.close()
+    assert len(read_all(tmp_path / 'bag')) == 150  # close writes the summary
+    with pytest.raises(BagError, match='truncated or unfinished'):
+        read_all(tmp_path / 'killed')
+    assert repair(tmp_path / 'killed').messages == 150  # every flushed chunk is there
