@@ -105,6 +105,8 @@ class MultiWiiFirmware:
         self.gyro_zero = [0, 0, 0]
         self.loops = 0
         self.sample = None
+        self._motor_test = None
+        self._motor_test_loops = 0
 
     # --- what MSP reads and writes -------------------------------------------------------
     def mode_flags(self):
@@ -125,6 +127,12 @@ class MultiWiiFirmware:
     def set_motor(self, values):
         if self.dynbalance:
             self.motor = [int(v) for v in values[:8]]
+
+    def motor_test(self, values, duration_loops=357):
+        """Betaflight-style motor test while disarmed: hold ``values`` for about a second."""
+        if not self.armed:
+            self._motor_test = [int(v) for v in values[:2]]
+            self._motor_test_loops = int(duration_loops)
 
     def eeprom_write(self):
         self.eeprom_writes += 1
@@ -183,6 +191,9 @@ class MultiWiiFirmware:
         ml, mr, sl, sr = mix_multiwii_int(self.rc_command[3], out[0], out[1], out[2],
                                           self.armed, MULTIWII_DIRECTIONS, self.minthrottle,
                                           self.maxthrottle, MINCOMMAND)
+        if self._motor_test is not None and not self.armed and self._motor_test_loops > 0:
+            self._motor_test_loops -= 1
+            ml, mr = self._motor_test
         self.motor[0], self.motor[1] = ml, mr
         self.servo[4], self.servo[5] = sl, sr
 

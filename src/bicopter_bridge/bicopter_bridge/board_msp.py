@@ -94,3 +94,71 @@ class MspResponder:
                 self.n['refused_set_motor'] += 1
             return encode_v1(cmd, b'', ERROR)
         return encode_v1(cmd, msg.to_payload(MW), FROM_BOARD)
+
+
+class BetaflightResponder(MspResponder):
+    """The same simulated board answering in Betaflight's dialect (API 1.46 = 4.5), to exercise
+    a host's Betaflight path without a Betaflight build: IDENT is unknown; API_VERSION,
+    FC_VARIANT ``BTFL``; RAW_IMU gyro in °/s and accelerometer in 2048 per g; ANALOG with the
+    0.01 V field; a 5-row PID table (roll, pitch, yaw, level, mag); SET_RAW_RC in AETR order,
+    acknowledged; SET_MOTOR taken (motor test) only while disarmed. Payloads up to 192 bytes.
+    The firmware underneath stays MultiWii's loop; this is a dialect, not Betaflight.
+    """
+
+    _ROWS = tuple(m.PID_AXES[MW].index(a) for a in m.PID_AXES[m.BETAFLIGHT])
+
+    def __init__(self, firmware):
+        super().__init__(firmware)
+        self.parser = StreamParser(max_payload=m.MAX_PAYLOAD[m.BETAFLIGHT], timeout=None,
+                                   accept_v2=True)
+
+    def answer(self, f):
+        fw = self.fw
+        cmd = f.cmd
+        bf = m.BETAFLIGHT
+        msg = None
+        if cmd == m.API_VERSION:
+            msg = m.ApiVersion(0, 1, 46)
+        elif cmd == m.FC_VARIANT:
+            msg = m.FcVariant('BTFL')
+        elif cmd == m.STATUS:
+            # + system load, gyro cycle, no extra flight modes, arming-disable flags, config
+            extra = bytes((0, 0)) + (fw.cycle_time_us).to_bytes(2, 'little') + bytes(
+                (0, 25)) + (0).to_bytes(4, 'little') + bytes((0,))
+            msg = m.Status(fw.cycle_time_us, fw.i2c_errors, fw.sensors, 1 if fw.armed else 0,
+                           0, extra)
+        elif cmd == m.RAW_IMU:
+            gyro = tuple(int(round(g / 4.1)) for g in fw.gyro_data)
+            acc = tuple(a * 4 for a in fw.acc_smooth)
+            msg = m.RawImu(acc, gyro, (0, 0, 0))
+        elif cmd == m.ANALOG:
+            msg = m.Analog(fw.vbat, 0, 0, fw.amperage, fw.vbat * 10)
+        elif cmd == m.PID:
+            msg = m.Pid(tuple(tuple(fw.pid[i]) for i in self._ROWS))
+        elif cmd == m.SET_PID:
+            if len(f.payload) >= 15:
+                rows = [list(r) for r in fw.pid]
+                for i, row in zip(self._ROWS, m.Pid.from_payload(f.payload, bf).gains):
+                    rows[i] = list(row)
+                fw.set_pid(rows)
+            return encode_v1(cmd, b'', FROM_BOARD)
+        elif cmd == m.SET_RAW_RC:
+            if len(f.payload) >= 16:
+                a, e, t, r, *aux = m.SetRawRc.from_payload(f.payload[:16]).channels
+                fw.set_raw_rc((a, e, r, t, *aux))
+            return encode_v1(cmd, b'', FROM_BOARD)
+        elif cmd == m.SET_MOTOR:
+            if len(f.payload) >= 16 and not fw.armed:
+                fw.motor_test(m.SetMotor.from_payload(f.payload[:16]).values)
+            return encode_v1(cmd, b'', FROM_BOARD)
+        elif cmd == m.IDENT:
+            self.n['unknown'] += 1
+            return encode_v1(cmd, b'', ERROR)
+        if msg is not None:
+            return encode_v1(cmd, msg.to_payload(bf), FROM_BOARD)
+        return super().answer(f)
+
+
+def responder(firmware, dialect=MW):
+    """The MSP responder of ``dialect`` for ``firmware``."""
+    return BetaflightResponder(firmware) if dialect == m.BETAFLIGHT else MspResponder(firmware)

@@ -597,7 +597,9 @@ class SerialBridge(Node):
         changed = [Parameter(n, value=v) for n, v in values.items()
                    if abs(self.params[n] - v) > 1e-9]
         if changed:
-            self.set_parameters(changed)
+            result = self.set_parameters_atomically(changed)  # one check of the whole table
+            if not result.successful:
+                self.get_logger().warning(f'board gains not mirrored: {result.reason}')
 
     def _on_change(self, changed):
         if 'plan' in changed or any(k.startswith('poll.') for k in changed):

@@ -26,7 +26,7 @@ import time
 import tty
 
 from .board_firmware import LOOP_TIME_US, MultiWiiFirmware
-from .board_msp import MspResponder
+from .board_msp import responder
 
 #: MultiWii stops reading MSP while its TX buffer (128 bytes) has less than 50 free.
 TX_BUSY = 128 - 50
@@ -136,10 +136,11 @@ class TcpPort:
 class BoardProcess:
     """The real-time loop: firmware step, MSP in, one frame answered, bytes out at the baud."""
 
-    def __init__(self, port, firmware, baud=115200, loop_hz=1e6 / LOOP_TIME_US):
+    def __init__(self, port, firmware, baud=115200, loop_hz=1e6 / LOOP_TIME_US,
+                 dialect='multiwii'):
         self.port = port
         self.fw = firmware
-        self.msp = MspResponder(firmware)
+        self.msp = responder(firmware, dialect)
         self.baud = baud
         self.period = 1.0 / loop_hz
         self.tx = bytearray()
@@ -218,6 +219,9 @@ def _parser():
     p.add_argument('--profile', default='default', help='vehicle profile of bicopter_sim')
     p.add_argument('--wind-knots', type=float, default=0.0, help='mean wind speed (knots)')
     p.add_argument('--seed', type=int, default=0, help='seed of the plant and sensor noise')
+    p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii',
+                   help='answer MSP as MultiWii 2.4 (default) or in Betaflight 4.5\'s dialect '
+                        '(same firmware loop underneath; arm it with --arm-aux 1)')
     p.add_argument('--dynbalance', action='store_true',
                    help='a DYNBALANCE build: SET_MOTOR drives the motors, no flight mixer')
     p.add_argument('--arm-aux', type=int, default=0, choices=range(5),
@@ -290,14 +294,15 @@ def main(argv=None):
     except (OSError, ValueError, KeyError) as exc:
         print(f'virtual_board: error: {exc}', file=sys.stderr)
         return 2
-    proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz)
+    proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz, dialect=args.dialect)
 
     def stop(signum, frame):
         proc.running = False
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    print(f'virtual_board: MultiWii 2.4 BI ({args.mode}) on {port.describe()} at '
+    name = 'MultiWii 2.4 BI' + (', Betaflight dialect' if args.dialect == 'betaflight' else '')
+    print(f'virtual_board: {name} ({args.mode}) on {port.describe()} at '
           f'{args.baud} baud, loop {args.loop_hz:.1f} Hz', flush=True)
     try:
         proc.run(args.duration)

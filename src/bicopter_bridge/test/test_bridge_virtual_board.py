@@ -47,7 +47,8 @@ def level(diags, task):
 def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     path = tmp_path / 'board'
     start_board(ros_graph, path)
-    start_bridge(ros_graph, path)
+    # start-up gains that differ from the board's are replaced by what the board holds
+    start_bridge(ros_graph, path, 'roll.kp:=5.0', 'pitch.kd:=30.0')
     probe = ros_graph.probe
     imu = probe.collect(Imu, 'imu/data_raw', SENSOR)
     att = probe.collect(Vector3Stamped, 'board/attitude', SENSOR)
@@ -70,8 +71,10 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     assert sum(f.cmd == 102 for f in frames) >= 50
     assert parser.counts()['bad_checksum'] == 0
 
-    # gains in the GUI's units, written with SET_PID and read back
-    assert probe.get_parameters('serial_bridge', ['roll.kp'])['roll.kp'] == pytest.approx(3.3)
+    # gains in the GUI's units: mirrored from the board, written with SET_PID and read back
+    probe.wait_until(lambda: probe.get_parameters('serial_bridge', ['roll.kp', 'pitch.kd']) ==
+                     {'roll.kp': pytest.approx(3.3), 'pitch.kd': pytest.approx(23.0)}, 30.0,
+                     'the board gains mirrored into the parameters')
     assert probe.set_parameters('serial_bridge', {'roll.kp': 4.0, 'yaw.ki': 0.05}) == [
         (True, ''), (True, '')]
     got = probe.get_parameters('serial_bridge', ['roll.kp', 'yaw.ki'])

@@ -173,3 +173,33 @@ def test_a_failing_session_callback_does_not_kill_the_link(tmp_path):
     finally:
         link.stop()
         port.close()
+
+
+def test_betaflight_dialect_end_to_end(tmp_path, session):
+    """The board in Betaflight's dialect: identified as such, IMU scaled by API version, five
+    PID rows, acknowledged RC, motor test only while disarmed."""
+    from bicopter_bridge.board_msp import responder
+    from bicopter_bridge.msp import units
+    port = PtyPort(str(tmp_path / 'bf'))
+    fw = MultiWiiFirmware(SimulatedBicopter(seed=5), arm_aux=1)
+    proc = BoardProcess(port, fw, dialect=m.BETAFLIGHT)
+    thread = threading.Thread(target=proc.run, daemon=True)
+    thread.start()
+    try:
+        link, client, col = session(str(tmp_path / 'bf'))
+        wait(lambda: client.state == READY and col.count(m.RawImu) >= 20, what='BF telemetry')
+        assert client.info.dialect == m.BETAFLIGHT and client.info.variant == 'BTFL'
+        scale = units.imu_scale(m.BETAFLIGHT, client.info.api.version)
+        acc, _ = units.imu_to_flu([x for x in col.msgs if isinstance(x, m.RawImu)][-1], scale)
+        assert 9.0 < acc[2] < 10.6
+        wait(lambda: client.pid is not None, what='PID')
+        assert len(client.pid.gains) == 5 and client.pid.axis('level', m.BETAFLIGHT) == (90, 10,
+                                                                                         100)
+        client.set_rc((1500, 1500, 1000, 1500, 1000, 1000, 1000, 1000))  # AETR, throttle low
+        wait(lambda: client.n['acks'] >= 3, what='SET_RAW_RC acknowledgements')
+        client.transact(m.SetMotor((1300, 1300) + (1000,) * 6)).result(5)
+        wait(lambda: fw.motor[:2] == [1300, 1300], what='motor test while disarmed')
+    finally:
+        proc.running = False
+        thread.join(5)
+        port.close()
