@@ -123,8 +123,8 @@ def bench_nodes(seconds):
         'rate_hz': (len(arrivals) - 1) / ((recv[-1] - recv[0]) * 1e-9),
         'lost_pct': 100.0 * (1 - len(arrivals) / expected),
         'stamp_gap_ms': (float(np.median(stamp_gaps)), float(np.max(stamp_gaps))),
-        'arrival_gap_ms': (float(np.mean(gaps)), float(np.std(gaps)), float(np.percentile(gaps, 99)),
-                           float(np.max(gaps))),
+        'arrival_gap_ms': (float(np.mean(gaps)), float(np.std(gaps)),
+                           float(np.percentile(gaps, 99)), float(np.max(gaps))),
         'latency_ms': (float(np.median(latency)), float(np.percentile(latency, 99))),
         'cpu_pct': cpu,
     }
@@ -143,7 +143,8 @@ def main(argv=None):
           % (t_np * 1e6, t_py * 1e6, t_np / t_py))
     print('\nPlant core (one RK4 physics step of 0.7 ms, default profile):')
     for label, r in bench_plant():
-        print(f'  {label:26s} {r:9.0f} steps/s  ({r * 0.0007:5.1f}× real time at the 1428 Hz physics rate)')
+        print(f'  {label:26s} {r:9.0f} steps/s  ({r * 0.0007:5.1f}× real time at the 1428 Hz '
+              'physics rate)')
     print('\nSimulatedBicopter (plant + MPU6050, one 2.8 ms IMU period per step):')
     for label, r, rt in bench_simulated_bicopter():
         print(f'  {label:32s} {r:7.0f} periods/s  ({rt:5.1f}× real time)')

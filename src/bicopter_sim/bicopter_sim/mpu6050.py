@@ -209,8 +209,9 @@ class Mpu6050:
         """Standard deviation (accel m/s², gyro rad/s) of the filtered white noise, one axis, for
         input samples ``dt`` apart (exact for the discrete filter, stationary)."""
         c = self.config
-        return (c.accel_noise_density * math.sqrt(0.5 / dt) * _cascade_gain(_pole(c.accel_bandwidth, dt)),
-                c.gyro_noise_density * math.sqrt(0.5 / dt) * _cascade_gain(_pole(c.gyro_bandwidth, dt)))
+        white = math.sqrt(0.5 / dt)
+        return (c.accel_noise_density * white * _cascade_gain(_pole(c.accel_bandwidth, dt)),
+                c.gyro_noise_density * white * _cascade_gain(_pole(c.gyro_bandwidth, dt)))
 
     def covariances(self, dt):
         """Diagonal variances (accel (m/s²)², gyro (rad/s)²) of the reading's noise: filtered

@@ -1,5 +1,5 @@
-"""The bicopter plant: actuators, rigid body (RK4), test-bed rig or free flight with ground contact,
-wind. ROS-free; state, time step and random numbers are passed in explicitly.
+"""The bicopter plant: actuators, rigid body (RK4), test-bed rig or free flight with ground
+contact, wind. ROS-free; state, time step and random numbers are passed in explicitly.
 
 Conventions (REP-103, DESIGN.md):
 - body ``base_link`` FLU, origin at the CoG; world ENU, z up, gravity (0, 0, −g);
@@ -64,8 +64,8 @@ class Plant:
     """Bicopter dynamics for one vehicle.
 
     ``params``: :class:`~bicopter_sim.vehicle.VehicleParams`. ``mode``: 'testbed' (rotation about
-    the rig's pivot, translation locked) or 'flight' (6-DOF, ground contact at the feet and hard points, ground
-    z = 0). ``wind``: :class:`~bicopter_sim.wind.Wind` or None (still air). ``rng``:
+    the rig's pivot, translation locked) or 'flight' (6-DOF, ground contact at the feet and hard
+    points, ground z = 0). ``wind``: :class:`~bicopter_sim.wind.Wind` or None (still air). ``rng``:
     ``numpy.random.Generator`` for the turbulence (needed only with turbulent wind).
 
     ``counts`` holds the bad-command counters (:class:`~bicopter_sim.actuators.InputCounts`).
@@ -286,7 +286,8 @@ class Plant:
                 Ii[6] * Mx + Ii[7] * My + Ii[8] * Mz]
 
     def _contact(self, y, R):
-        """Ground reaction (world force, body moment about the CoG) of the contact points below z = 0."""
+        """Ground reaction (world force, body moment about the CoG) of the contact points below
+        z = 0."""
         p = self.params
         k, c, mu = p.ground_stiffness, p.ground_damping, p.ground_friction
         wx, wy, wz = y[10], y[11], y[12]
@@ -322,8 +323,9 @@ class Plant:
 
     # ---------------------------------------------------------------- output
     def _state_derivative(self, state):
-        inp = self._inputs(state.rotor_speed[0], state.rotor_speed[1], state.tilt[0],
-                           state.tilt[1], state.rotor_momentum_rate, self.wind.velocity(state.gust))
+        (wl, wr), (gl, gr) = state.rotor_speed, state.tilt
+        inp = self._inputs(wl, wr, gl, gr, state.rotor_momentum_rate,
+                           self.wind.velocity(state.gust))
         y = [*state.position, *state.velocity, *state.quaternion, *state.omega]
         return self._deriv(y, inp)
 

@@ -109,7 +109,8 @@ class PlantNode(Node):
         self.pub_imu = self.create_publisher(Imu, 'sim/imu_ideal', qos)
         self.pub_state = self.create_publisher(Odometry, 'sim/state', SENSOR)
         self.pub_act = self.create_publisher(JointState, 'sim/actuators', SENSOR)
-        self.pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE) if self.lockstep else None
+        self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
+                          if self.lockstep else None)
         self.create_subscription(JointState, 'actuators/command', self._on_command, qos)
         self._imu_msgs = [self._new_imu() for _ in range(self.substeps)]
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -129,7 +130,8 @@ class PlantNode(Node):
             self._timer = self.create_timer(prm['imu_period'], self._tick)
         self.get_logger().info(
             f'plant: profile {vehicle.name}, {prm["mode"]}, '
-            f'{"lockstep" if self.lockstep else "real time"}, P = {prm["imu_period"] * 1e3:.2f} ms '
+            f'{"lockstep" if self.lockstep else "real time"}, '
+            f'P = {prm["imu_period"] * 1e3:.2f} ms '
             f'× {self.substeps} substeps, wind {prm["wind_speed_knots"]} kn')
 
     # ------------------------------------------------------------ parameters
@@ -297,11 +299,13 @@ class PlantNode(Node):
         if now > t0:
             self._rate = (self.stats['steps'] - k0) / ((now - t0) * 1e-9)
         self._rate_mark = (now, self.stats['steps'])
-        values = {'steps': self.stats['steps'], 'sim_time_s': f'{self.k * self.period_ns * 1e-9:.4f}',
+        values = {'steps': self.stats['steps'],
+                  'sim_time_s': f'{self.k * self.period_ns * 1e-9:.4f}',
                   'steps_per_s': f'{self._rate:.1f}', 'resends': self.stats['resends'],
                   'late_periods': self.stats['late_periods']}
         if self.stats['late_periods']:
-            return diag.WARN, f'{self.stats["late_periods"]} period(s) behind real time skipped', values
+            late = self.stats['late_periods']
+            return diag.WARN, f'{late} period(s) behind real time skipped', values
         return diag.OK, 'ok', values
 
 

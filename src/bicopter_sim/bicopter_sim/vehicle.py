@@ -98,12 +98,14 @@ class VehicleParams:
     @property
     def k_thrust(self):
         """k_T in T = k_T·ω², N/(rad/s)²."""
-        return self.thrust_coefficient * self.air_density * self.prop_diameter ** 4 / (4 * math.pi ** 2)
+        rho_d4 = self.air_density * self.prop_diameter ** 4
+        return self.thrust_coefficient * rho_d4 / (4 * math.pi ** 2)
 
     @property
     def k_torque(self):
         """k_Q in Q = k_Q·ω², N·m/(rad/s)²."""
-        return self.torque_coefficient * self.air_density * self.prop_diameter ** 5 / (4 * math.pi ** 2)
+        rho_d5 = self.air_density * self.prop_diameter ** 5
+        return self.torque_coefficient * rho_d5 / (4 * math.pi ** 2)
 
     @property
     def max_thrust(self):
@@ -196,10 +198,12 @@ def load_profile(name='default'):
     known = {f.name for f in fields(VehicleParams)}
     unknown = set(data) - known
     if unknown:
-        raise ConfigError(f'vehicle profile {name!r}: unknown field(s) {", ".join(sorted(unknown))}')
+        raise ConfigError(
+            f'vehicle profile {name!r}: unknown field(s) {", ".join(sorted(unknown))}')
     missing = {f.name for f in fields(VehicleParams) if f.default is MISSING} - set(data)
     if missing:
-        raise ConfigError(f'vehicle profile {name!r}: missing field(s) {", ".join(sorted(missing))}')
+        raise ConfigError(
+            f'vehicle profile {name!r}: missing field(s) {", ".join(sorted(missing))}')
     try:
         for key in _TUPLES:
             data[key] = tuple(float(v) for v in data[key])

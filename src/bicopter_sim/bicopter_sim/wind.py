@@ -38,7 +38,8 @@ class Wind:
 
     def __post_init__(self):
         if self.turbulence not in TURBULENCE_MODELS:
-            raise ValueError(f'turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}')
+            raise ValueError(
+                f'turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}')
         for name in ('speed_knots', 'intensity', 'length_scale'):
             v = getattr(self, name)
             if not math.isfinite(v) or v < 0:
