@@ -89,4 +89,15 @@ def test_bad_samples_are_counted_on_diagnostics(ros_graph):
     values = probe.wait_until(counted, timeout=60.0, what='non_finite count\n' + ros_graph.logs())
     assert values['method'] == 'quaternion'
     assert out, 'estimates kept coming'
+    # parameters: ranges and read-only are enforced with a reason, gains change at run time
+    results = probe.set_parameters('attitude_estimator', {'tau_acc': -1.0})
+    assert not results[0][0]
+    results = probe.set_parameters('attitude_estimator', {'method': 'vqf'})
+    assert not results[0][0]
+    results = probe.set_parameters('attitude_estimator', {'acc_min_g': 0.9, 'acc_max_g': 1.0})
+    assert all(r[0] for r in results)
+    results = probe.set_parameters('attitude_estimator', {'acc_max_g': 1.0, 'acc_min_g': 1.0})
+    assert not all(r[0] for r in results)
+    assert probe.set_parameters('attitude_estimator', {'tau_acc': 3.0})[0][0]
+    assert probe.get_parameters('attitude_estimator', ['tau_acc'])['tau_acc'] == 3.0
     assert proc.stop() == 0
