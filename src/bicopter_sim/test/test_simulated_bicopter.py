@@ -44,3 +44,13 @@ def test_a_bad_command_is_held_and_counted_once_per_period():
     s = sim.step((float('nan'), 1600, 1500, 3000))
     assert s.state.pwm == (1600, 1600, 1500, 2000)
     assert sim.input_counts.as_dict() == {'nonfinite': 1, 'clamped': 1}
+
+
+def test_paper_profile_rests_stably_on_the_ground_and_on_the_rig():
+    for mode in ('flight', 'testbed'):
+        sim = SimulatedBicopter('paper', mode, seed=0)
+        start = sim.state.position
+        s = sim.run((1000, 1000, 1500, 1500), 300)[-1]
+        assert s.position == pytest.approx(start, abs=1e-4)
+        assert max(map(abs, s.omega)) < 1e-6
+        assert s.specific_force == pytest.approx((0, 0, 9.81), abs=1e-3)
