@@ -7,6 +7,8 @@ passes the period it measured during start-up calibration).
 
 import numpy as np
 
+from .quaternion import from_gravity
+
 
 class VqfFilter:
     """``vqf.VQF`` with ``update(wx, wy, wz, fx, fy, fz, dt, acc_ok=True)`` and ``quaternion``.
@@ -27,6 +29,7 @@ class VqfFilter:
         self._offset = (0.0, 0.0, 0.0)
         self.filter = None
         self.initialized = False
+        self._start_q = (1.0, 0.0, 0.0, 0.0)
 
     def _make(self, dt):
         ts = self.sample_time if self.sample_time > 0.0 else dt
@@ -36,10 +39,12 @@ class VqfFilter:
         self.initialized = True
 
     def reset(self, keep_bias=True):
+        """Forget the attitude; keep the calibrated offset unless told not to."""
         if not keep_bias:
             self._offset = (0.0, 0.0, 0.0)
         self.filter = None
         self.initialized = False
+        self._start_q = (1.0, 0.0, 0.0, 0.0)
 
     def set_bias(self, bx, by, bz):
         """A known gyro offset (rad/s, e.g. start-up calibration), subtracted before VQF.
@@ -61,6 +66,7 @@ class VqfFilter:
     def start(self, fx, fy, fz, dt=None):
         """Create the filter (period ``dt`` unless ``sample_time`` is set) aligned to ``f``."""
         self.reset()
+        self._start_q = from_gravity(fx, fy, fz)
         if dt or self.sample_time > 0.0:
             self._make(dt or self.sample_time)
             a = self._acc
@@ -83,6 +89,6 @@ class VqfFilter:
     @property
     def quaternion(self):
         if self.filter is None:
-            return (1.0, 0.0, 0.0, 0.0)
+            return self._start_q  # until the first update creates the filter
         q = self.filter.getQuat6D()
         return float(q[0]), float(q[1]), float(q[2]), float(q[3])
