@@ -1,9 +1,10 @@
 """MultiWii 2.4 (``#define BI``) firmware loop on a simulated bicopter, ROS-free and I/O-free.
 
 One :meth:`MultiWiiFirmware.step` is one ``LOOP_TIME`` of 2800 µs: the simulated MPU6050 is read
-(:class:`bicopter_sim.simulated_bicopter.SimulatedBicopter`), converted to the driver's units
-(``bicopter_estimation.multiwii.si_to_driver``: 512 per g, 4.1 per °/s, MultiWii's axes), gyro
-calibration subtracted; every 20 ms the RC is processed (``computeRC`` with the MSP override
+(:class:`bicopter_sim.simulated_bicopter.SimulatedBicopter`) as register counts
+(``Mpu6050.to_counts``) and shifted as MultiWii's driver does (acc >> 3 = 512 per g, gyro >> 2 =
+4.1 per °/s, MultiWii's axes, the layout of ``bicopter_estimation.multiwii``), gyro calibration
+subtracted; every 20 ms the RC is processed (``computeRC`` with the MSP override
 ``rcSerial``/``rcSerialCount``, stick arming and disarming, ``rcCommand`` with RC rate/expo and
 the throttle curve); then MultiWii's estimator (``bicopter_estimation.multiwii.MultiWiiIMU``),
 angle-mode PID (``bicopter_control.pid.MultiWiiAnglePid``) and BI mixer
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from bicopter_control.mixer import MULTIWII_DIRECTIONS, mix_multiwii_int
 from bicopter_control.pid import MultiWiiAnglePid, MultiWiiGains
-from bicopter_estimation.multiwii import MultiWiiIMU, si_to_driver
+from bicopter_estimation.multiwii import MultiWiiIMU
 
 from .msp.messages import PID_AXES, MULTIWII
 from .msp.rc import MAXCHECK, MINCHECK
@@ -62,6 +63,10 @@ class MultiWiiFirmware:
     def __init__(self, sim, dynbalance=False, arm_aux=0, rc_rate8=100, rc_expo8=0,
                  minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111,
                  gyro_calibration_loops=512):
+        cfg = sim.imu.config
+        if cfg.accel_afs_sel != 2 or cfg.gyro_fs_sel != 3:
+            raise ValueError('the board\'s MPU6050 must run at MultiWii\'s registers '
+                             '(gyro ±2000 °/s, accelerometer ±8 g)')
         self.sim = sim
         self.dynbalance = bool(dynbalance)
         self.arm_aux = int(arm_aux)
@@ -163,7 +168,7 @@ class MultiWiiFirmware:
         s = self.sim.step(self.pwm())
         self.sample = s
         self.loops += 1
-        acc, gyro = si_to_driver(*s.gyro, *s.acc)
+        acc, gyro = self._driver_units(s)
         if self._calibrating > 0:
             for i in range(3):
                 self._cal_sum[i] += gyro[i]
@@ -196,6 +201,14 @@ class MultiWiiFirmware:
             ml, mr = self._motor_test
         self.motor[0], self.motor[1] = ml, mr
         self.servo[4], self.servo[5] = sl, sr
+
+    def _driver_units(self, s):
+        """The MPU6050 driver's view of a sample: register counts ``>> 3`` (acc, ±8 g → 512 per
+        g) and ``>> 2`` (gyro, ±2000 °/s → 4.1 per °/s), then the orientation macros for a chip
+        whose axes are ``imu_link`` (x forward, y left, z up): ROLL = left, PITCH = back, YAW =
+        up for the accelerometer; roll, pitch, −yaw rates for the gyro."""
+        ax, ay, az, gx, gy, gz = self.sim.imu.to_counts(s.acc, s.gyro)
+        return (ay >> 3, -(ax >> 3), az >> 3), (gx >> 2, gy >> 2, -(gz >> 2))
 
     def _rc_cycle(self):
         """``computeRC`` + stick commands + ``rcCommand``, every 20 ms."""

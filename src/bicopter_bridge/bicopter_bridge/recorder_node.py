@@ -13,6 +13,7 @@ SIGINT/SIGTERM closes the bag completely (``close`` runs from ``run_node``). Tim
 times on the node's clock, so with ``use_sim_time`` the bag is in simulation time.
 """
 
+import signal
 import sys
 import threading
 
@@ -85,6 +86,13 @@ class RecorderNode(Node):
         self.create_timer(p['discovery_period'], self._discover)
         self.diagnostics = Diagnostics(self, 'recorder')
         self.diagnostics.add('recording', self._status)
+        self._closed = False
+        # Ctrl-C / SIGTERM: drain what has arrived and close the bag while the context is still
+        # valid (rclpy's own handler shuts the context down first, and a shut-down context can
+        # no longer take the messages waiting in the subscriptions). The executor wakes at least
+        # every discovery_period, so the handler runs within that.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
         self._intake_thread.start()
         if p['autostart']:
             ok, message = self.start()
@@ -138,7 +146,14 @@ class RecorderNode(Node):
         response.success, response.message = self.stop()
         return response
 
+    def _on_signal(self, signum, _frame):
+        self.close()
+        raise KeyboardInterrupt  # run_node's clean exit
+
     def close(self):
+        if self._closed:
+            return
+        self._closed = True
         self._stop_intake.set()
         self._intake_thread.join(timeout=5.0)
         if self.recording is not None:
