@@ -28,7 +28,8 @@ written from scratch and reduced to what a scalar Python loop affords at > 50 00
    inclination correction rate is the horizontal part of the drift that the bias error causes,
    rotated into the world frame; mapping it back through the (equally low-passed) body→world
    rotation gives a bias error signal that is integrated with time constant
-   ``tau_motion_bias``. The vertical (heading) component is unobservable without a magnetometer
+   ``tau_motion_bias``; while the bias is unknown (never set, no rest seen) the time constant
+   starts at ``tau_motion_bias_min`` and grows by 0.25 s per second of motion up to it. The vertical (heading) component is unobservable without a magnetometer
    and is only learned at rest. The bias stays within ±``bias_clip`` of the value given to
    :meth:`QuaternionFilter.set_bias` (0 by default, or the start-up calibration).
 
@@ -39,6 +40,8 @@ rejection and rest thresholds are in m/s²), dt s. ``update`` takes six floats, 
 import math
 
 from .quaternion import from_gravity
+
+_KNOWN = math.inf  # value of the motion-learning clock once the bias is known
 
 
 def butterworth2(tau, dt):
@@ -127,7 +130,7 @@ class QuaternionFilter:
         """
         self.bx, self.by, self.bz = float(bx), float(by), float(bz)
         self.cx, self.cy, self.cz = self.bx, self.by, self.bz
-        self._learn_t = self.tau_motion_bias  # bias known: learn at the slow rate
+        self._learn_t = _KNOWN  # bias known: learn at the slow rate
 
     @property
     def bias(self):
@@ -211,7 +214,7 @@ class QuaternionFilter:
         rest = self.rest_time >= self.rest_min_t
         self.rest = rest
         if rest and self._k_rest_bias > 0.0:
-            self._learn_t = self.tau_motion_bias
+            self._learn_t = _KNOWN
             k = self._k_rest_bias
             bx += k * (glx - bx)
             by += k * (gly - by)
@@ -312,12 +315,14 @@ class QuaternionFilter:
             km = self._k_motion
             if km > 0.0 and not rest:
                 lt = self._learn_t
-                if lt < self.tau_motion_bias:  # 1/t-like schedule while the bias is unknown
-                    lt += dt
-                    self._learn_t = lt
-                    tm = self.tau_motion_bias_min + lt
+                if lt < _KNOWN:
+                    # bias unknown: start fast, slow down by 0.25 s per second of motion
+                    tm = self.tau_motion_bias_min + 0.25 * lt
                     if tm < self.tau_motion_bias:
                         km = dt / tm
+                        self._learn_t = lt + dt
+                    else:
+                        self._learn_t = _KNOWN
                 # rows 0 and 1 of R(q_a ⊗ q_g), low-passed like the accelerometer (first order)
                 qw = aw * gw - ax * gx - ay * gy - az * gz
                 qx = aw * gx + ax * gw + ay * gz - az * gy
