@@ -18,8 +18,9 @@ nodes:
     loop: true
     param_files: [bicopter_estimation/attitude_estimator.yaml, bicopter_bringup/vehicle_mounting.yaml]
     # the simulated fan blows from t = 0 and soon sets the unpowered vehicle swinging (the board
-    # calibrates at power-on, before the fan starts): a short gyro calibration finishes first
-    parameters: {calibration_time: 0.5}
+    # calibrates at power-on, before the fan starts): a 0.1 s gyro calibration (36 samples)
+    # finishes before the wind has turned the vehicle measurably
+    parameters: {calibration_time: 0.1}
   - name: pid_roll
     package: bicopter_control
     executable: pid
