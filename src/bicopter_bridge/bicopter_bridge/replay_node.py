@@ -23,6 +23,8 @@ from rosgraph_msgs.msg import Clock
 from .bagfile import BagError
 from .replay import CLOCK_TOPIC, BagSource, Timeline
 
+REPLAY_DEPTH = 1000  # keep-last history of every replayed topic
+
 SPECS = [
     Param('bag', '', 'bag directory (or .mcap / .db3 file) to replay', read_only=True),
     Param('rate', 1.0, 'playback speed factor', min=0.001, max=1000.0, read_only=True),
@@ -63,7 +65,8 @@ class ReplayNode(Node):
             except LookupError as exc:
                 self.get_logger().warning(f'not replaying {topic.name}: {exc}')
                 continue
-            qos = qos_from_dict(topic.offered_qos[0]) if topic.offered_qos else RELIABLE
+            # a deep history: a reliable subscriber that falls behind gets every message
+            qos = qos_from_dict(topic.offered_qos[0] if topic.offered_qos else {}, REPLAY_DEPTH)
             self.publishers_by_topic[topic.name] = self.create_publisher(cls, topic.name, qos)
         self.clock_pub = (self.create_publisher(Clock, CLOCK_TOPIC, RELIABLE)
                           if p['clock'] and CLOCK_TOPIC not in self.publishers_by_topic else None)

@@ -53,7 +53,7 @@ def test_replayed_imu_into_a_differently_tuned_estimator(ros_graph, tmp_path):  
     run = write_run_bag(tmp_path / 'run')
     ros_graph.start('bicopter_estimation', 'attitude_estimator', '--ros-args',
                     '-p', 'method:=complementary', '-p', 'cutoff_hz:=0.5',
-                    '-p', 'calibration_time:=0.5')
+                    '-p', 'calibration_time:=0.5', '-p', 'lockstep:=true')  # reliable: no drops
     ros_graph.start('bicopter_bridge', 'recorder', '--ros-args', '-p', f'output_dir:={tmp_path}',
                     '-p', 'bag_name:=reestimated', '-p', 'topics:=[/attitude,/sim/state]')
     probe = ros_graph.probe
@@ -61,14 +61,15 @@ def test_replayed_imu_into_a_differently_tuned_estimator(ros_graph, tmp_path):  
                      probe.node.get_node_names_and_namespaces(), timeout=30,
                      what='the estimator')
     replay = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={run}',
-                             '-p', 'topics:=[/imu/data_raw,/sim/state]', '-p', 'rate:=2.0',
+                             '-p', 'topics:=[/imu/data_raw,/sim/state]', '-p', 'rate:=1.0',
                              '-p', 'delay:=2.0')
     probe.wait_until(lambda: not replay.alive(), timeout=60, what='the replay to finish')
     assert replay.proc.returncode == 0, ros_graph.logs()
     resp = probe.call(Trigger, 'recorder/stop', Trigger.Request())
     assert resp.success, ros_graph.logs()
     counts = {t['name']: t['count'] for t in bag_info(tmp_path / 'reestimated')['topics']}
-    assert counts['/attitude'] > 500 and counts['/sim/state'] > 500, (counts, ros_graph.logs())
+    # a loaded machine may drop some samples between nodes; the comparison needs enough of them
+    assert counts['/attitude'] > 500 and counts['/sim/state'] > 1000, (counts, ros_graph.logs())
     result = metrics.rmse_table(load_run(tmp_path / 'reestimated'), start=3.0)
     err = result['estimate_vs_truth']
     assert err['roll'] < 1.0 and err['pitch'] < 1.0, (result, ros_graph.logs())

@@ -175,11 +175,11 @@ def qos_to_dict(profile):
     }
 
 
-def qos_from_dict(item):
+def qos_from_dict(item, min_depth=10):
     """A recorded offered-QoS dict (metadata v8 ints or v9 names) → rclpy ``QoSProfile``.
 
     Reliability and durability are what matters for replay; history is keep-last with the
-    recorded depth (at least 10).
+    recorded depth, at least ``min_depth``.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -197,5 +197,5 @@ def qos_from_dict(item):
         reliability = ReliabilityPolicy.RELIABLE
     if durability not in (DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL):
         durability = DurabilityPolicy.VOLATILE
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(10, int(item.get('depth') or 0)),
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(int(min_depth), int(item.get('depth') or 0)),
                       reliability=reliability, durability=durability)
