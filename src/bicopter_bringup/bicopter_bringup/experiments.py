@@ -120,7 +120,8 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
         t_wall = time.monotonic()
         result = launch_fn(run.profile, wind_knots=run.wind_knots, duration=run_skip + duration,
                            seed=seed, clock=clock, record=str(out),
-                           overrides={'recorder.bag_name': run.name}, domain_id=domain_id)
+                           overrides={'recorder.bag_name': run.name}, domain_id=domain_id,
+                           rmse_skip=run_skip)
         outcome = RunOutcome(run, str(bag), False, wall_s=time.monotonic() - t_wall)
         if getattr(result, 'failed_node', ''):
             outcome.message = f'node {result.failed_node} failed: {result.stopped_by}'

@@ -22,7 +22,8 @@ class FakeResult:
 
 def fake_launch(calls):
     """Stands in for the launcher: writes the bag the recorder would have written."""
-    def launch(profile, wind_knots, duration, seed, clock, record, overrides, domain_id):
+    def launch(profile, wind_knots, duration, seed, clock, record, overrides, domain_id,
+               rmse_skip):
         calls.append((profile, wind_knots, duration, seed, clock))
         w = BagWriter(f'{record}/{overrides["recorder.bag_name"]}', fsync=False)
         att = w.add_topic('/attitude', 'geometry_msgs/msg/Vector3Stamped',
