@@ -20,7 +20,6 @@ import argparse
 import json
 from pathlib import Path
 import signal
-import subprocess
 import sys
 import tempfile
 import time

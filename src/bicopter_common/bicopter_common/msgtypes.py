@@ -197,5 +197,6 @@ def qos_from_dict(item, min_depth=10):
         reliability = ReliabilityPolicy.RELIABLE
     if durability not in (DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL):
         durability = DurabilityPolicy.VOLATILE
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(int(min_depth), int(item.get('depth') or 0)),
+    depth = max(int(min_depth), int(item.get('depth') or 0))
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=reliability, durability=durability)

@@ -1,8 +1,8 @@
 """A recorded run as numpy time series: estimate, ground truth, setpoint, PID terms, actuators.
 
 Times are seconds from the first estimate sample, or from a given origin (header stamps; messages
-whose stamp is zero use the bag's receive time). Angles are FLU radians (REP-103) as on the topics; humans get degrees
-through :mod:`bicopter_common.conventions`.
+whose stamp is zero use the bag's receive time). Angles are FLU radians (REP-103) as on the
+topics; humans get degrees through :mod:`bicopter_common.conventions`.
 """
 
 from dataclasses import dataclass, field
