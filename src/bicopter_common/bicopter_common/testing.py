@@ -72,8 +72,9 @@ class RosProcess:
         return self.proc.poll() is None
 
     def output(self):
-        """Everything the process printed so far."""
-        self._log.flush()
+        """Everything the process printed so far (also after :meth:`stop`)."""
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors='replace')
 
     def signal(self, sig):
