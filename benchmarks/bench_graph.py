@@ -7,8 +7,9 @@ Three phases on one private ROS domain, one after the other:
 1. stand-in chain (``benchmarks/standin_chain.py``): same processes, topics, message types and QoS
    as the loop (plant, imu, estimator, pid ×3, mixer), no computation — the floor of rclpy and
    Fast DDS on this machine;
-2. the real graph of the profile in real time at 357 Hz (every node its own process);
-3. the real graph in lockstep: simulated seconds per wall second.
+2. the real graph of the profile in real time at 357 Hz (every node its own process), then the
+   same with the PIDs and the mixer composed in one process (``--composed``);
+3. the real graph in lockstep, separate and composed: simulated seconds per wall second.
 
 For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
 QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
@@ -193,31 +194,35 @@ def main(argv=None):
             _stop(procs)
         _report('stand-in chain (zero work)', results['standin'])
 
-        _, _, commands = plan(args.profile, clock='realtime')
-        loop = [(n, a) for n, a in commands]
-        procs = _start(loop, env, log_dir)
-        try:
-            results['graph'] = measure(probe, procs, args.seconds)
-        finally:
-            _stop(procs)
-        _report(f'graph ({args.profile}, real time)', results['graph'])
+        for key, composed in (('graph', False), ('composed', True)):
+            _, _, commands = plan(args.profile, clock='realtime', composed=composed)
+            procs = _start(commands, env, log_dir)
+            try:
+                results[key] = measure(probe, procs, args.seconds)
+            finally:
+                _stop(procs)
+            _report(f'{key} ({args.profile}, real time)', results[key])
     finally:
         probe.close()
 
-    r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
-               domain_id=lease.domain_id, log_dir=Path(log_dir) / 'lockstep')
+    lock = {}
+    for key, composed in (('graph', False), ('composed', True)):
+        r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
+                   domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
+                   composed=composed)
+        lock[key] = r.sim_per_wall
+        print(f'\nlockstep ({args.profile}, {key}): {r.sim_time:.1f} s simulated, '
+              f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
     lease.release()
-    print(f'\nlockstep ({args.profile}): {r.sim_time:.1f} s simulated, '
-          f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
 
     s, g = results['standin'], results['graph']
     print('\nsummary            p50 ms   p99 ms   max ms  missed %')
-    for label, x in (('stand-in', s), ('graph', g)):
+    for label, x in (('stand-in', s), ('graph', g), ('graph composed', results['composed'])):
         print(f'{label:16s} {x["p50"]:8.2f} {x["p99"]:8.2f} {x["max"]:8.2f} '
               f'{100 * x["missed"]:8.2f}')
     print(f'graph / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, p99 {g["p99"] / s["p99"]:.2f}× '
           f'(bar 1.5×); missed {100 * g["missed"]:.2f} % (bar 0.5 %); lockstep '
-          f'{r.sim_per_wall:.2f}× real time (bar 1×)')
+          f'{lock["graph"]:.2f}× real time, composed {lock["composed"]:.2f}× (bar 1×)')
     print(f'logs: {log_dir}')
     return 0
 

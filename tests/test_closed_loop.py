@@ -20,12 +20,11 @@ from bicopter_bringup.launcher import launch, plan
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE, SENSOR
 
-FAST_START = {'attitude_estimator.calibration_time': 0.5}
 
 
 def test_lockstep_holds_and_is_reproducible(ros_graph, tmp_path):  # noqa: F811
     runs = [launch('testbed', wind_knots=0, duration=2.0, seed=5, clock='lockstep',
-                   overrides=FAST_START, domain_id=ros_graph.domain_id, rmse_skip=1.0,
+                   domain_id=ros_graph.domain_id, rmse_skip=1.0,
                    log_dir=tmp_path / f'run{i}') for i in range(2)]
     a, b = runs
     assert a.ok and b.ok, (a.summary(), b.summary())
@@ -60,7 +59,7 @@ def _arm(probe, graph):
 
 
 def test_lockstep_wind_hold_arming_and_runtime_gain(ros_graph):  # noqa: F811
-    overrides = dict(FAST_START, **{'mixer.auto_arm_after': -1.0})
+    overrides = {'mixer.auto_arm_after': -1.0}
     _, _, commands = plan('testbed', wind_knots=8, seed=2, clock='lockstep', overrides=overrides)
     for name, argv in commands:
         ros_graph.start_command(argv, label=name)
@@ -91,7 +90,7 @@ def test_lockstep_wind_hold_arming_and_runtime_gain(ros_graph):  # noqa: F811
 
 
 def test_killing_the_estimator_trips_the_failsafe(ros_graph):  # noqa: F811
-    overrides = dict(FAST_START, **{'mixer.auto_arm_after': -1.0})
+    overrides = {'mixer.auto_arm_after': -1.0}
     _, _, commands = plan('testbed', seed=2, clock='realtime', overrides=overrides)
     procs = {name: ros_graph.start_command(argv, label=name) for name, argv in commands}
     probe = ros_graph.probe
