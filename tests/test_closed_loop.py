@@ -23,8 +23,10 @@ from bicopter_common.qos import RELIABLE, SENSOR
 
 
 def test_lockstep_holds_and_is_reproducible(ros_graph, tmp_path):  # noqa: F811
+    # a short gyro calibration so that the run arms (at ~1 s) inside its 2 s
     runs = [launch('testbed', wind_knots=0, duration=2.0, seed=5, clock='lockstep',
                    domain_id=ros_graph.domain_id, rmse_skip=1.0,
+                   overrides={'attitude_estimator.calibration_time': 0.5},
                    log_dir=tmp_path / f'run{i}') for i in range(2)]
     a, b = runs
     assert a.ok and b.ok, (a.summary(), b.summary())
@@ -59,7 +61,8 @@ def _arm(probe, graph):
 
 
 def test_lockstep_wind_hold_arming_and_runtime_gain(ros_graph):  # noqa: F811
-    overrides = {'mixer.auto_arm_after': -1.0}
+    # the fan comes on at 3 s (the profile's 8 s shortened), after calibration and arming
+    overrides = {'mixer.auto_arm_after': -1.0, 'plant.wind_start_s': 3.0}
     _, _, commands = plan('testbed', wind_knots=8, seed=2, clock='lockstep', overrides=overrides)
     for name, argv in commands:
         ros_graph.start_command(argv, label=name)
@@ -69,7 +72,7 @@ def test_lockstep_wind_hold_arming_and_runtime_gain(ros_graph):  # noqa: F811
 
     # holds in 8 kn of wind; MultiWii's small LEVEL I (windup ±10000 × 10 >> 12 = 24 µs) leaves a
     # pitch offset
-    _sim_window(probe, attitude, 1.0)  # spin-up
+    probe.wait_until(lambda: attitude and _t(attitude[-1]) >= 4.5, 120, 'sim time 4.5 s')
     before = _sim_window(probe, attitude, 1.0)
     pitch = [m.vector.y for m in before]
     assert max(abs(m.vector.x) for m in before) < math.radians(5.0), ros_graph.logs()

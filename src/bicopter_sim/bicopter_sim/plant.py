@@ -157,7 +157,7 @@ class Plant:
         gust = state.gust
         if self.wind.turbulent:
             gust = self.wind.step(gust, dt, self._noise.take3())
-        inp = self._inputs(wl, wr, gl, gr, hdot, self.wind.velocity(gust))
+        inp = self._inputs(wl, wr, gl, gr, hdot, self.wind.velocity(gust, state.t))
         y = [*state.position, *state.velocity, *state.quaternion, *state.omega]
         y = rk4(lambda s: self._deriv(s, inp), y, dt)
         q = quat_normalize(y[6], y[7], y[8], y[9])
@@ -325,7 +325,7 @@ class Plant:
     def _state_derivative(self, state):
         (wl, wr), (gl, gr) = state.rotor_speed, state.tilt
         inp = self._inputs(wl, wr, gl, gr, state.rotor_momentum_rate,
-                           self.wind.velocity(state.gust))
+                           self.wind.velocity(state.gust, state.t))
         y = [*state.position, *state.velocity, *state.quaternion, *state.omega]
         return self._deriv(y, inp)
 
@@ -363,7 +363,7 @@ class Plant:
 
     def wind_velocity(self, state):
         """Air velocity (m/s, world) of ``state``."""
-        return self.wind.velocity(state.gust)
+        return self.wind.velocity(state.gust, state.t)
 
     @staticmethod
     def rpy(state):

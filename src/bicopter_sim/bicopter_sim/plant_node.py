@@ -55,6 +55,8 @@ SPECS = [
           min=0.0, max=60.0),
     Param('wind_direction', 0.0, 'direction the wind comes FROM, counter-clockwise from world +x '
           '(0 = at the nose of a vehicle at yaw 0)', 'rad', min=-2 * math.pi, max=2 * math.pi),
+    Param('wind_start_s', 0.0, 'sim time at which the fan is switched on (still air before)', 's',
+          min=0.0, max=1e6),
     Param('turbulence', 'dryden', 'turbulence model', choices=TURBULENCE_MODELS),
     Param('turbulence_intensity', 0.15, 'turbulence standard deviation / mean speed', '',
           min=0.0, max=1.0),
@@ -139,7 +141,7 @@ class PlantNode(Node):
         prm = self.params
         return Wind(speed_knots=prm['wind_speed_knots'], direction=prm['wind_direction'],
                     turbulence=prm['turbulence'], intensity=prm['turbulence_intensity'],
-                    length_scale=prm['turbulence_length_scale'])
+                    length_scale=prm['turbulence_length_scale'], onset=prm['wind_start_s'])
 
     def _on_change(self, changed):
         if any(k.startswith(('wind', 'turbulence')) for k in changed):

@@ -47,7 +47,8 @@ class SimulatedBicopter:
 
     profile: vehicle profile name (``config/vehicle_<name>.yaml``) or a
     :class:`~bicopter_sim.vehicle.VehicleParams`. mode: 'testbed' or 'flight'. wind_knots,
-    wind_direction (rad, from-direction), turbulence ('dryden'/'none'): the wind. seed: one seed
+    wind_direction (rad, from-direction), turbulence ('dryden'/'none'), wind_start (s, the fan's
+    switch-on time; still air before): the wind. seed: one seed
     for everything (plant turbulence and sensor get independent streams spawned from it).
     imu_period (s) and substeps (physics dt = imu_period/substeps). imu_config:
     :class:`~bicopter_sim.mpu6050.Mpu6050Config` (or a dict of its fields). initial: keyword
@@ -56,12 +57,13 @@ class SimulatedBicopter:
 
     def __init__(self, profile='default', mode='testbed', wind_knots=0.0, wind_direction=0.0,
                  turbulence='dryden', seed=0, imu_period=0.0028, substeps=4, imu_config=None,
-                 initial=None):
+                 initial=None, wind_start=0.0):
         params = load_profile(profile) if isinstance(profile, str) else profile
         if substeps < 1 or imu_period <= 0:
             raise ValueError('need substeps ≥ 1 and imu_period > 0')
         plant_seq, imu_seq = np.random.SeedSequence(seed).spawn(2)
-        wind = Wind(speed_knots=wind_knots, direction=wind_direction, turbulence=turbulence)
+        wind = Wind(speed_knots=wind_knots, direction=wind_direction, turbulence=turbulence,
+                    onset=wind_start)
         self.plant = Plant(params, mode=mode, wind=wind, rng=np.random.default_rng(plant_seq))
         if isinstance(imu_config, dict):
             imu_config = Mpu6050Config(**imu_config)

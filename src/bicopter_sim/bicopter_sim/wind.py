@@ -25,7 +25,9 @@ TURBULENCE_MODELS = ('none', 'dryden')
 @dataclass(frozen=True)
 class Wind:
     """Wind settings. ``speed_knots`` mean speed (kn), ``direction`` from-direction (rad, world),
-    ``turbulence`` 'dryden' or 'none', ``intensity`` σ/V (dimensionless), ``length_scale`` L (m).
+    ``turbulence`` 'dryden' or 'none', ``intensity`` σ/V (dimensionless), ``length_scale`` L (m),
+    ``onset`` the sim time (s) at which the fan is switched on: still air before it (the paper's
+    fan starts while the bicopter already holds its attitude).
 
     The defaults describe a desk fan's jet: 15 % turbulence with eddies of its diameter.
     """
@@ -35,12 +37,13 @@ class Wind:
     turbulence: str = 'dryden'
     intensity: float = 0.15
     length_scale: float = 0.5
+    onset: float = 0.0
 
     def __post_init__(self):
         if self.turbulence not in TURBULENCE_MODELS:
             raise ValueError(
                 f'turbulence must be one of {TURBULENCE_MODELS}, got {self.turbulence!r}')
-        for name in ('speed_knots', 'intensity', 'length_scale'):
+        for name in ('speed_knots', 'intensity', 'length_scale', 'onset'):
             v = getattr(self, name)
             if not math.isfinite(v) or v < 0:
                 raise ValueError(f'wind {name} must be a finite number ≥ 0, got {v}')
@@ -86,8 +89,11 @@ class Wind:
         aw = phi * aw + a_sd * kick * noise[2]
         return (u, av, bv, aw, bw)
 
-    def velocity(self, state):
-        """Air velocity (m/s, world ENU) = mean + turbulence."""
+    def velocity(self, state, t=None):
+        """Air velocity (m/s, world ENU) = mean + turbulence; still air before ``onset`` when the
+        sim time ``t`` (s) is given."""
+        if t is not None and t < self.onset:
+            return (0.0, 0.0, 0.0)
         V = self.speed
         c, s = math.cos(self.direction), math.sin(self.direction)
         u, av, bv, aw, bw = state

@@ -41,7 +41,7 @@ servo_dir_right: -1            # ... and the right rotor backward
 drag_area: [0.010, 0.012, 0.030]
 centre_of_pressure: [0.0, 0.0, 0.01]
 rotor_drag_coefficient: 1.0e-4
-flapping_coefficient: 5.0e-6
+flapping_coefficient: 2.5e-6    # fitted: 8 kn head wind holds ~5 deg nose-up with the paper's gains (docs/simulator.md)
 rig_pivot: [0.0, 0.0, 0.0]
 rig_viscous: [0.002, 0.002, 0.002]
 rig_coulomb: [0.001, 0.001, 0.001]

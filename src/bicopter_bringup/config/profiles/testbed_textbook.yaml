@@ -1,12 +1,14 @@
 description: the test bed with the paper's textbook PID (pid_diskrit, corrected; gains tuned in the simulator) instead of MultiWii's angle mode
 defaults: {clock: lockstep, duration: 30.0, wind: 0.0, seed: 1}   # lockstep: reproducible, load-proof
-rmse_skip: 2.0          # s after the first attitude sample: arming and spin-up
+rmse_skip: 3.0          # s after the first attitude sample: gyro calibration (2 s), arming, spin-up
 nodes:
   - name: plant
     package: bicopter_sim
     executable: plant
     loop: true
-    parameters: {profile: default, mode: testbed}
+    # the fan is switched on at 8 s, as in the paper's runs (pitch starts to rise at ~8.4 s):
+    # the vehicle calibrates, arms and holds level in still air first
+    parameters: {profile: default, mode: testbed, wind_start_s: 8.0}
   - name: imu
     package: bicopter_sim
     executable: imu
@@ -17,10 +19,6 @@ nodes:
     executable: attitude_estimator
     loop: true
     param_files: [bicopter_estimation/attitude_estimator.yaml, bicopter_bringup/vehicle_mounting.yaml]
-    # the simulated fan blows from t = 0 and soon sets the unpowered vehicle swinging (the board
-    # calibrates at power-on, before the fan starts): a 0.1 s gyro calibration (36 samples)
-    # finishes before the wind has turned the vehicle measurably
-    parameters: {calibration_time: 0.1}
   - name: pid_roll
     package: bicopter_control
     executable: pid
@@ -42,9 +40,8 @@ nodes:
     loop: true
     param_files: [bicopter_control/mixer.yaml]
     # the simulated run arms itself 0.5 s after the first PID set (same checks as mixer/arm),
-    # at the hover throttle, so the throttle-low arming check is opened up here; in the wind the
-    # unpowered vehicle rests against the rig's ±30° stop, so the level check allows 35° on the rig
-    parameters: {auto_arm_after: 0.5, max_arm_throttle: 2000.0, max_tilt: 0.6109}
+    # at the hover throttle, so the throttle-low arming check is opened up here
+    parameters: {auto_arm_after: 0.5, max_arm_throttle: 2000.0}
   - name: setpoint
     package: bicopter_control
     executable: setpoint
