@@ -11,15 +11,19 @@ from .params import ConfigError
 def run_node(factory, args=None):
     """Create the node with ``factory()`` and spin it until Ctrl-C, SIGTERM or ``rclpy`` shutdown.
 
+    ``factory`` may return a list of nodes: they share one executor (a composed process).
+
     A :class:`ConfigError` (bad parameter file, out-of-range start-up value) prints one line on
     stderr and exits with status 2 instead of a traceback.
     """
     rclpy.init(args=args)
-    node = None
+    nodes = []
     try:
-        node = factory()
+        made = factory()
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
         executor = SingleThreadedExecutor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -27,7 +31,7 @@ def run_node(factory, args=None):
         print(f'error: {exc}', file=sys.stderr)
         sys.exit(2)
     finally:
-        if node is not None:
+        for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

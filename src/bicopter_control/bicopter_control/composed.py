@@ -12,9 +12,7 @@ the node would get as a process of its own. The same node classes run; only the 
 import json
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-
+from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError
 
 from .mixer_node import MixerNode
@@ -46,27 +44,14 @@ def parse(text):
 
 def main(args=None):
     argv = sys.argv[1:] if args is None else list(args)
-    rclpy.init(args=['--ros-args'])
-    nodes = []
-    try:
+
+    def nodes():
         cli = [a for a in argv if not a.startswith('--ros-args')][:1]
         if not cli:
             raise ConfigError('loop: give the node list as one JSON argument')
-        executor = SingleThreadedExecutor()
-        for exe, node_args in parse(cli[0]):
-            node = CLASSES[exe](cli_args=node_args, use_global_arguments=False)
-            nodes.append(node)
-            executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ConfigError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        sys.exit(2)
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        return [CLASSES[exe](cli_args=node_args, use_global_arguments=False)
+                for exe, node_args in parse(cli[0])]
+    run_node(nodes, args=['--ros-args'])
 
 
 if __name__ == '__main__':
