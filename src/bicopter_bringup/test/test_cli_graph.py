@@ -105,7 +105,7 @@ def test_topic_and_node_verbs(talker, capsys):
     assert 'average rate:' in out and 'std dev:' in out
     rate = float(out.split('average rate:')[-1].split()[0])
     assert 25 < rate < 75  # published at 50 Hz; a loaded machine jitters
-    rc, _, err = run(capsys, 'topic', 'echo', 'no_such_topic', '--timeout', '0.5')
+    rc, _, err = run(capsys, 'topic', 'echo', 'no_such_topic', '--timeout', '3')
     assert rc == 1 and "Unknown topic '/no_such_topic'" in err and '/chatter' in err
 
 

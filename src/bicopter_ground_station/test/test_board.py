@@ -11,6 +11,7 @@ import socket
 import urllib.request
 
 import pytest
+from sensor_msgs.msg import Imu
 
 from bicopter_common.testing import wait_until
 
@@ -65,6 +66,8 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     assert gains['roll.kp']['value'] == pytest.approx(3.3)
     assert state['services']['arm'] == 'serial_bridge/arm'  # no mixer in this graph
 
+    # a gain goes to the board only once the bridge is connected (its IMU is flowing)
+    probe.wait_messages(Imu, 'imu/data_raw', 1, 60)
     assert api(url, 'api/param', {'node': 'serial_bridge', 'name': 'roll.kp', 'value': 4.0}) == \
         {'ok': True, 'reason': ''}
     assert probe.get_parameters('serial_bridge', ['roll.kp'])['roll.kp'] == pytest.approx(4.0)
