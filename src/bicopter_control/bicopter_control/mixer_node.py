@@ -145,6 +145,12 @@ class MixerNode(Node):
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _time_of(self, stamp_ns):
+        """The time (s) the supervisor judges an input by: in lockstep the input's own stamp,
+        so arming and freshness do not depend on when /clock happens to arrive (reproducible);
+        in real time the clock now."""
+        return stamp_ns * 1e-9 if self.lockstep else self._now()
+
     # -- inputs -------------------------------------------------------------------------------
     def _on_throttle(self, msg):
         if math.isfinite(msg.data):
@@ -163,10 +169,12 @@ class MixerNode(Node):
         stddev = math.sqrt(max(cov[0], cov[4])) if cov[0] >= 0.0 and math.isfinite(
             cov[0] + cov[4]) else None
         tilt = math.acos(max(-1.0, min(1.0, c)))
-        self.imu_by_stamp[to_ns(msg.header.stamp)] = (tilt, stddev)
+        stamp = to_ns(msg.header.stamp)
+        self.imu_by_stamp[stamp] = (tilt, stddev)
         if len(self.imu_by_stamp) > 64:
             del self.imu_by_stamp[min(self.imu_by_stamp)]
-        self.supervisor.note_imu(self._now(), tilt, stddev)
+        self.supervisor.note_imu(self._time_of(stamp), tilt, stddev)
+        self._release()
 
     def _on_state(self, msg):
         q = msg.pose.pose.orientation
@@ -178,7 +186,19 @@ class MixerNode(Node):
         self.states[stamp] = (msg.pose.pose.position.z, vz, math.acos(max(-1.0, min(1.0, c))))
         if len(self.states) > 64:
             del self.states[min(self.states)]
-        if self.waiting is not None and self.waiting[0] in self.states:
+        self._release()
+
+    def _inputs_of(self, stamp):
+        """In lockstep, whether every input the command of ``stamp`` is judged by has arrived:
+        its imu/data (the arming checks look at this very sample) and, with the altitude loop, its
+        sim/state. Topics from different publishers arrive in no fixed order, so waiting for them
+        is what makes a run reproducible."""
+        if stamp not in self.imu_by_stamp:
+            return False
+        return self.params['throttle_source'] != 'altitude' or stamp in self.states
+
+    def _release(self):
+        if self.waiting is not None and self._inputs_of(self.waiting[0]):
             stamp, header, outputs = self.waiting
             self.waiting = None
             self._emit(stamp, header, outputs)
@@ -196,20 +216,18 @@ class MixerNode(Node):
         outputs = self.combiner.add(stamp, axis, float(msg.effort[0]))
         if outputs is None:
             return
-        now = self._now()
-        self.supervisor.note_pid(now)
+        self.supervisor.note_pid(self._time_of(stamp))
         if self.lockstep and self.throttle is None and \
                 self.params['throttle_source'] == 'setpoint':
             self.combiner.last_stamp = -1  # accept this stamp again once the throttle is here
             return
-        if self.params['throttle_source'] == 'altitude' and stamp not in self.states and \
-                self.lockstep:
+        if self.lockstep and not self._inputs_of(stamp):
             self.waiting = (stamp, msg.header.stamp, outputs)
             return
         self._emit(stamp, msg.header.stamp, outputs)
 
     def _emit(self, stamp, header_stamp, outputs):
-        now = self._now()
+        now = self._time_of(stamp)
         if self.first_stamp is None:
             self.first_stamp = stamp
         after = self.params['auto_arm_after']
