@@ -16,6 +16,8 @@ Sign conventions of the angle outputs:
 
 import math
 
+from bicopter_common.rotations import quat_from_rpy, quat_to_rpy
+
 
 def multiply(a, b):
     """Hamilton product ``a ⊗ b`` of two ``(w, x, y, z)`` tuples."""
@@ -90,23 +92,12 @@ def euler_zyx(q):
     This is the correct form of ``eq2w22`` for a body→world quaternion. At ±90° pitch roll and yaw
     are not separable; the split there follows the formula (pitch is clamped into [−π/2, π/2]).
     """
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    s = 2.0 * (w * y - x * z)
-    pitch = math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
+    return quat_to_rpy(*q)
 
 
 def from_euler_zyx(roll, pitch, yaw):
     """Body→world quaternion of REP-103 ZYX angles (rad)."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return (cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy)
+    return quat_from_rpy(roll, pitch, yaw)
 
 
 def from_gravity(ax, ay, az):

@@ -6,6 +6,8 @@ arithmetic it does (measured in ``benchmarks/bench_sim.py``).
 
 import math
 
+from bicopter_common.rotations import quat_from_rpy, quat_to_rpy  # noqa: F401 (re-exported)
+
 
 def quat_to_matrix(qw, qx, qy, qz):
     """Rotation matrix (row-major 9-tuple) of a unit quaternion body→world: v_world = R·v_body."""
@@ -50,26 +52,6 @@ def quat_normalize(qw, qx, qy, qz):
     if qw < 0:
         n = -n
     return (qw / n, qx / n, qy / n, qz / n)
-
-
-def quat_from_rpy(roll, pitch, yaw):
-    """Quaternion [w, x, y, z] of R = Rz(yaw)·Ry(pitch)·Rx(roll) (ZYX, REP-103)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy)
-
-
-def quat_to_rpy(qw, qx, qy, qz):
-    """ZYX Euler angles (roll, pitch, yaw) in rad of a unit quaternion body→world."""
-    roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-    s = 2 * (qw * qy - qz * qx)
-    pitch = math.asin(1.0 if s > 1 else (-1.0 if s < -1 else s))
-    yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-    return roll, pitch, yaw
 
 
 def rpy_to_matrix(roll, pitch, yaw):
