@@ -45,37 +45,58 @@ def _cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / ticks
 
 
-class Probe:
-    """rclpy node on its own context, in a thread: IMU stamps and command latencies."""
+STAGES = (('sim/imu_ideal', 'Imu'), ('imu/data_raw', 'Imu'), ('imu/data', 'Imu'), ('control/roll', 'JointState'))
 
-    def __init__(self, domain_id):
+
+class Probe:
+    """rclpy node on its own context, in a thread: IMU stamps and command latencies.
+
+    With ``stages`` it also subscribes the intermediate topics of :data:`STAGES` and keeps the
+    receive time of each stamp there (where the latency accumulates; costs one more delivery per
+    message on those topics, so it is off for the headline numbers).
+    """
+
+    def __init__(self, domain_id, stages=False):
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from sensor_msgs.msg import Imu, JointState
 
+        from bicopter_common.executors import make_executor
         from bicopter_common.qos import SENSOR
         from bicopter_common.stamps import to_ns
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('bench_probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(context=self.context)
         self.executor.add_node(self.node)
         self.imu = []
         self.cmd = []  # (stamp ns, receive ns)
+        self.stage = {topic: [] for topic, _ in STAGES} if stages else {}
         self.recording = False
+        self._to_ns = to_ns
         self.node.create_subscription(Imu, 'imu/data_raw', self._on_imu, SENSOR)
         self.node.create_subscription(JointState, 'actuators/command', self._on_cmd, SENSOR)
-        self._to_ns = to_ns
+        types = {'Imu': Imu, 'JointState': JointState}
+        for topic, type_name in STAGES if stages else ():
+            if topic != 'imu/data_raw':
+                self.node.create_subscription(types[type_name], topic,
+                                              lambda m, t=topic: self._on_stage(t, m), SENSOR)
         self._stop = False
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
+    def _on_stage(self, topic, msg):
+        if self.recording:
+            self.stage[topic].append((self._to_ns(msg.header.stamp), time.time_ns()))
+
     def _on_imu(self, msg):
         if self.recording:
-            self.imu.append(self._to_ns(msg.header.stamp))
+            stamp = self._to_ns(msg.header.stamp)
+            self.imu.append(stamp)
+            if self.stage:
+                self.stage['imu/data_raw'].append((stamp, time.time_ns()))
 
     def _on_cmd(self, msg):
         now = time.time_ns()
@@ -83,11 +104,12 @@ class Probe:
             self.cmd.append((self._to_ns(msg.header.stamp), now))
 
     def _spin(self):
-        while not self._stop:
+        while not self._stop and self._rclpy.ok(context=self.context):
             self.executor.spin_once(timeout_sec=0.05)
 
     def reset(self):
         self.imu, self.cmd = [], []
+        self.stage = {topic: [] for topic in self.stage}
 
     def close(self):
         self._stop = True
@@ -147,7 +169,15 @@ def measure(probe, procs, seconds, warmup=3.0, timeout=60.0):
     gaps = np.diff(rx) * 1e-6 if len(rx) > 1 else np.array([float('nan')])
     cpu = {n: (100.0 * (cpu1[n] - cpu0[n]) / wall if cpu0[n] is not None and cpu1[n] is not None
                else float('nan')) for n in procs}
-    return {'samples': len(window), 'rate': len(imu) / wall,
+    stages = {}
+    for topic, got_at in probe.stage.items():
+        first = {}
+        for stamp, r in got_at:
+            first.setdefault(stamp, r)
+        d = np.array([(first[s] - s) * 1e-6 for s in window if s in first])
+        stages[topic] = (float(np.percentile(d, 50)), float(np.percentile(d, 99))) if len(d) \
+            else (float('nan'), float('nan'))
+    return {'stages': stages, 'samples': len(window), 'rate': len(imu) / wall,
             'p50': float(np.percentile(lat, 50)) if len(lat) else float('nan'),
             'p99': float(np.percentile(lat, 99)) if len(lat) else float('nan'),
             'max': float(lat.max()) if len(lat) else float('nan'), 'missed': missed, 'cpu': cpu,
@@ -161,6 +191,12 @@ def _report(label, r):
     print(f'  gap between commands (what the failsafe times): p99.9 {r["gap_p999"]:.1f} ms, '
           f'max {r["gap_max"]:.1f} ms (failsafe_timeout 250 ms)')
     print('  CPU % of one core: ' + ', '.join(f'{n} {c:.0f}' for n, c in r['cpu'].items()))
+    if r['stages']:
+        print('  stamp → received at the probe (p50 / p99 ms): ' + ', '.join(
+            f'{t} {a:.2f} / {b:.2f}' for t, (a, b) in r['stages'].items()))
+
+
+PHASES = ('standin', 'graph', 'composed', 'lockstep')
 
 
 def main(argv=None):
@@ -169,60 +205,78 @@ def main(argv=None):
     p.add_argument('--profile', default='testbed')
     p.add_argument('--lockstep-seconds', type=float, default=10.0,
                    help='simulated seconds of the lockstep phase')
+    p.add_argument('--phases', default=','.join(PHASES),
+                   help=f'comma-separated subset of {",".join(PHASES)}')
+    p.add_argument('--stages', action='store_true',
+                   help='also time sim/imu_ideal, imu/data_raw, imu/data and control/roll (one more '
+                        'subscriber on each: slightly perturbs the headline numbers)')
     args = p.parse_args(argv)
+    phases = [x for x in args.phases.split(',') if x]
+    unknown = sorted(set(phases) - set(PHASES))
+    if unknown:
+        p.error(f'unknown phase(s) {", ".join(unknown)}; choose from {", ".join(PHASES)}')
 
     from bicopter_bringup.launcher import launch, plan
     from bicopter_common.env import ros_environment
+    from bicopter_common.executors import executor_kind
     from bicopter_common.testing import DomainLease
 
+    print(f'executor: {executor_kind()} (BICOPTER_EXECUTOR)')
     lease = DomainLease()
     env = ros_environment(domain_id=lease.domain_id)
     log_dir = tempfile.mkdtemp(prefix='bench_graph_')
-    probe = Probe(lease.domain_id)
-    results = {}
+    results, lock = {}, {}
+    probe = Probe(lease.domain_id, stages=args.stages)
     try:
         py = sys.executable
         script = str(HERE / 'standin_chain.py')
         standin = [('plant', [py, script, 'plant']), ('imu', [py, script, 'imu']),
                    ('attitude_estimator', [py, script, 'estimator'])] + \
                   [(f'pid_{a}', [py, script, 'pid', a]) for a in ('roll', 'pitch', 'yaw')] + \
-                  [('mixer', [py, script, 'mixer'])]
-        procs = _start(standin, env, log_dir)
-        try:
-            results['standin'] = measure(probe, procs, args.seconds)
-        finally:
-            _stop(procs)
-        _report('stand-in chain (zero work)', results['standin'])
-
-        for key, composed in (('graph', False), ('composed', True)):
-            _, _, commands = plan(args.profile, clock='realtime', composed=composed)
+                  [('mixer', [py, script, 'mixer']), ('setpoint', [py, script, 'setpoint'])]
+        for key in ('standin', 'graph', 'composed'):
+            if key not in phases:
+                continue
+            if key == 'standin':
+                commands, label = standin, 'stand-in chain (zero work)'
+            else:
+                _, _, commands = plan(args.profile, clock='realtime', composed=key == 'composed')
+                label = f'{key} ({args.profile}, real time)'
             procs = _start(commands, env, log_dir)
             try:
                 results[key] = measure(probe, procs, args.seconds)
             finally:
                 _stop(procs)
-            _report(f'{key} ({args.profile}, real time)', results[key])
+            _report(label, results[key])
     finally:
         probe.close()
 
-    lock = {}
-    for key, composed in (('graph', False), ('composed', True)):
-        r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
-                   domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
-                   composed=composed)
-        lock[key] = r.sim_per_wall
-        print(f'\nlockstep ({args.profile}, {key}): {r.sim_time:.1f} s simulated, '
-              f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
+    if 'lockstep' in phases:
+        for key, composed in (('graph', False), ('composed', True)):
+            r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
+                       domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
+                       composed=composed)
+            lock[key] = r.sim_per_wall
+            print(f'\nlockstep ({args.profile}, {key}): {r.sim_time:.1f} s simulated, '
+                  f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
     lease.release()
 
-    s, g = results['standin'], results['graph']
-    print('\nsummary            p50 ms   p99 ms   max ms  missed %')
-    for label, x in (('stand-in', s), ('graph', g), ('graph composed', results['composed'])):
-        print(f'{label:16s} {x["p50"]:8.2f} {x["p99"]:8.2f} {x["max"]:8.2f} '
-              f'{100 * x["missed"]:8.2f}')
-    print(f'graph / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, p99 {g["p99"] / s["p99"]:.2f}× '
-          f'(bar 1.5×); missed {100 * g["missed"]:.2f} % (bar 0.5 %); lockstep '
-          f'{lock["graph"]:.2f}× real time, composed {lock["composed"]:.2f}× (bar 1×)')
+    if results:
+        print('\nsummary            p50 ms   p99 ms   max ms  missed %')
+        for key, label in (('standin', 'stand-in'), ('graph', 'graph'),
+                           ('composed', 'graph composed')):
+            if key in results:
+                x = results[key]
+                print(f'{label:16s} {x["p50"]:8.2f} {x["p99"]:8.2f} {x["max"]:8.2f} '
+                      f'{100 * x["missed"]:8.2f}')
+    s = results.get('standin')
+    for key in ('graph', 'composed'):
+        if s is not None and key in results:
+            g = results[key]
+            print(f'{key} / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, p99 {g["p99"] / s["p99"]:.2f}× '
+                  f'(bar 1.5×); missed {100 * g["missed"]:.2f} % (bar 0.5 %)')
+    if lock:
+        print(f'lockstep {lock["graph"]:.2f}× real time, composed {lock["composed"]:.2f}× (bar 1×)')
     print(f'logs: {log_dir}')
     return 0
 

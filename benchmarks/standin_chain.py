@@ -2,14 +2,17 @@
 computation. ``bench_graph.py`` runs them as the floor of rclpy + Fast DDS.
 
     python benchmarks/standin_chain.py plant [--period 0.0028] [--substeps 4]
-    python benchmarks/standin_chain.py imu | estimator | mixer
+    python benchmarks/standin_chain.py imu | estimator | mixer | setpoint
     python benchmarks/standin_chain.py pid roll|pitch|yaw
 
 plant: a wall-clock timer publishes ``substeps`` ``sim/imu_ideal`` (stamped now), ``sim/state``
 and ``sim/actuators`` per period and subscribes ``actuators/command``; imu: relays the last
 ``sim/imu_ideal`` of a period as ``imu/data_raw``; estimator: ``imu/data_raw`` → ``imu/data`` +
-``attitude``; pid: ``imu/data`` → ``control/<axis>`` + terms; mixer: the three outputs of one stamp
-→ ``actuators/command``. Stamps are copied, as in the real graph.
+``attitude``; pid: ``imu/data`` → ``control/<axis>`` + terms, also subscribing the setpoint
+topics; mixer: the three outputs of one stamp → ``actuators/command``, also subscribing
+``imu/data`` and ``setpoint/throttle``; setpoint: ``setpoint/attitude`` and ``setpoint/throttle``
+(reliable) at 50 Hz. Stamps are copied, as in the real graph. Every node runs on
+:func:`bicopter_common.executors.make_executor`, as the real nodes do.
 """
 
 import argparse
@@ -21,8 +24,10 @@ from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64
 
-from bicopter_common.qos import SENSOR
+from bicopter_common.executors import make_executor, spin
+from bicopter_common.qos import RELIABLE, SENSOR
 from bicopter_common.stamps import to_ns
 
 
@@ -82,6 +87,8 @@ def pid(node, args):
         pub.publish(out)
         pub_terms.publish(terms)
     node.create_subscription(Imu, 'imu/data', on, SENSOR)
+    node.create_subscription(Vector3Stamped, 'setpoint/attitude', lambda m: None, RELIABLE)
+    node.create_subscription(Float64, 'setpoint/throttle', lambda m: None, RELIABLE)
 
 
 def mixer(node, args):
@@ -105,9 +112,24 @@ def mixer(node, args):
     for axis in ('roll', 'pitch', 'yaw'):
         node.create_subscription(JointState, f'control/{axis}',
                                  lambda m, a=axis: on(a, m), SENSOR)
+    node.create_subscription(Imu, 'imu/data', lambda m: None, SENSOR)
+    node.create_subscription(Float64, 'setpoint/throttle', lambda m: None, RELIABLE)
 
 
-ROLES = {'plant': plant, 'imu': imu, 'estimator': estimator, 'pid': pid, 'mixer': mixer}
+def setpoint(node, args):
+    pub_att = node.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    pub_thr = node.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
+    att, thr = Vector3Stamped(), Float64()
+
+    def tick():
+        att.header.stamp = node.get_clock().now().to_msg()
+        pub_att.publish(att)
+        pub_thr.publish(thr)
+    node.create_timer(0.02, tick)
+
+
+ROLES = {'plant': plant, 'imu': imu, 'estimator': estimator, 'pid': pid, 'mixer': mixer,
+         'setpoint': setpoint}
 
 
 def main(argv=None):
@@ -121,8 +143,10 @@ def main(argv=None):
     name = f'pid_{args.axis}' if args.role == 'pid' else args.role
     node = Node(f'standin_{name}')
     ROLES[args.role](node, args)
+    ex = make_executor()
+    ex.add_node(node)
     try:
-        rclpy.spin(node)
+        spin(ex)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

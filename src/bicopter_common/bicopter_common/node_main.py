@@ -3,15 +3,18 @@
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 
+from .executors import make_executor, spin
 from .params import ConfigError
 
 
 def run_node(factory, args=None):
     """Create the node with ``factory()`` and spin it until Ctrl-C, SIGTERM or ``rclpy`` shutdown.
 
-    ``factory`` may return a list of nodes: they share one executor (a composed process).
+    ``factory`` may return a list of nodes: they share one executor (a composed process). The
+    executor is :func:`bicopter_common.executors.make_executor`'s (the C++ EventsExecutor unless
+    ``BICOPTER_EXECUTOR=single``).
 
     A :class:`ConfigError` (bad parameter file, out-of-range start-up value) prints one line on
     stderr and exits with status 2 instead of a traceback.
@@ -21,10 +24,10 @@ def run_node(factory, args=None):
     try:
         made = factory()
         nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:

@@ -16,6 +16,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
+from bicopter_common import cdr
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
@@ -116,8 +117,8 @@ class MixerNode(Node):
         self.pub = self.create_publisher(JointState, 'actuators/command', qos)
         for axis in AXES:
             self.create_subscription(JointState, f'control/{axis}',
-                                     lambda m, a=axis: self._on_pid(a, m), qos)
-        self.create_subscription(Imu, 'imu/data', self._on_imu, qos)
+                                     lambda m, a=axis: self._on_pid(a, m), qos, raw=True)
+        self.create_subscription(Imu, 'imu/data', self._on_imu, qos, raw=True)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
             # the plant publishes sim/state best effort in both clock modes
@@ -159,17 +160,22 @@ class MixerNode(Node):
         else:
             self.counts['bad'] += 1
 
-    def _on_imu(self, msg):
-        q = msg.orientation
-        if not all(math.isfinite(v) for v in (q.w, q.x, q.y, q.z)):
+    def _on_imu(self, raw):
+        try:
+            msg = cdr.decode_imu(raw)
+        except cdr.CdrError:
             self.counts['bad'] += 1
             return
-        c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
+        x, y, z, w = msg.orientation
+        if not all(math.isfinite(v) for v in msg.orientation):
+            self.counts['bad'] += 1
+            return
+        c = 1.0 - 2.0 * (x * x + y * y)
         cov = msg.orientation_covariance
         stddev = math.sqrt(max(cov[0], cov[4])) if cov[0] >= 0.0 and math.isfinite(
             cov[0] + cov[4]) else None
         tilt = math.acos(max(-1.0, min(1.0, c)))
-        stamp = to_ns(msg.header.stamp)
+        stamp = msg.stamp_ns
         self.imu_by_stamp[stamp] = (tilt, stddev)
         if len(self.imu_by_stamp) > 64:
             del self.imu_by_stamp[min(self.imu_by_stamp)]
@@ -199,15 +205,20 @@ class MixerNode(Node):
 
     def _release(self):
         if self.waiting is not None and self._inputs_of(self.waiting[0]):
-            stamp, header, outputs = self.waiting
+            stamp, outputs = self.waiting
             self.waiting = None
-            self._emit(stamp, header, outputs)
+            self._emit(stamp, outputs)
 
-    def _on_pid(self, axis, msg):
+    def _on_pid(self, axis, raw):
+        try:
+            msg = cdr.decode_joint_state(raw)
+        except cdr.CdrError:
+            self.counts['bad'] += 1
+            return
         if len(msg.effort) < 1 or not math.isfinite(msg.effort[0]):
             self.counts['bad'] += 1
             return
-        stamp = to_ns(msg.header.stamp)
+        stamp = msg.stamp_ns
         if self.last_out is not None and stamp == self.last_out[0]:
             if axis == 'roll':  # a re-sent step (lockstep): publish the cached command again
                 self.counts['repeated'] += 1
@@ -222,11 +233,11 @@ class MixerNode(Node):
             self.combiner.last_stamp = -1  # accept this stamp again once the throttle is here
             return
         if self.lockstep and not self._inputs_of(stamp):
-            self.waiting = (stamp, msg.header.stamp, outputs)
+            self.waiting = (stamp, outputs)
             return
-        self._emit(stamp, msg.header.stamp, outputs)
+        self._emit(stamp, outputs)
 
-    def _emit(self, stamp, header_stamp, outputs):
+    def _emit(self, stamp, outputs):
         now = self._time_of(stamp)
         if self.first_stamp is None:
             self.first_stamp = stamp
@@ -260,11 +271,8 @@ class MixerNode(Node):
                      armed)
         if self.supervisor.failsafe:
             result.motor_left = result.motor_right = self.params['failsafe_throttle']
-        out = JointState()
-        out.header.stamp = header_stamp
-        out.header.frame_id = 'base_link'
-        out.name = list(MOTOR_NAMES)
-        out.effort = [float(v) for v in result.as_tuple()]
+        out = cdr.encode_joint_state(stamp, 'base_link', MOTOR_NAMES,
+                                     effort=tuple(float(v) for v in result.as_tuple()))
         self.last_out = (stamp, out)
         self.last_mix = result
         self.counts['commands'] += 1
@@ -285,13 +293,10 @@ class MixerNode(Node):
         if self.supervisor.check(self._now()):
             self.get_logger().error(self.supervisor.reason)
             if self.last_out is not None:  # command the failsafe outputs right away
-                stamp, last = self.last_out
-                out = JointState()
-                out.header = last.header
-                out.name = list(MOTOR_NAMES)
+                stamp = self.last_out[0]
                 ft = self.params['failsafe_throttle']
-                out.effort = [ft, ft, self.config.servo_middle_left,
-                              self.config.servo_middle_right]
+                out = cdr.encode_joint_state(stamp, 'base_link', MOTOR_NAMES, effort=(
+                    ft, ft, self.config.servo_middle_left, self.config.servo_middle_right))
                 self.last_out = (stamp, out)
                 self.pub.publish(out)
 

@@ -17,11 +17,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
+from bicopter_common import cdr
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
-from bicopter_common.stamps import to_ns
 
 from bicopter_estimation.quaternion import euler_zyx
 
@@ -104,7 +104,8 @@ class PidNode(Node):
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, f'control/{self.axis}', qos)
         self.pub_terms = self.create_publisher(Vector3Stamped, f'control/{self.axis}/terms', qos)
-        self.create_subscription(Imu, 'imu/data', self._on_imu, qos)
+        self.create_subscription(Imu, 'imu/data', self._on_imu, qos, raw=True)
+        self._names = (self.axis,)
         self.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint, RELIABLE)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         self.diagnostics = Diagnostics(self, 'pid')
@@ -160,8 +161,13 @@ class PidNode(Node):
         else:
             self.counts['bad'] += 1
 
-    def _on_imu(self, msg):
-        stamp = to_ns(msg.header.stamp)
+    def _on_imu(self, raw):
+        try:
+            msg = cdr.decode_imu(raw)
+        except cdr.CdrError:
+            self.counts['bad'] += 1
+            return
+        stamp = msg.stamp_ns
         if self.last_stamp is not None and stamp <= self.last_stamp:
             if stamp == self.last_stamp and self.cached is not None:
                 self.counts['repeated'] += 1
@@ -176,14 +182,13 @@ class PidNode(Node):
             setpoint = 0.0
         else:
             setpoint = self.setpoint
-        q = msg.orientation
-        w = msg.angular_velocity
-        values = (q.w, q.x, q.y, q.z, w.x, w.y, w.z)
-        if not all(math.isfinite(x) for x in values) or (q.w == q.x == q.y == q.z == 0.0):
+        x, y, z, w = msg.orientation
+        if not all(math.isfinite(v) for v in msg.orientation + msg.angular_velocity) or \
+                (w == x == y == z == 0.0):
             self.counts['bad'] += 1
             return
-        measured = euler_zyx((q.w, q.x, q.y, q.z))[self.index]
-        rate = (w.x, w.y, w.z)[self.index]
+        measured = euler_zyx((w, x, y, z))[self.index]
+        rate = msg.angular_velocity[self.index]
         dt = self.params['period']
         if self.last_stamp is not None:
             d = (stamp - self.last_stamp) * 1e-9
@@ -200,16 +205,11 @@ class PidNode(Node):
         self.counts['saturated'] += int(result.saturated)
         self.last_result = result
 
-        out = JointState()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = 'base_link'
-        out.name = [self.axis]
-        out.position = [float(result.error)]
-        out.effort = [float(result.output)]
-        terms = Vector3Stamped()
-        terms.header = out.header
-        terms.vector.x, terms.vector.y, terms.vector.z = (
-            float(result.p), float(result.i), float(result.d))
+        out = cdr.encode_joint_state(stamp, 'base_link', self._names,
+                                     position=(float(result.error),),
+                                     effort=(float(result.output),))
+        terms = cdr.encode_vector3_stamped(stamp, 'base_link', float(result.p), float(result.i),
+                                           float(result.d))
         self.cached = (out, terms)
         self.pub.publish(out)
         self.pub_terms.publish(terms)

@@ -8,7 +8,7 @@ Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
   (geometry_msgs/Vector3Stamped: x roll, y pitch, z yaw in rad, ZYX Euler of ``imu/data``), both
   stamped with the IMU sample's stamp;
 - QoS ``loop_qos(lockstep)``; a sample whose stamp repeats the last one re-publishes the cached
-  output unchanged (docs/lockstep.md);
+  output unchanged (docs/lockstep.md); messages travel as CDR bytes (:mod:`bicopter_common.cdr`);
 - ``/diagnostics``: method, bias, sample rate, every rejection counter; WARN while the estimate is
   unreliable (calibrating, no usable accelerometer, after a stamp jump or saturation).
 """
@@ -19,11 +19,11 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
+from bicopter_common import cdr
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import loop_qos
-from bicopter_common.stamps import to_ns
 
 from .estimator import METHODS, AttitudeEstimator, EstimatorConfig, rotate_covariance
 from .quaternion import euler_zyx
@@ -114,8 +114,8 @@ def tunable_specs():
 
 
 class AttitudeEstimatorNode(Node):
-    def __init__(self):
-        super().__init__('attitude_estimator')
+    def __init__(self, **node_kwargs):
+        super().__init__('attitude_estimator', **node_kwargs)
         self.structural = Parameters(self, structural_specs())
         self.params = Parameters(self, tunable_specs(), self._on_change, self._cross_check)
         values = dict(self.structural.values)
@@ -128,10 +128,12 @@ class AttitudeEstimatorNode(Node):
         except (ImportError, ValueError) as exc:
             raise ConfigError(f'attitude_estimator: {exc}') from None
         self.cached = None
+        self._cov_memo = {}
+        self.undecodable = 0
         qos = loop_qos(self.structural['lockstep'])
         self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
         self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
-        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, qos)
+        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, qos, raw=True)
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
 
@@ -144,10 +146,14 @@ class AttitudeEstimatorNode(Node):
     def _on_change(self, changed):
         self.core.reconfigure(**changed)
 
-    def _on_imu(self, msg):
-        w, a = msg.angular_velocity, msg.linear_acceleration
-        status, est = self.core.process(to_ns(msg.header.stamp), (w.x, w.y, w.z),
-                                        (a.x, a.y, a.z))
+    def _on_imu(self, raw):
+        try:
+            msg = cdr.decode_imu(raw)
+        except cdr.CdrError:
+            self.undecodable += 1
+            return
+        status, est = self.core.process(msg.stamp_ns, msg.angular_velocity,
+                                        msg.linear_acceleration)
         if status == 'repeat':
             if self.cached is not None:
                 self.pub_imu.publish(self.cached[0])
@@ -155,28 +161,25 @@ class AttitudeEstimatorNode(Node):
             return
         if status != 'ok':
             return
-        mount = self.core.mounting_quaternion()
-        out = Imu()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = self.frame_id
-        q = est.quaternion
-        out.orientation.w, out.orientation.x, out.orientation.y, out.orientation.z = q
-        out.orientation_covariance = [float(v) for v in est.orientation_covariance]
-        r = est.angular_velocity
-        out.angular_velocity.x, out.angular_velocity.y, out.angular_velocity.z = r
-        out.angular_velocity_covariance = [
-            float(v) for v in rotate_covariance(mount, msg.angular_velocity_covariance)]
-        f = est.linear_acceleration
-        out.linear_acceleration.x, out.linear_acceleration.y, out.linear_acceleration.z = f
-        out.linear_acceleration_covariance = [
-            float(v) for v in rotate_covariance(mount, msg.linear_acceleration_covariance)]
-        att = Vector3Stamped()
-        att.header = out.header
-        roll, pitch, yaw = euler_zyx(q)
-        att.vector.x, att.vector.y, att.vector.z = roll, pitch, yaw
+        w, x, y, z = est.quaternion
+        out = cdr.encode_imu(msg.stamp_ns, self.frame_id, (x, y, z, w),
+                             est.orientation_covariance, est.angular_velocity,
+                             self._rotated(msg.angular_velocity_covariance),
+                             est.linear_acceleration,
+                             self._rotated(msg.linear_acceleration_covariance))
+        att = cdr.encode_vector3_stamped(msg.stamp_ns, self.frame_id, *euler_zyx(est.quaternion))
         self.pub_imu.publish(out)
         self.pub_att.publish(att)
         self.cached = (out, att)
+
+    def _rotated(self, cov):
+        """``cov`` (imu_link) in base_link; the noise model rarely changes, so remembered."""
+        out = self._cov_memo.get(cov)
+        if out is None:
+            if len(self._cov_memo) > 16:
+                self._cov_memo.clear()
+            out = self._cov_memo[cov] = rotate_covariance(self.core.mounting_quaternion(), cov)
+        return out
 
     def _status(self):
         code, message = self.core.status()
@@ -189,6 +192,7 @@ class AttitudeEstimatorNode(Node):
                   'bias_dps': ' '.join(f'{v / _DEG:.3f}' for v in bias),
                   'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0'}
         values.update(c.counts)
+        values['undecodable'] = self.undecodable
         return level, message, values
 
 

@@ -1,6 +1,7 @@
 """Node ``imu``: the MPU6050 as a ROS node (thin shell around :mod:`.mpu6050`).
 
 Subscribes ``sim/imu_ideal`` (true specific force and rates in base_link at the physics rate);
+messages travel as CDR bytes both ways (:mod:`bicopter_common.cdr`: no rclpy message objects);
 feeds every message to the chip model and publishes one ``imu/data_raw`` sample (REP-145: frame
 ``imu_link``, ``orientation_covariance[0] = -1``, covariances from the noise model) each time an
 input's stamp is a multiple of ``imu_period`` (the plant stamps its substeps on that grid), stamped
@@ -18,7 +19,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
-from bicopter_common import diagnostics as diag
+from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
@@ -27,6 +28,7 @@ from bicopter_common.stamps import to_ns
 from .mpu6050 import Mpu6050, Mpu6050Config
 
 TOLERANCE_NS = 1000  # stamps within 1 µs of a period boundary count as on it
+NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: no orientation in imu/data_raw
 SENSOR_DEEP = QoSProfile(history=SENSOR.history, depth=100, reliability=SENSOR.reliability,
                          durability=SENSOR.durability)
 
@@ -71,8 +73,8 @@ SPECS = [
 class ImuNode(Node):
     """The ``imu`` executable."""
 
-    def __init__(self):
-        super().__init__('imu')
+    def __init__(self, **node_kwargs):
+        super().__init__('imu', **node_kwargs)
         self.params = Parameters(self, SPECS)
         prm = self.params
         cfg = Mpu6050Config(
@@ -98,7 +100,7 @@ class ImuNode(Node):
         self.pub = self.create_publisher(Imu, 'imu/data_raw', qos)
         # sensor QoS with a deeper queue: the plant sends N substeps per period in one burst
         in_qos = qos if prm['lockstep'] else SENSOR_DEEP
-        self.create_subscription(Imu, 'sim/imu_ideal', self._on_ideal, in_qos)
+        self.create_subscription(Imu, 'sim/imu_ideal', self._on_ideal, in_qos, raw=True)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('mpu6050', self._diag)
         self.get_logger().info(
@@ -106,8 +108,13 @@ class ImuNode(Node):
             f'±{[2, 4, 8, 16][cfg.accel_afs_sel]} g, DLPF {cfg.gyro_bandwidth:.0f} Hz, '
             f'sample every {prm["imu_period"] * 1e3:.2f} ms')
 
-    def _on_ideal(self, msg):
-        stamp = to_ns(msg.header.stamp)
+    def _on_ideal(self, raw):
+        try:
+            msg = cdr.decode_imu(raw)
+        except cdr.CdrError:
+            self.counts['bad_inputs'] += 1
+            return
+        stamp = msg.stamp_ns
         if self._last_in is not None and stamp <= self._last_in:
             if self._cached is not None and stamp == self._cached[0]:
                 self.counts['repeats'] += 1
@@ -115,9 +122,7 @@ class ImuNode(Node):
             else:
                 self.counts['old_stamps'] += 1
             return
-        a, w = msg.linear_acceleration, msg.angular_velocity
-        f = (a.x, a.y, a.z)
-        g = (w.x, w.y, w.z)
+        f, g = msg.linear_acceleration, msg.angular_velocity
         if not all(math.isfinite(v) for v in f + g):
             self.counts['bad_inputs'] += 1
             return
@@ -136,20 +141,13 @@ class ImuNode(Node):
             self.counts['missed_samples'] += k - self._next_k
         self._next_k = k + 1
         acc, gyro = self.model.read()
-        out = Imu()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = self.frame_id
-        out.orientation_covariance[0] = -1.0
-        out.linear_acceleration.x, out.linear_acceleration.y, out.linear_acceleration.z = acc
-        out.angular_velocity.x, out.angular_velocity.y, out.angular_velocity.z = gyro
         if self._cov_dt is None:  # first sample: assume one input per period
             self._cov_dt = self.period_ns * 1e-9
             self._cov = self.model.covariances(self._cov_dt)
         va, vg = self._cov
-        out.linear_acceleration_covariance[0] = out.linear_acceleration_covariance[4] = \
-            out.linear_acceleration_covariance[8] = va
-        out.angular_velocity_covariance[0] = out.angular_velocity_covariance[4] = \
-            out.angular_velocity_covariance[8] = vg
+        out = cdr.encode_imu(stamp, self.frame_id, (0.0, 0.0, 0.0, 0.0), NOT_PROVIDED, gyro,
+                             (vg, 0.0, 0.0, 0.0, vg, 0.0, 0.0, 0.0, vg), acc,
+                             (va, 0.0, 0.0, 0.0, va, 0.0, 0.0, 0.0, va))
         self._cached = (stamp, out)
         self.counts['samples'] += 1
         self.pub.publish(out)

@@ -6,14 +6,16 @@ servo_left, servo_right in any order, effort = PWM µs). Publishes ``sim/imu_ide
 base_link, twist in the body frame), ``sim/actuators`` (sensor_msgs/JointState: servo position =
 tilt rad, motor velocity = rotor rad/s, effort = applied PWM µs) and, in lockstep, ``/clock``.
 
-Clock modes (docs/lockstep.md): real time — a wall-clock timer runs one IMU period of N substeps
-per tick with the latest command held, stamps on a grid of IMU periods; lockstep — step k covers
+Clock modes (docs/lockstep.md): real time — a wall-clock timer on the grid of IMU periods
+publishes, at the end of each period, that period's N substeps (computed when it began, under the
+command held then: a zero-order hold) and then computes the next period; lockstep — step k covers
 ((k−1)·P, k·P], then the plant waits for the command stamped k·P, re-publishing step k every
 ``lockstep_resend_s`` of wall time until it comes. Step 0 is the initial state: one
 ``sim/imu_ideal`` stamped 0, ``sim/state``, ``sim/actuators`` and ``/clock`` = 0.
 """
 
 import math
+import time
 
 import numpy as np
 from nav_msgs.msg import Odometry
@@ -22,11 +24,11 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 
-from bicopter_common import diagnostics as diag
+from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
-from bicopter_common.stamps import from_ns, to_ns
+from bicopter_common.stamps import from_ns
 
 from .actuators import CHANNELS, InputCounts, sanitize
 from .plant import MODES, Plant
@@ -35,6 +37,9 @@ from .vehicle import load_profile
 from .wind import TURBULENCE_MODELS, Wind
 
 _INDEX = {name: i for i, name in enumerate(CHANNELS)}
+_NO_ORIENTATION = (0.0, 0.0, 0.0, 0.0)
+_NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: orientation not provided
+_ZERO9 = (0.0,) * 9
 MAX_CATCH_UP = 5  # real time: at most this many periods per timer tick
 
 
@@ -86,8 +91,8 @@ def _cross_check(values):
 class PlantNode(Node):
     """The ``plant`` executable."""
 
-    def __init__(self):
-        super().__init__('plant')
+    def __init__(self, **node_kwargs):
+        super().__init__('plant', **node_kwargs)
         self.params = Parameters(self, SPECS, on_change=self._on_change, cross_check=_cross_check)
         prm = self.params
         vehicle = load_profile(prm['profile'])
@@ -113,8 +118,7 @@ class PlantNode(Node):
         self.pub_act = self.create_publisher(JointState, 'sim/actuators', SENSOR)
         self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
                           if self.lockstep else None)
-        self.create_subscription(JointState, 'actuators/command', self._on_command, qos)
-        self._imu_msgs = [self._new_imu() for _ in range(self.substeps)]
+        self.create_subscription(JointState, 'actuators/command', self._on_command, qos, raw=True)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('actuator commands', self._diag_commands)
@@ -129,6 +133,10 @@ class PlantNode(Node):
         else:
             now = self.get_clock().now().nanoseconds
             self.epoch_ns = -(-now // self.period_ns) * self.period_ns
+            # start the timer on the stamp grid: each tick then comes right after the end of the
+            # period it computes, not up to one period later (that would be pure latency)
+            self._held = self.command
+            time.sleep(max(0.0, (self.epoch_ns - self.get_clock().now().nanoseconds) * 1e-9))
             self._timer = self.create_timer(prm['imu_period'], self._tick)
         self.get_logger().info(
             f'plant: profile {vehicle.name}, {prm["mode"]}, '
@@ -157,6 +165,7 @@ class PlantNode(Node):
 
     # -------------------------------------------------------------- commands
     def _parse(self, msg):
+        """The command of a decoded JointState, unknown names and bad values counted."""
         cmd = list(self.command)
         if len(msg.effort) < len(msg.name):
             self.stats['malformed'] += 1
@@ -168,13 +177,18 @@ class PlantNode(Node):
             cmd[i] = value
         return sanitize(cmd, self.command, self.vehicle, self.counts)
 
-    def _on_command(self, msg):
+    def _on_command(self, raw):
+        try:
+            msg = cdr.decode_joint_state(raw)
+        except cdr.CdrError:
+            self.stats['malformed'] += 1
+            return
         if not self.lockstep:
             self.command = self._parse(msg)
             self.stats['commands'] += 1
             self._last_cmd_ns = self._wall.now().nanoseconds
             return
-        stamp = to_ns(msg.header.stamp)
+        stamp = msg.stamp_ns
         if stamp != self.k * self.period_ns:
             self.stats['old_stamps'] += 1  # a re-sent answer to an older step, or garbage
             return
@@ -185,9 +199,10 @@ class PlantNode(Node):
         self._resend_timer.reset()
 
     # -------------------------------------------------------------- stepping
-    def _run_period(self, base_ns):
-        """One IMU period after ``base_ns`` (ns): N substeps under the held command, published."""
-        plant, s, cmd, dt = self.plant, self.state, self.command, self.dt
+    def _compute_period(self, base_ns, cmd):
+        """``[(stamp ns, state)]`` of the N substeps of the period after ``base_ns`` (ns) under
+        the command ``cmd`` (PWM µs, CHANNELS order); advances the state and the step count."""
+        plant, s, dt = self.plant, self.state, self.dt
         out = []
         for j in range(1, self.substeps + 1):
             s = plant.step(s, cmd, dt)
@@ -195,21 +210,33 @@ class PlantNode(Node):
         self.state = s
         self.k += 1
         self.stats['steps'] += 1
-        self._publish_step(out)
+        return out
+
+    def _run_period(self, base_ns):
+        """Lockstep: compute the period after ``base_ns`` and publish it."""
+        self._publish_step(self._compute_period(base_ns, self.command))
 
     def _tick(self):
-        """Real time: catch the simulation up with the wall clock, one period at a time."""
+        """Real time: publish every period that has ended; a zero-order hold of the command.
+
+        Period k (ending at epoch + k·P) is integrated under the command held when it began
+        (``self._held``, taken at the tick that published period k−1), so a command takes effect
+        at the next period boundary after it arrives, as on a real ESC, and never before it
+        arrived. The physics runs at publish time, right before the period's messages go out.
+        """
         now = self.get_clock().now().nanoseconds
         self._check_stale()
-        behind = (now - self.epoch_ns) // self.period_ns - self.k
-        if behind > 4 * MAX_CATCH_UP:
+        due = (now - self.epoch_ns) // self.period_ns - self.k
+        if due > 4 * MAX_CATCH_UP:
             # too slow for real time: skip ahead in stamps, keep the physics continuous
-            skip = behind - 1
+            skip = due - 1
             self.epoch_ns += skip * self.period_ns
             self.stats['late_periods'] += skip
-            behind = 1
-        for _ in range(max(0, min(behind, MAX_CATCH_UP))):
-            self._run_period(self.epoch_ns + self.k * self.period_ns)
+            due = 1
+        for _ in range(max(0, min(due, MAX_CATCH_UP))):
+            out = self._compute_period(self.epoch_ns + self.k * self.period_ns, self._held)
+            self._held = self.command
+            self._publish_step(out)
 
     def _check_stale(self):
         if self._last_cmd_ns is None:
@@ -234,22 +261,13 @@ class PlantNode(Node):
                 pub.publish(msg)
 
     # ------------------------------------------------------------ publishing
-    def _new_imu(self):
-        m = Imu()
-        m.header.frame_id = 'base_link'
-        m.orientation_covariance[0] = -1.0
-        return m
-
     def _publish_step(self, out, initial=False):
         plant = self.plant
         sent = []
-        msgs = self._imu_msgs if not self.lockstep else [self._new_imu() for _ in out]
-        for (stamp_ns, s), m in zip(out, msgs):
+        for stamp_ns, s in out:
             f, w = plant.ideal_imu(s)
-            m.header.stamp = from_ns(stamp_ns)
-            a, g = m.linear_acceleration, m.angular_velocity
-            a.x, a.y, a.z = f
-            g.x, g.y, g.z = w
+            m = cdr.encode_imu(stamp_ns, 'base_link', _NO_ORIENTATION, _NOT_PROVIDED, w, _ZERO9,
+                               f, _ZERO9)
             self.pub_imu.publish(m)
             sent.append((self.pub_imu, m))
         stamp_ns, s = out[-1]

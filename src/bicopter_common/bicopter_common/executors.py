@@ -1,0 +1,55 @@
+"""The executor every node process spins: rclpy's C++ ``EventsExecutor`` where it exists.
+
+Why: with rclpy's pure-Python ``SingleThreadedExecutor`` a callback costs ~150 µs of executor
+bookkeeping (the wait set is rebuilt on every wake-up). At the loop's 357 Hz, with ~2 100 messages
+per second through seven processes, that alone saturates two cores: the zero-work stand-in chain
+of ``benchmarks/bench_graph.py`` measured p50 10.3 ms, p99 24.7 ms, 1.4 % commands missed.
+``rclpy.experimental.EventsExecutor`` (C++, in rclpy ≥ 7.1.5 on Jazzy) dispatches from rmw event
+callbacks: the same chain measured p50 2.5 ms, p99 9.0 ms, 0 % missed (docs/launch.md).
+
+Choice: environment variable ``BICOPTER_EXECUTOR`` = ``events`` (default) or ``single`` (the
+classic executor, also the fallback when this rclpy has no EventsExecutor).
+
+A quirk worked around here: in rclpy 7.1.6 ``EventsExecutor.spin()`` and
+``spin_until_future_complete(f)`` without a timeout busy-wait at 100 % CPU and ignore SIGINT;
+with a finite timeout they sleep properly, so :func:`spin` loops on one-second waits until the
+context shuts down (Ctrl-C raises ``KeyboardInterrupt``, SIGTERM ``ExternalShutdownException``
+as with the classic executor).
+"""
+
+import os
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.task import Future
+
+ENV = 'BICOPTER_EXECUTOR'
+CHOICES = ('events', 'single')
+
+
+def executor_kind():
+    """``'events'`` or ``'single'``: what :func:`make_executor` will build here."""
+    kind = os.environ.get(ENV, 'events').strip().lower() or 'events'
+    if kind not in CHOICES:
+        raise ValueError(f'{ENV}={kind!r}: must be one of {", ".join(CHOICES)}')
+    if kind == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor  # noqa: F401
+        except ImportError:
+            return 'single'
+    return kind
+
+
+def make_executor(context=None):
+    """A new executor of :func:`executor_kind` on ``context`` (default context if None)."""
+    if executor_kind() == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def spin(executor, context=None):
+    """Spin ``executor`` until ``context`` shuts down (or Ctrl-C / SIGTERM raise)."""
+    never = Future()
+    while rclpy.ok(context=context):
+        executor.spin_until_future_complete(never, timeout_sec=1.0)
