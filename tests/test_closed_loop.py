@@ -23,15 +23,17 @@ from bicopter_common.qos import RELIABLE, SENSOR
 
 
 def test_lockstep_holds_and_is_reproducible(ros_graph, tmp_path):  # noqa: F811
-    # a short gyro calibration so that the run arms (at ~1 s) inside its 2 s
+    # a short gyro calibration so that the run arms (at ~1 s) inside its 2 s; the third run has
+    # every loop node in one process (bicopter_common's container): only the transport changes
     runs = [launch('testbed', wind_knots=0, duration=2.0, seed=5, clock='lockstep',
                    domain_id=ros_graph.domain_id, rmse_skip=1.0,
                    overrides={'attitude_estimator.calibration_time': 0.5},
-                   log_dir=tmp_path / f'run{i}') for i in range(2)]
-    a, b = runs
-    assert a.ok and b.ok, (a.summary(), b.summary())
-    assert a.samples == b.samples == 357  # stamps k·2.8 ms in [1.0, 2.0] s: k = 358…714
-    assert a.rmse_deg == b.rmse_deg, (a.rmse_deg, b.rmse_deg)
+                   log_dir=tmp_path / f'run{i}', composed=composed)
+            for i, composed in enumerate((None, None, 'loop'))]
+    a, b, c = runs
+    assert a.ok and b.ok and c.ok, (a.summary(), b.summary(), c.summary())
+    assert a.samples == b.samples == c.samples == 357  # stamps k·2.8 ms in [1, 2] s: k = 358…714
+    assert a.rmse_deg == b.rmse_deg == c.rmse_deg, (a.rmse_deg, b.rmse_deg, c.rmse_deg)
     r = a.rmse_deg['truth_vs_setpoint']
     assert r['roll'] < 2.0 and r['pitch'] < 2.0, a.summary()
 

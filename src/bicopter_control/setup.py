@@ -24,7 +24,12 @@ setup(
             'pid = bicopter_control.pid_node:main',
             'mixer = bicopter_control.mixer_node:main',
             'setpoint = bicopter_control.setpoint_node:main',
-            'loop = bicopter_control.composed:main',
+        ],
+        # node classes for bicopter_common's container (composed processes)
+        'bicopter_nodes': [
+            'pid = bicopter_control.pid_node:PidNode',
+            'mixer = bicopter_control.mixer_node:MixerNode',
+            'setpoint = bicopter_control.setpoint_node:SetpointNode',
         ],
     },
 )

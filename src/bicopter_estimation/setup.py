@@ -23,5 +23,9 @@ setup(
         'console_scripts': [
             'attitude_estimator = bicopter_estimation.estimator_node:main',
         ],
+        # node classes for bicopter_common's container (composed processes)
+        'bicopter_nodes': [
+            'attitude_estimator = bicopter_estimation.estimator_node:AttitudeEstimatorNode',
+        ],
     },
 )

@@ -24,5 +24,10 @@ setup(
             'plant = bicopter_sim.plant_node:main',
             'imu = bicopter_sim.imu_node:main',
         ],
+        # node classes for bicopter_common's container (composed processes)
+        'bicopter_nodes': [
+            'plant = bicopter_sim.plant_node:PlantNode',
+            'imu = bicopter_sim.imu_node:ImuNode',
+        ],
     },
 )

@@ -86,17 +86,17 @@ class _Monitor:
     def __init__(self, domain_id, clock):
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
 
+        from bicopter_common.executors import make_executor
         from bicopter_common.qos import RELIABLE
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('launch_monitor', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(context=self.context)
         self.executor.add_node(self.node)
         # attitude: reliable with a deep queue in lockstep (every sample, reproducible), best
         # effort in real time (matches both kinds of publisher); sim/state is always best effort.
@@ -110,7 +110,8 @@ class _Monitor:
         self.truth = []
         self.setpoint = (0.0, 0.0)
         self.latest_sim = 0.0
-        self.node.create_subscription(Vector3Stamped, 'attitude', self._on_attitude, qos)
+        self.node.create_subscription(Vector3Stamped, 'attitude', self._on_attitude, qos,
+                                      raw=True)
         best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                  reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(Odometry, 'sim/state', self._on_state, best_effort)
@@ -121,9 +122,14 @@ class _Monitor:
     def _t(stamp):
         return stamp.sec + stamp.nanosec * 1e-9
 
-    def _on_attitude(self, msg):
-        t = self._t(msg.header.stamp)
-        self.attitude.append((t, msg.vector.x, msg.vector.y, self.setpoint[0], self.setpoint[1]))
+    def _on_attitude(self, raw):
+        from bicopter_common.cdr import CdrError, decode_vector3_stamped
+        try:
+            msg = decode_vector3_stamped(raw)
+        except CdrError:
+            return
+        roll, pitch, _ = msg.vector
+        self.attitude.append((msg.stamp_ns * 1e-9, roll, pitch) + self.setpoint)
 
     def _on_state(self, msg):
         from bicopter_estimation.quaternion import euler_zyx
@@ -137,7 +143,9 @@ class _Monitor:
         self.setpoint = (msg.vector.x, msg.vector.y)
 
     def spin(self, seconds):
-        self.executor.spin_once(timeout_sec=seconds)
+        """Take every message that arrives within ``seconds`` (s)."""
+        from rclpy.task import Future
+        self.executor.spin_until_future_complete(Future(), timeout_sec=seconds)
 
     def close(self):
         import rclpy
@@ -241,16 +249,33 @@ def _running_nodes(domain_id, names, wait=1.0):
         rclpy.try_shutdown(context=context)
 
 
-COMPOSABLE = ('pid', 'mixer')
+#: ``composed`` choices: which of the profile's nodes share one process (bicopter_common's
+#: ``container``): ``control`` = the loop nodes of bicopter_control (PIDs and mixer), ``loop`` =
+#: every loop node (plant, imu, estimator, PIDs, mixer).
+COMPOSED = ('control', 'loop')
+
+
+def _composed_group(composed):
+    """Normalise ``composed`` (False/None, True = 'control', or a name of :data:`COMPOSED`)."""
+    if composed in (None, False):
+        return None
+    if composed is True:
+        return 'control'
+    if composed not in COMPOSED:
+        raise ConfigError(f'composed must be one of {", ".join(COMPOSED)}, not {composed!r}')
+    return composed
 
 
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
          overrides=None, composed=False):
     """``(profile, settings, [(node name, argv)])`` of a run, without starting anything.
 
-    ``composed``: the profile's ``bicopter_control`` pid and mixer nodes run in one process
-    (``control_loop``, one executor, ``bicopter_control.composed``) instead of one each.
+    ``composed`` (:data:`COMPOSED`): ``'control'`` (or True) runs the profile's loop nodes of
+    bicopter_control (PIDs, mixer) in one process named ``control_loop``, ``'loop'`` every loop
+    node (plant to mixer) in one process named ``loop``; both through bicopter_common's
+    ``container`` (one executor).
     """
+    group_name = _composed_group(composed)
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
     d = prof.defaults
     settings = {
@@ -279,15 +304,15 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
     commands, group = [], []
     for s in specs:
         args = node_arguments(prof, s, settings['clock'], values, overrides)
-        if composed and s.package == 'bicopter_control' and s.executable in COMPOSABLE:
-            group.append({'executable': s.executable, 'args': args})
+        if s.loop and (group_name == 'loop' or (group_name == 'control'
+                                               and s.package == 'bicopter_control')):
+            group.append({'package': s.package, 'executable': s.executable, 'args': args})
         else:
             commands.append((s.name, node_command(s.package, s.executable, *args)))
     if group:
         import json
-        import sys
-        commands.append(('control_loop', [sys.executable, '-m', 'bicopter_control.composed',
-                                          json.dumps(group)]))
+        name = 'loop' if group_name == 'loop' else 'control_loop'
+        commands.append((name, node_command('bicopter_common', 'container', json.dumps(group))))
     return prof, settings, commands
 
 
@@ -303,10 +328,17 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     runs never mix); ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
     ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
-    the profile's; ``composed`` runs the PIDs and the mixer in one process (:func:`plan`). Raises
+    the profile's; ``composed`` puts nodes in one process (:func:`plan`). Raises
     :class:`ConfigError` for a bad profile or option.
     """
-    prof, settings, commands = plan(profile, wind_knots, duration, seed, clock, record, overrides,
+    prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
+    if (clock or prof.defaults['clock']) == 'lockstep':
+        # the plant holds step 0 until our monitor (and the recorder) subscribe: both then see
+        # the run from t = 0, however fast the loop starts
+        gate = {f'{s.name}.lockstep_wait_subscribers': 1 + (record is not None)
+                for s in prof.nodes if (s.package, s.executable) == ('bicopter_sim', 'plant')}
+        overrides = {**gate, **(overrides or {})}
+    prof, settings, commands = plan(prof, wind_knots, duration, seed, clock, record, overrides,
                                     composed)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
     if settings['duration'] <= skip:

@@ -92,14 +92,37 @@ def test_composed_plan_puts_pids_and_mixer_in_one_process():
     _, _, commands = plan('testbed', composed=True)
     names = [n for n, _ in commands]
     assert 'control_loop' in names and not {'pid_roll', 'mixer'} & set(names)
-    group = json.loads(dict(commands)['control_loop'][-1])
+    argv = dict(commands)['control_loop']
+    assert argv[-3:-1] == ['bicopter_common', 'container']
+    group = json.loads(argv[-1])
     assert [g['executable'] for g in group] == ['pid', 'pid', 'pid', 'mixer']
+    assert {g['package'] for g in group} == {'bicopter_control'}
     assert group[0]['args'][:3] == ['--ros-args', '-r', '__node:=pid_roll']
 
 
-def test_composed_rejects_a_bad_node_list():
-    from bicopter_control.composed import parse
+def test_composed_loop_plan_puts_every_loop_node_in_one_process():
+    import json
+    _, _, commands = plan('testbed', clock='lockstep', composed='loop')
+    assert [n for n, _ in commands] == ['setpoint', 'loop']
+    group = json.loads(dict(commands)['loop'][-1])
+    assert [g['executable'] for g in group] == ['plant', 'imu', 'attitude_estimator', 'pid',
+                                                'pid', 'pid', 'mixer']
+    assert all('lockstep:=true' in g['args'] for g in group)
+    with pytest.raises(ConfigError, match='composed must be one of'):
+        plan('testbed', composed='everything')
+
+
+def test_container_finds_node_classes_and_rejects_bad_lists():
+    from bicopter_common.container import node_class, parse
+    from bicopter_sim.plant_node import PlantNode
+    assert node_class('bicopter_sim', 'plant') is PlantNode
+    with pytest.raises(ConfigError, match='has no composable node .nope.*has: imu, plant'):
+        node_class('bicopter_sim', 'nope')
+    with pytest.raises(ConfigError, match='not found'):
+        node_class('no_such_package', 'plant')
     with pytest.raises(ConfigError, match='JSON'):
         parse('[')
-    with pytest.raises(ConfigError, match='executable'):
+    with pytest.raises(ConfigError, match='package'):
         parse('[{"executable": "plant"}]')
+    with pytest.raises(ConfigError, match='args'):
+        parse('[{"package": "bicopter_sim", "executable": "plant", "args": "x"}]')

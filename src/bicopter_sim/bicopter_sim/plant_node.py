@@ -74,6 +74,13 @@ SPECS = [
           '(mirror mounting)', check=_direction),
     Param('lockstep', False, 'lockstep clock mode: publish /clock, wait for each command',
           read_only=True),
+    Param('clock_period', 0.01, 'lockstep: sim time between /clock messages (rounded to whole '
+          'steps; 0 = every step). Every node with use_sim_time takes each one, so per-step '
+          '/clock costs throughput; message stamps, not /clock, carry the loop\'s time', 's',
+          min=0.0, max=1.0, read_only=True),
+    Param('lockstep_wait_subscribers', 0, 'lockstep: hold step 0 until sim/state has this many '
+          'subscribers (the launcher\'s monitor, a recorder), so they see the run from t = 0',
+          min=0, max=100, read_only=True),
     Param('lockstep_resend_s', 0.5, 'lockstep: re-publish the step if its command has not come '
           'within this wall time', 's', min=0.01, max=60.0),
     Param('command_timeout_s', 0.25, 'real time: without a command for this long the ESCs lose '
@@ -104,6 +111,7 @@ class PlantNode(Node):
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.substeps = prm['substeps']
         self.dt = self.period_ns / self.substeps * 1e-9
+        self.clock_every = max(1, round(prm['clock_period'] / prm['imu_period']))
         self.k = 0
         self.command = self.state.pwm
         self.counts = InputCounts()
@@ -127,9 +135,13 @@ class PlantNode(Node):
         self._rate = 0.0
         if self.lockstep:
             self._published = []  # step k's messages, for re-sending
-            self._publish_step([(0, self.state)], initial=True)
             self._resend_timer = self.create_timer(prm['lockstep_resend_s'], self._resend,
                                                    clock=self._wall)
+            self._gate = None
+            if prm['lockstep_wait_subscribers'] > 0:
+                self._gate = self.create_timer(0.02, self._open_gate, clock=self._wall)
+            else:
+                self._publish_step([(0, self.state)])
         else:
             now = self.get_clock().now().nanoseconds
             self.epoch_ns = -(-now // self.period_ns) * self.period_ns
@@ -254,6 +266,13 @@ class PlantNode(Node):
         else:
             self._stale = False
 
+    def _open_gate(self):
+        """Lockstep start: publish step 0 once enough subscribers have matched sim/state."""
+        if self.pub_state.get_subscription_count() >= self.params['lockstep_wait_subscribers']:
+            self._gate.cancel()
+            self._gate = None
+            self._publish_step([(0, self.state)])
+
     def _resend(self):
         if self._published:
             self.stats['resends'] += 1
@@ -261,7 +280,8 @@ class PlantNode(Node):
                 pub.publish(msg)
 
     # ------------------------------------------------------------ publishing
-    def _publish_step(self, out, initial=False):
+    def _publish_step(self, out):
+        """Publish one period: ``out`` = [(stamp ns, state)] of its substeps, oldest first."""
         plant = self.plant
         sent = []
         for stamp_ns, s in out:
@@ -283,21 +303,20 @@ class PlantNode(Node):
         tl, ta = odo.twist.twist.linear, odo.twist.twist.angular
         tl.x, tl.y, tl.z = vb
         ta.x, ta.y, ta.z = s.omega
-        act = JointState()
-        act.header.stamp = stamp
-        act.name = list(CHANNELS)
         nan = math.nan
-        act.position = [nan, nan, s.tilt[0], s.tilt[1]]
-        act.velocity = [s.rotor_speed[0], s.rotor_speed[1], nan, nan]
-        act.effort = [float(v) for v in s.pwm]
+        act = cdr.encode_joint_state(stamp_ns, '', CHANNELS,
+                                     position=(nan, nan, s.tilt[0], s.tilt[1]),
+                                     velocity=(s.rotor_speed[0], s.rotor_speed[1], nan, nan),
+                                     effort=tuple(float(v) for v in s.pwm))
         self.pub_state.publish(odo)
         self.pub_act.publish(act)
         sent += [(self.pub_state, odo), (self.pub_act, act)]
         if self.pub_clock is not None:
-            clk = ClockMsg()
-            clk.clock = stamp
-            self.pub_clock.publish(clk)
-            sent.append((self.pub_clock, clk))
+            if self.k % self.clock_every == 0:
+                clk = ClockMsg()
+                clk.clock = stamp
+                self.pub_clock.publish(clk)
+                sent.append((self.pub_clock, clk))
             self._published = sent
 
     # ----------------------------------------------------------- diagnostics

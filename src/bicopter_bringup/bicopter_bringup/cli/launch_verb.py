@@ -1,5 +1,6 @@
 """``bicopter launch PROFILE``: start a profile's nodes, run, print roll and pitch RMSE."""
 
+import shlex
 import sys
 
 from bicopter_common.params import ConfigError
@@ -21,9 +22,11 @@ def add_arguments(parser):
                         help='also start the recorder, writing a bag under DIR')
     parser.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
                         help='override a node parameter, e.g. --set pid_roll.kp=2.5 (repeatable)')
-    parser.add_argument('--composed', action='store_true',
-                        help='run pid_roll, pid_pitch, pid_yaw and mixer in one process '
-                             '(one executor) instead of one process each')
+    parser.add_argument('--composed', nargs='?', const='control', default=None,
+                        choices=('control', 'loop'),
+                        help='share one process and executor: "control" (the default of the '
+                             'bare flag) = pid_roll, pid_pitch, pid_yaw and mixer; "loop" = '
+                             'every loop node, plant to mixer')
     parser.add_argument('--log-dir', default=None, help='keep node logs here')
     parser.add_argument('--list', action='store_true', help='list the profiles and exit')
     parser.add_argument('--print', dest='print_only', action='store_true',
@@ -57,7 +60,7 @@ def main(args):
             _, settings, commands = plan(args.profile, args.wind, args.duration, args.seed,
                                          args.clock, args.record, overrides, args.composed)
             for name, argv in commands:
-                print(f'# {name}\n' + ' '.join(argv))
+                print(f'# {name}\n' + shlex.join(argv))
             return 0
         result = launch(args.profile, args.wind, args.duration, args.seed, args.clock,
                         args.record, overrides, log_dir=args.log_dir, echo=print,
