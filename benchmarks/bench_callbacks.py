@@ -7,7 +7,8 @@ process on a private loopback domain, feeds its callback the messages one IMU pe
 (plant: one real-time period; imu: the plant's N substep messages; estimator: one
 ``imu/data_raw``; pid: one ``imu/data``; mixer: ``imu/data`` and the three ``control/<axis>``),
 (as the CDR bytes a raw subscription delivers) and prints µs per period of callback work
-(decoding and publishing included, to no subscriber) beside the period's budget (2.8 ms shared by all nodes on two cores). ``bench_graph.py`` measures the same
+(decoding and publishing included, to no subscriber) beside the period's budget (2.8 ms shared
+by all nodes on two cores). ``bench_graph.py`` measures the same
 nodes end to end over DDS.
 """
 

@@ -2,14 +2,16 @@
 
     .venv/bin/python benchmarks/bench_graph.py [--seconds 20] [--profile testbed]
 
-Three phases on one private ROS domain, one after the other:
+Phases on one private ROS domain, one after the other (``--phases`` picks a subset):
 
-1. stand-in chain (``benchmarks/standin_chain.py``): same processes, topics, message types and QoS
-   as the loop (plant, imu, estimator, pid ×3, mixer), no computation — the floor of rclpy and
-   Fast DDS on this machine;
-2. the real graph of the profile in real time at 357 Hz (every node its own process), then the
-   same with the PIDs and the mixer composed in one process (``--composed``);
-3. the real graph in lockstep, separate and composed: simulated seconds per wall second.
+1. ``standin``: the zero-work stand-in chain (``benchmarks/standin_chain.py``): same processes,
+   topics, message types and QoS as the loop (plant, imu, estimator, pid ×3, mixer, setpoint), no
+   computation — the floor of rclpy and Fast DDS on this machine;
+2. ``graph``: the real graph of the profile in real time at 357 Hz, every node its own process;
+   ``composed``: the same with the PIDs and the mixer in one process (``--composed control``);
+   ``loop``: every loop node, plant to mixer, in one process (``--composed loop``);
+3. ``lockstep``: the real graph in lockstep, separate, ``control`` and ``loop`` composed:
+   simulated seconds per wall second.
 
 For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
 QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
@@ -45,7 +47,8 @@ def _cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / ticks
 
 
-STAGES = (('sim/imu_ideal', 'Imu'), ('imu/data_raw', 'Imu'), ('imu/data', 'Imu'), ('control/roll', 'JointState'))
+STAGES = (('sim/imu_ideal', 'Imu'), ('imu/data_raw', 'Imu'), ('imu/data', 'Imu'),
+          ('control/roll', 'JointState'))
 
 
 class Probe:
@@ -196,7 +199,8 @@ def _report(label, r):
             f'{t} {a:.2f} / {b:.2f}' for t, (a, b) in r['stages'].items()))
 
 
-PHASES = ('standin', 'graph', 'composed', 'lockstep')
+PHASES = ('standin', 'graph', 'composed', 'loop', 'lockstep')
+COMPOSITION = {'graph': None, 'composed': 'control', 'loop': 'loop'}
 
 
 def main(argv=None):
@@ -208,8 +212,8 @@ def main(argv=None):
     p.add_argument('--phases', default=','.join(PHASES),
                    help=f'comma-separated subset of {",".join(PHASES)}')
     p.add_argument('--stages', action='store_true',
-                   help='also time sim/imu_ideal, imu/data_raw, imu/data and control/roll (one more '
-                        'subscriber on each: slightly perturbs the headline numbers)')
+                   help='also time sim/imu_ideal, imu/data_raw, imu/data and control/roll '
+                        '(one more subscriber on each: slightly perturbs the headline numbers)')
     args = p.parse_args(argv)
     phases = [x for x in args.phases.split(',') if x]
     unknown = sorted(set(phases) - set(PHASES))
@@ -234,13 +238,14 @@ def main(argv=None):
                    ('attitude_estimator', [py, script, 'estimator'])] + \
                   [(f'pid_{a}', [py, script, 'pid', a]) for a in ('roll', 'pitch', 'yaw')] + \
                   [('mixer', [py, script, 'mixer']), ('setpoint', [py, script, 'setpoint'])]
-        for key in ('standin', 'graph', 'composed'):
+        for key in ('standin', 'graph', 'composed', 'loop'):
             if key not in phases:
                 continue
             if key == 'standin':
                 commands, label = standin, 'stand-in chain (zero work)'
             else:
-                _, _, commands = plan(args.profile, clock='realtime', composed=key == 'composed')
+                _, _, commands = plan(args.profile, clock='realtime',
+                                      composed=COMPOSITION[key])
                 label = f'{key} ({args.profile}, real time)'
             procs = _start(commands, env, log_dir)
             try:
@@ -252,7 +257,7 @@ def main(argv=None):
         probe.close()
 
     if 'lockstep' in phases:
-        for key, composed in (('graph', False), ('composed', True)):
+        for key, composed in COMPOSITION.items():
             r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
                        domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
                        composed=composed)
@@ -264,19 +269,21 @@ def main(argv=None):
     if results:
         print('\nsummary            p50 ms   p99 ms   max ms  missed %')
         for key, label in (('standin', 'stand-in'), ('graph', 'graph'),
-                           ('composed', 'graph composed')):
+                           ('composed', 'control composed'), ('loop', 'loop composed')):
             if key in results:
                 x = results[key]
                 print(f'{label:16s} {x["p50"]:8.2f} {x["p99"]:8.2f} {x["max"]:8.2f} '
                       f'{100 * x["missed"]:8.2f}')
     s = results.get('standin')
-    for key in ('graph', 'composed'):
+    for key in ('graph', 'composed', 'loop'):
         if s is not None and key in results:
             g = results[key]
-            print(f'{key} / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, p99 {g["p99"] / s["p99"]:.2f}× '
-                  f'(bar 1.5×); missed {100 * g["missed"]:.2f} % (bar 0.5 %)')
+            print(f'{key} / stand-in: p50 {g["p50"] / s["p50"]:.2f}×, '
+                  f'p99 {g["p99"] / s["p99"]:.2f}× (bar 1.5×); '
+                  f'missed {100 * g["missed"]:.2f} % (bar 0.5 %)')
     if lock:
-        print(f'lockstep {lock["graph"]:.2f}× real time, composed {lock["composed"]:.2f}× (bar 1×)')
+        print(f'lockstep {lock["graph"]:.2f}× real time, control composed '
+              f'{lock["composed"]:.2f}×, loop composed {lock["loop"]:.2f}× (bar 1×)')
     print(f'logs: {log_dir}')
     return 0
 

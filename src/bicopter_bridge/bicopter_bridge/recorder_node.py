@@ -23,6 +23,7 @@ from bicopter_common.msgtypes import (message_class, message_definition, qos_mat
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from rcl_interfaces.msg import ParameterType
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
@@ -83,7 +84,10 @@ class RecorderNode(Node):
                                                daemon=True)
         self.create_service(Trigger, 'recorder/start', self._on_start)
         self.create_service(Trigger, 'recorder/stop', self._on_stop)
-        self.create_timer(p['discovery_period'], self._discover)
+        # wall clock: discovery must run before sim time starts (a lockstep plant holds step 0
+        # until the recorder has subscribed)
+        self.create_timer(p['discovery_period'], self._discover,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.diagnostics = Diagnostics(self, 'recorder')
         self.diagnostics.add('recording', self._status)
         self._closed = False
