@@ -106,6 +106,7 @@ class _Monitor:
         else:
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                              reliability=ReliabilityPolicy.BEST_EFFORT)
+        self._release_client = self._release_future = None
         self.attitude = []  # (stamp s, roll, pitch)
         self.truth = []
         self.setpoint = (0.0, 0.0)
@@ -141,6 +142,40 @@ class _Monitor:
 
     def _on_setpoint(self, msg):
         self.setpoint = (msg.vector.x, msg.vector.y)
+
+    def ready(self, node_names, recording):
+        """True once every launched node is in the graph, this monitor is matched to
+        ``attitude`` and ``sim/state``, and (``recording``) the recorder subscribes to every
+        published topic."""
+        from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+        n = self.node
+        if not node_names <= set(n.get_node_names()):
+            return False
+        if not (n.count_publishers('attitude') and n.count_publishers('sim/state')):
+            return False
+        if recording:
+            for topic, _ in n.get_topic_names_and_types():
+                if topic_or_service_is_hidden(topic) or not n.count_publishers(topic):
+                    continue
+                subs = n.get_subscriptions_info_by_topic(topic)
+                if not any(s.node_name == '_recorder_intake' for s in subs):
+                    return False
+        return True
+
+    def release(self, plant):
+        """Ask the lockstep plant named ``plant`` to unpause; False while its parameter service
+        is not reachable yet (call again)."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        if self._release_client is None:
+            self._release_client = self.node.create_client(SetParameters,
+                                                           f'{plant}/set_parameters')
+        if not self._release_client.service_is_ready():
+            return False
+        unpause = Parameter('paused', value=False).to_parameter_msg()
+        self._release_future = self._release_client.call_async(
+            SetParameters.Request(parameters=[unpause]))
+        return True
 
     def spin(self, seconds):
         """Take every message that arrives within ``seconds`` (s)."""
@@ -253,6 +288,7 @@ def _running_nodes(domain_id, names, wait=1.0):
 #: ``container``): ``control`` = the loop nodes of bicopter_control (PIDs and mixer), ``loop`` =
 #: every loop node (plant, imu, estimator, PIDs, mixer).
 COMPOSED = ('control', 'loop')
+RELEASE_TIMEOUT = 20.0  # s: a lockstep plant starts at the latest this long after launch
 
 
 def _composed_group(composed):
@@ -332,12 +368,12 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     :class:`ConfigError` for a bad profile or option.
     """
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
-    if (clock or prof.defaults['clock']) == 'lockstep':
-        # the plant holds step 0 until our monitor (and the recorder) subscribe: both then see
-        # the run from t = 0, however fast the loop starts
-        gate = {f'{s.name}.lockstep_wait_subscribers': 1 + (record is not None)
-                for s in prof.nodes if (s.package, s.executable) == ('bicopter_sim', 'plant')}
-        overrides = {**gate, **(overrides or {})}
+    plants = [s.name for s in prof.nodes if (s.package, s.executable) == ('bicopter_sim', 'plant')]
+    held = (clock or prof.defaults['clock']) == 'lockstep' and len(plants) == 1
+    if held:
+        # the plant starts paused and is released once our monitor (and the recorder) have
+        # subscribed: both then see the run from t = 0, however fast the loop itself starts
+        overrides = {f'{plants[0]}.paused': True, **(overrides or {})}
     prof, settings, commands = plan(prof, wind_knots, duration, seed, clock, record, overrides,
                                     composed)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
@@ -374,8 +410,18 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                                                stdin=subprocess.DEVNULL, start_new_session=True)
             say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '
                 f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock; logs in {log_path}')
+            release_by = time.monotonic() + RELEASE_TIMEOUT
             while True:
                 monitor.spin(0.05)
+                if held:
+                    # composition keeps every node's own name in the graph
+                    ready = monitor.ready({s.name for s in prof.nodes}, record is not None)
+                    late = time.monotonic() > release_by
+                    if (ready or late) and monitor.release(plants[0]):
+                        if not ready:
+                            say(f'the monitor or recorder is not subscribed after '
+                                f'{RELEASE_TIMEOUT:.0f} s; starting anyway')
+                        held = False
                 if stop.reason:
                     result.stopped_by = stop.reason
                     break

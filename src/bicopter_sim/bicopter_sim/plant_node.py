@@ -78,9 +78,9 @@ SPECS = [
           'steps; 0 = every step). Every node with use_sim_time takes each one, so per-step '
           '/clock costs throughput; message stamps, not /clock, carry the loop\'s time', 's',
           min=0.0, max=1.0, read_only=True),
-    Param('lockstep_wait_subscribers', 0, 'lockstep: hold step 0 until sim/state has this many '
-          'subscribers (the launcher\'s monitor, a recorder), so they see the run from t = 0',
-          min=0, max=100, read_only=True),
+    Param('paused', False, 'lockstep: hold sim time, no step is computed while true (the '
+          'launcher starts the plant paused until its monitor and recorder have subscribed, '
+          'so both see the run from t = 0)'),
     Param('lockstep_resend_s', 0.5, 'lockstep: re-publish the step if its command has not come '
           'within this wall time', 's', min=0.01, max=60.0),
     Param('command_timeout_s', 0.25, 'real time: without a command for this long the ESCs lose '
@@ -137,10 +137,8 @@ class PlantNode(Node):
             self._published = []  # step k's messages, for re-sending
             self._resend_timer = self.create_timer(prm['lockstep_resend_s'], self._resend,
                                                    clock=self._wall)
-            self._gate = None
-            if prm['lockstep_wait_subscribers'] > 0:
-                self._gate = self.create_timer(0.02, self._open_gate, clock=self._wall)
-            else:
+            self._pending = None  # a command that came while paused
+            if not prm['paused']:
                 self._publish_step([(0, self.state)])
         else:
             now = self.get_clock().now().nanoseconds
@@ -170,6 +168,12 @@ class PlantNode(Node):
             self.vehicle = self.vehicle.with_servo_dirs(self.params['servo_dir_left'],
                                                         self.params['servo_dir_right'])
             self.plant.params = self.vehicle
+        if 'paused' in changed and self.lockstep and not self.params['paused']:
+            if not self._published:  # started paused: step 0 now
+                self._publish_step([(0, self.state)])
+            elif self._pending is not None:
+                msg, self._pending = self._pending, None
+                self._step_on(msg)
         if 'lockstep_resend_s' in changed and self.lockstep:
             self._resend_timer.cancel()
             self._resend_timer = self.create_timer(self.params['lockstep_resend_s'],
@@ -200,10 +204,16 @@ class PlantNode(Node):
             self.stats['commands'] += 1
             self._last_cmd_ns = self._wall.now().nanoseconds
             return
-        stamp = msg.stamp_ns
-        if stamp != self.k * self.period_ns:
+        if msg.stamp_ns != self.k * self.period_ns:
             self.stats['old_stamps'] += 1  # a re-sent answer to an older step, or garbage
             return
+        if self.params['paused']:
+            self._pending = msg
+            return
+        self._step_on(msg)
+
+    def _step_on(self, msg):
+        """Lockstep: apply the command of step k and compute and publish step k+1."""
         self.command = self._parse(msg)
         self.stats['commands'] += 1
         self._last_cmd_ns = self._wall.now().nanoseconds
@@ -265,13 +275,6 @@ class PlantNode(Node):
             self.command = (v.esc_pwm_min, v.esc_pwm_min, self.command[2], self.command[3])
         else:
             self._stale = False
-
-    def _open_gate(self):
-        """Lockstep start: publish step 0 once enough subscribers have matched sim/state."""
-        if self.pub_state.get_subscription_count() >= self.params['lockstep_wait_subscribers']:
-            self._gate.cancel()
-            self._gate = None
-            self._publish_step([(0, self.state)])
 
     def _resend(self):
         if self._published:

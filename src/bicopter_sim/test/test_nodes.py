@@ -126,3 +126,28 @@ def test_real_time_bad_and_stale_commands_and_parameter_checks(ros_graph):
     [(ok, _)] = probe.set_parameters('plant', {'wind_speed_knots': 9.0})
     assert ok
     assert probe.get_parameters('plant', ['wind_speed_knots']) == {'wind_speed_knots': 9.0}
+
+
+def test_real_time_samples_leave_after_their_stamp_and_commands_never_act_early(ros_graph):
+    """Real time: the plant's timer sits on the stamp grid (no sample arrives before its stamp,
+    most within a period of it), and a command is held from the first period boundary after it
+    arrives (zero-order hold), never applied to a period that began before it was sent."""
+    import time
+    ros_graph.start('bicopter_sim', 'plant')
+    probe = ros_graph.probe
+    got = []  # (stamp ns, receive ns) of the period-boundary sim/imu_ideal samples
+    probe.node.create_subscription(
+        Imu, 'sim/imu_ideal', lambda m: got.append((to_ns(m.header.stamp), time.time_ns()))
+        if to_ns(m.header.stamp) % PERIOD_NS == 0 else None, SENSOR)
+    acts = probe.collect(JointState, 'sim/actuators')
+    pub = probe.node.create_publisher(JointState, 'actuators/command', SENSOR)
+    probe.wait_until(lambda: len(got) >= 200 and pub.get_subscription_count() > 0, 60,
+                     '200 samples and the plant subscribing')
+    late = sorted(r - s for s, r in got)
+    assert late[0] > 0, 'a sample arrived before its stamp'
+    assert late[len(late) // 2] < PERIOD_NS, f'median {late[len(late) // 2] / 1e6:.2f} ms'
+    sent = time.time_ns()
+    pub.publish(JointState(name=['motor_left'], effort=[1234.0]))
+    probe.wait_until(lambda: acts and acts[-1].effort[0] == 1234.0, 30, 'the command applied')
+    first = next(m for m in acts if m.effort[0] == 1234.0)
+    assert to_ns(first.header.stamp) - PERIOD_NS >= sent  # its period began after the send
