@@ -143,10 +143,8 @@ class PlantNode(Node):
         else:
             now = self.get_clock().now().nanoseconds
             self.epoch_ns = -(-now // self.period_ns) * self.period_ns
-            # start the timer on the stamp grid: each tick then comes right after the end of the
-            # period it computes, not up to one period later (that would be pure latency)
             self._held = self.command
-            time.sleep(max(0.0, (self.epoch_ns - self.get_clock().now().nanoseconds) * 1e-9))
+            self._aligned = False
             self._timer = self.create_timer(prm['imu_period'], self._tick)
         self.get_logger().info(
             f'plant: profile {vehicle.name}, {prm["mode"]}, '
@@ -246,6 +244,8 @@ class PlantNode(Node):
         at the next period boundary after it arrives, as on a real ESC, and never before it
         arrived. The physics runs at publish time, right before the period's messages go out.
         """
+        if not self._aligned:
+            self._align()
         now = self.get_clock().now().nanoseconds
         self._check_stale()
         due = (now - self.epoch_ns) // self.period_ns - self.k
@@ -259,6 +259,15 @@ class PlantNode(Node):
             out = self._compute_period(self.epoch_ns + self.k * self.period_ns, self._held)
             self._held = self.command
             self._publish_step(out)
+
+    def _align(self):
+        """Once, on the first tick: put the timer's phase on the stamp grid, so each tick comes
+        right after the end of the period it publishes, not up to a period later (pure latency;
+        executors start a timer whenever they happen to pick it up)."""
+        late = (self.get_clock().now().nanoseconds - self.epoch_ns) % self.period_ns
+        time.sleep((self.period_ns - late) * 1e-9)
+        self._timer.reset()
+        self._aligned = True
 
     def _check_stale(self):
         if self._last_cmd_ns is None:
