@@ -23,15 +23,18 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.task import Future
 
+from .params import ConfigError
+
 ENV = 'BICOPTER_EXECUTOR'
 CHOICES = ('events', 'single')
 
 
 def executor_kind():
-    """``'events'`` or ``'single'``: what :func:`make_executor` will build here."""
+    """``'events'`` or ``'single'``: what :func:`make_executor` will build here; ConfigError
+    (a ValueError) for another value of the variable."""
     kind = os.environ.get(ENV, 'events').strip().lower() or 'events'
     if kind not in CHOICES:
-        raise ValueError(f'{ENV}={kind!r}: must be one of {", ".join(CHOICES)}')
+        raise ConfigError(f'{ENV}={kind!r}: must be one of {", ".join(CHOICES)}')
     if kind == 'events':
         try:
             from rclpy.experimental import EventsExecutor  # noqa: F401
