@@ -67,7 +67,9 @@ def test_lockstep_waits_for_each_command_and_advances_one_period(ros_graph):
                          f'the sample after command {k}')
         seen.append(to_ns(raw[-1].header.stamp))
     assert seen == [(k + 1) * PERIOD_NS for k in range(20)]
-    assert to_ns(clocks[-1].clock) == 20 * PERIOD_NS
+    probe.wait_until(lambda: to_ns(clocks[-1].clock) == 20 * PERIOD_NS, 30, '/clock at step 20')
+    # /clock every clock_period = 10 ms: every 4th step (11.2 ms)
+    assert {to_ns(c.clock) for c in clocks} == {k * 4 * PERIOD_NS for k in range(6)}
     # a command with an old stamp does not step the plant
     pub.publish(JointState(header=Header(stamp=raw[0].header.stamp), name=NAMES,
                            effort=[1500.0] * 4))
