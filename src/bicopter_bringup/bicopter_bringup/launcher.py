@@ -115,13 +115,10 @@ class _Monitor:
                                       raw=True)
         best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                  reliability=ReliabilityPolicy.BEST_EFFORT)
-        self.node.create_subscription(Odometry, 'sim/state', self._on_state, best_effort)
+        self.node.create_subscription(Odometry, 'sim/state', self._on_state, best_effort,
+                                      raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
-
-    @staticmethod
-    def _t(stamp):
-        return stamp.sec + stamp.nanosec * 1e-9
 
     def _on_attitude(self, raw):
         from bicopter_common.cdr import CdrError, decode_vector3_stamped
@@ -132,11 +129,16 @@ class _Monitor:
         roll, pitch, _ = msg.vector
         self.attitude.append((msg.stamp_ns * 1e-9, roll, pitch) + self.setpoint)
 
-    def _on_state(self, msg):
+    def _on_state(self, raw):
+        from bicopter_common.cdr import CdrError, decode_odometry
         from bicopter_estimation.quaternion import euler_zyx
-        q = msg.pose.pose.orientation
-        roll, pitch, _ = euler_zyx((q.w, q.x, q.y, q.z))
-        t = self._t(msg.header.stamp)
+        try:
+            msg = decode_odometry(raw)
+        except CdrError:
+            return
+        x, y, z, w = msg.orientation
+        roll, pitch, _ = euler_zyx((w, x, y, z))
+        t = msg.stamp_ns * 1e-9
         self.truth.append((t, roll, pitch))
         self.latest_sim = max(self.latest_sim, t)
 

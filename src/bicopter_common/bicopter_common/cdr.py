@@ -1,5 +1,5 @@
 """CDR bytes of the loop's hot messages (``sensor_msgs/Imu``, ``sensor_msgs/JointState``,
-``geometry_msgs/Vector3Stamped``) without rclpy message objects.
+``geometry_msgs/Vector3Stamped``, ``nav_msgs/Odometry``) without rclpy message objects.
 
 Why: rclpy turns every received message into Python objects (an ``Imu`` is eight objects and
 three numpy arrays) and every published one back; at the loop's ~2 100 messages per second that
@@ -60,6 +60,21 @@ class JointStateData(NamedTuple):
     position: Tuple[float, ...]
     velocity: Tuple[float, ...]
     effort: Tuple[float, ...]
+
+
+class OdometryData(NamedTuple):
+    """A decoded ``nav_msgs/Odometry``: position, orientation (x, y, z, w), twist linear and
+    angular, covariances as 36-tuples (row major)."""
+
+    stamp_ns: int
+    frame_id: str
+    child_frame_id: str
+    position: Tuple[float, float, float]
+    orientation: Tuple[float, float, float, float]
+    pose_covariance: Tuple[float, ...]
+    linear: Tuple[float, float, float]
+    angular: Tuple[float, float, float]
+    twist_covariance: Tuple[float, ...]
 
 
 class Vector3StampedData(NamedTuple):
@@ -213,3 +228,30 @@ def encode_vector3_stamped(stamp_ns, frame_id, x, y, z):
     """CDR bytes of a ``geometry_msgs/Vector3Stamped``."""
     packer, name = _vector3_struct(frame_id)
     return packer.pack(LE_HEADER, *_stamp_fields(stamp_ns), name, x, y, z)
+
+
+def decode_odometry(buf):
+    """:class:`OdometryData` of the CDR bytes of a ``nav_msgs/Odometry``."""
+    r = _Reader(buf)
+    stamp = r.stamp_ns()
+    frame = r.string()
+    child = r.string()
+    v = r.take('85d', 85 * 8, 8)
+    return OdometryData(stamp, frame, child, v[0:3], v[3:7], v[7:43], v[43:46], v[46:49],
+                        v[49:85])
+
+
+@lru_cache(maxsize=32)
+def _odometry_struct(frame_id, child_frame_id):
+    frame, child = _string(frame_id), _string(child_frame_id)
+    pad1 = _pad(8 + len(frame), 4)
+    pad2 = _pad(8 + len(frame) + pad1 + len(child), 8)
+    return struct.Struct(f'<4siI{len(frame)}s{pad1}x{len(child)}s{pad2}x85d'), frame, child
+
+
+def encode_odometry(stamp_ns, frame_id, child_frame_id, position, orientation, pose_covariance,
+                    linear, angular, twist_covariance):
+    """CDR bytes of a ``nav_msgs/Odometry``; ``orientation`` is (x, y, z, w)."""
+    packer, frame, child = _odometry_struct(frame_id, child_frame_id)
+    return packer.pack(LE_HEADER, *_stamp_fields(stamp_ns), frame, child, *position,
+                       *orientation, *pose_covariance, *linear, *angular, *twist_covariance)

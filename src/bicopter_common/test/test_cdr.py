@@ -346,3 +346,39 @@ def test_corrupted_bytes_raise_only_cdr_error(which, data):
 def test_random_bytes_raise_only_cdr_error(which, body, encapsulation):
     """Arbitrary bytes behind a valid encapsulation header either decode or raise CdrError."""
     decodes_or_cdr_error(DECODERS[which][0], encapsulation + b'\x00\x00' + body)
+
+
+def odometry_msg(sec, nsec, frame, child, v):
+    """An Odometry from 85 doubles in message order (position, orientation x y z w, pose
+    covariance, linear, angular, twist covariance)."""
+    from nav_msgs.msg import Odometry
+    m = Odometry()
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    m.header.frame_id, m.child_frame_id = frame, child
+    p, q = m.pose.pose.position, m.pose.pose.orientation
+    p.x, p.y, p.z = v[0:3]
+    q.x, q.y, q.z, q.w = v[3:7]
+    m.pose.covariance = list(v[7:43])
+    t = m.twist.twist
+    t.linear.x, t.linear.y, t.linear.z = v[43:46]
+    t.angular.x, t.angular.y, t.angular.z = v[46:49]
+    m.twist.covariance = list(v[49:85])
+    return m
+
+
+@SETTINGS
+@given(secs, nsecs, texts, texts, st.lists(finite, min_size=85, max_size=85))
+def test_odometry_round_trips_with_rclpy(sec, nsec, frame, child, v):
+    """decode_odometry reads rclpy's bytes; rclpy reads encode_odometry's, in no more bytes."""
+    from nav_msgs.msg import Odometry
+    msg = odometry_msg(sec, nsec, frame, child, v)
+    d = cdr.decode_odometry(serialize_message(msg))
+    assert (d.stamp_ns, d.frame_id, d.child_frame_id) == (ns(sec, nsec), frame, child)
+    flat = d.position + d.orientation + d.pose_covariance + d.linear + d.angular + \
+        d.twist_covariance
+    assert bits(flat) == bits(v)
+    data = cdr.encode_odometry(*d)
+    assert deserialize_message(data, Odometry) == msg
+    assert len(data) <= len(serialize_message(msg))
+    with pytest.raises(cdr.CdrError):
+        cdr.decode_odometry(data[:len(data) - 8])

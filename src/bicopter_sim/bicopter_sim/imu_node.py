@@ -23,7 +23,6 @@ from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
-from bicopter_common.stamps import to_ns
 
 from .mpu6050 import Mpu6050, Mpu6050Config
 

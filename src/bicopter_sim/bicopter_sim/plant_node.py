@@ -40,6 +40,7 @@ _INDEX = {name: i for i, name in enumerate(CHANNELS)}
 _NO_ORIENTATION = (0.0, 0.0, 0.0, 0.0)
 _NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: orientation not provided
 _ZERO9 = (0.0,) * 9
+_ZERO36 = (0.0,) * 36
 MAX_CATCH_UP = 5  # real time: at most this many periods per timer tick
 
 
@@ -305,18 +306,10 @@ class PlantNode(Node):
             self.pub_imu.publish(m)
             sent.append((self.pub_imu, m))
         stamp_ns, s = out[-1]
-        stamp = from_ns(stamp_ns)
-        odo = Odometry()
-        odo.header.stamp = stamp
-        odo.header.frame_id = 'world'
-        odo.child_frame_id = 'base_link'
-        p, q = odo.pose.pose.position, odo.pose.pose.orientation
-        p.x, p.y, p.z = s.position
-        q.w, q.x, q.y, q.z = s.quaternion
-        vb = rotate_t(quat_to_matrix(*s.quaternion), *s.velocity)
-        tl, ta = odo.twist.twist.linear, odo.twist.twist.angular
-        tl.x, tl.y, tl.z = vb
-        ta.x, ta.y, ta.z = s.omega
+        w, x, y, z = s.quaternion
+        odo = cdr.encode_odometry(stamp_ns, 'world', 'base_link', s.position, (x, y, z, w),
+                                  _ZERO36, rotate_t(quat_to_matrix(w, x, y, z), *s.velocity),
+                                  s.omega, _ZERO36)
         nan = math.nan
         act = cdr.encode_joint_state(stamp_ns, '', CHANNELS,
                                      position=(nan, nan, s.tilt[0], s.tilt[1]),
@@ -328,7 +321,7 @@ class PlantNode(Node):
         if self.pub_clock is not None:
             if self.k % self.clock_every == 0:
                 clk = ClockMsg()
-                clk.clock = stamp
+                clk.clock = from_ns(stamp_ns)
                 self.pub_clock.publish(clk)
                 sent.append((self.pub_clock, clk))
             self._published = sent
