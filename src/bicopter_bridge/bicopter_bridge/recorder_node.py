@@ -23,6 +23,7 @@ from bicopter_common.msgtypes import (message_class, message_definition, qos_mat
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from rcl_interfaces.msg import ParameterType
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
@@ -152,7 +153,9 @@ class RecorderNode(Node):
 
     def _on_signal(self, signum, _frame):
         self.close()
-        raise KeyboardInterrupt  # run_node's clean exit
+        # end the spin by shutting the context down (run_node then exits cleanly); raising
+        # KeyboardInterrupt here would surface inside whatever callback the C++ executor runs
+        rclpy.try_shutdown(context=self.context)
 
     def close(self):
         if self._closed:

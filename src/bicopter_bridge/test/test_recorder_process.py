@@ -101,7 +101,9 @@ def test_sigterm_closes_a_complete_bag(ros_graph, tmp_path):  # noqa: F811
     ros_graph.probe.wait_until(lambda: flushed_count(bag, '/counter') >= 100, timeout=60,
                                what='100 messages flushed')
     recorder.signal(signal.SIGTERM)
-    recorder.proc.wait(20)
+    assert recorder.proc.wait(20) == 0
+    out = recorder.output()
+    assert 'Exception in' not in out and 'Traceback' not in out, out[-2000:]
     info = bag_info(bag)
     assert info['storage'] == 'sqlite3'
     counts = {t['name']: t['count'] for t in info['topics']}

@@ -188,7 +188,7 @@ def test_node_process_delivers_idles_and_stops_cleanly(tmp_path, lease, monkeypa
             pytest.fail(f'{kind} node still running 10 s after {sig.name}\n{logs()}')
         assert code == 0, f'{kind} node exited with {code} after {sig.name}\n{logs()}'
         stderr = err_path.read_text(errors='replace')
-        assert 'Traceback' not in stderr, stderr
+        assert 'Traceback' not in stderr and 'Exception in' not in stderr, stderr
     finally:
         try:
             os.killpg(proc.pid, signal.SIGKILL)
