@@ -37,7 +37,7 @@ from .vehicle import load_profile
 from .wind import TURBULENCE_MODELS, Wind
 
 _INDEX = {name: i for i, name in enumerate(CHANNELS)}
-_NO_ORIENTATION = (0.0, 0.0, 0.0, 0.0)
+_NO_ORIENTATION = (0.0, 0.0, 0.0, 1.0)  # identity (x, y, z, w), as an empty Imu has
 _NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: orientation not provided
 _ZERO9 = (0.0,) * 9
 _ZERO36 = (0.0,) * 36
