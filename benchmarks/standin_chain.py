@@ -12,7 +12,9 @@ and ``sim/actuators`` per period and subscribes ``actuators/command``; imu: rela
 topics; mixer: the three outputs of one stamp → ``actuators/command``, also subscribing
 ``imu/data`` and ``setpoint/throttle``; setpoint: ``setpoint/attitude`` and ``setpoint/throttle``
 (reliable) at 50 Hz. Stamps are copied, as in the real graph. Every node runs on
-:func:`bicopter_common.executors.make_executor`, as the real nodes do.
+:func:`bicopter_common.executors.make_executor`, as the real nodes do, and passes rclpy message
+objects, as a plain rclpy node would; the real graph sends its hot topics as CDR bytes
+(:mod:`bicopter_common.cdr`), which is part of what the comparison measures.
 """
 
 import argparse
