@@ -13,6 +13,7 @@ nodes end to end over DDS.
 """
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -141,9 +142,7 @@ def main(argv=None):
     p.add_argument('--samples', type=int, default=3000, help='periods timed per node')
     args = p.parse_args(argv)
     lease = DomainLease()
-    env = ros_environment(domain_id=lease.domain_id)
-    import os
-    os.environ.update(env)
+    os.environ.update(ros_environment(domain_id=lease.domain_id))  # loopback discovery
     rclpy.init()
     try:
         results = bench(args.samples)
