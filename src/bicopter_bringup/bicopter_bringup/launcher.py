@@ -28,9 +28,11 @@ import time
 
 import numpy as np
 
+from bicopter_common import cdr
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
 from bicopter_common.testing import node_command
+from bicopter_estimation.quaternion import euler_zyx
 
 from .profiles import CLOCKS, load_profile, node_arguments
 
@@ -111,31 +113,22 @@ class _Monitor:
         self.truth = []
         self.setpoint = (0.0, 0.0)
         self.latest_sim = 0.0
-        self.node.create_subscription(Vector3Stamped, 'attitude', self._on_attitude, qos,
-                                      raw=True)
+        self.node.create_subscription(
+            Vector3Stamped, 'attitude', cdr.taking(cdr.decode_vector3_stamped, self._on_attitude),
+            qos, raw=True)
         best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                  reliability=ReliabilityPolicy.BEST_EFFORT)
-        self.node.create_subscription(Odometry, 'sim/state', self._on_state, best_effort,
-                                      raw=True)
+        self.node.create_subscription(
+            Odometry, 'sim/state', cdr.taking(cdr.decode_odometry, self._on_state), best_effort,
+            raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
 
-    def _on_attitude(self, raw):
-        from bicopter_common.cdr import CdrError, decode_vector3_stamped
-        try:
-            msg = decode_vector3_stamped(raw)
-        except CdrError:
-            return
+    def _on_attitude(self, msg):
         roll, pitch, _ = msg.vector
         self.attitude.append((msg.stamp_ns * 1e-9, roll, pitch) + self.setpoint)
 
-    def _on_state(self, raw):
-        from bicopter_common.cdr import CdrError, decode_odometry
-        from bicopter_estimation.quaternion import euler_zyx
-        try:
-            msg = decode_odometry(raw)
-        except CdrError:
-            return
+    def _on_state(self, msg):
         x, y, z, w = msg.orientation
         roll, pitch, _ = euler_zyx((w, x, y, z))
         t = msg.stamp_ns * 1e-9

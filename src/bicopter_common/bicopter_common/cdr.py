@@ -85,6 +85,20 @@ class Vector3StampedData(NamedTuple):
     vector: Tuple[float, float, float]
 
 
+def taking(decode, callback, counts=None, key='undecodable'):
+    """A callback for a ``raw=True`` subscription: ``callback(decode(raw))``; bytes that do not
+    decode add one to ``counts[key]`` (when ``counts`` is given) and are dropped."""
+    def take(raw):
+        try:
+            msg = decode(raw)
+        except CdrError:
+            if counts is not None:
+                counts[key] += 1
+            return
+        callback(msg)
+    return take
+
+
 def _pad(offset, size):
     return -offset % size
 

@@ -382,3 +382,16 @@ def test_odometry_round_trips_with_rclpy(sec, nsec, frame, child, v):
     assert len(data) <= len(serialize_message(msg))
     with pytest.raises(cdr.CdrError):
         cdr.decode_odometry(data[:len(data) - 8])
+
+
+def test_taking_decodes_for_the_callback_and_counts_what_does_not_decode():
+    """cdr.taking: good bytes reach the callback decoded; bad ones only bump the counter."""
+    got, counts = [], {'bad': 0}
+    take = cdr.taking(cdr.decode_vector3_stamped, got.append, counts, 'bad')
+    take(cdr.encode_vector3_stamped(7, 'base_link', 1.0, 2.0, 3.0))
+    take(b'\x00\x07' + bytes(40))
+    take(b'')
+    assert got == [cdr.Vector3StampedData(7, 'base_link', (1.0, 2.0, 3.0))]
+    assert counts == {'bad': 2}
+    cdr.taking(cdr.decode_imu, got.append)(b'junk')  # no counter: dropped silently
+    assert len(got) == 1

@@ -116,9 +116,11 @@ class MixerNode(Node):
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, 'actuators/command', qos)
         for axis in AXES:
-            self.create_subscription(JointState, f'control/{axis}',
-                                     lambda m, a=axis: self._on_pid(a, m), qos, raw=True)
-        self.create_subscription(Imu, 'imu/data', self._on_imu, qos, raw=True)
+            on_pid = cdr.taking(cdr.decode_joint_state, lambda m, a=axis: self._on_pid(a, m),
+                                self.counts, 'bad')
+            self.create_subscription(JointState, f'control/{axis}', on_pid, qos, raw=True)
+        self.create_subscription(Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu,
+                                                             self.counts, 'bad'), qos, raw=True)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
             # the plant publishes sim/state best effort in both clock modes
@@ -160,12 +162,7 @@ class MixerNode(Node):
         else:
             self.counts['bad'] += 1
 
-    def _on_imu(self, raw):
-        try:
-            msg = cdr.decode_imu(raw)
-        except cdr.CdrError:
-            self.counts['bad'] += 1
-            return
+    def _on_imu(self, msg):
         x, y, z, w = msg.orientation
         if not all(math.isfinite(v) for v in msg.orientation):
             self.counts['bad'] += 1
@@ -209,12 +206,7 @@ class MixerNode(Node):
             self.waiting = None
             self._emit(stamp, outputs)
 
-    def _on_pid(self, axis, raw):
-        try:
-            msg = cdr.decode_joint_state(raw)
-        except cdr.CdrError:
-            self.counts['bad'] += 1
-            return
+    def _on_pid(self, axis, msg):
         if len(msg.effort) < 1 or not math.isfinite(msg.effort[0]):
             self.counts['bad'] += 1
             return

@@ -104,7 +104,8 @@ class PidNode(Node):
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, f'control/{self.axis}', qos)
         self.pub_terms = self.create_publisher(Vector3Stamped, f'control/{self.axis}/terms', qos)
-        self.create_subscription(Imu, 'imu/data', self._on_imu, qos, raw=True)
+        self.create_subscription(Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu,
+                                                             self.counts, 'bad'), qos, raw=True)
         self._names = (self.axis,)
         self.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint, RELIABLE)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
@@ -161,12 +162,7 @@ class PidNode(Node):
         else:
             self.counts['bad'] += 1
 
-    def _on_imu(self, raw):
-        try:
-            msg = cdr.decode_imu(raw)
-        except cdr.CdrError:
-            self.counts['bad'] += 1
-            return
+    def _on_imu(self, msg):
         stamp = msg.stamp_ns
         if self.last_stamp is not None and stamp <= self.last_stamp:
             if stamp == self.last_stamp and self.cached is not None:

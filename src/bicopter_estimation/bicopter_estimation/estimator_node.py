@@ -129,11 +129,12 @@ class AttitudeEstimatorNode(Node):
             raise ConfigError(f'attitude_estimator: {exc}') from None
         self.cached = None
         self._cov_memo = {}
-        self.undecodable = 0
+        self.shell_counts = {'undecodable': 0}
         qos = loop_qos(self.structural['lockstep'])
         self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
         self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
-        self.create_subscription(Imu, 'imu/data_raw', self._on_imu, qos, raw=True)
+        self.create_subscription(Imu, 'imu/data_raw', cdr.taking(cdr.decode_imu, self._on_imu,
+                                                                 self.shell_counts), qos, raw=True)
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
 
@@ -146,12 +147,7 @@ class AttitudeEstimatorNode(Node):
     def _on_change(self, changed):
         self.core.reconfigure(**changed)
 
-    def _on_imu(self, raw):
-        try:
-            msg = cdr.decode_imu(raw)
-        except cdr.CdrError:
-            self.undecodable += 1
-            return
+    def _on_imu(self, msg):
         status, est = self.core.process(msg.stamp_ns, msg.angular_velocity,
                                         msg.linear_acceleration)
         if status == 'repeat':
@@ -192,7 +188,7 @@ class AttitudeEstimatorNode(Node):
                   'bias_dps': ' '.join(f'{v / _DEG:.3f}' for v in bias),
                   'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0'}
         values.update(c.counts)
-        values['undecodable'] = self.undecodable
+        values.update(self.shell_counts)
         return level, message, values
 
 

@@ -100,7 +100,9 @@ class ImuNode(Node):
         self.pub = self.create_publisher(Imu, 'imu/data_raw', qos)
         # sensor QoS with a deeper queue: the plant sends N substeps per period in one burst
         in_qos = qos if prm['lockstep'] else SENSOR_DEEP
-        self.create_subscription(Imu, 'sim/imu_ideal', self._on_ideal, in_qos, raw=True)
+        self.create_subscription(
+            Imu, 'sim/imu_ideal', cdr.taking(cdr.decode_imu, self._on_ideal, self.counts,
+                                             'bad_inputs'), in_qos, raw=True)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('mpu6050', self._diag)
         self.get_logger().info(
@@ -108,12 +110,7 @@ class ImuNode(Node):
             f'±{[2, 4, 8, 16][cfg.accel_afs_sel]} g, DLPF {cfg.gyro_bandwidth:.0f} Hz, '
             f'sample every {prm["imu_period"] * 1e3:.2f} ms')
 
-    def _on_ideal(self, raw):
-        try:
-            msg = cdr.decode_imu(raw)
-        except cdr.CdrError:
-            self.counts['bad_inputs'] += 1
-            return
+    def _on_ideal(self, msg):
         stamp = msg.stamp_ns
         if self._last_in is not None and stamp <= self._last_in:
             if self._cached is not None and stamp == self._cached[0]:

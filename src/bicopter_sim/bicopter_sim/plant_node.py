@@ -127,7 +127,8 @@ class PlantNode(Node):
         self.pub_act = self.create_publisher(JointState, 'sim/actuators', SENSOR)
         self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
                           if self.lockstep else None)
-        self.create_subscription(JointState, 'actuators/command', self._on_command, qos, raw=True)
+        self.create_subscription(JointState, 'actuators/command', cdr.taking(
+            cdr.decode_joint_state, self._on_command, self.stats, 'malformed'), qos, raw=True)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('actuator commands', self._diag_commands)
@@ -192,12 +193,7 @@ class PlantNode(Node):
             cmd[i] = value
         return sanitize(cmd, self.command, self.vehicle, self.counts)
 
-    def _on_command(self, raw):
-        try:
-            msg = cdr.decode_joint_state(raw)
-        except cdr.CdrError:
-            self.stats['malformed'] += 1
-            return
+    def _on_command(self, msg):
         if not self.lockstep:
             self.command = self._parse(msg)
             self.stats['commands'] += 1
