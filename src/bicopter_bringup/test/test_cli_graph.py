@@ -65,8 +65,8 @@ def test_param_verbs(talker, capsys, tmp_path):
     assert rc == 0 and 'gain (type: double)' in out and 'pid.kp' in out
     assert run(capsys, 'param', 'get', '/talker', 'gain')[1] == 'Double value is: 1.5\n'
     # an integer typed for a double is converted, not refused
-    rc, out, _ = run(capsys, 'param', 'set', 'talker', 'gain', '3')
-    assert (rc, out) == (0, 'Set parameter successful\n')
+    rc, out, err = run(capsys, 'param', 'set', 'talker', 'gain', '3')
+    assert (rc, out) == (0, 'Set parameter successful\n'), err
     assert run(capsys, 'param', 'get', 'talker', 'gain', '--hide-type')[1] == '3.0\n'
     # rejections print the node's reason
     rc, _, err = run(capsys, 'param', 'set', 'talker', 'gain', '30')

@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 
+from . import services
 from .env import ros_environment
 
 DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / 'bicopter-ros-domains'
@@ -154,10 +155,18 @@ class GraphProbe:
         """Call a service and return its response."""
         client = self.node.create_client(srv_type, name)
         self.wait_until(client.service_is_ready, timeout, what=f'service {name}')
-        future = client.call_async(request)
-        self.wait_until(future.done, timeout, what=f'response of {name}')
-        self.node.destroy_client(client)
-        return future.result()
+        try:
+            response = services.call(client, request, self._spin_until, timeout)
+        finally:
+            self.node.destroy_client(client)
+        if response is None:
+            raise TimeoutError(f'timed out after {timeout:.1f} s waiting for response of {name}')
+        return response
+
+    def _spin_until(self, predicate, seconds):
+        end = time.monotonic() + seconds
+        while not predicate() and time.monotonic() < end:
+            self.spin()
 
     def get_parameters(self, node_name, names, timeout=10.0):
         """``{name: python value}`` of parameters of a remote node."""

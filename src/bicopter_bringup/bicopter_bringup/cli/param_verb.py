@@ -11,6 +11,8 @@ import sys
 
 import yaml
 
+from bicopter_common import services
+
 from .node_verb import CliNode, absolute
 
 HELP = 'get, set, list, describe, dump or load parameters of a running node (`ros2 param`)'
@@ -133,11 +135,11 @@ class ParamClient:
         try:
             if not self.cli.wait_until(client.service_is_ready, self.timeout):
                 raise LookupError(f'Node not found: {self.node_name}')
-            future = client.call_async(request)
-            if not self.cli.wait_until(future.done, self.timeout):
+            response = services.call(client, request, self.cli.wait_until, self.timeout)
+            if response is None:
                 raise TimeoutError(f'{self.node_name}/{service} did not answer in '
                                    f'{self.timeout:g} s')
-            return future.result()
+            return response
         finally:
             self.cli.node.destroy_client(client)
 
