@@ -52,7 +52,18 @@ def make_executor(context=None):
 
 
 def spin(executor, context=None):
-    """Spin ``executor`` until ``context`` shuts down (or Ctrl-C / SIGTERM raise)."""
+    """Spin ``executor`` until ``context`` shuts down (or Ctrl-C / SIGTERM raise).
+
+    A signal that lands while the EventsExecutor hands a message to Python surfaces as pybind11's
+    ``RuntimeError: Unable to convert call argument '0' to Python object`` instead of
+    ``KeyboardInterrupt`` (seen in ~1 of 160 shutdowns of a launched graph): once the context
+    is down, that error is the shutdown and spinning ends quietly; otherwise it is raised.
+    """
     never = Future()
     while rclpy.ok(context=context):
-        executor.spin_until_future_complete(never, timeout_sec=1.0)
+        try:
+            executor.spin_until_future_complete(never, timeout_sec=1.0)
+        except RuntimeError:
+            if rclpy.ok(context=context):
+                raise
+            return

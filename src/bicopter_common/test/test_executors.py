@@ -197,3 +197,33 @@ def test_node_process_delivers_idles_and_stops_cleanly(tmp_path, lease, monkeypa
         proc.wait(timeout=5.0)
         if probe is not None:
             probe.close()
+
+
+class _RaisingExecutor:
+    """Stands in for an executor whose dispatch fails with pybind11's RuntimeError; optionally
+    shuts the context down first, as a signal does."""
+
+    def __init__(self, context, shut_down_first):
+        self.context, self.shut_down_first, self.calls = context, shut_down_first, 0
+
+    def spin_until_future_complete(self, future, timeout_sec=None):
+        self.calls += 1
+        if self.shut_down_first:
+            rclpy.try_shutdown(context=self.context)
+        raise RuntimeError("Unable to convert call argument '0' to Python object")
+
+
+@pytest.mark.parametrize('shut_down_first', [True, False])
+def test_spin_ends_quietly_on_a_dispatch_error_only_during_shutdown(shut_down_first):
+    context = Context()
+    rclpy.init(context=context)
+    executor = _RaisingExecutor(context, shut_down_first)
+    try:
+        if shut_down_first:
+            executors.spin(executor, context)  # returns: the error was the shutdown
+        else:
+            with pytest.raises(RuntimeError, match='Unable to convert'):
+                executors.spin(executor, context)  # a real error while running is not hidden
+        assert executor.calls == 1
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -42,6 +42,7 @@ _NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: orientation not provided
 _ZERO9 = (0.0,) * 9
 _ZERO36 = (0.0,) * 36
 MAX_CATCH_UP = 5  # real time: at most this many periods per timer tick
+RESEND_CHECKS = 4  # lockstep: the re-send check runs every lockstep_resend_s / this
 
 
 def _direction(value):
@@ -137,8 +138,9 @@ class PlantNode(Node):
         self._rate = 0.0
         if self.lockstep:
             self._published = []  # step k's messages, for re-sending
-            self._resend_timer = self.create_timer(prm['lockstep_resend_s'], self._resend,
-                                                   clock=self._wall)
+            self._sent_ns = 0  # wall time step k's messages last went out
+            self._resend_timer = self.create_timer(prm['lockstep_resend_s'] / RESEND_CHECKS,
+                                                   self._resend, clock=self._wall)
             self._pending = None  # a command that came while paused
             if not prm['paused']:
                 self._publish_step([(0, self.state)])
@@ -176,8 +178,8 @@ class PlantNode(Node):
                 self._step_on(msg)
         if 'lockstep_resend_s' in changed and self.lockstep:
             self._resend_timer.cancel()
-            self._resend_timer = self.create_timer(self.params['lockstep_resend_s'],
-                                                   self._resend, clock=self._wall)
+            self._resend_timer = self.create_timer(
+                self.params['lockstep_resend_s'] / RESEND_CHECKS, self._resend, clock=self._wall)
 
     # -------------------------------------------------------------- commands
     def _parse(self, msg):
@@ -213,7 +215,6 @@ class PlantNode(Node):
         self.stats['commands'] += 1
         self._last_cmd_ns = self._wall.now().nanoseconds
         self._run_period(self.k * self.period_ns)
-        self._resend_timer.reset()
 
     # -------------------------------------------------------------- stepping
     def _compute_period(self, base_ns, cmd):
@@ -285,7 +286,12 @@ class PlantNode(Node):
             self._stale = False
 
     def _resend(self):
-        if self._published:
+        """Lockstep, on a wall timer: re-publish step k if it went out ``lockstep_resend_s`` ago
+        and its command has not come (a check, not a timer reset per step: a reset wakes the
+        executor's timer thread every step)."""
+        now = self._wall.now().nanoseconds
+        if self._published and now - self._sent_ns >= self.params['lockstep_resend_s'] * 1e9:
+            self._sent_ns = now
             self.stats['resends'] += 1
             for pub, msg in self._published:
                 pub.publish(msg)
@@ -321,6 +327,7 @@ class PlantNode(Node):
                 self.pub_clock.publish(clk)
                 sent.append((self.pub_clock, clk))
             self._published = sent
+            self._sent_ns = self._wall.now().nanoseconds
 
     # ----------------------------------------------------------- diagnostics
     def _diag_commands(self):
