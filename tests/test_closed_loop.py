@@ -24,10 +24,13 @@ from bicopter_common.qos import RELIABLE, SENSOR
 
 def test_lockstep_holds_and_is_reproducible(ros_graph, tmp_path):  # noqa: F811
     # a short gyro calibration so that the run arms (at ~1 s) inside its 2 s; the third run has
-    # every loop node in one process (bicopter_common's container): only the transport changes
+    # every loop node in one process (bicopter_common's container): only the transport changes.
+    # Roll follows 1° steps every 0.25 s: setpoints apply by stamp, not by arrival
     runs = [launch('testbed', wind_knots=0, duration=2.0, seed=5, clock='lockstep',
                    domain_id=ros_graph.domain_id, rmse_skip=1.0,
-                   overrides={'attitude_estimator.calibration_time': 0.5},
+                   overrides={'attitude_estimator.calibration_time': 0.5,
+                              'setpoint.mode': 'steps', 'setpoint.amplitude': math.radians(1.0),
+                              'setpoint.period': 0.5},
                    log_dir=tmp_path / f'run{i}', composed=composed)
             for i, composed in enumerate((None, None, 'loop'))]
     a, b, c = runs
@@ -36,6 +39,7 @@ def test_lockstep_holds_and_is_reproducible(ros_graph, tmp_path):  # noqa: F811
     assert a.rmse_deg == b.rmse_deg == c.rmse_deg, (a.rmse_deg, b.rmse_deg, c.rmse_deg)
     r = a.rmse_deg['truth_vs_setpoint']
     assert r['roll'] < 2.0 and r['pitch'] < 2.0, a.summary()
+    assert r['roll'] > 2 * r['pitch'], a.summary()  # roll did step
 
 
 def _sim_window(probe, box, seconds):

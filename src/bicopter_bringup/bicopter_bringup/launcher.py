@@ -31,7 +31,9 @@ import numpy as np
 from bicopter_common import cdr
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
+from bicopter_common.stamps import to_ns
 from bicopter_common.testing import node_command
+from bicopter_control.setpoints import Schedule
 from bicopter_estimation.quaternion import euler_zyx
 
 from .profiles import CLOCKS, load_profile, node_arguments
@@ -112,6 +114,8 @@ class _Monitor:
         self.attitude = []  # (stamp s, roll, pitch)
         self.truth = []
         self.setpoint = (0.0, 0.0)
+        # lockstep: an estimate is compared with the setpoint stamped for it, as the PIDs use
+        self.schedule = Schedule() if clock == 'lockstep' else None
         self.latest_sim = 0.0
         self.node.create_subscription(
             Vector3Stamped, 'attitude', cdr.taking(cdr.decode_vector3_stamped, self._on_attitude),
@@ -126,6 +130,8 @@ class _Monitor:
 
     def _on_attitude(self, msg):
         roll, pitch, _ = msg.vector
+        if self.schedule is not None:
+            self.setpoint = self.schedule.at(msg.stamp_ns) or (0.0, 0.0)
         self.attitude.append((msg.stamp_ns * 1e-9, roll, pitch) + self.setpoint)
 
     def _on_state(self, msg):
@@ -136,7 +142,10 @@ class _Monitor:
         self.latest_sim = max(self.latest_sim, t)
 
     def _on_setpoint(self, msg):
-        self.setpoint = (msg.vector.x, msg.vector.y)
+        if self.schedule is None:
+            self.setpoint = (msg.vector.x, msg.vector.y)
+        else:
+            self.schedule.add(to_ns(msg.header.stamp), (msg.vector.x, msg.vector.y))
 
     def ready(self, node_names, recording):
         """True once every launched node is in the graph, this monitor is matched to

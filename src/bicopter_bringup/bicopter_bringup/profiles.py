@@ -9,7 +9,9 @@ A profile is a YAML file in ``config/profiles/<name>.yaml`` of this package (or 
       - name: plant                # node name (remapped with __node)
         package: bicopter_sim
         executable: plant
-        loop: true                 # a loop node: gets lockstep:=true in lockstep
+        loop: true                 # a loop node: gets lockstep:=true in lockstep, composed
+                                   # with the others by --composed (lockstep: true = only the
+                                   # parameter, for a source such as the setpoint node)
         param_files: [bicopter_sim/plant.yaml]   # PKG/FILE under PKG's config/, or a path
         parameters: {rig: testbed}
     options:                       # launcher option → node parameters (value × scale)
@@ -40,6 +42,7 @@ class NodeSpec:
     loop: bool = False
     param_files: list = field(default_factory=list)
     parameters: dict = field(default_factory=dict)
+    lockstep: bool = False  # gets lockstep:=true in lockstep without being a loop node
 
 
 @dataclass
@@ -99,7 +102,7 @@ def load_profile(name):
             raise ConfigError(f'profile {path}: node {i} needs name, package and executable')
         nodes.append(NodeSpec(str(n['name']), str(n['package']), str(n['executable']),
                               bool(n.get('loop', False)), list(n.get('param_files') or []),
-                              dict(n.get('parameters') or {})))
+                              dict(n.get('parameters') or {}), bool(n.get('lockstep', False))))
     names = [n.name for n in nodes]
     if len(set(names)) != len(names):
         raise ConfigError(f'profile {path}: node names must be unique')
@@ -136,7 +139,7 @@ def node_parameters(profile, spec, clock, values, overrides=None):
     params = dict(spec.parameters)
     if clock == 'lockstep':
         params['use_sim_time'] = True
-        if spec.loop:
+        if spec.loop or spec.lockstep:
             params['lockstep'] = True
     for opt, targets in profile.options.items():
         if opt not in values or values[opt] is None:

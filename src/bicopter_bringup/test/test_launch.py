@@ -29,7 +29,7 @@ def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
     assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0}
     for name, argv in commands:
         assert 'use_sim_time:=true' in argv
-        assert ('lockstep:=true' in argv) == (name != 'setpoint')
+        assert 'lockstep:=true' in argv  # the setpoint too: it stamps ahead in sim time
         assert argv[argv.index('-r') + 1] == f'__node:={name}'
     plant = _args(commands, 'plant')
     assert 'wind_speed_knots:=8.0' in plant and 'seed:=7' in plant

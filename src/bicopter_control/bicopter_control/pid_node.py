@@ -3,7 +3,9 @@
 Subscribes ``imu/data`` (orientation → this axis's ZYX Euler angle, body rate),
 ``setpoint/attitude`` and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState: position = error
 measured − setpoint in rad, effort = output in µs, FLU torque demand) and ``control/<axis>/terms``
-(Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's stamp.
+(Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's stamp. In lockstep a
+setpoint applies by its stamp (the latest stamped at or before the sample), and a sample waits
+for a setpoint and a throttle (docs/lockstep.md).
 
 ``form`` picks the textbook PID (gains in µs/rad, µs/(rad·s), µs·s/rad) or MultiWii 2.4's angle
 mode (gains as MultiWii's GUI shows them: kp = P8/10, ki = I8/1000, kd = D8; LEVEL gains
@@ -22,10 +24,12 @@ from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
+from bicopter_common.stamps import to_ns
 
 from bicopter_estimation.quaternion import euler_zyx
 
 from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8)
+from .setpoints import Schedule
 
 #: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
 TEXTBOOK_DEFAULTS = {
@@ -95,10 +99,12 @@ class PidNode(Node):
         self.index = {'roll': 0, 'pitch': 1, 'yaw': 2}[self.axis]
         self.controller = self._make_controller()
         self.setpoint = None
+        self.schedule = Schedule() if self.lockstep else None  # lockstep: setpoints by stamp
         self.throttle = None
         self.last_stamp = None
         self.cached = None
-        self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'bad': 0, 'saturated': 0}
+        self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'bad': 0, 'saturated': 0,
+                       'late_setpoints': 0}
         self.last_result = None
 
         qos = loop_qos(self.lockstep)
@@ -154,7 +160,10 @@ class PidNode(Node):
         if not all(math.isfinite(x) for x in v):
             self.counts['bad'] += 1
             return
-        self.setpoint = v[self.index]
+        if self.schedule is None:
+            self.setpoint = v[self.index]
+        elif self.schedule.add(to_ns(msg.header.stamp), v[self.index]):
+            self.counts['late_setpoints'] += 1
 
     def _on_throttle(self, msg):
         if math.isfinite(msg.data):
@@ -172,9 +181,11 @@ class PidNode(Node):
             else:
                 self.counts['old'] += 1
             return
+        if self.schedule is not None:
+            self.setpoint = self.schedule.at(stamp)
+            if self.setpoint is None or self.throttle is None:
+                return  # the plant re-sends this step until we have both: reproducible
         if self.setpoint is None:
-            if self.lockstep:
-                return  # the plant re-sends this step until we have a setpoint: reproducible
             setpoint = 0.0
         else:
             setpoint = self.setpoint
@@ -220,6 +231,9 @@ class PidNode(Node):
             level, message = WARN, f'{c["bad"]} bad input messages ignored'
         if self.setpoint is None and c['samples']:
             level, message = WARN, 'no setpoint/attitude: holding 0'
+        if c['late_setpoints']:
+            level, message = WARN, (f'{c["late_setpoints"]} setpoint(s) came after the sample '
+                                    'they were stamped for: this lockstep run may not repeat')
         values = dict(c)
         if self.last_result is not None:
             values.update(error_rad=f'{self.last_result.error:.4f}',

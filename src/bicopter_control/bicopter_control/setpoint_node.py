@@ -2,11 +2,15 @@
 
 ``mode``: ``constant``, ``steps`` (square wave on ``axis``), ``sine`` (linear chirp on ``axis``
 from ``f0`` to ``f1`` over ``sweep_duration``), or ``joy`` (a gamepad on ``joy``,
-sensor_msgs/Joy). Publishes at ``rate`` Hz of wall time (so it also runs while a lockstep plant
-waits for its first command); the time-varying modes read the node's clock (sim time in
-lockstep).
+sensor_msgs/Joy). Real time: publishes at ``rate`` Hz, the value at the node's clock since its
+first tick, stamped now. Lockstep (``lockstep:=true``): publishes the values of sim times 0,
+1/rate, 2/rate… up to ``LEAD_SAMPLES`` ahead of ``/clock``, each stamped with its time; the PIDs
+apply them by stamp, so when they arrive does not change the run (docs/lockstep.md). While sim
+time stands still (the plant paused or waiting) the window is sent again every ``RESEND_S`` of
+wall time, for a node that subscribed after it went out.
 """
 
+from collections import deque
 import math
 
 from geometry_msgs.msg import Vector3Stamped
@@ -19,8 +23,12 @@ from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR
+from bicopter_common.stamps import from_ns
 
 from . import setpoints
+
+LEAD_SAMPLES = 8  # lockstep: setpoints go out this many grid steps ahead of the clock
+RESEND_S = 0.5  # lockstep: wall time without sim-time progress before the window is re-sent
 
 
 def _specs():
@@ -38,7 +46,10 @@ def _specs():
         Param('f1', 2.0, 'sine sweep end frequency', 'Hz', min=0.0, max=100.0),
         Param('sweep_duration', 20.0, 'sine sweep length (then repeats)', 's', min=0.1,
               max=3600.0),
-        Param('rate', 50.0, 'publish rate (wall clock)', 'Hz', min=0.1, max=1000.0),
+        Param('rate', 50.0, 'publish rate (real time: of the wall clock; lockstep: setpoints '
+              'per second of sim time)', 'Hz', min=0.1, max=1000.0),
+        Param('lockstep', False, 'lockstep clock mode: setpoints on a grid of sim time, stamped '
+              'and sent ahead', read_only=True),
         Param('joy_max_angle', math.radians(25.0), 'joy: roll/pitch at full stick', 'rad',
               min=0.0, max=1.0),
         Param('joy_max_yaw_rate', math.radians(90.0), 'joy: yaw rate at full stick', 'rad/s',
@@ -51,12 +62,18 @@ class SetpointNode(Node):
         super().__init__('setpoint', **node_kwargs)
         self.params = Parameters(self, _specs())
         self.mode = self.params['mode']
+        self.lockstep = self.params['lockstep']
         self.pub_att = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
         self.pub_thr = self.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
-        self.start = None
+        self.start = 0.0 if self.lockstep else None  # s of the node's clock at t = 0
+        self.next_ns = 0  # lockstep: stamp of the next setpoint to send
+        self.sent = deque(maxlen=LEAD_SAMPLES + 2)  # lockstep: (stamp ns, Setpoint) sent last
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._progress = (None, 0)  # lockstep: (sim time ns seen, wall ns when it changed)
         self.joy_sp = None
         self.joy_count = 0
         self.bad = 0
+        self.resent = 0
         self.last_joy_time = None
         if self.mode == 'joy':
             self.create_subscription(Joy, 'joy', self._on_joy, SENSOR)
@@ -93,23 +110,54 @@ class SetpointNode(Node):
         self.joy_count += 1
 
     def _tick(self):
-        now = self.get_clock().now()
-        t_now = now.nanoseconds * 1e-9
+        if self.lockstep:
+            self._send_ahead()
+            return
+        now = self.get_clock().now().nanoseconds
         if self.start is None:
-            self.start = t_now
+            self.start = now * 1e-9
+        self._send(now, self._value(now * 1e-9 - self.start))
+
+    def _send_ahead(self):
+        """Lockstep: every setpoint of the sim-time grid up to ``LEAD_SAMPLES`` ahead of the
+        clock not sent yet; the window again (same stamps, same values) while time stands."""
+        step = round(1e9 / self.params['rate'])
+        now = self.get_clock().now().nanoseconds
+        for _ in range(LEAD_SAMPLES + 1):
+            if self.next_ns > now + LEAD_SAMPLES * step:
+                break
+            sp = self._value(self.next_ns * 1e-9)
+            self._send(self.next_ns, sp)
+            self.sent.append((self.next_ns, sp))
+            self.next_ns += step
+        wall = self._wall.now().nanoseconds
+        if now != self._progress[0]:
+            self._progress = (now, wall)
+        elif wall - self._progress[1] >= RESEND_S * 1e9:
+            self._progress = (now, wall)
+            current = max((t for t, _ in self.sent if t <= now), default=0)
+            for stamp_ns, sp in self.sent:
+                if stamp_ns >= current:
+                    self._send(stamp_ns, sp)
+                    self.resent += 1
+
+    def _value(self, t):
+        """The setpoint for ``t`` s since the start."""
         if self.mode == 'joy':
-            sp = self.joy_sp or self._base()
-        else:
-            sp = self._source()(t_now - self.start)
+            return self.joy_sp or self._base()
+        return self._source()(t)
+
+    def _send(self, stamp_ns, sp):
         msg = Vector3Stamped()
-        msg.header.stamp = now.to_msg()
+        msg.header.stamp = from_ns(stamp_ns)
         msg.header.frame_id = 'base_link'
         msg.vector.x, msg.vector.y, msg.vector.z = sp.roll, sp.pitch, sp.yaw
         self.pub_att.publish(msg)
         self.pub_thr.publish(Float64(data=float(sp.throttle)))
 
     def _status(self):
-        values = {'mode': self.mode, 'joy_messages': self.joy_count, 'bad_joy': self.bad}
+        values = {'mode': self.mode, 'joy_messages': self.joy_count, 'bad_joy': self.bad,
+                  'resent': self.resent}
         if self.mode == 'joy' and self.joy_sp is None:
             return WARN, 'no joy messages yet: publishing the base setpoint', values
         return OK, self.mode, values

@@ -4,6 +4,8 @@ Every source maps time ``t`` (s since start) to ``(roll, pitch, yaw)`` in rad (F
 in µs, or, for :class:`JoyMapping`, axes values to the same.
 """
 
+import bisect
+from collections import deque
 from dataclasses import dataclass
 import math
 
@@ -76,3 +78,44 @@ class JoyMapping:
         thr = self.throttle_min + (ax(self.throttle_axis) + 1.0) / 2.0 * (
             self.throttle_max - self.throttle_min)
         return Setpoint(roll, pitch, yaw, thr)
+
+
+class Schedule:
+    """Stamped setpoints applied by stamp, for lockstep: the value for a sample stamped ``t``
+    is the latest one stamped ≤ ``t``, whenever each arrived, so a run does not depend on when
+    the setpoint stream happens to be delivered (docs/lockstep.md).
+
+    Stamps in ns of sim time. ``add`` returns whether the setpoint came late: stamped at or
+    before a sample that already had a value (it then applies from the next sample: a delivery
+    that did change the result, counted by the caller). A re-sent setpoint (same stamp and value
+    as one pending or recently applied) is not late and changes nothing.
+    """
+
+    RECENT = 32  # applied setpoints remembered to recognise re-sends
+
+    def __init__(self):
+        self._pending = []  # (stamp ns, value), sorted by stamp
+        self._applied = deque(maxlen=self.RECENT)
+        self.value = None   # the value in force at the last sample
+        self._taken_ns = None
+
+    def add(self, stamp_ns, value):
+        entry = (stamp_ns, value)
+        if entry in self._applied or entry in self._pending:
+            return False
+        bisect.insort(self._pending, entry, key=lambda p: p[0])
+        return self._taken_ns is not None and stamp_ns <= self._taken_ns
+
+    def at(self, stamp_ns):
+        """The value for a sample stamped ``stamp_ns`` (None before any applies)."""
+        keep = 0
+        for entry in self._pending:
+            if entry[0] > stamp_ns:
+                break
+            self.value = entry[1]
+            self._applied.append(entry)
+            keep += 1
+        del self._pending[:keep]
+        if self.value is not None:
+            self._taken_ns = stamp_ns
+        return self.value

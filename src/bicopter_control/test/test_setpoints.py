@@ -5,7 +5,7 @@ import math
 import pytest
 
 from bicopter_control.altitude import AltitudeGains, AltitudeHold
-from bicopter_control.setpoints import JoyMapping, Setpoint, constant, sine_sweep, steps
+from bicopter_control.setpoints import JoyMapping, Schedule, Setpoint, constant, sine_sweep, steps
 
 
 def test_constant_and_steps():
@@ -47,3 +47,46 @@ def test_altitude_hold_climbs_and_compensates_tilt():
     assert a.update(1.0, 1.0, 0.0, 0.0, 0.01) == pytest.approx(1500)
     assert a.update(1.0, 0.0, 0.0, math.radians(60), 0.01) == pytest.approx(1700)
     assert a.update(100.0, 0.0, 0.0, 0.0, 0.01) == 1850  # clamped to MAXTHROTTLE
+
+
+def test_schedule_applies_by_stamp_whatever_the_arrival_order():
+    """The value for a sample is the latest stamped at or before it, however deliveries
+    interleave with samples; early setpoints wait, a late one is reported."""
+    def run(events):
+        s, out, late = Schedule(), [], []
+        for kind, stamp, value in events:
+            if kind == 'sp':
+                late.append(s.add(stamp, value))
+            else:
+                out.append(s.at(stamp))
+        return out, late
+
+    samples = [('imu', k * 10, None) for k in range(6)]
+    sps = [('sp', 0, 'a'), ('sp', 20, 'b'), ('sp', 45, 'c')]
+    ahead, late = run(sps + samples)  # all setpoints delivered before the first sample
+    assert ahead == ['a', 'a', 'b', 'b', 'b', 'c'] and late == [False] * 3
+    mixed, late = run([sps[0], samples[0], sps[2], samples[1], sps[1]] + samples[2:])
+    assert mixed == ahead and late == [False] * 3  # order of delivery does not matter
+    assert run(samples[:1] + sps)[0] == [None]  # nothing applies before a setpoint
+    out, late = run([sps[0]] + samples[:3] + [('sp', 15, 'x')] + samples[3:])
+    assert out == ['a', 'a', 'a', 'x', 'x', 'x'] and late == [False, True]  # after sample 20
+    # while no value is in force a sample waits: a setpoint then is not late
+    assert run(samples[:2] + [('sp', 15, 'x')] + samples[2:])[1] == [False]
+
+
+def test_schedule_ties_and_duplicates_take_the_last_delivered():
+    s = Schedule()
+    s.add(10, 'first')
+    s.add(10, 'second')
+    assert s.at(10) == 'second' and s.at(11) == 'second'
+
+
+def test_schedule_resent_setpoints_change_nothing():
+    s = Schedule()
+    for stamp, value in ((0, 'a'), (20, 'b'), (40, 'c')):
+        s.add(stamp, value)
+    assert s.at(25) == 'b'
+    # the stream re-sends its window after a stall: applied and pending ones are not late
+    assert [s.add(st, v) for st, v in ((0, 'a'), (20, 'b'), (40, 'c'))] == [False] * 3
+    assert s.at(39) == 'b' and s.at(40) == 'c'
+    assert s.add(30, 'new') is True  # a different setpoint for a time already past is late

@@ -45,6 +45,7 @@ nodes:
   - name: setpoint
     package: bicopter_control
     executable: setpoint
+    lockstep: true
     parameters: {mode: constant, throttle: 1650.0}
 options:
   wind: [{node: plant, parameter: wind_speed_knots}]

@@ -1,0 +1,42 @@
+"""The setpoint node as a process in lockstep: a grid of sim time, stamped and sent ahead."""
+
+import math
+
+from geometry_msgs.msg import Vector3Stamped
+from rosgraph_msgs.msg import Clock
+
+from bicopter_common.qos import RELIABLE
+from bicopter_common.stamps import from_ns, to_ns
+from bicopter_control.setpoint_node import LEAD_SAMPLES
+from bicopter_control.setpoints import Setpoint, steps
+
+STEP_NS = 20_000_000  # rate 50 Hz: one setpoint per 20 ms of sim time
+
+
+def test_lockstep_setpoints_are_stamped_on_the_sim_grid_ahead_of_the_clock(ros_graph):
+    ros_graph.start('bicopter_control', 'setpoint', '--ros-args', '-p', 'lockstep:=true',
+                    '-p', 'use_sim_time:=true', '-p', 'mode:=steps', '-p', 'period:=0.1',
+                    '-p', 'amplitude:=0.1')
+    probe = ros_graph.probe
+    box = probe.collect(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    expect = steps(Setpoint(), 'roll', 0.1, 0.1)
+
+    def stamps():
+        return sorted({to_ns(m.header.stamp) for m in box})
+
+    # sim time stands at 0: the first window, then the same window again (a late subscriber's
+    # chance), never anything further ahead
+    window = [k * STEP_NS for k in range(LEAD_SAMPLES + 1)]
+    probe.wait_until(lambda: len(box) > len(window), 60, 'the window and a re-send of it')
+    assert stamps() == window
+    for m in box:
+        assert math.isclose(m.vector.x, expect(to_ns(m.header.stamp) * 1e-9).roll)
+        assert m.vector.y == 0.0 and m.header.frame_id == 'base_link'
+    # the clock moves: the window moves with it, each setpoint computed for its own stamp
+    clock = probe.node.create_publisher(Clock, '/clock', RELIABLE)
+    now = 5 * STEP_NS + 3
+    probe.wait_until(lambda: clock.publish(Clock(clock=from_ns(now))) or
+                     stamps()[-1] == 13 * STEP_NS, 30, 'setpoints up to /clock + the lead')
+    assert stamps() == [k * STEP_NS for k in range(14)]
+    for m in box:
+        assert math.isclose(m.vector.x, expect(to_ns(m.header.stamp) * 1e-9).roll)
