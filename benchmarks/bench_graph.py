@@ -10,8 +10,9 @@ Phases on one private ROS domain, one after the other (``--phases`` picks a subs
 2. ``graph``: the real graph of the profile in real time at 357 Hz, every node its own process;
    ``composed``: the same with the PIDs and the mixer in one process (``--composed control``);
    ``loop``: every loop node, plant to mixer, in one process (``--composed loop``);
-3. ``lockstep``: the real graph in lockstep, separate, ``control`` and ``loop`` composed:
-   simulated seconds per wall second.
+3. ``lockstep``: the real graph in lockstep, separate (loop processes on one CPU, as
+   ``bicopter launch`` places them, and unpinned, ``--cpus all``), ``control`` and ``loop``
+   composed: simulated seconds per wall second.
 
 For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
 QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
@@ -201,6 +202,8 @@ def _report(label, r):
 
 PHASES = ('standin', 'graph', 'composed', 'loop', 'lockstep')
 COMPOSITION = {'graph': None, 'composed': 'control', 'loop': 'loop'}
+LOCKSTEP_RUNS = {'graph': (None, 'auto'), 'unpinned': (None, 'all'),
+                 'composed': ('control', 'auto'), 'loop': ('loop', 'auto')}
 
 
 def main(argv=None):
@@ -257,12 +260,13 @@ def main(argv=None):
         probe.close()
 
     if 'lockstep' in phases:
-        for key, composed in COMPOSITION.items():
+        for key, (composed, cpus) in LOCKSTEP_RUNS.items():
             r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
                        domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
-                       composed=composed)
+                       composed=composed, cpus=cpus)
             lock[key] = r.sim_per_wall
-            print(f'\nlockstep ({args.profile}, {key}): {r.sim_time:.1f} s simulated, '
+            where = f'loop processes on CPU {r.cpus}' if r.cpus else 'unpinned'
+            print(f'\nlockstep ({args.profile}, {key}, {where}): {r.sim_time:.1f} s simulated, '
                   f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
     lease.release()
 
@@ -282,8 +286,9 @@ def main(argv=None):
                   f'p99 {g["p99"] / s["p99"]:.2f}× (bar 1.5×); '
                   f'missed {100 * g["missed"]:.2f} % (bar 0.5 %)')
     if lock:
-        print(f'lockstep {lock["graph"]:.2f}× real time, control composed '
-              f'{lock["composed"]:.2f}×, loop composed {lock["loop"]:.2f}× (bar 1×)')
+        print(f'lockstep {lock["graph"]:.2f}× real time ({lock["unpinned"]:.2f}× unpinned), '
+              f'control composed {lock["composed"]:.2f}×, loop composed {lock["loop"]:.2f}× '
+              '(bar 1×)')
     print(f'logs: {log_dir}')
     return 0
 

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from bicopter_common import cdr
+from bicopter_common import affinity, cdr
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
 from bicopter_common.stamps import to_ns
@@ -58,6 +58,7 @@ class RunResult:
     log_dir: str = ''
     failed_node: str = ''
     series: dict = field(default_factory=dict)
+    cpus: str = ''  # BICOPTER_CPUS of the loop processes ('' = unpinned)
 
     @property
     def ok(self):
@@ -306,14 +307,29 @@ def _composed_group(composed):
     return composed
 
 
+def _loop_cpus(cpus, clock):
+    """``cpus`` option → ``BICOPTER_CPUS`` text for the loop processes, or None (unpinned)."""
+    if cpus in (None, 'all'):
+        return None
+    if cpus == 'auto':
+        chosen = affinity.lockstep_loop_cpus() if clock == 'lockstep' else None
+        return None if chosen is None else affinity.format_cpus(chosen)
+    return affinity.format_cpus(affinity.parse_cpus(str(cpus), what='cpus'))
+
+
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
-         overrides=None, composed=False):
+         overrides=None, composed=False, cpus='auto'):
     """``(profile, settings, [(node name, argv)])`` of a run, without starting anything.
 
     ``composed`` (:data:`COMPOSED`): ``'control'`` (or True) runs the profile's loop nodes of
     bicopter_control (PIDs, mixer) in one process named ``control_loop``, ``'loop'`` every loop
     node (plant to mixer) in one process named ``loop``; both through bicopter_common's
     ``container`` (one executor).
+
+    ``cpus``: where the loop processes run (``settings['cpus']``, ``BICOPTER_CPUS`` syntax, and
+    ``settings['pinned']``, their names): ``'auto'`` = in lockstep one CPU, the last of this
+    process's (when it has two or more; :mod:`bicopter_common.affinity` says why), in real time
+    unpinned; ``'all'`` = unpinned; or a list such as ``'1'`` or ``'0-1'``.
     """
     group_name = _composed_group(composed)
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
@@ -328,6 +344,7 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
         raise ConfigError(f'clock must be one of {", ".join(CLOCKS)}, not {settings["clock"]!r}')
     if not settings['duration'] > 0:
         raise ConfigError('duration must be > 0 s')
+    settings['cpus'] = _loop_cpus(cpus, settings['clock'])
     if settings['wind'] < 0 or not math.isfinite(settings['wind']):
         raise ConfigError('wind must be ≥ 0 knots')
     specs = list(prof.nodes)
@@ -341,7 +358,7 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
                               {r.get('parameter', 'output_dir'): str(Path(record).resolve())}))
     values = {'wind': settings['wind'], 'seed': settings['seed'],
               'duration': settings['duration']}
-    commands, group = [], []
+    commands, group, pinned = [], [], []
     for s in specs:
         args = node_arguments(prof, s, settings['clock'], values, overrides)
         if s.loop and (group_name == 'loop' or (group_name == 'control'
@@ -349,16 +366,20 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
             group.append({'package': s.package, 'executable': s.executable, 'args': args})
         else:
             commands.append((s.name, node_command(s.package, s.executable, *args)))
+            if s.loop:
+                pinned.append(s.name)
     if group:
         import json
         name = 'loop' if group_name == 'loop' else 'control_loop'
         commands.append((name, node_command('bicopter_common', 'container', json.dumps(group))))
+        pinned.append(name)
+    settings['pinned'] = tuple(pinned) if settings['cpus'] else ()
     return prof, settings, commands
 
 
 def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
            overrides=None, domain_id=None, log_dir=None, echo=None, startup_timeout=60.0,
-           keep_series=False, rmse_skip=None, composed=False):
+           keep_series=False, rmse_skip=None, composed=False, cpus='auto'):
     """Run ``profile`` and return a :class:`RunResult`.
 
     ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
@@ -368,7 +389,8 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     runs never mix); ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
     ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
-    the profile's; ``composed`` puts nodes in one process (:func:`plan`). Raises
+    the profile's; ``composed`` puts nodes in one process and ``cpus`` places the loop's
+    processes (:func:`plan`). Raises
     :class:`ConfigError` for a bad profile or option.
     """
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
@@ -379,7 +401,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
         # subscribed: both then see the run from t = 0, however fast the loop itself starts
         overrides = {f'{plants[0]}.paused': True, **(overrides or {})}
     prof, settings, commands = plan(prof, wind_knots, duration, seed, clock, record, overrides,
-                                    composed)
+                                    composed, cpus)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
     if settings['duration'] <= skip:
         raise ConfigError(f'duration {settings["duration"]:g} s must exceed the {skip:g} s that '
@@ -398,7 +420,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                 f'using domain {lease.domain_id} for this run')
             env = ros_environment(domain_id=lease.domain_id)
     result = RunResult(prof.name, settings['clock'], settings['wind'], settings['seed'],
-                       settings['duration'], log_dir=str(log_path))
+                       settings['duration'], log_dir=str(log_path), cpus=settings['cpus'] or '')
     procs, logs = {}, []
     monitor = None
     first_wall = first_sim = None
@@ -409,11 +431,16 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             for name, argv in commands:
                 log = open(log_path / f'{name}.log', 'wb')
                 logs.append(log)
-                procs[name] = subprocess.Popen(argv, env=env, stdout=log,
+                node_env = env
+                if name in settings['pinned']:
+                    node_env = {**env, affinity.ENV: settings['cpus']}
+                procs[name] = subprocess.Popen(argv, env=node_env, stdout=log,
                                                stderr=subprocess.STDOUT,
                                                stdin=subprocess.DEVNULL, start_new_session=True)
+            placed = (f'; loop processes on CPU {settings["cpus"]}' if settings['pinned']
+                      else '')
             say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '
-                f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock; logs in {log_path}')
+                f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock{placed}; logs in {log_path}')
             release_by = time.monotonic() + RELEASE_TIMEOUT
             while True:
                 monitor.spin(0.05)

@@ -6,6 +6,7 @@ import pytest
 
 from bicopter_bringup.launcher import plan, rmse_from_series
 from bicopter_bringup.profiles import available_profiles, load_profile
+from bicopter_common import affinity
 from bicopter_common.params import ConfigError
 
 
@@ -26,7 +27,11 @@ def _args(commands, name):
 
 def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
     _, settings, commands = plan('testbed', wind_knots=8, seed=7)
-    assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0}
+    cpus = affinity.lockstep_loop_cpus()
+    loop = ('plant', 'imu', 'attitude_estimator', 'pid_roll', 'pid_pitch', 'pid_yaw', 'mixer')
+    assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0,
+                        'cpus': cpus and affinity.format_cpus(cpus),
+                        'pinned': loop if cpus else ()}
     for name, argv in commands:
         assert 'use_sim_time:=true' in argv
         assert 'lockstep:=true' in argv  # the setpoint too: it stamps ahead in sim time
@@ -102,8 +107,9 @@ def test_composed_plan_puts_pids_and_mixer_in_one_process():
 
 def test_composed_loop_plan_puts_every_loop_node_in_one_process():
     import json
-    _, _, commands = plan('testbed', clock='lockstep', composed='loop')
+    _, settings, commands = plan('testbed', clock='lockstep', composed='loop', cpus='0')
     assert [n for n, _ in commands] == ['setpoint', 'loop']
+    assert settings['cpus'] == '0' and settings['pinned'] == ('loop',)
     group = json.loads(dict(commands)['loop'][-1])
     assert [g['executable'] for g in group] == ['plant', 'imu', 'attitude_estimator', 'pid',
                                                 'pid', 'pid', 'mixer']
@@ -126,3 +132,15 @@ def test_container_finds_node_classes_and_rejects_bad_lists():
         parse('[{"executable": "plant"}]')
     with pytest.raises(ConfigError, match='args'):
         parse('[{"package": "bicopter_sim", "executable": "plant", "args": "x"}]')
+
+
+def test_cpu_placement_pins_loop_processes_in_lockstep_only_by_default():
+    _, realtime, _ = plan('testbed', clock='realtime')
+    assert realtime['cpus'] is None and realtime['pinned'] == ()
+    _, unpinned, _ = plan('testbed', clock='lockstep', cpus='all')
+    assert unpinned['cpus'] is None and unpinned['pinned'] == ()
+    _, chosen, _ = plan('testbed', clock='realtime', composed='control', cpus='0')
+    assert chosen['cpus'] == '0'
+    assert set(chosen['pinned']) == {'plant', 'imu', 'attitude_estimator', 'control_loop'}
+    with pytest.raises(ConfigError, match="cpus '1-0'"):
+        plan('testbed', cpus='1-0')

@@ -5,6 +5,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from .affinity import pin_from_env
 from .executors import make_executor, spin
 from .params import ConfigError
 
@@ -16,9 +17,15 @@ def run_node(factory, args=None):
     executor is :func:`bicopter_common.executors.make_executor`'s (the C++ EventsExecutor unless
     ``BICOPTER_EXECUTOR=single``).
 
-    A :class:`ConfigError` (bad parameter file, out-of-range start-up value) prints one line on
-    stderr and exits with status 2 instead of a traceback.
+    ``BICOPTER_CPUS`` (:mod:`bicopter_common.affinity`) pins the process before rclpy starts.
+
+    A :class:`ConfigError` (bad parameter file, out-of-range start-up value, bad
+    ``BICOPTER_CPUS``) prints one line on stderr and exits with status 2 instead of a traceback.
     """
+    try:
+        pin_from_env()
+    except ConfigError as exc:
+        _fail(exc)
     rclpy.init(args=args)
     nodes = []
     try:
@@ -31,8 +38,7 @@ def run_node(factory, args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        sys.exit(2)
+        _fail(exc)
     finally:
         for node in nodes:
             close = getattr(node, 'close', None)
@@ -40,3 +46,8 @@ def run_node(factory, args=None):
                 close()
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _fail(exc):
+    print(f'error: {exc}', file=sys.stderr)
+    sys.exit(2)

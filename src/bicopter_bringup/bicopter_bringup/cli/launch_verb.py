@@ -27,6 +27,10 @@ def add_arguments(parser):
                         help='share one process and executor: "control" (the default of the '
                              'bare flag) = pid_roll, pid_pitch, pid_yaw and mixer; "loop" = '
                              'every loop node, plant to mixer')
+    parser.add_argument('--cpus', default='auto', metavar='auto|all|LIST',
+                        help='CPUs of the loop processes: auto (default) = one CPU in lockstep, '
+                             'where a step\'s round trip is fastest without cross-core wake-ups, '
+                             'unpinned in real time; all = unpinned; or a list like 1 or 0-1')
     parser.add_argument('--log-dir', default=None, help='keep node logs here')
     parser.add_argument('--list', action='store_true', help='list the profiles and exit')
     parser.add_argument('--print', dest='print_only', action='store_true',
@@ -58,13 +62,16 @@ def main(args):
     try:
         if args.print_only:
             _, settings, commands = plan(args.profile, args.wind, args.duration, args.seed,
-                                         args.clock, args.record, overrides, args.composed)
+                                         args.clock, args.record, overrides, args.composed,
+                                         args.cpus)
             for name, argv in commands:
-                print(f'# {name}\n' + shlex.join(argv))
+                pin = (f'BICOPTER_CPUS={settings["cpus"]} ' if name in settings['pinned']
+                       else '')
+                print(f'# {name}\n' + pin + shlex.join(argv))
             return 0
         result = launch(args.profile, args.wind, args.duration, args.seed, args.clock,
                         args.record, overrides, log_dir=args.log_dir, echo=print,
-                        composed=args.composed)
+                        composed=args.composed, cpus=args.cpus)
     except ConfigError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2

@@ -1,0 +1,72 @@
+"""CPU placement of a node process: environment variable ``BICOPTER_CPUS``.
+
+Why: a lockstep step is a strict round trip through the loop's processes (plant → imu →
+estimator → PIDs → mixer → plant), one waking the next. Across cores every hop is a cross-core
+wake-up, which on this project's 2-core VM costs more than the work itself: with every loop node
+on one core a lockstep step took 2.4 ms of CPU instead of 4.0 and the run went 1.08× real time
+instead of 0.80× (benchmarks/bench_graph.py, docs/lockstep.md). In real time the plant's periods
+overlap the graph's work and one core is too few (measured worse), so ``bicopter launch`` pins
+only lockstep runs.
+
+``BICOPTER_CPUS`` is a list in ``taskset -c`` syntax (``1``, ``0,2``, ``0-3``); ``run_node``
+applies it to the process's threads before rclpy starts, so its DDS and executor threads
+inherit it (Linux).
+"""
+
+import os
+
+from .params import ConfigError
+
+ENV = 'BICOPTER_CPUS'
+SUPPORTED = hasattr(os, 'sched_setaffinity')  # Linux
+
+
+def parse_cpus(text, what=ENV):
+    """``'0,2-3'`` → ``{0, 2, 3}``, checked against the CPUs this process may use; ConfigError
+    naming ``what`` (the variable or option) for anything else."""
+    cpus = set()
+    try:
+        for part in text.split(','):
+            first, sep, last = part.strip().partition('-')
+            lo, hi = int(first), int(last if sep else first)
+            if lo < 0 or hi < lo:
+                raise ValueError
+            cpus.update(range(lo, hi + 1))
+    except ValueError:
+        raise ConfigError(f'{what} {text!r}: write CPU numbers like 1, 0,2 or 0-3') from None
+    available = os.sched_getaffinity(0)
+    if not cpus <= available:
+        raise ConfigError(f'{what} {text!r}: this process may only use CPUs '
+                          f'{format_cpus(available)}')
+    return cpus
+
+
+def pin_from_env():
+    """Restrict this process to the CPUs of ``BICOPTER_CPUS`` (if set); return them or None."""
+    text = os.environ.get(ENV, '').strip()
+    if not text:
+        return None
+    if not SUPPORTED:
+        raise ConfigError(f'{ENV}: CPU affinity is not supported on this system')
+    cpus = parse_cpus(text)
+    # every thread: imports may have started some (numpy's BLAS pool); later ones inherit
+    for tid in os.listdir('/proc/self/task'):
+        try:
+            os.sched_setaffinity(int(tid), cpus)
+        except ProcessLookupError:  # ended meanwhile
+            pass
+    return cpus
+
+
+def lockstep_loop_cpus():
+    """The CPU set for a lockstep run's loop processes: the last CPU this process may use, when
+    it may use two or more (the rest stays for the launcher, recorder and setpoint); else None."""
+    if not SUPPORTED:
+        return None
+    available = sorted(os.sched_getaffinity(0))
+    return {available[-1]} if len(available) >= 2 else None
+
+
+def format_cpus(cpus):
+    """``{0, 2}`` → ``'0,2'`` (``BICOPTER_CPUS`` syntax)."""
+    return ','.join(str(c) for c in sorted(cpus))
