@@ -307,16 +307,6 @@ def _composed_group(composed):
     return composed
 
 
-def _loop_cpus(cpus, clock):
-    """``cpus`` option → ``BICOPTER_CPUS`` text for the loop processes, or None (unpinned)."""
-    if cpus in (None, 'all'):
-        return None
-    if cpus == 'auto':
-        chosen = affinity.lockstep_loop_cpus() if clock == 'lockstep' else None
-        return None if chosen is None else affinity.format_cpus(chosen)
-    return affinity.format_cpus(affinity.parse_cpus(str(cpus), what='cpus'))
-
-
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
          overrides=None, composed=False, cpus='auto'):
     """``(profile, settings, [(node name, argv)])`` of a run, without starting anything.
@@ -344,7 +334,7 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
         raise ConfigError(f'clock must be one of {", ".join(CLOCKS)}, not {settings["clock"]!r}')
     if not settings['duration'] > 0:
         raise ConfigError('duration must be > 0 s')
-    settings['cpus'] = _loop_cpus(cpus, settings['clock'])
+    settings['cpus'] = affinity.loop_cpus(cpus, settings['clock'])
     if settings['wind'] < 0 or not math.isfinite(settings['wind']):
         raise ConfigError('wind must be ≥ 0 knots')
     specs = list(prof.nodes)

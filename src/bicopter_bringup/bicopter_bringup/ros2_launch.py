@@ -7,7 +7,8 @@ Used by ``launch/<profile>.launch.py``::
 Needs the ROS 2 ``launch`` and ``launch_ros`` packages (a ROS install; the PyPI virtual
 environment has neither — use ``bicopter launch`` there). Every node is its own process with the
 profile's parameter files and the options mapped to parameters as ``bicopter launch`` does;
-``duration`` > 0 shuts the launch down after that many seconds of wall time.
+``duration`` > 0 shuts the launch down after that many seconds of wall time; ``cpus`` places
+the loop nodes as ``bicopter launch --cpus`` does.
 """
 
 
@@ -17,6 +18,8 @@ def generate(profile_name):
     from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown, TimerAction
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
+
+    from bicopter_common import affinity
 
     from .profiles import load_profile, node_parameters, resolve_param_file
 
@@ -28,12 +31,15 @@ def generate(profile_name):
             return LaunchConfiguration(name).perform(context)
         clock = arg('clock')
         values = {'wind': float(arg('wind')), 'seed': int(arg('seed'))}
+        cpus = affinity.loop_cpus(arg('cpus'), clock)
         actions = []
         for spec in profile.nodes:
             params = [str(resolve_param_file(ref)) for ref in spec.param_files]
             params.append(node_parameters(profile, spec, clock, values))
+            env = {affinity.ENV: cpus} if cpus and spec.loop else None
             actions.append(Node(package=spec.package, executable=spec.executable,
-                                name=spec.name, parameters=params, output='screen'))
+                                name=spec.name, parameters=params, output='screen',
+                                additional_env=env))
         duration = float(arg('duration'))
         if duration > 0:
             actions.append(TimerAction(period=duration, actions=[Shutdown(reason='duration')]))
@@ -46,6 +52,9 @@ def generate(profile_name):
                               description='seed of wind and sensor noise'),
         DeclareLaunchArgument('clock', default_value=d['clock'],
                               description='realtime or lockstep'),
+        DeclareLaunchArgument('cpus', default_value='auto',
+                              description='CPUs of the loop nodes: auto (one CPU in lockstep), '
+                                          'all, or a list like 1 (bicopter_common.affinity)'),
         DeclareLaunchArgument('duration', default_value='0',
                               description='shut down after this many seconds (0 = run on)'),
         OpaqueFunction(function=nodes),

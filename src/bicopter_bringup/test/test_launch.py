@@ -144,3 +144,44 @@ def test_cpu_placement_pins_loop_processes_in_lockstep_only_by_default():
     assert set(chosen['pinned']) == {'plant', 'imu', 'attitude_estimator', 'control_loop'}
     with pytest.raises(ConfigError, match="cpus '1-0'"):
         plan('testbed', cpus='1-0')
+
+
+def test_ros2_launch_description_pins_loop_nodes_like_the_launcher(monkeypatch):
+    """launch/launch_ros are not in the venv: record what the description asks of them."""
+    import sys
+    import types
+
+    class Rec:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+
+    class Config:
+        values = {'clock': 'lockstep', 'wind': '8', 'seed': '3', 'duration': '0', 'cpus': '0'}
+
+        def __init__(self, name):
+            self.name = name
+
+        def perform(self, context):
+            return self.values[self.name]
+
+    modules = {'launch': {'LaunchDescription': Rec},
+               'launch.actions': dict.fromkeys(('DeclareLaunchArgument', 'OpaqueFunction',
+                                                'Shutdown', 'TimerAction'), Rec),
+               'launch.substitutions': {'LaunchConfiguration': Config},
+               'launch_ros': {}, 'launch_ros.actions': {'Node': Rec}}
+    for name, attrs in modules.items():
+        module = types.ModuleType(name)
+        module.__dict__.update(attrs)
+        monkeypatch.setitem(sys.modules, name, module)
+    from bicopter_bringup.ros2_launch import generate
+    entries = generate('testbed').args[0]
+    declared = {e.args[0] for e in entries if e.args}
+    assert {'wind', 'seed', 'clock', 'duration', 'cpus'} <= declared
+    make_nodes = next(e.kwargs['function'] for e in entries if 'function' in e.kwargs)
+    nodes = {n.kwargs['name']: n.kwargs for n in make_nodes(None)}
+    _, settings, _ = plan('testbed', wind_knots=8, seed=3, clock='lockstep', cpus='0')
+    assert {name for name, n in nodes.items() if n['additional_env']} == set(settings['pinned'])
+    assert all(n['additional_env'] == {'BICOPTER_CPUS': '0'} for n in nodes.values()
+               if n['additional_env'])
+    assert {'lockstep': True, 'use_sim_time': True}.items() <= \
+        nodes['plant']['parameters'][-1].items()

@@ -67,6 +67,18 @@ def lockstep_loop_cpus():
     return {available[-1]} if len(available) >= 2 else None
 
 
+def loop_cpus(option, clock):
+    """The ``cpus`` launch option → ``BICOPTER_CPUS`` text for a run's loop processes, or None
+    (unpinned): ``'auto'`` = :func:`lockstep_loop_cpus` in lockstep and unpinned in real time,
+    ``'all'`` (or None) = unpinned, else a CPU list (checked)."""
+    if option in (None, 'all'):
+        return None
+    if option == 'auto':
+        chosen = lockstep_loop_cpus() if clock == 'lockstep' else None
+        return None if chosen is None else format_cpus(chosen)
+    return format_cpus(parse_cpus(str(option), what='cpus'))
+
+
 def format_cpus(cpus):
     """``{0, 2}`` → ``'0,2'`` (``BICOPTER_CPUS`` syntax)."""
     return ','.join(str(c) for c in sorted(cpus))

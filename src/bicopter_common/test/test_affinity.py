@@ -75,3 +75,13 @@ def test_a_bad_value_is_one_line_and_exit_2():
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == ["error: BICOPTER_CPUS '1-0': write CPU numbers "
                                              "like 1, 0,2 or 0-3"]
+
+
+def test_loop_cpus_option():
+    last = affinity.format_cpus({AVAILABLE[-1]})
+    assert affinity.loop_cpus('auto', 'lockstep') == (last if len(AVAILABLE) >= 2 else None)
+    assert affinity.loop_cpus('auto', 'realtime') is None
+    assert affinity.loop_cpus('all', 'lockstep') is None and affinity.loop_cpus(None, 'x') is None
+    assert affinity.loop_cpus('0', 'realtime') == '0'
+    with pytest.raises(ConfigError, match="cpus 'x'"):
+        affinity.loop_cpus('x', 'lockstep')
