@@ -227,6 +227,9 @@ class PidNode(Node):
         message = f'{self.form} {self.axis}'
         if c['samples'] == 0:
             level, message = WARN, 'no imu/data yet'
+            if self.schedule is not None and (self.schedule.value is None or
+                                              self.throttle is None):
+                message = 'lockstep: no setpoint/attitude or setpoint/throttle yet (samples wait)'
         elif c['bad']:
             level, message = WARN, f'{c["bad"]} bad input messages ignored'
         if self.setpoint is None and c['samples']:

@@ -65,7 +65,7 @@ class SetpointNode(Node):
         self.lockstep = self.params['lockstep']
         self.pub_att = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
         self.pub_thr = self.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
-        self.start = 0.0 if self.lockstep else None  # s of the node's clock at t = 0
+        self.start = None  # real time: the node's clock (s) at its first tick, t = 0
         self.next_ns = 0  # lockstep: stamp of the next setpoint to send
         self.sent = deque(maxlen=LEAD_SAMPLES + 2)  # lockstep: (stamp ns, Setpoint) sent last
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -142,7 +142,7 @@ class SetpointNode(Node):
                     self.resent += 1
 
     def _value(self, t):
-        """The setpoint for ``t`` s since the start."""
+        """The setpoint for ``t`` s since the start (lockstep: since sim time 0)."""
         if self.mode == 'joy':
             return self.joy_sp or self._base()
         return self._source()(t)

@@ -287,8 +287,8 @@ class PlantNode(Node):
 
     def _resend(self):
         """Lockstep, on a wall timer: re-publish step k if it went out ``lockstep_resend_s`` ago
-        and its command has not come (a check, not a timer reset per step: a reset wakes the
-        executor's timer thread every step)."""
+        and its command has not come (a check every 1/``RESEND_CHECKS`` of that, instead of
+        re-arming a timer on every step)."""
         now = self._wall.now().nanoseconds
         if self._published and now - self._sent_ns >= self.params['lockstep_resend_s'] * 1e9:
             self._sent_ns = now
