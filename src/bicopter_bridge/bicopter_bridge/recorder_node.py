@@ -152,9 +152,14 @@ class RecorderNode(Node):
         return response
 
     def _on_signal(self, signum, _frame):
+        # Python runs this in the main thread between two bytecodes, possibly inside a callback
+        # that holds self._lock (discovery): closing here would wait for that lock forever. A
+        # thread closes instead, then ends the spin by shutting the context down (run_node then
+        # exits cleanly; raising KeyboardInterrupt would surface inside a C++ executor callback).
+        threading.Thread(target=self._close_and_shut_down, name='recorder_close').start()
+
+    def _close_and_shut_down(self):
         self.close()
-        # end the spin by shutting the context down (run_node then exits cleanly); raising
-        # KeyboardInterrupt here would surface inside whatever callback the C++ executor runs
         rclpy.try_shutdown(context=self.context)
 
     def close(self):

@@ -2,6 +2,7 @@
 
 import signal
 import sys
+import time
 
 import yaml
 from std_srvs.srv import Trigger
@@ -13,6 +14,7 @@ from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 # keeps a best-effort stream going; prints DONE when the reliable burst is out.
 TALKER = '''
 import sys
+import time
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
@@ -124,3 +126,41 @@ def test_sigkill_loses_at_most_the_last_flush_interval(ros_graph, tmp_path):  # 
     report = repair(bag)  # and repair keeps all of it
     assert report.messages >= 300
     assert [m.data for m in recorded(bag)['/counter']] == list(range(300))
+
+
+def test_a_signal_inside_a_locked_callback_still_closes_the_bag(tmp_path):
+    """Python runs a signal handler between two bytecodes of the main thread, which may be
+    inside discovery holding the recorder's lock: the handler must not wait for that lock."""
+    import threading
+
+    import rclpy
+    from bicopter_bridge.recorder_node import RecorderNode
+    from bicopter_common.testing import DomainLease
+
+    lease = DomainLease()
+    rclpy.init(args=['--ros-args', '-p', f'output_dir:={tmp_path}', '-p', 'bag_name:=run'],
+               domain_id=lease.domain_id)
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        node = RecorderNode()
+        assert node.recording is not None
+
+        def signal_while_locked():
+            with node._lock:  # as the discovery timer holds it
+                node._on_signal(signal.SIGTERM, None)
+
+        worker = threading.Thread(target=signal_while_locked, daemon=True)
+        worker.start()
+        worker.join(10)
+        assert not worker.is_alive(), 'the signal handler waited for the lock it interrupted'
+        deadline = time.monotonic() + 20
+        while rclpy.ok() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not rclpy.ok() and node.recording is None  # closed, then the context shut down
+        assert 'message_count' in bag_info(tmp_path / 'run')  # a complete, readable bag
+        node.destroy_node()
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        rclpy.try_shutdown()
+        lease.release()
