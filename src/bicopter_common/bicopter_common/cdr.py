@@ -30,6 +30,16 @@ LE_HEADER = b'\x00\x01\x00\x00'
 _ORDER = {b'\x00\x00': '>', b'\x00\x01': '<'}
 _HEAD = 4  # encapsulation header bytes
 
+#: ``Imu`` field values for what a sensor does not provide (REP-145)
+IDENTITY_XYZW = (0.0, 0.0, 0.0, 1.0)  # the orientation of an empty Imu, (x, y, z, w)
+ORIENTATION_NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # orientation_covariance[0] = -1
+UNKNOWN_COVARIANCE = (0.0,) * 9
+
+
+def diagonal_covariance(variance):
+    """Row-major 3×3 covariance with ``variance`` on the diagonal (9 values)."""
+    return (variance, 0.0, 0.0, 0.0, variance, 0.0, 0.0, 0.0, variance)
+
 
 class CdrError(ValueError):
     """Bytes that do not decode as the expected message."""

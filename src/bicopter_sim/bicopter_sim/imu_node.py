@@ -27,8 +27,6 @@ from bicopter_common.qos import SENSOR, loop_qos
 from .mpu6050 import Mpu6050, Mpu6050Config
 
 TOLERANCE_NS = 1000  # stamps within 1 µs of a period boundary count as on it
-NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: no orientation in imu/data_raw
-IDENTITY = (0.0, 0.0, 0.0, 1.0)  # (x, y, z, w): the orientation field of an empty Imu
 SENSOR_DEEP = QoSProfile(history=SENSOR.history, depth=100, reliability=SENSOR.reliability,
                          durability=SENSOR.durability)
 
@@ -142,9 +140,9 @@ class ImuNode(Node):
             self._cov_dt = self.period_ns * 1e-9
             self._cov = self.model.covariances(self._cov_dt)
         va, vg = self._cov
-        out = cdr.encode_imu(stamp, self.frame_id, IDENTITY, NOT_PROVIDED, gyro,
-                             (vg, 0.0, 0.0, 0.0, vg, 0.0, 0.0, 0.0, vg), acc,
-                             (va, 0.0, 0.0, 0.0, va, 0.0, 0.0, 0.0, va))
+        out = cdr.encode_imu(stamp, self.frame_id, cdr.IDENTITY_XYZW,
+                             cdr.ORIENTATION_NOT_PROVIDED, gyro, cdr.diagonal_covariance(vg),
+                             acc, cdr.diagonal_covariance(va))
         self._cached = (stamp, out)
         self.counts['samples'] += 1
         self.pub.publish(out)

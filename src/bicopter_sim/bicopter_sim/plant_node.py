@@ -37,9 +37,6 @@ from .vehicle import load_profile
 from .wind import TURBULENCE_MODELS, Wind
 
 _INDEX = {name: i for i, name in enumerate(CHANNELS)}
-_NO_ORIENTATION = (0.0, 0.0, 0.0, 1.0)  # identity (x, y, z, w), as an empty Imu has
-_NOT_PROVIDED = (-1.0,) + (0.0,) * 8  # REP-145: orientation not provided
-_ZERO9 = (0.0,) * 9
 _ZERO36 = (0.0,) * 36
 MAX_CATCH_UP = 5  # real time: at most this many periods per timer tick
 RESEND_CHECKS = 4  # lockstep: the re-send check runs every lockstep_resend_s / this
@@ -303,8 +300,9 @@ class PlantNode(Node):
         sent = []
         for stamp_ns, s in out:
             f, w = plant.ideal_imu(s)
-            m = cdr.encode_imu(stamp_ns, 'base_link', _NO_ORIENTATION, _NOT_PROVIDED, w, _ZERO9,
-                               f, _ZERO9)
+            m = cdr.encode_imu(stamp_ns, 'base_link', cdr.IDENTITY_XYZW,
+                               cdr.ORIENTATION_NOT_PROVIDED, w, cdr.UNKNOWN_COVARIANCE,
+                               f, cdr.UNKNOWN_COVARIANCE)
             self.pub_imu.publish(m)
             sent.append((self.pub_imu, m))
         stamp_ns, s = out[-1]
