@@ -8,8 +8,14 @@ Servos are clamped to [servo_min, servo_max]. Motors: when the higher motor exce
 ``max_throttle`` the excess is taken off both (MultiWii's rule, which keeps the roll difference,
 i.e. attitude authority, at full throttle); when the lower one falls below ``min_throttle`` the
 deficit is added to both as long as that does not push the higher one over the top (our addition,
-the same idea at the bottom); then both are clamped to [min_throttle, max_throttle]. Disarmed:
-motors at ``min_command``, servos at their middle.
+the same idea at the bottom); then both are clamped to [min_throttle, max_throttle]. Armed with
+the throttle stick below ``min_check`` (MultiWii's MINCHECK, 1100 µs), both motors idle at
+``min_throttle`` with no PID authority (MultiWii's rule, ``idle_below_min_check``). Disarmed:
+motors at ``min_command``, servos at their middle, or still mixed with ``mix_servos_disarmed``
+(MultiWii, which keeps writing them).
+
+:func:`mix_multiwii_int` is the firmware's ``mixTable()`` for BI: the same function with
+MultiWii's rules (no bottom lift, MINCHECK idle, servos mixed while disarmed) on integers.
 
 MultiWii's default direction bits give ``LEFT = mid + yaw + pitch``, ``RIGHT = mid + yaw − pitch``
 (:data:`MULTIWII_DIRECTIONS`). On the ROS graph the PID outputs are torque demands in FLU: with the
@@ -41,6 +47,9 @@ class MixerConfig:
     servo_middle_right: float = 1500.0
     directions: tuple = field(default=FLU_DIRECTIONS)
     keep_authority_low: bool = True
+    min_check: float = 1100.0
+    idle_below_min_check: bool = True
+    mix_servos_disarmed: bool = False
 
     def check(self):
         """A reason these limits are inconsistent, or None."""
@@ -75,10 +84,15 @@ def _clamp(v, lo, hi):
     return lo if v < lo else hi if v > hi else v
 
 
-def mix(config, throttle, roll, pitch, yaw, armed=True):
-    """The BI mix of one sample: throttle µs, PID outputs µs → :class:`MixResult`."""
+def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
+    """The BI mix of one sample: throttle µs, PID outputs µs → :class:`MixResult`.
+
+    ``stick_throttle`` (µs) is what the MINCHECK rule looks at: the throttle stick, where
+    ``throttle`` has been through a throttle curve (the firmware's ``rcData`` against its
+    ``rcCommand``); None: ``throttle`` itself.
+    """
     c = config
-    if not armed:
+    if not armed and not c.mix_servos_disarmed:
         return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right)
     pl, pr, yl, yr = c.directions
     sl = c.servo_middle_left + yl * yaw + pl * pitch
@@ -86,6 +100,8 @@ def mix(config, throttle, roll, pitch, yaw, armed=True):
     servo_sat = not (c.servo_min <= sl <= c.servo_max and c.servo_min <= sr <= c.servo_max)
     sl = _clamp(sl, c.servo_min, c.servo_max)
     sr = _clamp(sr, c.servo_min, c.servo_max)
+    if not armed:
+        return MixResult(c.min_command, c.min_command, sl, sr, False, servo_sat)
 
     ml = throttle + roll
     mr = throttle - roll
@@ -105,17 +121,27 @@ def mix(config, throttle, roll, pitch, yaw, armed=True):
         motor_sat = True
     ml = _clamp(ml, c.min_throttle, c.max_throttle)
     mr = _clamp(mr, c.min_throttle, c.max_throttle)
+    stick = throttle if stick_throttle is None else stick_throttle
+    if c.idle_below_min_check and stick < c.min_check:
+        ml = mr = c.min_throttle
     return MixResult(ml, mr, sl, sr, motor_sat, servo_sat)
 
 
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,
                      min_throttle=1150, max_throttle=1850, min_command=1000,
-                     servo_min=1020, servo_max=2000, servo_middle=1500):
-    """The firmware's mix exactly (integers, no low-side lift) for the virtual board.
+                     servo_min=1020, servo_max=2000, servo_middle=1500, stick_throttle=None,
+                     min_check=1100):
+    """The firmware's ``mixTable()`` for BI exactly (integers) for the virtual board.
 
-    Returns (motor_left, motor_right, servo_left, servo_right) as ints.
+    ``throttle`` is ``rcCommand[THROTTLE]`` (after the throttle curve), ``stick_throttle``
+    ``rcData[THROTTLE]`` (the stick, for MINCHECK; None: ``throttle``). Output.cpp: motors
+    constrained to [min_throttle, max_throttle] after the top rule, then ``min_throttle`` while
+    the stick is below ``min_check``, then ``min_command`` while disarmed; servos mixed and
+    constrained, armed or not. Returns (motor_left, motor_right, servo_left, servo_right) ints.
     """
     cfg = MixerConfig(min_throttle, max_throttle, min_command, servo_min, servo_max,
-                      servo_middle, servo_middle, tuple(directions), keep_authority_low=False)
-    r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed)
+                      servo_middle, servo_middle, tuple(directions), keep_authority_low=False,
+                      min_check=min_check, idle_below_min_check=True, mix_servos_disarmed=True)
+    r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed,
+            None if stick_throttle is None else int(stick_throttle))
     return tuple(int(v) for v in r.as_tuple())

@@ -52,6 +52,11 @@ def _specs():
               max=2500.0),
         Param('servo_middle_right', 1500.0, 'right servo centre (trim)', 'µs', min=500.0,
               max=2500.0),
+        Param('idle_below_min_check', True, 'MultiWii\'s MINCHECK rule: armed with the throttle '
+              'setpoint below min_check, both motors idle at min_throttle, no PID authority (a '
+              'stick at idle must not rev a propeller)'),
+        Param('min_check', 1100.0, 'MINCHECK: throttle setpoint below which the motors idle '
+              '(with idle_below_min_check)', 'µs', min=800.0, max=2200.0),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
         Param('failsafe_timeout', 0.25, 'failsafe when no complete PID set arrives for this long '
@@ -90,7 +95,8 @@ def _config(v):
     return MixerConfig(v['min_throttle'], v['max_throttle'], v['min_command'], v['servo_min'],
                        v['servo_max'], v['servo_middle_left'], v['servo_middle_right'],
                        (v['dir_pitch_left'], v['dir_pitch_right'], v['dir_yaw_left'],
-                        v['dir_yaw_right']))
+                        v['dir_yaw_right']), min_check=v['min_check'],
+                       idle_below_min_check=v['idle_below_min_check'])
 
 
 class MixerNode(Node):

@@ -133,9 +133,10 @@ def _clamp(v, lo, hi):
     return lo if v < lo else hi if v > hi else v
 
 
-def _asr(v, n):
-    """Arithmetic shift right as avr-gcc does it on signed integers (floor division)."""
-    return v >> n
+def _int16(v):
+    """Two's-complement wrap to int16: the firmware's int16 variables (``>>`` on negative ints is
+    arithmetic, as avr-gcc does it)."""
+    return ((v + 0x8000) & 0xFFFF) - 0x8000
 
 
 @dataclass
@@ -203,13 +204,18 @@ class MultiWiiAnglePid:
         self.reset()
 
     def reset(self):
-        """Zero the integrators and the gyro history (MultiWii does it while disarmed)."""
-        self.error_gyro_i = 0
-        self.error_angle_i = 0
-        self.error_gyro_i_yaw = 0
+        """Zero the integrators and the gyro history (a fresh start)."""
+        self.reset_integrators()
         self.last_gyro = 0
         self.delta1 = 0
         self.delta2 = 0
+
+    def reset_integrators(self):
+        """Zero the I terms only, as the firmware's RC block does while the throttle stick is at
+        or below MINCHECK (``errorGyroI``, ``errorGyroI_YAW``, ``errorAngleI``)."""
+        self.error_gyro_i = 0
+        self.error_angle_i = 0
+        self.error_gyro_i_yaw = 0
 
     def set_gains(self, gains):
         """New gains; integrators are rescaled so the I term does not jump (bumpless)."""
@@ -245,35 +251,35 @@ class MultiWiiAnglePid:
                 dif = int(heading_error)
                 dif = (dif + 180) % 360 - 180
                 stick -= (dif * g.mag_p8) >> 5
-            rc = (stick * (2 * 0 + 30)) >> 5  # conf.yawRate = 0
-            error = rc - gyro
+            rc = _int16((stick * (2 * 0 + 30)) >> 5)  # conf.yawRate = 0
+            error = _int16(rc - gyro)
             self.error_gyro_i_yaw += error * g.i8
             self.error_gyro_i_yaw = _clamp(self.error_gyro_i_yaw, 2 - (1 << 28), -2 + (1 << 28))
             if abs(rc) > 50:
                 self.error_gyro_i_yaw = 0
-            p_term = (error * g.p8) >> 6  # COPTER_WITH_SERVO: no GYRO_P_MAX limit on a BI
-            i_term = _clamp(self.error_gyro_i_yaw >> 13, -250, 250)
-            return p_term + i_term, p_term, i_term, 0
+            p_term = _int16((error * g.p8) >> 6)  # COPTER_WITH_SERVO: no GYRO_P_MAX on a BI
+            i_term = _clamp(_int16(self.error_gyro_i_yaw >> 13), -250, 250)
+            return _int16(p_term + i_term), p_term, i_term, 0
 
-        rc = stick << 1
-        error = rc - gyro
+        rc = _int16(stick << 1)
+        error = _int16(rc - gyro)
         self.error_gyro_i = _clamp(self.error_gyro_i + error, -16000, 16000)
         if abs(gyro) > 640:
             self.error_gyro_i = 0
-        error_angle = _clamp(rc, -500, 500) - angle + trim
+        error_angle = _int16(_clamp(rc, -500, 500) - angle + trim)
         self.error_angle_i = _clamp(self.error_angle_i + error_angle, -10000, 10000)
-        p_term = (error_angle * g.level_p8) >> 7
+        p_term = _int16((error_angle * g.level_p8) >> 7)
         limit = g.level_d8 * 5
         p_term = _clamp(p_term, -limit, limit)
-        i_term = (self.error_angle_i * g.level_i8) >> 12
-        p_term -= (gyro * self._dyn(g.p8, throttle)) >> 6
-        delta = gyro - self.last_gyro
+        i_term = _int16((self.error_angle_i * g.level_i8) >> 12)
+        p_term = _int16(p_term - ((gyro * self._dyn(g.p8, throttle)) >> 6))
+        delta = _int16(gyro - self.last_gyro)
         self.last_gyro = gyro
-        d_sum = self.delta1 + self.delta2 + delta
+        d_sum = _int16(self.delta1 + self.delta2 + delta)  # int16: wraps on three big steps
         self.delta2 = self.delta1
         self.delta1 = delta
-        d_term = (d_sum * self._dyn(g.d8, throttle)) >> 5
-        return p_term + i_term - d_term, p_term, i_term, -d_term
+        d_term = _int16((d_sum * self._dyn(g.d8, throttle)) >> 5)
+        return _int16(p_term + i_term - d_term), p_term, i_term, -d_term
 
 
 class MultiWiiSI:

@@ -1,19 +1,37 @@
-"""MultiWii 2.4's attitude estimate (``IMU.cpp``, ``getEstimatedAttitude``), in its integer units.
+"""MultiWii 2.4's attitude estimate (``IMU.cpp``: ``computeIMU``, ``getEstimatedAttitude``), in
+its integer units and its arithmetic.
 
 The paper's board runs MultiWii 2.4 (DESIGN.md); this is its gravity-vector complementary filter,
-re-implemented from the published algorithm so that the virtual flight board can run the
-firmware's loop on the board's own numbers:
+ported line by line so that the virtual flight board runs the firmware's loop on the board's own
+numbers (``tests/test_multiwii_conformance.py`` holds it to the original code's outputs, cycle by
+cycle):
 
 - accelerometer low-passed per axis with factor 1/16 (``ACC_LPF_FACTOR 4``): ``smooth = lpf >> 4``
-  then ``lpf += acc − smooth``;
+  then ``lpf += acc − smooth`` (``lpf`` a ``uint32``);
 - the 32-bit estimated gravity vector ``EstG`` (16.16 fixed point) is rotated by the gyro angle
   increments with the small-angle rotation ``rotateV32``;
 - complementary step ``EstG += (smooth − EstG) << 6``, i.e. gyro weight 1 − 1/1024 per loop
-  (``GYR_CMPF_FACTOR 10``), skipped while the squared magnitude of ``smooth`` is outside
-  (0.85, 1.15)·1 g² (``accMag >> 8`` against ``0.85·ACC_1G²/256``; so |a| within ≈ 0.92–1.07 g);
+  (``GYR_CMPF_FACTOR 10``), run only while ``870 < accMag >> 8 < 1177`` with ``accMag`` the
+  squared magnitude of ``smooth`` (the gate; ``(int16)(0.85·ACC_1G²/256)`` and
+  ``(int16)(1.15·ACC_1G²/256)``: |a| within 0.922–1.072 g, the code comment's "0.85–1.15 G" is
+  for |a|²);
 - roll = ``_atan2(X, Z)``, pitch = ``_atan2(Y, √(X² + Z²))`` in 0.1° with MultiWii's ``_atan2``
   approximation and ``InvSqrt``; heading (°) from the magnetometer vector ``EstM``, which without
-  a magnetometer (``MAG`` off) is only rotated by the gyro.
+  a magnetometer (``MAG`` off) is only rotated by the gyro, never renormalised.
+
+Arithmetic as the firmware's (and the host build the golden outputs come from):
+
+- ``float`` is IEEE single precision (AVR's ``double`` is 32-bit too): every float operation is
+  rounded to float32 (:func:`f32`), constants included (``GYRO_SCALE`` folded in float32, one
+  rounding per operation, as avr-gcc folds it);
+- int32 wraps: ``EstG``/``EstM``, ``accMag`` and the heading's integer sub-expression
+  ``EstM.Y·(X² + Z²) − (EstM.X·X + EstM.Z·Z)·Y``, which leaves int32 once ``EstM`` has grown
+  during long fast rotations (the firmware's comment calls that risk "null with real values"; it
+  is not: the heading then jumps, e.g. 156° → 20°); :attr:`MultiWiiIMU.heading_wrapped` says when;
+- int16 where the firmware stores int16 (``accSmooth``, the angle increments, ``accMag >> 8``,
+  ``_atan2``'s result, and the 16-bit ``int`` difference ``accSmooth − EstG.Y16`` of AVR);
+- float → int conversions truncate toward zero; one that does not fit (NaN, from ``_atan2(0, 0)``)
+  gives the x86 host's ``INT_MIN``, i.e. ``_atan2(0, 0) = 900``.
 
 Units and axes (``MultiWiiIMU``), as after MultiWii's sensor orientation macros, in the order
 ``(ROLL, PITCH, YAW)``:
@@ -28,8 +46,10 @@ Units and axes (``MultiWiiIMU``), as after MultiWii's sensor orientation macros,
   nose down positive), ``heading`` in whole degrees, nose right positive;
 - ``dt_us``: loop period in µs as the firmware's ``uint16`` micros difference.
 
-Not reproduced: AVR float32 rounding in ``_atan2``/``InvSqrt``/``scale`` (Python floats are
-doubles; the integer parts are exact), and int32 overflow, which real values do not reach.
+Two gyro values per loop, as ``computeIMU`` has them: the estimator reads ``gyroADC``, which in the
+firmware is the *previous* loop's second gyro read, and the PID reads ``gyroData``, the weighted
+mean of this loop's two reads and the last two (:class:`GyroInterleave`). The caller chooses what
+it feeds to each (the virtual board: the firmware's way; the golden outputs: one value for both).
 
 :class:`MultiWiiFilter` is the SI adapter with the same ``update`` signature as the other filters
 (FLU rad/s and m/s² in, body→ENU quaternion out), used by the ``attitude_estimator`` node.
@@ -42,53 +62,118 @@ from .quaternion import from_euler_zyx
 
 ACC_1G = 512
 GYRO_LSB_PER_DPS = 16.4 / 4.0
-GYRO_SCALE = 4.0 / 16.4 * math.pi / 180.0 / 1e6
 ACC_LIMIT = 4096      # ±8 g at 512 LSB/g
 GYRO_LIMIT = 8191     # ±2000 °/s: int16 raw >> 2
 STANDARD_GRAVITY = 9.80665
 
-_PACK_F = struct.Struct('<f')
-_PACK_I = struct.Struct('<i')
+_F = struct.Struct('<f')
+_I = struct.Struct('<i')
+_INT32_MIN = -0x80000000
 
 
-def _int16(v):
-    return ((v + 32768) & 0xFFFF) - 32768
+def f32(x):
+    """``x`` rounded to IEEE single precision, as a C ``(float)`` cast (overflow → ±inf)."""
+    try:
+        return _F.unpack(_F.pack(x))[0]
+    except OverflowError:
+        return math.copysign(math.inf, x)
+
+
+def int16(v):
+    """Two's-complement wrap of an integer to int16."""
+    return ((v + 0x8000) & 0xFFFF) - 0x8000
+
+
+def int32(v):
+    """Two's-complement wrap of an integer to int32."""
+    return ((v + 0x80000000) & 0xFFFFFFFF) - 0x80000000
+
+
+def trunc32(x):
+    """float → int32 as the host converts it: toward zero; NaN or out of range → ``INT_MIN``."""
+    if x != x or not -2147483648.0 <= x < 2147483648.0:
+        return _INT32_MIN
+    return int(x)
+
+
+def cdiv(a, b):
+    """C integer division (truncates toward zero)."""
+    q = abs(a) // abs(b)
+    return q if (a < 0) == (b < 0) else -q
+
+
+#: ``GYRO_SCALE (4 / 16.4 * PI / 180.0 / 1000000.0)`` folded in float32, one rounding per step.
+GYRO_SCALE = f32(f32(f32(f32(4.0 / f32(16.4)) * f32(math.pi)) / 180.0) / 1e6)
+_ATAN_K = f32(2046.43)
+_ATAN_C = f32(3.5714)
+_INVSQRT_A = f32(1.68191409)
+_INVSQRT_B = f32(0.703952253)
 
 
 def mw_atan2(y, x):
     """MultiWii's ``_atan2(int32 y, int32 x)``: angle in 0.1° (int16), max error ≈ 0.3°."""
-    if x == 0 and y == 0:
-        return 0
+    z = f32(float(y))
     c = abs(y) < abs(x)
-    z = float(y) / x if c else float(x) / y
-    a = int(2046.43 * (z / (3.5714 + z * z)))
+    if c:
+        z = f32(z / f32(float(x)))
+    elif z == 0.0:  # y = x = 0: 0/0 is NaN, which the host converts to INT_MIN, int16 0
+        z = math.nan
+    else:
+        z = f32(f32(float(x)) / z)
+    a = int16(trunc32(f32(_ATAN_K * f32(z / f32(_ATAN_C + f32(z * z))))))
     if c:
         if x < 0:
-            a += -1800 if y < 0 else 1800
+            a = int16(a - 1800 if y < 0 else a + 1800)
     else:
-        a = 900 - a
+        a = int16(900 - a)
         if y < 0:
-            a -= 1800
+            a = int16(a - 1800)
     return a
 
 
 def inv_sqrt(x):
-    """MultiWii's ``InvSqrt`` (bit-trick 1/√x with one Newton step), on float32 bits."""
-    if not x > 0.0:
-        return 0.0
-    i = _PACK_I.unpack(_PACK_F.pack(x))[0]
-    i = 0x5f1ffff9 - (i >> 1)
-    f = _PACK_F.unpack(_PACK_I.pack(i))[0]
-    return f * (1.68191409 - 0.703952253 * x * f * f)
+    """MultiWii's ``InvSqrt`` (bit-trick 1/√x with one Newton step) on float32."""
+    x = f32(x)
+    i = _I.unpack(_F.pack(x))[0]
+    f = _F.unpack(_I.pack(int32(0x5f1ffff9 - (i >> 1))))[0]
+    return f32(f * f32(_INVSQRT_A - f32(f32(f32(_INVSQRT_B * x) * f) * f)))
+
+
+class GyroInterleave:
+    """``computeIMU``'s two gyro reads per loop → ``gyroData`` for the PID, int16 per axis.
+
+    ``gyroData = (r1 + r2 + previous) / 3`` (C division) with ``previous = (r1 + r2) >> 1`` of the
+    last loop, i.e. a weighted mean of the last four reads. State: :attr:`previous` (3 ints).
+    """
+
+    def __init__(self):
+        self.previous = [0, 0, 0]
+
+    def update(self, read1, read2):
+        """This loop's two reads (3 ints each, ``(ROLL, PITCH, YAW)``) → ``gyroData`` (3 ints)."""
+        prev = self.previous
+        out = [0, 0, 0]
+        for axis in (0, 1, 2):
+            inter = int16(read1[axis] + read2[axis])
+            out[axis] = int16(cdiv(inter + prev[axis], 3))
+            prev[axis] = inter >> 1
+        return out
+
+
+def _gate_bound(factor, acc_1g):
+    """``(int16_t)(factor * ACC_1G * ACC_1G / 256)`` in float32 (the gate's bounds)."""
+    return int16(trunc32(f32(f32(f32(f32(factor) * acc_1g) * acc_1g) / 256.0)))
 
 
 class MultiWiiIMU:
     """``getEstimatedAttitude()`` state and step, integer driver units (module docstring).
 
-    ``update(acc, gyro, dt_us)`` takes two 3-sequences of ints in ``(ROLL, PITCH, YAW)`` order and
-    returns ``(angle_roll, angle_pitch, heading)`` (0.1°, 0.1°, °). Attributes after a step:
-    ``acc_smooth`` (low-passed accelerometer, 3 ints), ``est_g`` (32-bit gravity vector),
-    ``acc_used`` (whether the complementary step ran), ``small_angles_25`` (tilt below 25°).
+    ``update(acc, gyro, dt_us)`` takes two 3-sequences of ints in ``(ROLL, PITCH, YAW)`` order
+    (``accADC`` and ``gyroADC``) and returns ``(angle_roll, angle_pitch, heading)`` (0.1°, 0.1°,
+    °). State (explicit, ints): ``lpf_acc`` (3 × uint32), ``est_g`` and ``est_m`` (3 × int32,
+    16.16). After a step: ``acc_smooth`` (low-passed accelerometer, 3 × int16), ``acc_used``
+    (the gate let the accelerometer in), ``small_angles_25`` (tilt below 25°),
+    ``heading_wrapped`` (the heading's integer sub-expression left int32 and wrapped).
     """
 
     def __init__(self, acc_lpf_factor=4, gyr_cmpf_factor=10, acc_1g=ACC_1G,
@@ -96,10 +181,10 @@ class MultiWiiIMU:
         self.acc_lpf_factor = int(acc_lpf_factor)
         self.gyr_cmpf_factor = int(gyr_cmpf_factor)
         self.acc_1g = int(acc_1g)
-        self.gyro_scale = float(gyro_scale)
-        self._mag_lo = _int16(int(0.85 * acc_1g * acc_1g / 256))
-        self._mag_hi = _int16(int(1.15 * acc_1g * acc_1g / 256))
-        self._accz_25deg = int(acc_1g * 0.90631)  # ACCZ_25deg = ACC_1G · cos(25°)
+        self._scale16 = f32(f32(gyro_scale) * 65536.0)  # GYRO_SCALE * 65536
+        self._mag_lo = _gate_bound(0.85, self.acc_1g)  # 870 at ACC_1G 512
+        self._mag_hi = _gate_bound(1.15, self.acc_1g)  # 1177
+        self._accz_25deg = int16(trunc32(f32(self.acc_1g * f32(0.90631))))  # ACC_1G·cos(25°)
         self.reset()
 
     def reset(self, acc=None):
@@ -111,12 +196,13 @@ class MultiWiiIMU:
             self.lpf_acc = [0, 0, 0]
             self.est_g = [0, 0, self.acc_1g << 16]
         else:
-            self.lpf_acc = [int(a) << self.acc_lpf_factor for a in acc]
-            self.est_g = [int(a) << 16 for a in acc]
+            self.lpf_acc = [(int(a) << self.acc_lpf_factor) & 0xFFFFFFFF for a in acc]
+            self.est_g = [int32(int(a) << 16) for a in acc]
         self.est_m = [0, 1 << 24, 0]
         self.acc_smooth = [0, 0, 0]
         self.acc_used = False
         self.small_angles_25 = False
+        self.heading_wrapped = False
         self.angle_roll = self.angle_pitch = 0
         self.heading = 0
         self._attitude()
@@ -127,46 +213,49 @@ class MultiWiiIMU:
         m = self.est_m
         gx, gy, gz = g[0] >> 16, g[1] >> 16, g[2] >> 16
         self.small_angles_25 = gz > self._accz_25deg
-        sq_xz = gx * gx + gz * gz
-        inv_g = inv_sqrt(float(sq_xz + gy * gy))
+        sq_xz = int32(gx * gx + gz * gz)
+        inv_g = inv_sqrt(float(int32(sq_xz + gy * gy)))
         self.angle_roll = mw_atan2(gx, gz)
-        self.angle_pitch = mw_atan2(gy, int(inv_sqrt(float(sq_xz)) * sq_xz))
+        self.angle_pitch = mw_atan2(gy, trunc32(f32(inv_sqrt(float(sq_xz)) * f32(float(sq_xz)))))
         mx, my, mz = m[0] >> 16, m[1] >> 16, m[2] >> 16
-        heading = mw_atan2(mz * gx - mx * gz, int((my * sq_xz - (mx * gx + mz * gz) * gy) * inv_g))
-        self.heading = int(heading / 10)  # C integer division truncates toward zero
+        exact = my * sq_xz - (mx * gx + mz * gz) * gy
+        wrapped = int32(exact)  # what int32 arithmetic leaves, intermediates wrapping included
+        self.heading_wrapped = wrapped != exact
+        heading = mw_atan2(int32(mz * gx - mx * gz), trunc32(f32(f32(float(wrapped)) * inv_g)))
+        self.heading = cdiv(heading, 10)
 
     @staticmethod
     def _rotate(v, d):
         """``rotateV32``: small-angle rotation of a 16.16 vector by int16 angle increments."""
         x, y, z = v[0] >> 16, v[1] >> 16, v[2] >> 16
-        v[2] -= d[0] * x + d[1] * y
-        v[0] += d[0] * z - d[2] * y
-        v[1] += d[1] * z + d[2] * x
+        v[2] = int32(v[2] - (d[0] * x + d[1] * y))
+        v[0] = int32(v[0] + d[0] * z - d[2] * y)
+        v[1] = int32(v[1] + d[1] * z + d[2] * x)
 
     def update(self, acc, gyro, dt_us):
         """One loop of ``getEstimatedAttitude``; returns ``(roll 0.1°, pitch 0.1°, heading °)``."""
-        scale = (int(dt_us) & 0xFFFF) * (self.gyro_scale * 65536.0)
+        scale = f32(float(int(dt_us) & 0xFFFF) * self._scale16)
         shift = self.acc_lpf_factor
         lpf = self.lpf_acc
         smooth = self.acc_smooth
         acc_mag = 0
         delta = [0, 0, 0]
         for axis in (0, 1, 2):
-            s = _int16(lpf[axis] >> shift)
+            s = int16(lpf[axis] >> shift)
             smooth[axis] = s
-            lpf[axis] += int(acc[axis]) - s
+            lpf[axis] = (lpf[axis] + int(acc[axis]) - s) & 0xFFFFFFFF
             acc_mag += s * s
-            delta[axis] = _int16(int(int(gyro[axis]) * scale))
+            delta[axis] = int16(trunc32(f32(float(int(gyro[axis])) * scale)))
         g = self.est_g
-        m = self.est_m
         self._rotate(g, delta)
-        self._rotate(m, delta)
-        mag = _int16(acc_mag >> 8)
+        self._rotate(self.est_m, delta)
+        mag = int16(int32(acc_mag) >> 8)
         self.acc_used = self._mag_lo < mag < self._mag_hi
         if self.acc_used:
             k = 16 - self.gyr_cmpf_factor
             for axis in (0, 1, 2):
-                g[axis] += (smooth[axis] - (g[axis] >> 16)) << k
+                # AVR's int is 16-bit: the difference wraps there before the int32 cast
+                g[axis] = int32(g[axis] + (int16(smooth[axis] - (g[axis] >> 16)) << k))
         self._attitude()
         return self.angle_roll, self.angle_pitch, self.heading
 
