@@ -49,7 +49,7 @@ def test_rc_override_lapses_without_refresh():
     fw.set_raw_rc((1600, 1500, 1500, 1300, 1000, 1000, 1000, 1000))
     run(fw, 8)  # one RC cycle
     assert fw.rc_data[0] == 1600
-    run(fw, 8 * 7)  # MultiWii counts rcSerialCount 50 down by 8 per 20 ms cycle: ~0.14 s
+    run(fw, 8 * 7)  # MultiWii counts rcSerialCount 50 down by 8 per RC cycle (8 loops): ~0.16 s
     assert fw.rc_data[0] == 1500 and fw.rc_data[3] == 1000
 
 
@@ -126,3 +126,64 @@ def test_board_attitude_through_the_bridge_units_matches_the_plant():
     assert abs(true_roll) > math.radians(3) and abs(true_pitch) > math.radians(3)
     assert roll == pytest.approx(true_roll, abs=math.radians(1.5))
     assert pitch == pytest.approx(true_pitch, abs=math.radians(1.5))
+
+
+# --- MultiWii.cpp's RC block, annexCode and computeIMU ----------------------------------------
+
+def test_rc_block_runs_every_8_loops():
+    """``(int16_t)(t − rcTime) > 0`` then ``rcTime = t + 20000``: at 2 800 µs per loop the RC
+    block runs in loops 0, 8, 16, … (22.4 ms apart), not every 20 ms."""
+    fw = board()
+    seen = []
+    for i in range(40):
+        fw.set_raw_rc((1000 + 10 * i, 1500, 1500, 1000, 1000, 1000, 1000, 1000))
+        fw.step()
+        if fw.rc_data[0] == 1000 + 10 * i:
+            seen.append(i)
+    assert seen == [0, 8, 16, 24, 32]
+
+
+def test_throttle_curve_and_yaw_command_follow_annexcode():
+    """rcCommand[THROTTLE] interpolates lookupThrottleRC (11 points, 1150…1850 µs) on a 0…2559
+    scale with /256: 1109 → 9·2559/900 = 25 → 1150 + 25·70/256 = 1156 (a linear map: 1157);
+    2000 → 2559 → 1780 + 255·70/256 = 1849. rcCommand[YAW] = ±min(|yaw − 1500|, 500)."""
+    fw = board()
+    for rc, want in (((1500, 1500, 2100, 1109), (0, 0, 500, 1156)),
+                     ((1500, 1500, 950, 2000), (0, 0, -500, 1849)),
+                     ((1500, 1500, 1400, 1100), (0, 0, -100, 1150))):
+        fw.set_raw_rc(rc + (1000, 1000, 1000, 1000))
+        run(fw, 8)
+        assert tuple(fw.rc_command) == want
+
+
+def _read(fw):
+    """The gyro read of the last sample, as GYRO_Common leaves it (calibration done, no glitch
+    limit reached)."""
+    _, (gx, gy, gz) = fw._driver_units(fw.sample)
+    return [g - z for g, z in zip((gx, gy, gz), fw.gyro_zero)]
+
+
+def test_pid_gets_computeimu_average_and_estimator_the_previous_read():
+    """computeIMU: the PID reads gyroData = (r1 + r2 + prev) / 3 with prev = (r1 + r2) >> 1 of
+    the last loop; getEstimatedAttitude reads gyroADC, the previous loop's read. The simulator
+    has one reading per loop (r1 = r2 = r), so gyroData = (2·rₖ + rₖ₋₁) / 3 in C arithmetic."""
+    from bicopter_estimation.multiwii import MultiWiiIMU
+    fw = MultiWiiFirmware(SimulatedBicopter(mode='testbed', seed=4,
+                                            initial={'rpy': (0.3, -0.2, 0.0)}))
+    run(fw, 300)  # gyro calibrated (512 reads, two per loop)
+    imu = MultiWiiIMU()
+    imu.lpf_acc, imu.est_g, imu.est_m = (list(v) for v in (fw.imu.lpf_acc, fw.imu.est_g,
+                                                           fw.imu.est_m))
+    prev = _read(fw)
+    averaged = 0
+    for _ in range(200):
+        fw.set_raw_rc((1500, 1500, 1500, 1000, 1000, 1000, 1000, 1000))
+        fw.step()
+        r = _read(fw)
+        want = [int((2 * a + b) / 3) for a, b in zip(r, prev)]  # |values| ≪ 2⁵³: exact
+        assert fw.gyro_data == want
+        averaged += want != r
+        acc, _ = fw._driver_units(fw.sample)
+        assert imu.update(acc, prev, 2800) == fw.angle
+        prev = r
+    assert averaged > 50  # the average differs from the last read most of the time

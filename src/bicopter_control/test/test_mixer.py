@@ -95,3 +95,40 @@ def test_pole_placement_reproduces_the_paper():
     assert to_microseconds(1.0, 0.005) == pytest.approx(100.0)
     with pytest.raises(ValueError):
         from_polynomial(-1.0, 1.0, 1.0)
+
+
+# --- MultiWii's safety rules (Output.cpp, mixTable) -------------------------------------------
+
+def test_multiwii_motors_idle_below_mincheck_while_armed():
+    # motor[i] = conf.minthrottle when rcData[THROTTLE] < MINCHECK (1100), PID or not
+    assert mix_multiwii_int(1099, 300, 0, 0)[:2] == (1150, 1150)
+    # the curved throttle (rcCommand ≥ MINTHROTTLE) is mixed, the stick decides
+    assert mix_multiwii_int(1150, 300, 0, 0, stick_throttle=1050)[:2] == (1150, 1150)
+    assert mix_multiwii_int(1150, 300, 0, 0, stick_throttle=1100)[:2] == (1450, 1150)
+    assert mix_multiwii_int(1150, 300, 0, 0, armed=False, stick_throttle=1050)[:2] == (1000, 1000)
+
+
+def test_multiwii_servos_are_mixed_while_disarmed():
+    # the firmware keeps mixing and writing the servos; only the motors go to MINCOMMAND
+    assert mix_multiwii_int(1383, 4, 4, 0, armed=False) == (1000, 1000, 1504, 1496)
+    assert mix_multiwii_int(1000, 0, 800, 0, armed=False)[2:] == (2000, 1020)
+
+
+def test_textbook_mixer_has_the_mincheck_rule_on_by_default():
+    r = mix(MixerConfig(), 1050, 300, 0, 0)
+    assert (r.motor_left, r.motor_right) == (1150, 1150)
+    # without the rule: 1350/750, lifted by the bottom rule as far as 1150 at the low side
+    r = mix(MixerConfig(idle_below_min_check=False), 1050, 300, 0, 0)
+    assert (r.motor_left, r.motor_right) == (1750, 1150)
+    r = mix(MixerConfig(min_check=1000), 1050, 300, 0, 0)
+    assert (r.motor_left, r.motor_right) == (1750, 1150)
+
+
+def test_mixer_node_parameters_reach_the_core():
+    from bicopter_control.mixer_node import _config, _specs
+    values = {p.name: p.default for p in _specs()}
+    cfg = _config(values)
+    assert cfg.idle_below_min_check and cfg.min_check == 1100.0 and not cfg.mix_servos_disarmed
+    values.update(idle_below_min_check=False, min_check=1050.0)
+    cfg = _config(values)
+    assert not cfg.idle_below_min_check and cfg.min_check == 1050.0

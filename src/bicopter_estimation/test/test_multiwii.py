@@ -1,4 +1,5 @@
-"""MultiWii 2.4 IMU core in driver units: helpers, time constant, gate, axis signs, adapter."""
+"""MultiWii 2.4 IMU core in driver units: helpers, time constant, gate, heading wrap, gyro
+interleave, axis signs, adapter."""
 
 import math
 
@@ -88,3 +89,43 @@ def test_adapter_tracks_a_tilt_and_pitch_sign():
     for _ in range(100):
         f.update(0.0, 0.0, 0.0, -9.81 * math.sin(pitch), 0.0, 9.81 * math.cos(pitch), 0.0028)
     assert f.roll_pitch_yaw[1] == pytest.approx(pitch, abs=math.radians(0.3))
+
+
+def test_heading_product_wraps_like_int32():
+    """IMU.cpp: ``EstM.V16.Y * sqGX_sqGZ - (…) * EstG.V16.Y`` is int32 arithmetic. With EstM
+    grown to Y16 = 9000 (never renormalised without a magnetometer) and EstG level at 512,
+    9000·512² = 2 359 296 000 leaves int32 and wraps negative: the heading reads 180°, not 0°."""
+    core = MultiWiiIMU()
+    core.reset((0, 0, ACC_1G))
+    core.est_m = [0, 9000 << 16, 0]
+    _, _, heading = core.update((0, 0, ACC_1G), (0, 0, 0), LOOP_US)
+    assert heading == 180
+    assert core.heading_wrapped
+    core.est_m = [0, 8000 << 16, 0]  # 8000·512² = 2 097 152 000 < 2³¹: no wrap
+    _, _, heading = core.update((0, 0, ACC_1G), (0, 0, 0), LOOP_US)
+    assert not core.heading_wrapped and heading == 0
+
+
+def test_acc_gate_is_870_to_1177_on_accmag_over_256():
+    """870 < accMag >> 8 < 1177 (IMU.cpp:237), accMag = Σ accSmooth²: |a| in 0.922–1.072 g."""
+    seen = set()
+    for x in range(0, 300, 7):
+        for z in range(380, 600, 3):
+            core = MultiWiiIMU()
+            core.reset((x, 0, z))  # accSmooth equals this reading on the first loop
+            core.update((x, 0, z), (0, 0, 0), LOOP_US)
+            mag = (x * x + z * z) >> 8
+            seen.add(mag)
+            assert core.acc_used == (870 < mag < 1177), (x, z, mag)
+    assert {870, 871, 1176, 1177} <= seen  # both edges were tried from both sides
+    assert math.sqrt(871 * 256) / ACC_1G == pytest.approx(0.922, abs=5e-4)
+    assert math.sqrt(1176 * 256) / ACC_1G == pytest.approx(1.072, abs=5e-4)
+
+
+def test_gyro_interleave_is_computeimus_weighted_mean():
+    """gyroData = (r1 + r2 + prev) / 3 (C division), prev = (r1 + r2) >> 1 of the last loop."""
+    from bicopter_estimation.multiwii import GyroInterleave
+    gi = GyroInterleave()
+    assert gi.update((10, -10, 3), (12, -13, 3)) == [7, -7, 2]  # (22 + 0)/3, (−23)/3 → −7
+    assert gi.previous == [11, -12, 3]                         # −23 >> 1 = −12
+    assert gi.update((10, -10, 3), (12, -13, 3)) == [11, -11, 3]  # (22 + 11)/3, (−23 − 12)/3
