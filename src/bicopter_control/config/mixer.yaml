@@ -6,6 +6,8 @@ mixer:
     min_throttle: 1150.0
     max_throttle: 1850.0
     min_command: 1000.0
+    idle_below_min_check: true   # MINCHECK: armed, throttle below min_check → motors idle
+    min_check: 1100.0
     servo_min: 1020.0
     servo_max: 2000.0
     servo_middle_left: 1500.0
