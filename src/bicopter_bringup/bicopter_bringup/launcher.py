@@ -9,11 +9,14 @@ Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
 Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
 group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
 The run ends when ``duration`` seconds have passed (sim time from 0 in lockstep, wall time since
-the first attitude sample in real time), on Ctrl-C / SIGTERM, or when a node exits early; all
-groups are stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in this process records
-``attitude`` (the estimate), ``sim/state`` (ground truth) and ``setpoint/attitude`` and computes
-the roll and pitch RMSE over the run, leaving out the first ``rmse_skip`` seconds (arming,
-spin-up).
+the first attitude sample in real time), on Ctrl-C / SIGTERM, when a node exits early, or, in
+lockstep, when the run has stalled (the plant reports ERROR on ``/diagnostics`` after its
+``stall_timeout_s`` without a step; or no attitude sample comes for :data:`STALL_BACKSTOP` times
+that, the plant itself silent): then ``result.error`` says why in one line and the CLI exits
+non-zero. All groups are stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in
+this process records ``attitude`` (the estimate), ``sim/state`` (ground truth) and
+``setpoint/attitude`` and computes the roll and pitch RMSE over the run, leaving out the first
+``rmse_skip`` seconds (arming, spin-up).
 """
 
 from dataclasses import dataclass, field
@@ -57,6 +60,7 @@ class RunResult:
     stopped_by: str = ''
     log_dir: str = ''
     failed_node: str = ''
+    error: str = ''  # why the run failed although no node exited (a lockstep stall)
     series: dict = field(default_factory=dict)
     cpus: str = ''  # BICOPTER_CPUS of the loop processes ('' = unpinned)
 
@@ -78,7 +82,9 @@ class RunResult:
                 r = self.rmse_deg.get(key)
                 if r:
                     lines.append(f'{label:40s} {r["roll"]:8.4f} {r["pitch"]:8.4f}')
-        if self.failed_node:
+        if self.error:
+            lines.append(f'error: {self.error}; logs in {self.log_dir}')
+        elif self.failed_node:
             lines.append(f'node {self.failed_node} exited early; logs in {self.log_dir}')
         else:
             lines.append(f'logs: {self.log_dir}')
@@ -93,6 +99,7 @@ class _Monitor:
         from rclpy.context import Context
         from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
 
@@ -118,6 +125,11 @@ class _Monitor:
         # lockstep: an estimate is compared with the setpoint stamped for it, as the PIDs use
         self.schedule = Schedule() if clock == 'lockstep' else None
         self.latest_sim = 0.0
+        self.last_attitude_wall = None  # time.monotonic() of the last attitude sample
+        self.errors = {}  # diagnostic status name → message, of statuses at ERROR
+        self._error_level = DiagnosticStatus.ERROR
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                      RELIABLE)
         self.node.create_subscription(
             Vector3Stamped, 'attitude', cdr.taking(cdr.decode_vector3_stamped, self._on_attitude),
             qos, raw=True)
@@ -134,6 +146,14 @@ class _Monitor:
         if self.schedule is not None:
             self.setpoint = self.schedule.at(msg.stamp_ns) or (0.0, 0.0)
         self.attitude.append((msg.stamp_ns * 1e-9, roll, pitch) + self.setpoint)
+        self.last_attitude_wall = time.monotonic()
+
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            if s.level == self._error_level:
+                self.errors[s.name] = s.message
+            else:
+                self.errors.pop(s.name, None)
 
     def _on_state(self, msg):
         x, y, z, w = msg.orientation
@@ -294,6 +314,8 @@ def _running_nodes(domain_id, names, wait=1.0):
 #: every loop node (plant, imu, estimator, PIDs, mixer).
 COMPOSED = ('control', 'loop')
 RELEASE_TIMEOUT = 20.0  # s: a lockstep plant starts at the latest this long after launch
+STALL_TIMEOUT = 10.0  # s: the plant's default stall_timeout_s
+STALL_BACKSTOP = 3.0  # × the plant's stall timeout without an attitude sample: the plant is silent
 
 
 def _composed_group(composed):
@@ -392,6 +414,8 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
         overrides = {f'{plants[0]}.paused': True, **(overrides or {})}
     prof, settings, commands = plan(prof, wind_knots, duration, seed, clock, record, overrides,
                                     composed, cpus)
+    stall_timeout = float((overrides or {}).get(f'{plants[0]}.stall_timeout_s', STALL_TIMEOUT)
+                          if plants else STALL_TIMEOUT)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
     if settings['duration'] <= skip:
         raise ConfigError(f'duration {settings["duration"]:g} s must exceed the {skip:g} s that '
@@ -464,6 +488,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     if monitor.attitude[-1][0] >= settings['duration'] - 1e-6:
                         result.stopped_by = 'duration'
                         break
+                    stalled = _stalled(monitor, plants, stall_timeout)
+                    if stalled:
+                        result.failed_node, result.error = plants[0], stalled
+                        result.stopped_by = 'stalled'
+                        break
                 elif time.monotonic() - first_wall >= settings['duration']:
                     result.stopped_by = 'duration'
                     break
@@ -491,7 +520,21 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     result.series = {'attitude': att, 'truth': truth}
     if lease is not None:
         lease.release()
-    if result.failed_node:
+    if result.failed_node and not result.error:
         tail = (log_path / f'{result.failed_node}.log').read_text(errors='replace')[-2000:]
         say(f'node {result.failed_node} exited early:\n{tail}')
     return result
+
+
+def _stalled(monitor, plants, stall_timeout):
+    """Why a lockstep run has stopped advancing, or '': the plant's own ERROR, or no attitude
+    sample for :data:`STALL_BACKSTOP` × its stall timeout (a plant that cannot say so)."""
+    for plant in plants:
+        message = monitor.errors.get(f'{plant}: stepping')
+        if message:
+            return message
+    silent = time.monotonic() - monitor.last_attitude_wall
+    if silent > STALL_BACKSTOP * stall_timeout:
+        return (f'lockstep stalled: no attitude sample for {silent:.0f} s and no word from the '
+                'plant')
+    return ''

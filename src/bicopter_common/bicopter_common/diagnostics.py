@@ -20,14 +20,16 @@ class Diagnostics:
 
     ``add(task, fn)`` registers ``fn() -> (level, message, {key: value})``; values are shown with
     ``str``. ``hardware_id`` names the device the node speaks for (a serial port, ``sim``).
+    ``clock``: the clock the period runs on (default the node's: sim time with ``use_sim_time``,
+    which stands still when the simulation does).
     """
 
-    def __init__(self, node, hardware_id='', period=1.0):
+    def __init__(self, node, hardware_id='', period=1.0, clock=None):
         self._node = node
         self._hardware_id = hardware_id
         self._tasks = []
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE)
-        self._timer = node.create_timer(period, self.publish)
+        self._timer = node.create_timer(period, self.publish, clock=clock)
 
     def add(self, task, fn):
         """Register a status task."""

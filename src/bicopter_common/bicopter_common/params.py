@@ -6,6 +6,7 @@ describe`` tells a user what each means. rclpy rejects wrong types, out-of-range
 to read-only parameters with its own reason; choices, per-parameter checks and checks across
 parameters are ours, and a rejected value is never clamped or half-applied. Accepted changes reach
 the node's ``on_change`` after they are stored, so the core sees the new values on its next sample.
+rclpy's own ``use_sim_time`` cannot change once a node runs (:data:`USE_SIM_TIME_FIXED`).
 """
 
 from dataclasses import dataclass
@@ -33,9 +34,11 @@ _TYPES = {
 class Param:
     """One parameter: name, default, what it means, and what values it accepts.
 
-    ``min``/``max`` become the descriptor's range (inclusive); ``choices`` restricts a string;
-    ``check(value)`` returns a reason string to reject a value, or None. ``unit`` is appended to
-    the description. ``type`` is needed only for empty list defaults (a ``ParameterType`` value).
+    ``min``/``max`` become the descriptor's range (inclusive); ``why`` says where that range
+    comes from (e.g. what the hardware accepts) and is shown in the description and in every
+    refusal of a value outside it; ``choices`` restricts a string; ``check(value)`` returns a
+    reason string to reject a value, or None. ``unit`` is appended to the description. ``type`` is
+    needed only for empty list defaults (a ``ParameterType`` value).
     """
 
     name: str
@@ -48,6 +51,7 @@ class Param:
     read_only: bool = False
     check: Optional[Callable[[Any], Optional[str]]] = None
     type: Optional[int] = None
+    why: str = ''
 
     def parameter_type(self):
         """The ``ParameterType`` of this parameter."""
@@ -67,6 +71,8 @@ class Param:
     def descriptor(self):
         """The ``ParameterDescriptor`` announced for this parameter."""
         text = self.description + (f' [{self.unit}]' if self.unit else '')
+        if self.why:
+            text += f'; range: {self.why}'
         d = ParameterDescriptor(name=self.name, type=self.parameter_type(), description=text,
                                 read_only=self.read_only)
         if self.choices:
@@ -82,19 +88,32 @@ class Param:
                     to_value=float(self.max if self.max is not None else math.inf), step=0.0)]
         return d
 
+    def outside_range(self, value):
+        """Whether ``value`` is a number outside [min, max]."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False
+        return (self.min is not None and value < self.min) or \
+            (self.max is not None and value > self.max)
+
     def reason_to_reject(self, value):
         """Why ``value`` is not acceptable, or None. Covers what rclpy's descriptor does not."""
         if isinstance(value, float) and not math.isfinite(value):
             return f'{self.name} must be a finite number, got {value}'
         if self.choices and value not in self.choices:
             return f'{self.name} must be one of {", ".join(map(str, self.choices))}; got {value!r}'
+        why = f' ({self.why})' if self.why else ''
         if self.min is not None and isinstance(value, (int, float)) and value < self.min:
-            return f'{self.name} = {value} is below its minimum {self.min}'
+            return f'{self.name} = {value} is below its minimum {self.min}{why}'
         if self.max is not None and isinstance(value, (int, float)) and value > self.max:
-            return f'{self.name} = {value} is above its maximum {self.max}'
+            return f'{self.name} = {value} is above its maximum {self.max}{why}'
         if self.check is not None:
             return self.check(value)
         return None
+
+
+USE_SIM_TIME_FIXED = ('use_sim_time is fixed at start (the clock mode the node was launched in): '
+                      'a running node that switched clocks would judge sim-time stamps by the '
+                      'wall clock, or the other way round')
 
 
 class Parameters:
@@ -111,12 +130,14 @@ class Parameters:
         self._specs = {s.name: s for s in specs}
         self._on_change = on_change
         self._cross_check = cross_check
+        self._refusals = {}
         self.values = {}
         for spec in specs:
             try:
                 p = node.declare_parameter(spec.name, spec.default, spec.descriptor())
             except Exception as exc:  # rclpy raises several types for a bad override
-                raise ConfigError(f'parameter {spec.name}: {exc}') from None
+                why = f' ({spec.why})' if spec.why else ''
+                raise ConfigError(f'parameter {spec.name}: {exc}{why}') from None
             self.values[spec.name] = p.value
         for name, value in self.values.items():
             reason = self._specs[name].reason_to_reject(value)
@@ -126,13 +147,38 @@ class Parameters:
             reason = cross_check(dict(self.values))
             if reason:
                 raise ConfigError(f'parameters: {reason}')
+        node.add_pre_set_parameters_callback(self._out_of_range)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
     def __getitem__(self, name):
         return self.values[name]
 
+    def _out_of_range(self, params):
+        """rclpy refuses a value outside the descriptor's range before any callback of ours, with
+        a reason that gives the range but not ``why``: such a value of a spec with a ``why`` is
+        swapped for the current one here (so rclpy passes it on) and refused in :meth:`_validate`
+        with the spec's own reason."""
+        self._refusals = {}
+        out = []
+        for p in params:
+            spec = self._specs.get(p.name)
+            if spec is not None and spec.why and not spec.read_only and \
+                    spec.outside_range(p.value):
+                self._refusals[p.name] = spec.reason_to_reject(p.value)
+                p = Parameter(p.name, value=self.values[p.name])
+            out.append(p)
+        return out
+
     def _validate(self, params):
+        if self._refusals:
+            reason = next(iter(self._refusals.values()))
+            self._refusals = {}
+            return SetParametersResult(successful=False, reason=reason)
+        for p in params:
+            if p.name == 'use_sim_time' and \
+                    p.value != self._node.get_parameter('use_sim_time').value:
+                return SetParametersResult(successful=False, reason=USE_SIM_TIME_FIXED)
         proposed = dict(self.values)
         for p in params:
             spec = self._specs.get(p.name)

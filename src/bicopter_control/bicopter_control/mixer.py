@@ -4,7 +4,10 @@
     servo_left  = middle_left  + dir_yaw_left·yaw  + dir_pitch_left·pitch
     servo_right = middle_right + dir_yaw_right·yaw + dir_pitch_right·pitch
 
-Servos are clamped to [servo_min, servo_max]. Motors: when the higher motor exceeds
+Inputs are first clamped to their physical range (:data:`THROTTLE_RANGE`, ±:data:`DEMAND_LIMIT`),
+so that no arithmetic ever sees a value like 1e308 (which would cancel to 0 in the saturation
+below); :attr:`MixResult.input_clamped` says when that happened. Servos are clamped to
+[servo_min, servo_max]. Motors: when the higher motor exceeds
 ``max_throttle`` the excess is taken off both (MultiWii's rule, which keeps the roll difference,
 i.e. attitude authority, at full throttle); when the lower one falls below ``min_throttle`` the
 deficit is added to both as long as that does not push the higher one over the top (our addition,
@@ -26,6 +29,11 @@ MOTOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 #: (pitch_left, pitch_right, yaw_left, yaw_right) direction factors.
 MULTIWII_DIRECTIONS = (1, -1, 1, 1)
 FLU_DIRECTIONS = (1, -1, -1, -1)
+
+#: Physical range of a throttle input (µs): an RC pulse, MultiWii's rcData interval [1000, 2000].
+THROTTLE_RANGE = (1000.0, 2000.0)
+#: Largest PID output the mixer takes (µs): the PIDs' own output clamp goes up to this.
+DEMAND_LIMIT = 1000.0
 
 
 @dataclass
@@ -66,6 +74,7 @@ class MixResult:
     servo_right: float
     motor_saturated: bool = False
     servo_saturated: bool = False
+    input_clamped: bool = False
 
     def as_tuple(self):
         return (self.motor_left, self.motor_right, self.servo_left, self.servo_right)
@@ -78,8 +87,13 @@ def _clamp(v, lo, hi):
 def mix(config, throttle, roll, pitch, yaw, armed=True):
     """The BI mix of one sample: throttle µs, PID outputs µs → :class:`MixResult`."""
     c = config
+    inputs = (throttle, roll, pitch, yaw)
+    throttle = _clamp(throttle, *THROTTLE_RANGE)
+    roll, pitch, yaw = (_clamp(v, -DEMAND_LIMIT, DEMAND_LIMIT) for v in (roll, pitch, yaw))
+    clamped = inputs != (throttle, roll, pitch, yaw)
     if not armed:
-        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right)
+        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right,
+                         input_clamped=clamped)
     pl, pr, yl, yr = c.directions
     sl = c.servo_middle_left + yl * yaw + pl * pitch
     sr = c.servo_middle_right + yr * yaw + pr * pitch
@@ -105,7 +119,7 @@ def mix(config, throttle, roll, pitch, yaw, armed=True):
         motor_sat = True
     ml = _clamp(ml, c.min_throttle, c.max_throttle)
     mr = _clamp(mr, c.min_throttle, c.max_throttle)
-    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat)
+    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat, clamped)
 
 
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,

@@ -29,10 +29,23 @@ from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, mix
 from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
 
 
+#: Why the PWM limits stop where they do (shown in the descriptors and in every refusal).
+ESC_RANGE = 'standard PWM ESCs accept pulses of 1000 µs (stop) to 2000 µs (full)'
+SERVO_RANGE = 'the MG90S servo works over pulses of about 1000–2000 µs'
+THROTTLE_RANGE_WHY = 'a throttle is an RC pulse of 1000–2000 µs'
+#: Parameters that cannot change while armed, and why.
+FIXED_WHILE_ARMED = ('dir_pitch_left', 'dir_pitch_right', 'dir_yaw_left', 'dir_yaw_right')
+CHECK_PERIOD = 0.02  # s between failsafe checks
+
+
 def _direction(name, default):
     return Param(name, default, f'direction of the {name[4:].replace("_", " input on the ")} '
-                 'servo (+1 or -1)', check=lambda v: None if v in (-1, 1) else
-                 f'{name} must be +1 or -1, got {v}')
+                 'servo (+1 or -1; only while disarmed)', check=lambda v: None if v in (-1, 1)
+                 else f'{name} must be +1 or -1, got {v}')
+
+
+def _pwm(name, default, description, why):
+    return Param(name, default, description, 'µs', min=1000.0, max=2000.0, why=why)
 
 
 def _specs():
@@ -40,30 +53,25 @@ def _specs():
     return [
         Param('lockstep', False, 'lockstep clock mode (reliable loop QoS, wait for inputs)',
               read_only=True),
-        Param('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', 'µs',
-              min=800.0, max=2200.0),
-        Param('max_throttle', 1850.0, 'MAXTHROTTLE: highest motor command', 'µs', min=800.0,
-              max=2200.0),
-        Param('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', 'µs',
-              min=800.0, max=2200.0),
-        Param('servo_min', 1020.0, 'lowest servo command', 'µs', min=500.0, max=2500.0),
-        Param('servo_max', 2000.0, 'highest servo command', 'µs', min=500.0, max=2500.0),
-        Param('servo_middle_left', 1500.0, 'left servo centre (trim)', 'µs', min=500.0,
-              max=2500.0),
-        Param('servo_middle_right', 1500.0, 'right servo centre (trim)', 'µs', min=500.0,
-              max=2500.0),
+        _pwm('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', ESC_RANGE),
+        _pwm('max_throttle', 1850.0, 'MAXTHROTTLE: highest motor command', ESC_RANGE),
+        _pwm('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', ESC_RANGE),
+        _pwm('servo_min', 1020.0, 'lowest servo command', SERVO_RANGE),
+        _pwm('servo_max', 2000.0, 'highest servo command', SERVO_RANGE),
+        _pwm('servo_middle_left', 1500.0, 'left servo centre (trim)', SERVO_RANGE),
+        _pwm('servo_middle_right', 1500.0, 'right servo centre (trim)', SERVO_RANGE),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
         Param('failsafe_timeout', 0.25, 'failsafe when no complete PID set arrives for this long '
-              'while armed', 's', min=0.01, max=10.0),
-        Param('failsafe_throttle', 1000.0, 'motor command after a failsafe', 'µs', min=800.0,
-              max=2200.0),
+              'while armed (docs/control.md: how it was chosen)', 's', min=0.01, max=10.0),
+        _pwm('failsafe_throttle', 1000.0, 'motor command after a failsafe; at most min_command',
+             ESC_RANGE),
         Param('input_timeout', 0.25, 'arming needs imu/data and PID outputs younger than this',
               's', min=0.01, max=10.0),
         Param('max_tilt', math.radians(25.0), 'arming needs a tilt below this', 'rad', min=0.0,
               max=math.pi),
-        Param('max_arm_throttle', 1300.0, 'arming needs the throttle setpoint below this', 'µs',
-              min=800.0, max=2500.0),
+        _pwm('max_arm_throttle', 1300.0, 'arming needs the throttle setpoint below this',
+             THROTTLE_RANGE_WHY),
         Param('max_attitude_stddev', math.radians(5.0), 'arming needs the roll/pitch standard '
               'deviation of imu/data (orientation_covariance) below this', 'rad', min=0.0,
               max=math.pi),
@@ -71,19 +79,25 @@ def _specs():
               'they pass) this long after the first complete PID set, in stamp time; -1 = never '
               '(arm through mixer/arm)', 's', min=-1.0, max=3600.0),
         Param('throttle_source', 'setpoint', 'setpoint: setpoint/throttle; altitude: the altitude '
-              'loop on sim/state', choices=('setpoint', 'altitude')),
+              'loop on sim/state (fixed at start: it decides what the mixer subscribes to and '
+              'waits for)', choices=('setpoint', 'altitude'), read_only=True),
         Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=-100.0,
               max=1000.0),
         Param('alt_kp', 150.0, 'altitude loop P', 'µs/m', min=0.0, max=5000.0),
         Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0),
         Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0),
-        Param('hover_throttle', 1450.0, 'altitude loop feed-forward', 'µs', min=800.0,
-              max=2200.0),
+        _pwm('hover_throttle', 1450.0, 'altitude loop feed-forward', ESC_RANGE),
     ]
 
 
-def _cross_check(v):
-    return _config(v).check()
+def _keep_recent(by_stamp, stamp, value, size=64):
+    """Store ``value`` under ``stamp``, forgetting the earliest *arrival* beyond ``size``: not the
+    smallest stamp, which after samples stamped ahead (lockstep, docs/lockstep.md) is the one
+    the loop waits for."""
+    by_stamp.pop(stamp, None)
+    by_stamp[stamp] = value
+    if len(by_stamp) > size:
+        del by_stamp[next(iter(by_stamp))]
 
 
 def _config(v):
@@ -96,12 +110,12 @@ def _config(v):
 class MixerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__('mixer', **node_kwargs)
-        self.params = Parameters(self, _specs(), self._on_change, _cross_check)
+        self.params = Parameters(self, _specs(), self._on_change, self._cross_check)
         self.lockstep = self.params['lockstep']
         self.config = _config(self.params.values)
         self.supervisor = Supervisor(self._arming_config())
         self.altitude = AltitudeHold(self._altitude_gains())
-        self.combiner = StampCombiner()
+        self.combiner = StampCombiner(monotonic=not self.lockstep)
         self.throttle = None
         self.states = {}  # stamp ns → (z, vz, tilt), altitude source
         self.imu_by_stamp = {}  # stamp ns → (tilt, stddev) of imu/data
@@ -111,7 +125,8 @@ class MixerNode(Node):
         self.last_refusal = None
         self.last_out = None  # (stamp ns, JointState)
         self.last_mix = None
-        self.counts = {'commands': 0, 'repeated': 0, 'bad': 0, 'saturated': 0}
+        self.counts = {'commands': 0, 'repeated': 0, 'bad': 0, 'saturated': 0,
+                       'clamped_inputs': 0}
 
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, 'actuators/command', qos)
@@ -126,9 +141,25 @@ class MixerNode(Node):
             # the plant publishes sim/state best effort in both clock modes
             self.create_subscription(Odometry, 'sim/state', self._on_state, SENSOR)
         self.create_service(SetBool, 'mixer/arm', self._on_arm)
-        self.create_timer(0.02, self._check)
+        self.create_timer(CHECK_PERIOD, self._check)
         self.diagnostics = Diagnostics(self, 'mixer')
         self.diagnostics.add('arming', self._status)
+
+    def _cross_check(self, v):
+        reason = _config(v).check()
+        if reason:
+            return reason
+        if v['failsafe_throttle'] > v['min_command']:
+            return (f'failsafe_throttle {v["failsafe_throttle"]:g} µs must not exceed '
+                    f'min_command {v["min_command"]:g} µs: after a failsafe no control loop '
+                    'runs, so no thrust above the disarmed command is safe')
+        supervisor = getattr(self, 'supervisor', None)  # None while the node starts
+        if supervisor is not None and supervisor.armed:
+            for name in FIXED_WHILE_ARMED:
+                if v[name] != self.params[name]:
+                    return (f'{name} cannot change while armed: reversing a servo flips its '
+                            'control sign in flight; disarm first')
+        return None
 
     def _arming_config(self):
         p = self.params
@@ -163,32 +194,35 @@ class MixerNode(Node):
             self.counts['bad'] += 1
 
     def _on_imu(self, msg):
-        x, y, z, w = msg.orientation
-        if not all(math.isfinite(v) for v in msg.orientation):
+        n = math.hypot(*msg.orientation)
+        if not (math.isfinite(n) and n > 0.0):
             self.counts['bad'] += 1
             return
+        x, y, z, w = (v / n for v in msg.orientation)
         c = 1.0 - 2.0 * (x * x + y * y)
         cov = msg.orientation_covariance
         stddev = math.sqrt(max(cov[0], cov[4])) if cov[0] >= 0.0 and math.isfinite(
             cov[0] + cov[4]) else None
         tilt = math.acos(max(-1.0, min(1.0, c)))
         stamp = msg.stamp_ns
-        self.imu_by_stamp[stamp] = (tilt, stddev)
-        if len(self.imu_by_stamp) > 64:
-            del self.imu_by_stamp[min(self.imu_by_stamp)]
+        _keep_recent(self.imu_by_stamp, stamp, (tilt, stddev))
         self.supervisor.note_imu(self._time_of(stamp), tilt, stddev)
+        self.supervisor.note_input('imu/data', self._time_of(stamp))
         self._release()
 
     def _on_state(self, msg):
         q = msg.pose.pose.orientation
         v = msg.twist.twist.linear
+        if not all(math.isfinite(a) for a in (q.w, q.x, q.y, q.z, v.x, v.y, v.z,
+                                              msg.pose.pose.position.z)):
+            self.counts['bad'] += 1
+            return
         quat = (q.w, q.x, q.y, q.z)
         vz = rotate(quat, (v.x, v.y, v.z))[2]
         c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
         stamp = to_ns(msg.header.stamp)
-        self.states[stamp] = (msg.pose.pose.position.z, vz, math.acos(max(-1.0, min(1.0, c))))
-        if len(self.states) > 64:
-            del self.states[min(self.states)]
+        _keep_recent(self.states, stamp,
+                     (msg.pose.pose.position.z, vz, math.acos(max(-1.0, min(1.0, c)))))
         self._release()
 
     def _inputs_of(self, stamp):
@@ -211,6 +245,7 @@ class MixerNode(Node):
             self.counts['bad'] += 1
             return
         stamp = msg.stamp_ns
+        self.supervisor.note_input(f'control/{axis}', self._time_of(stamp))
         if self.last_out is not None and stamp == self.last_out[0]:
             if axis == 'roll':  # a re-sent step (lockstep): publish the cached command again
                 self.counts['repeated'] += 1
@@ -269,6 +304,7 @@ class MixerNode(Node):
         self.last_mix = result
         self.counts['commands'] += 1
         self.counts['saturated'] += int(result.motor_saturated or result.servo_saturated)
+        self.counts['clamped_inputs'] += int(result.input_clamped)
         self.pub.publish(out)
 
     # -- arming and failsafe ------------------------------------------------------------------
@@ -296,13 +332,19 @@ class MixerNode(Node):
         s = self.supervisor
         values = dict(self.counts, armed=s.armed, failsafe=s.failsafe,
                       failsafe_count=s.failsafe_count, dropped_sets=self.combiner.dropped,
-                      stale_outputs=self.combiner.stale, reason=s.reason)
+                      stale_outputs=self.combiner.stale, rewound_sets=self.combiner.rewound,
+                      worst_set_gap_ms=f'{s.worst_gap * 1e3:.1f}', long_gaps=s.long_gaps,
+                      deferred_checks=s.deferred, reason=s.reason, last_trip=s.last_trip)
         if self.last_mix is not None:
             values['command_us'] = ' '.join(f'{v:.0f}' for v in self.last_mix.as_tuple())
         if s.failsafe:
             return ERROR, s.reason, values
         if self.counts['commands'] == 0:
             return WARN, 'no complete PID set yet', values
+        if self.counts['clamped_inputs'] or self.combiner.rewound:
+            return WARN, (f'{self.counts["clamped_inputs"]} command(s) from inputs outside their '
+                          f'physical range (clamped), {self.combiner.rewound} set(s) stamped '
+                          'before the previous one (lockstep: a second publisher?)'), values
         return OK, 'armed' if s.armed else 'disarmed', values
 
 

@@ -1,11 +1,16 @@
 """Node ``pid`` (started as ``pid_roll``, ``pid_pitch``, ``pid_yaw``): one attitude axis.
 
 Subscribes ``imu/data`` (orientation → this axis's ZYX Euler angle, body rate),
-``setpoint/attitude`` and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState: position = error
-measured − setpoint in rad, effort = output in µs, FLU torque demand) and ``control/<axis>/terms``
-(Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's stamp. In lockstep a
-setpoint applies by its stamp (the latest stamped at or before the sample), and a sample waits
-for a setpoint and a throttle (docs/lockstep.md).
+``setpoint/attitude`` and ``setpoint/throttle``; publishes ``control/<axis>`` (JointState:
+position = error measured − setpoint in rad, effort = output in µs, FLU torque demand) and
+``control/<axis>/terms`` (Vector3Stamped: P, I, D in µs), both stamped with the IMU sample's
+stamp. In lockstep a setpoint applies by its stamp (the latest stamped at or before the sample),
+and a sample waits for a setpoint and a throttle (docs/lockstep.md).
+
+Inputs are clamped to their physical range before any arithmetic and counted
+(``clamped_inputs``): roll and pitch setpoints to ±50° (MultiWii's angle mode commands at most
+that: ``constrain(2·rcCommand, ±500)`` in 0.1°), the throttle to an RC pulse of 1000–2000 µs,
+the body rate to the MPU6050's full scale of ±2000 °/s; the orientation is normalised.
 
 ``form`` picks the textbook PID (gains in µs/rad, µs/(rad·s), µs·s/rad) or MultiWii 2.4's angle
 mode (gains as MultiWii's GUI shows them: kp = P8/10, ki = I8/1000, kd = D8; LEVEL gains
@@ -31,6 +36,10 @@ from bicopter_estimation.quaternion import euler_zyx
 from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8)
 from .setpoints import Schedule
 
+MAX_ANGLE = math.radians(50.0)  # rad: the largest roll/pitch setpoint (MultiWii angle mode)
+THROTTLE_RANGE = (1000.0, 2000.0)  # µs: an RC throttle pulse
+MAX_RATE = math.radians(2000.0)  # rad/s: the MPU6050's largest full scale
+
 #: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
 TEXTBOOK_DEFAULTS = {
     'roll': (400.0, 200.0, 30.0),
@@ -51,6 +60,8 @@ def _structural_specs():
 
 
 def _gain_specs(axis, form):
+    """The gains and options; those of the other form do nothing here and are read-only."""
+    mw, tb = form != 'multiwii', form != 'textbook'  # read-only in the other form
     if form == 'multiwii':
         g = PRESETS['testbed'][axis]
         kp, ki, kd = g.p8 / 10.0, g.i8 / 1000.0, float(g.d8)
@@ -63,27 +74,29 @@ def _gain_specs(axis, form):
         Param('ki', ki, 'integral gain', units[1], min=0.0, max=1000.0),
         Param('kd', kd, 'derivative gain', units[2], min=0.0, max=1000.0),
         Param('level_kp', 9.0, 'multiwii LEVEL P (angle error gain) as the GUI shows it', 'P8/10',
-              min=0.0, max=25.5),
+              min=0.0, max=25.5, read_only=mw),
         Param('level_ki', 0.010, 'multiwii LEVEL I as the GUI shows it', 'I8/1000',
-              min=0.0, max=0.255),
+              min=0.0, max=0.255, read_only=mw),
         Param('level_kd', 100.0, 'multiwii LEVEL D (limits the angle P term to ±5·D µs)', 'D8',
-              min=0.0, max=255.0),
+              min=0.0, max=255.0, read_only=mw),
         Param('heading_hold', False, 'multiwii yaw: hold the setpoint heading (MAG mode) instead '
-              'of zero rate'),
-        Param('mag_kp', 40, 'multiwii heading-hold gain PIDMAG P8', min=0, max=255),
+              'of zero rate (fixed at start: switching it on would jump to the setpoint '
+              'heading)', read_only=True),
+        Param('mag_kp', 40, 'multiwii heading-hold gain PIDMAG P8', min=0, max=255, read_only=mw),
         Param('dyn_thr_pid', 0, 'multiwii throttle PID attenuation (TPA) above 1500 µs', min=0,
-              max=100),
-        Param('i_limit', 200.0, 'textbook: integral term clamp', 'µs', min=0.0, max=1000.0),
+              max=100, read_only=mw),
+        Param('i_limit', 200.0, 'textbook: integral term clamp', 'µs', min=0.0, max=1000.0,
+              read_only=tb),
         Param('out_limit', 500.0, 'output clamp', 'µs', min=0.0, max=1000.0),
         Param('d_source', 'gyro', 'textbook: derivative of error (paper), of measurement, '
-              'or the gyro rate', choices=TextbookPid.D_SOURCES),
+              'or the gyro rate', choices=TextbookPid.D_SOURCES, read_only=tb),
         Param('d_lpf_hz', 0.0, 'textbook: derivative low-pass cut-off, 0 = off', 'Hz', min=0.0,
-              max=1000.0),
+              max=1000.0, read_only=tb),
         Param('i_reset_throttle', 1100.0, 'integrators held at zero while the throttle setpoint '
               'is below this (MultiWii MINCHECK; the disarmed state)', 'µs', min=0.0,
               max=2000.0),
-        Param('period', 0.0028, 'nominal sample period, used when stamps give no usable dt', 's',
-              min=1e-4, max=1.0),
+        Param('period', 0.0028, 'textbook: nominal sample period, used when stamps give no '
+              'usable dt', 's', min=1e-4, max=1.0, read_only=tb),
     ]
 
 
@@ -103,8 +116,8 @@ class PidNode(Node):
         self.throttle = None
         self.last_stamp = None
         self.cached = None
-        self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'bad': 0, 'saturated': 0,
-                       'late_setpoints': 0}
+        self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'rewound': 0, 'bad': 0,
+                       'clamped_inputs': 0, 'saturated': 0, 'late_setpoints': 0}
         self.last_result = None
 
         qos = loop_qos(self.lockstep)
@@ -155,19 +168,31 @@ class PidNode(Node):
             self.controller.set_gains(self._textbook_gains())
 
     # -- inputs -------------------------------------------------------------------------------
+    def _clamp(self, value, lo, hi):
+        """``value`` limited to [lo, hi]; a clamp is counted."""
+        if lo <= value <= hi:
+            return value
+        self.counts['clamped_inputs'] += 1
+        return lo if value < lo else hi
+
     def _on_setpoint(self, msg):
         v = (msg.vector.x, msg.vector.y, msg.vector.z)
         if not all(math.isfinite(x) for x in v):
             self.counts['bad'] += 1
             return
+        value = v[self.index]
+        if self.axis == 'yaw':
+            value = math.remainder(value, 2.0 * math.pi)  # a heading: any turn is the same
+        else:
+            value = self._clamp(value, -MAX_ANGLE, MAX_ANGLE)
         if self.schedule is None:
-            self.setpoint = v[self.index]
-        elif self.schedule.add(to_ns(msg.header.stamp), v[self.index]):
+            self.setpoint = value
+        elif self.schedule.add(to_ns(msg.header.stamp), value):
             self.counts['late_setpoints'] += 1
 
     def _on_throttle(self, msg):
         if math.isfinite(msg.data):
-            self.throttle = msg.data
+            self.throttle = self._clamp(msg.data, *THROTTLE_RANGE)
         else:
             self.counts['bad'] += 1
 
@@ -178,9 +203,14 @@ class PidNode(Node):
                 self.counts['repeated'] += 1
                 self.pub.publish(self.cached[0])
                 self.pub_terms.publish(self.cached[1])
+                return
+            if stamp < self.last_stamp and self.lockstep:
+                # the plant is the only clock and delivers in order: the newer stamp came from
+                # elsewhere; follow the plant instead of waiting for good (docs/lockstep.md)
+                self.counts['rewound'] += 1
             else:
                 self.counts['old'] += 1
-            return
+                return
         if self.schedule is not None:
             self.setpoint = self.schedule.at(stamp)
             if self.setpoint is None or self.throttle is None:
@@ -189,13 +219,14 @@ class PidNode(Node):
             setpoint = 0.0
         else:
             setpoint = self.setpoint
-        x, y, z, w = msg.orientation
-        if not all(math.isfinite(v) for v in msg.orientation + msg.angular_velocity) or \
-                (w == x == y == z == 0.0):
+        n = math.hypot(*msg.orientation)
+        if not (math.isfinite(n) and n > 0.0) or \
+                not all(math.isfinite(v) for v in msg.angular_velocity):
             self.counts['bad'] += 1
             return
+        x, y, z, w = (v / n for v in msg.orientation)
         measured = euler_zyx((w, x, y, z))[self.index]
-        rate = msg.angular_velocity[self.index]
+        rate = self._clamp(msg.angular_velocity[self.index], -MAX_RATE, MAX_RATE)
         dt = self.params['period']
         if self.last_stamp is not None:
             d = (stamp - self.last_stamp) * 1e-9
@@ -230,8 +261,13 @@ class PidNode(Node):
             if self.schedule is not None and (self.schedule.value is None or
                                               self.throttle is None):
                 message = 'lockstep: no setpoint/attitude or setpoint/throttle yet (samples wait)'
-        elif c['bad']:
-            level, message = WARN, f'{c["bad"]} bad input messages ignored'
+        elif c['bad'] or c['clamped_inputs']:
+            level, message = WARN, (f'{c["bad"]} bad input messages ignored, '
+                                    f'{c["clamped_inputs"]} inputs clamped to their range')
+        if c['rewound']:
+            level, message = WARN, (f'{c["rewound"]} sample(s) stamped before the previous one '
+                                    'followed (a second publisher on imu/data, or a restarted '
+                                    'plant): this lockstep run may not repeat')
         if self.setpoint is None and c['samples']:
             level, message = WARN, 'no setpoint/attitude: holding 0'
         if c['late_setpoints']:

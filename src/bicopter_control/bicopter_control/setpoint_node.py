@@ -38,7 +38,8 @@ def _specs():
         Param('roll', 0.0, 'roll setpoint (base of steps/sine)', 'rad', min=-1.0, max=1.0),
         Param('pitch', 0.0, 'pitch setpoint (base of steps/sine)', 'rad', min=-1.0, max=1.0),
         Param('yaw', 0.0, 'yaw setpoint (base of steps/sine)', 'rad', min=-math.pi, max=math.pi),
-        Param('throttle', 1000.0, 'throttle setpoint', 'µs', min=800.0, max=2200.0),
+        Param('throttle', 1000.0, 'throttle setpoint', 'µs', min=1000.0, max=2000.0,
+              why='a throttle is an RC pulse of 1000–2000 µs'),
         Param('axis', 'roll', 'axis of steps/sine', choices=('roll', 'pitch', 'yaw')),
         Param('amplitude', math.radians(5.0), 'steps/sine amplitude', 'rad', min=0.0, max=1.0),
         Param('period', 4.0, 'steps period', 's', min=0.01, max=3600.0),
@@ -60,7 +61,7 @@ def _specs():
 class SetpointNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__('setpoint', **node_kwargs)
-        self.params = Parameters(self, _specs())
+        self.params = Parameters(self, _specs(), self._on_change)
         self.mode = self.params['mode']
         self.lockstep = self.params['lockstep']
         self.pub_att = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
@@ -77,10 +78,17 @@ class SetpointNode(Node):
         self.last_joy_time = None
         if self.mode == 'joy':
             self.create_subscription(Joy, 'joy', self._on_joy, SENSOR)
-        self.create_timer(1.0 / self.params['rate'], self._tick,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer = self._make_timer()
         self.diagnostics = Diagnostics(self, 'setpoint')
         self.diagnostics.add('source', self._status)
+
+    def _make_timer(self):
+        return self.create_timer(1.0 / self.params['rate'], self._tick, clock=self._wall)
+
+    def _on_change(self, changed):
+        if 'rate' in changed:  # the next tick comes at the new rate
+            self.destroy_timer(self._timer)
+            self._timer = self._make_timer()
 
     def _base(self):
         p = self.params

@@ -15,33 +15,39 @@ class StampCombiner:
 
     :meth:`add` returns ``{axis: output}`` once all three outputs of a stamp are in, the newest
     complete stamp wins, and older incomplete ones are dropped and counted in ``dropped``.
-    ``stale`` counts outputs whose stamp is older than the last combined one.
+    ``stale`` counts outputs whose stamp is older than the last combined one. With
+    ``monotonic=False`` (lockstep) an older stamp is a new sample (counted in ``rewound``): there
+    the plant is the only clock and each publisher delivers in order, so a stamp older than the
+    last one means that the last one came from elsewhere (a second publisher, a restarted plant),
+    and waiting for stamps to pass it would stop the loop for good (docs/lockstep.md).
     """
 
-    def __init__(self, max_pending=32):
+    def __init__(self, max_pending=32, monotonic=True):
         self.max_pending = max_pending
+        self.monotonic = monotonic
         self.pending = {}
         self.last_stamp = -1
         self.dropped = 0
         self.stale = 0
+        self.rewound = 0
 
     def add(self, stamp_ns, axis, value):
         """Add one axis output; returns the complete set for ``stamp_ns`` or None."""
-        if stamp_ns <= self.last_stamp:
+        if stamp_ns == self.last_stamp or (self.monotonic and stamp_ns < self.last_stamp):
             self.stale += 1
             return None
         entry = self.pending.setdefault(stamp_ns, {})
         entry[axis] = value
         if len(entry) < len(AXES):
             if len(self.pending) > self.max_pending:
-                oldest = min(self.pending)
-                del self.pending[oldest]
+                del self.pending[next(iter(self.pending))]  # the earliest to arrive
                 self.dropped += 1
             return None
         for s in [s for s in self.pending if s < stamp_ns]:
             del self.pending[s]
             self.dropped += 1
         del self.pending[stamp_ns]
+        self.rewound += stamp_ns < self.last_stamp
         self.last_stamp = stamp_ns
         return entry
 
@@ -52,13 +58,16 @@ class ArmingConfig:
     ``failsafe_timeout`` s without a complete PID set while armed trips the failsafe;
     ``max_arm_throttle`` µs: the throttle must be below it to arm; ``max_attitude_stddev`` rad:
     the estimate's roll/pitch standard deviation must be below it (an estimator still
-    calibrating reports a large one)."""
+    calibrating reports a large one); ``late_check`` s: a failsafe check that comes this long
+    after the previous one finds that the caller itself was not running (descheduled), so the
+    inputs may be waiting in its queue: it defers the verdict to the next check, once."""
 
     max_tilt: float = math.radians(25.0)
     input_timeout: float = 0.25
     failsafe_timeout: float = 0.25
     max_arm_throttle: float = 1300.0
     max_attitude_stddev: float = math.radians(5.0)
+    late_check: float = 0.1
 
 
 class Supervisor:
@@ -66,7 +75,13 @@ class Supervisor:
 
     The failsafe trips while armed when no complete PID set arrived for ``failsafe_timeout``.
     A tripped failsafe disarms (motors to the failsafe value, servos to centre) and stays
-    latched until a new, successful arm request.
+    latched until a new, successful arm request. Its reason names the cause: which input
+    stopped (from :meth:`note_input`, e.g. ``imu/data`` = the estimator, ``control/roll`` =
+    that PID) and how long ago each arrived.
+
+    It also measures what it judges: ``worst_gap`` (s) is the longest time between two complete
+    PID sets seen, ``long_gaps`` counts gaps longer than half the timeout (near misses),
+    ``deferred`` the checks that found the caller itself late.
     """
 
     def __init__(self, config=None):
@@ -80,8 +95,24 @@ class Supervisor:
         self.last_stddev = None
         self.throttle = None
         self.reason = 'disarmed at start'
+        self.last_trip = ''
+        self.inputs = {}  # input name → time its last message arrived
+        self.worst_gap = 0.0
+        self.long_gaps = 0
+        self.deferred = 0
+        self._last_check = None
+        self._deferring = False
+
+    def note_input(self, name, now):
+        """A message of input ``name`` (a topic) arrived at ``now``: for the failsafe's cause."""
+        self.inputs[name] = now
 
     def note_pid(self, now):
+        """A complete PID set (roll, pitch and yaw of one sample) arrived at ``now``."""
+        if self.last_pid_time is not None:
+            gap = now - self.last_pid_time
+            self.worst_gap = max(self.worst_gap, gap)
+            self.long_gaps += gap > 0.5 * self.config.failsafe_timeout
         self.last_pid_time = now
 
     def note_imu(self, now, tilt, stddev=None):
@@ -127,14 +158,40 @@ class Supervisor:
 
     def check(self, now):
         """Run the failsafe check; returns True if it tripped just now."""
+        late = self._last_check is not None and now - self._last_check > self.config.late_check
+        self._last_check = now
         if not self.armed:
             return False
         t = self.last_pid_time
-        if t is None or now - t > self.config.failsafe_timeout:
-            self.armed = False
-            self.failsafe = True
-            self.failsafe_count += 1
-            age = 'never' if t is None else f'{now - t:.3f} s ago'
-            self.reason = f'failsafe: last complete PID set {age}'
-            return True
-        return False
+        if t is not None and now - t <= self.config.failsafe_timeout:
+            self._deferring = False
+            return False
+        if late and not self._deferring:
+            self._deferring = True
+            self.deferred += 1
+            return False
+        self._deferring = False
+        self.armed = False
+        self.failsafe = True
+        self.failsafe_count += 1
+        age = 'none since start' if t is None else f'none for {now - t:.3f} s'
+        self.reason = (f'failsafe: complete PID set {age} (timeout '
+                       f'{self.config.failsafe_timeout:.2f} s); {self.cause(now)}')
+        self.last_trip = self.reason
+        return True
+
+    def cause(self, now):
+        """Which input stopped, judged by the failsafe timeout, and when each last arrived."""
+        timeout = self.config.failsafe_timeout
+        ages = ', '.join(f'{name} {now - t:.3f} s ago' for name, t in sorted(self.inputs.items()))
+        stale = sorted(name for name, t in self.inputs.items() if now - t > timeout)
+        if not self.inputs:
+            what = 'no input has arrived'
+        elif 'imu/data' in stale:
+            what = 'imu/data stopped (the estimator, or the IMU or plant before it)'
+        elif stale:
+            what = ' and '.join(stale) + ' stopped (' + ', '.join(
+                'pid_' + name.split('/')[-1] for name in stale) + ')'
+        else:
+            what = 'every input arrives, but no three PID outputs share a stamp'
+        return f'{what}; last: {ages}' if ages else what

@@ -95,3 +95,82 @@ def test_pole_placement_reproduces_the_paper():
     assert to_microseconds(1.0, 0.005) == pytest.approx(100.0)
     with pytest.raises(ValueError):
         from_polynomial(-1.0, 1.0, 1.0)
+
+
+def test_inputs_are_clamped_to_their_range_before_any_arithmetic():
+    cfg = MixerConfig()
+    # 1e308 + roll − (1e308 − 1850) cancelled to 0 and the bottom lift made 1150 of it
+    r = mix(cfg, 1e308, 0.0, 0.0, 0.0)
+    assert (r.motor_left, r.motor_right) == (1850, 1850) and r.input_clamped
+    assert mix(cfg, -1e308, 0.0, 0.0, 0.0).as_tuple()[:2] == (1150, 1150)
+    r = mix(cfg, 1500, 1e308, -1e308, 1e308)
+    assert r.as_tuple() == (1850, 1150, 1020, 1500) and r.input_clamped  # as ±1000 µs
+    assert not mix(cfg, 1500, 40, 30, 20).input_clamped
+    # inside the physical range nothing changes
+    assert mix(cfg, 2000, 100, 0, 0).as_tuple()[:2] == mix(cfg, 1900, 100, 0, 0).as_tuple()[:2]
+    assert mix(cfg, 1e308, 1e308, 0, 0, armed=False).input_clamped
+
+
+def test_combiner_in_lockstep_follows_a_stamp_before_the_last():
+    # real time: an older stamp is stale; lockstep: the plant is the only clock, so an older
+    # stamp means the newer one came from elsewhere, and it is the next sample
+    c = StampCombiner(monotonic=False)
+    for axis in ('roll', 'pitch', 'yaw'):
+        out = c.add(20, axis, 1.0)
+    assert out is not None and c.last_stamp == 20
+    for axis in ('roll', 'pitch'):
+        assert c.add(10, axis, 2.0) is None
+    assert c.add(10, 'yaw', 2.0) == {'roll': 2.0, 'pitch': 2.0, 'yaw': 2.0}
+    assert c.rewound == 1 and c.stale == 0
+    assert c.add(10, 'roll', 3.0) is None and c.stale == 1  # the same stamp again: stale
+    m = StampCombiner()
+    for axis in ('roll', 'pitch', 'yaw'):
+        m.add(20, axis, 1.0)
+    assert m.add(10, 'roll', 2.0) is None and m.stale == 1
+
+
+def _armed_supervisor(now=1.0):
+    s = Supervisor(ArmingConfig(failsafe_timeout=0.25))
+    s.note_imu(now, 0.0)
+    s.note_pid(now)
+    for name in ('imu/data', 'control/roll', 'control/pitch', 'control/yaw'):
+        s.note_input(name, now)
+    assert s.request_arm(True, now)[0]
+    return s
+
+
+def test_failsafe_names_the_input_that_stopped():
+    s = _armed_supervisor()
+    for t in (1.02, 1.04):
+        s.note_input('control/roll', t)
+        s.note_input('control/yaw', t)
+        s.note_input('imu/data', t)
+        s.check(t)
+    t = 1.04
+    while not s.check(t):
+        t += 0.02
+        s.note_input('imu/data', t)
+    assert s.failsafe and not s.armed and s.failsafe_count == 1
+    assert 'control/pitch stopped (pid_pitch)' in s.reason, s.reason
+    assert 'control/roll' not in s.reason.split(';')[1] and 'timeout 0.25 s' in s.reason
+    assert s.last_trip == s.reason
+
+    s = _armed_supervisor()
+    t = 1.0
+    while not s.check(t):
+        t += 0.02
+    assert 'imu/data stopped (the estimator' in s.reason, s.reason
+
+
+def test_a_late_check_defers_the_verdict_once():
+    # a check that comes long after the previous one means the mixer itself did not run: the
+    # PID sets may be waiting in its queue, so it looks again on the next check first
+    s = _armed_supervisor()
+    s.check(1.02)
+    assert not s.check(1.5) and s.armed and s.deferred == 1
+    s.note_pid(1.505)  # the queued set, taken right after the late check
+    assert not s.check(1.52) and s.armed
+    assert s.worst_gap == pytest.approx(0.505) and s.long_gaps == 1
+    # of two late checks in a row the second judges: a starved mixer cannot hold it off
+    assert not s.check(2.0) and s.deferred == 2
+    assert s.check(2.5) and s.failsafe

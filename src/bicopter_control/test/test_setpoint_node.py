@@ -1,4 +1,5 @@
-"""The setpoint node as a process in lockstep: a grid of sim time, stamped and sent ahead."""
+"""The setpoint node as a process: in lockstep a grid of sim time, stamped and sent ahead; its
+rate set at run time."""
 
 import math
 
@@ -40,3 +41,21 @@ def test_lockstep_setpoints_are_stamped_on_the_sim_grid_ahead_of_the_clock(ros_g
     assert stamps() == [k * STEP_NS for k in range(14)]
     for m in box:
         assert math.isclose(m.vector.x, expect(to_ns(m.header.stamp) * 1e-9).roll)
+
+
+def test_rate_set_at_run_time_changes_the_publish_rate(ros_graph):
+    # real time: setpoints are stamped when they go out; at 0.5 Hz they are 2 s apart (a timer
+    # can be late under load, never early), at the start-up rate 20 ms
+    ros_graph.start('bicopter_control', 'setpoint', '--ros-args', '-p', 'rate:=50.0')
+    probe = ros_graph.probe
+    box = probe.collect(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    probe.wait_until(lambda: len(box) >= 2, 60, 'setpoints at 50 Hz')
+    [(ok, reason)] = probe.set_parameters('setpoint', {'rate': 0.5})
+    assert ok, reason
+    n = len(box)
+    probe.wait_until(lambda: len(box) >= n + 3, 30, 'three setpoints at the new rate')
+    stamps = [to_ns(m.header.stamp) for m in box[n:]]
+    gaps = [(b - a) * 1e-9 for a, b in zip(stamps[1:], stamps[2:])]
+    assert min(gaps) > 1.0, gaps
+    [(ok, reason)] = probe.set_parameters('setpoint', {'throttle': 2500.0})
+    assert not ok and 'RC pulse' in reason, reason

@@ -168,10 +168,14 @@ class AttitudeEstimator:
 
     # -- one sample ----------------------------------------------------------------------
 
-    def process(self, stamp_ns, gyro, acc):
+    def process(self, stamp_ns, gyro, acc, follow_back=False):
         """Feed one raw sample (imu_link); return ``('ok' | 'repeat' | 'dropped', Estimate)``.
 
         'repeat' returns the cached estimate of the same stamp, 'dropped' returns None.
+        ``follow_back`` (lockstep): a stamp older than the last is still counted in
+        ``backwards`` but taken as the next sample, one nominal period on: there the plant is
+        the only clock and delivers in order, so the newer stamp came from elsewhere
+        (docs/lockstep.md).
         """
         cfg = self.config
         self.counts['samples'] += 1
@@ -181,7 +185,9 @@ class AttitudeEstimator:
                 return 'repeat', self.last
             if stamp_ns < self._last_ns:
                 self.counts['backwards'] += 1
-                return 'dropped', None
+                if not follow_back:
+                    return 'dropped', None
+                self._last_ns = stamp_ns - round(self._dt * 1e9)
         gyro_ok = all(math.isfinite(v) for v in gyro)
         acc_ok = all(math.isfinite(v) for v in acc)
         if not (gyro_ok and acc_ok):

@@ -130,7 +130,8 @@ class AttitudeEstimatorNode(Node):
         self.cached = None
         self._cov_memo = {}
         self.shell_counts = {'undecodable': 0}
-        qos = loop_qos(self.structural['lockstep'])
+        self.lockstep = self.structural['lockstep']
+        qos = loop_qos(self.lockstep)
         self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
         self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
         self.create_subscription(Imu, 'imu/data_raw', cdr.taking(cdr.decode_imu, self._on_imu,
@@ -149,7 +150,7 @@ class AttitudeEstimatorNode(Node):
 
     def _on_imu(self, msg):
         status, est = self.core.process(msg.stamp_ns, msg.angular_velocity,
-                                        msg.linear_acceleration)
+                                        msg.linear_acceleration, follow_back=self.lockstep)
         if status == 'repeat':
             if self.cached is not None:
                 self.pub_imu.publish(self.cached[0])

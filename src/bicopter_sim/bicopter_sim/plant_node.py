@@ -82,6 +82,9 @@ SPECS = [
           'so both see the run from t = 0)'),
     Param('lockstep_resend_s', 0.5, 'lockstep: re-publish the step if its command has not come '
           'within this wall time', 's', min=0.01, max=60.0),
+    Param('stall_timeout_s', 10.0, 'lockstep: without a step for this long of wall time (not '
+          'paused) the run has stalled: ERROR on /diagnostics, which ends a bicopter launch run',
+          's', min=0.5, max=3600.0),
     Param('command_timeout_s', 0.25, 'real time: without a command for this long the ESCs lose '
           'their signal and stop the motors (servos hold)', 's', min=0.01, max=60.0),
 ]
@@ -115,8 +118,10 @@ class PlantNode(Node):
         self.command = self.state.pwm
         self.counts = InputCounts()
         self.stats = {'steps': 0, 'commands': 0, 'unknown_names': 0, 'malformed': 0,
-                      'stale_events': 0, 'old_stamps': 0, 'resends': 0, 'late_periods': 0}
+                      'stale_events': 0, 'old_stamps': 0, 'ahead_stamps': 0, 'resends': 0,
+                      'late_periods': 0}
         self._last_cmd_ns = None
+        self._last_other_ns = None  # lockstep: stamp of the last command not for the step
         self._stale = False
 
         qos = loop_qos(self.lockstep)
@@ -128,7 +133,10 @@ class PlantNode(Node):
         self.create_subscription(JointState, 'actuators/command', cdr.taking(
             cdr.decode_joint_state, self._on_command, self.stats, 'malformed'), qos, raw=True)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
+        self._stepped_ns = self._wall.now().nanoseconds  # lockstep: wall time of progress
+        self._stalled = ''  # lockstep: why the run has stalled, '' while it advances
+        # on the wall clock: in lockstep the node's clock stands still when the run does
+        self.diagnostics = diag.Diagnostics(self, 'sim', 1.0, clock=self._wall)
         self.diagnostics.add('actuator commands', self._diag_commands)
         self.diagnostics.add('stepping', self._diag_stepping)
         self._rate_mark = (self._wall.now().nanoseconds, 0)
@@ -167,6 +175,8 @@ class PlantNode(Node):
             self.vehicle = self.vehicle.with_servo_dirs(self.params['servo_dir_left'],
                                                         self.params['servo_dir_right'])
             self.plant.params = self.vehicle
+        if 'paused' in changed:
+            self._stepped_ns = self._wall.now().nanoseconds  # a pause is no stall
         if 'paused' in changed and self.lockstep and not self.params['paused']:
             if not self._published:  # started paused: step 0 now
                 self._publish_step([(0, self.state)])
@@ -199,7 +209,11 @@ class PlantNode(Node):
             self._last_cmd_ns = self._wall.now().nanoseconds
             return
         if msg.stamp_ns != self.k * self.period_ns:
-            self.stats['old_stamps'] += 1  # a re-sent answer to an older step, or garbage
+            # an answer to an older step (re-sent), or computed from a sample that did not come
+            # from this plant (stamped ahead of it)
+            self.stats['ahead_stamps' if msg.stamp_ns > self.k * self.period_ns
+                       else 'old_stamps'] += 1
+            self._last_other_ns = msg.stamp_ns
             return
         if self.params['paused']:
             self._pending = msg
@@ -285,13 +299,36 @@ class PlantNode(Node):
     def _resend(self):
         """Lockstep, on a wall timer: re-publish step k if it went out ``lockstep_resend_s`` ago
         and its command has not come (a check every 1/``RESEND_CHECKS`` of that, instead of
-        re-arming a timer on every step)."""
+        re-arming a timer on every step); and watch for a stall."""
         now = self._wall.now().nanoseconds
+        self._watch_progress(now)
         if self._published and now - self._sent_ns >= self.params['lockstep_resend_s'] * 1e9:
             self._sent_ns = now
             self.stats['resends'] += 1
             for pub, msg in self._published:
                 pub.publish(msg)
+
+    def _watch_progress(self, now):
+        """Lockstep: a run without a step for ``stall_timeout_s`` (not paused) has stalled; say
+        once, in one line, what the plant waits for and what it got instead."""
+        age = (now - self._stepped_ns) * 1e-9
+        if self.params['paused'] or age < self.params['stall_timeout_s']:
+            self._stalled = ''
+            return
+        if self._stalled:
+            return
+        t = self.k * self.period_ns * 1e-9
+        got = ''
+        other = self._last_other_ns
+        if other is not None:
+            got = (f'; the last command was stamped {other * 1e-9:.6f} s '
+                   f'({self.stats["ahead_stamps"]} ahead of the step, '
+                   f'{self.stats["old_stamps"]} behind)')
+        first = '' if self.stats['commands'] else ' (none since start: is every loop node up?)'
+        self._stalled = (f'lockstep stalled: no step for {age:.1f} s at sim time {t:.4f} s, '
+                         f'waiting for actuators/command stamped {t:.6f} s{first}, '
+                         f'{self.stats["resends"]} re-sends{got}')
+        self.get_logger().error(self._stalled)
 
     # ------------------------------------------------------------ publishing
     def _publish_step(self, out):
@@ -325,12 +362,13 @@ class PlantNode(Node):
                 self.pub_clock.publish(clk)
                 sent.append((self.pub_clock, clk))
             self._published = sent
-            self._sent_ns = self._wall.now().nanoseconds
+            self._sent_ns = self._stepped_ns = self._wall.now().nanoseconds
 
     # ----------------------------------------------------------- diagnostics
     def _diag_commands(self):
         c = {**self.counts.as_dict(), **{k: self.stats[k] for k in (
-            'commands', 'unknown_names', 'malformed', 'stale_events', 'old_stamps')}}
+            'commands', 'unknown_names', 'malformed', 'stale_events', 'old_stamps',
+            'ahead_stamps')}}
         c['applied_pwm'] = ' '.join(f'{v:.0f}' for v in self.command)
         bad = self.counts.nonfinite + self.counts.clamped + self.stats['unknown_names'] \
             + self.stats['malformed']
@@ -350,6 +388,11 @@ class PlantNode(Node):
                   'sim_time_s': f'{self.k * self.period_ns * 1e-9:.4f}',
                   'steps_per_s': f'{self._rate:.1f}', 'resends': self.stats['resends'],
                   'late_periods': self.stats['late_periods']}
+        if self.lockstep:
+            values['since_last_step_s'] = f'{(now - self._stepped_ns) * 1e-9:.1f}'
+            values['paused'] = self.params['paused']
+            if self._stalled:
+                return diag.ERROR, self._stalled, values
         if self.stats['late_periods']:
             late = self.stats['late_periods']
             return diag.WARN, f'{late} period(s) behind real time skipped', values

@@ -5,6 +5,7 @@ import statistics
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+from builtin_interfaces.msg import Time
 from std_msgs.msg import Header
 
 from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
@@ -82,6 +83,40 @@ def test_lockstep_waits_for_each_command_and_advances_one_period(ros_graph):
     status = plant_status()
     assert status['nonfinite'] == '4' and status['commands'] == '20'
     assert to_ns(clocks[-1].clock) == 20 * PERIOD_NS
+
+
+def test_lockstep_without_progress_reports_a_stall_on_the_wall_clock(ros_graph):
+    # nothing answers step 0: sim time stands still, so the report must run on the wall clock
+    ros_graph.start('bicopter_sim', 'plant', '--ros-args', '-p', 'lockstep:=true',
+                    '-p', 'use_sim_time:=true', '-p', 'lockstep_resend_s:=0.1',
+                    '-p', 'stall_timeout_s:=1.0')
+    probe = ros_graph.probe
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    ideal = probe.collect(Imu, 'sim/imu_ideal', LOCKSTEP)
+    pub = probe.node.create_publisher(JointState, 'actuators/command', LOCKSTEP)
+
+    def stepping():
+        for arr in reversed(diags):
+            for st in arr.status:
+                if st.name == 'plant: stepping':
+                    return st
+        return None
+
+    # a command stamped ahead of the step (computed from a sample the plant never sent) is not
+    # the answer, and the report says so
+    probe.wait_until(lambda: ideal and pub.get_subscription_count(), 60, 'the plant')
+    ahead = Header(stamp=Time(sec=0, nanosec=PERIOD_NS + 1000))
+    pub.publish(JointState(header=ahead, name=NAMES, effort=[1500.0] * 4))
+    probe.wait_until(lambda: stepping() and stepping().level == DiagnosticStatus.ERROR, 60,
+                     'the stall on /diagnostics')
+    st = stepping()
+    assert st.message.startswith('lockstep stalled: no step for'), st.message
+    assert 'waiting for actuators/command stamped 0.000000 s' in st.message, st.message
+    assert 'last command was stamped 0.002801 s (1 ahead of the step' in st.message, st.message
+    pub.publish(JointState(header=Header(stamp=ideal[-1].header.stamp), name=NAMES,
+                           effort=[1500.0] * 4))
+    probe.wait_until(lambda: stepping().level == DiagnosticStatus.OK, 30, 'progress again')
+    assert _status(diags, 'plant: stepping')[1]['steps'] == '1'
 
 
 def test_bad_start_up_parameters_exit_with_one_line(ros_graph):

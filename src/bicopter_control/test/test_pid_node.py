@@ -1,0 +1,58 @@
+"""A PID node as a process, fed by the test: inputs outside their physical range are clamped
+and counted, never passed on and never the end of the node."""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64
+
+from bicopter_common.qos import RELIABLE, SENSOR
+from bicopter_control.pid_node import MAX_ANGLE
+
+
+def _values(diags, name):
+    for arr in reversed(diags):
+        for st in arr.status:
+            if st.name == name:
+                return {kv.key: kv.value for kv in st.values}
+    return {}
+
+
+def test_setpoint_throttle_and_gyro_outside_their_range_are_clamped(ros_graph):
+    ros_graph.start('bicopter_control', 'pid', '--ros-args', '-r', '__node:=pid_roll',
+                    '-p', 'axis:=roll')
+    probe = ros_graph.probe
+    node = probe.node
+    out = probe.collect(JointState, 'control/roll', SENSOR)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    imu = node.create_publisher(Imu, 'imu/data', SENSOR)
+    setpoint = node.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    throttle = node.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
+    inputs = {'roll': 1e9, 'gyro': 0.0, 'throttle': 1e308}
+
+    def feed():
+        sp = Vector3Stamped()
+        sp.vector.x = inputs['roll']
+        setpoint.publish(sp)
+        throttle.publish(Float64(data=inputs['throttle']))
+        m = Imu()
+        m.header.stamp = node.get_clock().now().to_msg()
+        m.orientation.w = 1.0
+        m.angular_velocity.x = inputs['gyro']
+        imu.publish(m)
+        return out
+
+    # a setpoint of 1e9 rad is MultiWii's largest angle command, 50°: error = 0 − 50°
+    probe.wait_until(lambda: feed() and math.isclose(out[-1].position[0], -MAX_ANGLE), 60,
+                     'the error of a 50° setpoint')
+    # a gyro of 1e308 rad/s is the sensor's full scale, not an overflow
+    inputs['gyro'] = 1e308
+    n = len(out)
+    probe.wait_until(lambda: feed() and len(out) > n + 5, 30, 'outputs after a 1e308 gyro')
+    assert all(math.isfinite(m.effort[0]) and abs(m.effort[0]) <= 500.0 for m in out)
+    probe.wait_until(lambda: feed() and
+                     int(_values(diags, 'pid_roll: loop').get('clamped_inputs', 0)) >= 3, 30,
+                     'the clamps counted')
+    assert _values(diags, 'pid_roll: loop')['bad'] == '0'
