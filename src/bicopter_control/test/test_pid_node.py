@@ -9,7 +9,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
 from bicopter_common.qos import RELIABLE, SENSOR
-from bicopter_control.pid_node import MAX_ANGLE
+MAX_ANGLE = math.radians(50.0)  # MultiWii angle mode: constrain(2·rcCommand, ±500) in 0.1°
 
 
 def _values(diags, name):
