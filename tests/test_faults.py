@@ -52,9 +52,11 @@ def _advance(probe, clocks, seconds, what):
 
 def test_lockstep_outlives_a_stray_sample_and_a_burst(ros_graph):  # noqa: F811
     probe, clocks = _start_lockstep_testbed(ros_graph)
-    raw = []
+    raw, commands = [], []
     probe.node.create_subscription(Imu, 'imu/data_raw', cdr.taking(
         cdr.decode_imu, lambda m: raw.append(m.stamp_ns)), LOCKSTEP, raw=True)
+    probe.node.create_subscription(JointState, 'actuators/command', cdr.taking(
+        cdr.decode_joint_state, lambda m: commands.append(m.stamp_ns)), LOCKSTEP, raw=True)
     pub = probe.node.create_publisher(Imu, 'imu/data_raw', LOCKSTEP)
     probe.wait_until(lambda: raw and pub.get_subscription_count() >= 2, 60, 'imu/data_raw')
     _advance(probe, clocks, 0.5, 'sim time 0.5 s further')
@@ -64,12 +66,21 @@ def test_lockstep_outlives_a_stray_sample_and_a_burst(ros_graph):  # noqa: F811
                               cdr.ORIENTATION_NOT_PROVIDED, (0.0, 0.0, 0.0),
                               cdr.UNKNOWN_COVARIANCE, (0.0, 0.0, 9.81), cdr.UNKNOWN_COVARIANCE)
 
-    pub.publish(stray(raw[-1] + PERIOD_NS + 1000))
-    _advance(probe, clocks, 0.5, 'sim time going on after one sample stamped a step + 1 µs ahead')
-    base = raw[-1]
-    for i in range(1, 10001):
-        pub.publish(stray(base + i * PERIOD_NS))
-    _advance(probe, clocks, 0.5, 'sim time going on after a burst of 10 000 samples')
+    def while_paused(stamps, what):
+        """Hold the plant after the step now answered, let the stray samples through the loop
+        first (so they are the newest stamps everywhere), then release it: the next step's
+        sample then comes stamped before them, every time."""
+        assert probe.set_parameters('plant', {'paused': True}) == [(True, '')]
+        probe.wait_until(lambda: commands and commands[-1] >= raw[-1], 30, 'the step answered')
+        first = raw[-1] + stamps[0]
+        for offset in stamps:
+            pub.publish(stray(raw[-1] + offset))
+        probe.wait_until(lambda: first in commands, 60, 'a command from a stray sample')
+        assert probe.set_parameters('plant', {'paused': False}) == [(True, '')]
+        _advance(probe, clocks, 0.5, f'sim time going on after {what}')
+
+    while_paused([PERIOD_NS + 1000], 'one sample stamped a step + 1 µs ahead')
+    while_paused([i * PERIOD_NS for i in range(1, 10001)], 'a burst of 10 000 samples')
 
 
 def test_a_lockstep_run_that_stops_advancing_ends_with_one_line(ros_graph):  # noqa: F811

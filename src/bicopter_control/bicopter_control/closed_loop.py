@@ -80,11 +80,13 @@ class EstimatorAttitude:
 
 
 def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpoint=(0, 0, 0),
-        arm_after=0.0, delay_steps=0):
+        arm_after=0.0, delay_steps=0, fault=None):
     """Close the loop for ``seconds`` of sim time and return a :class:`LoopRun`.
 
     ``delay_steps`` holds each command back that many extra IMU periods (transport latency of a
-    real-time graph).
+    real-time graph). ``fault(t, command) -> command`` replaces the command applied from time
+    ``t`` (s) on, e.g. a held or a cut one (what a stall and a failsafe do; ``benchmarks/
+    bench_failsafe.py``).
 
     ``sim``: a SimulatedBicopter; ``pids``: :func:`make_pids`; ``throttle`` µs (or a function of
     (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``.
@@ -96,7 +98,10 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
     queue = [cmd] * delay_steps
     for _ in range(n):
         queue.append(cmd)
-        s = sim.step(queue.pop(0))
+        applied = queue.pop(0)
+        if fault is not None:
+            applied = fault(sim.time, applied)
+        s = sim.step(applied)
         rpy, rates = attitude(s)
         thr = throttle(s.time, s) if callable(throttle) else throttle
         out = {}

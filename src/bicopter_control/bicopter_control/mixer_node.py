@@ -333,7 +333,9 @@ class MixerNode(Node):
         values = dict(self.counts, armed=s.armed, failsafe=s.failsafe,
                       failsafe_count=s.failsafe_count, dropped_sets=self.combiner.dropped,
                       stale_outputs=self.combiner.stale, rewound_sets=self.combiner.rewound,
-                      worst_set_gap_ms=f'{s.worst_gap * 1e3:.1f}', long_gaps=s.long_gaps,
+                      worst_set_gap_ms=f'{s.worst_gap * 1e3:.1f}',
+                      set_gaps_over_ms=' '.join(f'{m * 1e3:.0f}:{n}'
+                                                for m, n in s.gaps_over.items()),
                       deferred_checks=s.deferred, reason=s.reason, last_trip=s.last_trip)
         if self.last_mix is not None:
             values['command_us'] = ' '.join(f'{v:.0f}' for v in self.last_mix.as_tuple())

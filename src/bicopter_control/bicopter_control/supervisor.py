@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import math
 
 AXES = ('roll', 'pitch', 'yaw')
+GAP_MARKS = (0.1, 0.25, 0.5, 1.0)  # s: gaps between PID sets are counted above each
 
 
 class StampCombiner:
@@ -79,8 +80,8 @@ class Supervisor:
     stopped (from :meth:`note_input`, e.g. ``imu/data`` = the estimator, ``control/roll`` =
     that PID) and how long ago each arrived.
 
-    It also measures what it judges: ``worst_gap`` (s) is the longest time between two complete
-    PID sets seen, ``long_gaps`` counts gaps longer than half the timeout (near misses),
+    It also measures what it judges, while armed: ``worst_gap`` (s) is the longest time between
+    two complete PID sets, ``gaps_over`` counts the gaps longer than each of :data:`GAP_MARKS`,
     ``deferred`` the checks that found the caller itself late.
     """
 
@@ -98,7 +99,7 @@ class Supervisor:
         self.last_trip = ''
         self.inputs = {}  # input name → time its last message arrived
         self.worst_gap = 0.0
-        self.long_gaps = 0
+        self.gaps_over = dict.fromkeys(GAP_MARKS, 0)
         self.deferred = 0
         self._last_check = None
         self._deferring = False
@@ -109,10 +110,11 @@ class Supervisor:
 
     def note_pid(self, now):
         """A complete PID set (roll, pitch and yaw of one sample) arrived at ``now``."""
-        if self.last_pid_time is not None:
+        if self.armed and self.last_pid_time is not None:
             gap = now - self.last_pid_time
             self.worst_gap = max(self.worst_gap, gap)
-            self.long_gaps += gap > 0.5 * self.config.failsafe_timeout
+            for mark in GAP_MARKS:
+                self.gaps_over[mark] += gap > mark
         self.last_pid_time = now
 
     def note_imu(self, now, tilt, stddev=None):

@@ -170,7 +170,8 @@ def test_a_late_check_defers_the_verdict_once():
     assert not s.check(1.5) and s.armed and s.deferred == 1
     s.note_pid(1.505)  # the queued set, taken right after the late check
     assert not s.check(1.52) and s.armed
-    assert s.worst_gap == pytest.approx(0.505) and s.long_gaps == 1
+    assert s.worst_gap == pytest.approx(0.505) and s.gaps_over == {0.1: 1, 0.25: 1, 0.5: 1,
+                                                                   1.0: 0}
     # of two late checks in a row the second judges: a starved mixer cannot hold it off
     assert not s.check(2.0) and s.deferred == 2
     assert s.check(2.5) and s.failsafe
