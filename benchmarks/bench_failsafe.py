@@ -124,7 +124,7 @@ def study():
           f'{t_fault:.0f} s: largest tilt {max(r[1] for r in rows):.1f}°, height '
           f'{min(r[2] for r in rows):.2f}–{max(r[2] for r in rows):.2f} m')
     print(f'{"command held for":>18} {"largest tilt":>13} {"lowest":>8}  (then control resumes)')
-    for hold_s in (0.1, 0.25, 0.5, 1.0, 1.5, 2.0):
+    for hold_s in (0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0):
         held = {}
 
         def stale(t, cmd, hold_s=hold_s, held=held):

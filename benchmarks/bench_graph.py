@@ -193,7 +193,8 @@ def _report(label, r):
     print(f'  latency IMU sample → actuators/command: p50 {r["p50"]:.2f} ms, p99 {r["p99"]:.2f} '
           f'ms, max {r["max"]:.2f} ms; commands missed {100 * r["missed"]:.2f} %')
     print(f'  gap between commands (what the failsafe times): p99.9 {r["gap_p999"]:.1f} ms, '
-          f'max {r["gap_max"]:.1f} ms (failsafe_timeout 250 ms)')
+          f'max {r["gap_max"]:.1f} ms (the mixer holds the last command and trips its failsafe '
+          'after failsafe_timeout, 750 ms)')
     print('  CPU % of one core: ' + ', '.join(f'{n} {c:.0f}' for n, c in r['cpu'].items()))
     if r['stages']:
         print('  stamp → received at the probe (p50 / p99 ms): ' + ', '.join(

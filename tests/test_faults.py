@@ -9,7 +9,6 @@
 """
 
 import math
-import subprocess
 import sys
 
 from rcl_interfaces.msg import ParameterType

@@ -77,3 +77,24 @@ def test_descriptor_announces_range_unit_and_choices(context):
 def test_bad_startup_value_is_a_config_error(context):
     with pytest.raises(ConfigError, match='mode'):
         make(context, overrides=[Parameter('mode', value='fuzzy')])
+
+
+def test_a_range_with_a_reason_says_it_in_the_refusal(context):
+    node = Node('w', context=context)
+    why = 'standard PWM ESCs accept 1000–2000 µs'
+    Parameters(node, [Param('pwm', 1100.0, 'motor', 'µs', min=1000.0, max=2000.0, why=why),
+                      Param('gain', 1.0, 'gain', min=0.0, max=2.0)])
+    assert why in node.describe_parameter('pwm').description
+    [r] = node.set_parameters([Parameter('pwm', value=2200.0)])
+    assert not r.successful and r.reason == f'pwm = 2200.0 is above its maximum 2000.0 ({why})'
+    assert node.get_parameter('pwm').value == 1100.0
+    [r] = node.set_parameters([Parameter('pwm', value=1500.0)])
+    assert r.successful and node.get_parameter('pwm').value == 1500.0
+    [r] = node.set_parameters([Parameter('gain', value=3.0)])  # no reason given: rclpy's
+    assert not r.successful and 'out of range' in r.reason
+    # use_sim_time cannot change under a running node; setting the same value is no change
+    [r] = node.set_parameters([Parameter('use_sim_time', value=True)])
+    assert not r.successful and 'use_sim_time is fixed at start' in r.reason
+    [r] = node.set_parameters([Parameter('use_sim_time', value=False)])
+    assert r.successful
+    node.destroy_node()

@@ -36,6 +36,7 @@ THROTTLE_RANGE_WHY = 'a throttle is an RC pulse of 1000–2000 µs'
 #: Parameters that cannot change while armed, and why.
 FIXED_WHILE_ARMED = ('dir_pitch_left', 'dir_pitch_right', 'dir_yaw_left', 'dir_yaw_right')
 CHECK_PERIOD = 0.02  # s between failsafe checks
+HOLD_EVERY = 0.1  # s: real time, the last command goes out again this often while none is new
 
 
 def _direction(name, default):
@@ -62,7 +63,7 @@ def _specs():
         _pwm('servo_middle_right', 1500.0, 'right servo centre (trim)', SERVO_RANGE),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
-        Param('failsafe_timeout', 0.25, 'failsafe when no complete PID set arrives for this long '
+        Param('failsafe_timeout', 0.75, 'failsafe when no complete PID set arrives for this long '
               'while armed (docs/control.md: how it was chosen)', 's', min=0.01, max=10.0),
         _pwm('failsafe_throttle', 1000.0, 'motor command after a failsafe; at most min_command',
              ESC_RANGE),
@@ -126,7 +127,8 @@ class MixerNode(Node):
         self.last_out = None  # (stamp ns, JointState)
         self.last_mix = None
         self.counts = {'commands': 0, 'repeated': 0, 'bad': 0, 'saturated': 0,
-                       'clamped_inputs': 0}
+                       'clamped_inputs': 0, 'held': 0}
+        self._sent_at = None  # the node's clock (s) when a command last went out
 
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, 'actuators/command', qos)
@@ -249,7 +251,7 @@ class MixerNode(Node):
         if self.last_out is not None and stamp == self.last_out[0]:
             if axis == 'roll':  # a re-sent step (lockstep): publish the cached command again
                 self.counts['repeated'] += 1
-                self.pub.publish(self.last_out[1])
+                self._publish(self.last_out[1])
             return
         outputs = self.combiner.add(stamp, axis, float(msg.effort[0]))
         if outputs is None:
@@ -305,7 +307,11 @@ class MixerNode(Node):
         self.counts['commands'] += 1
         self.counts['saturated'] += int(result.motor_saturated or result.servo_saturated)
         self.counts['clamped_inputs'] += int(result.input_clamped)
+        self._publish(out)
+
+    def _publish(self, out):
         self.pub.publish(out)
+        self._sent_at = self._now()
 
     # -- arming and failsafe ------------------------------------------------------------------
     def _on_arm(self, request, response):
@@ -318,7 +324,8 @@ class MixerNode(Node):
         return response
 
     def _check(self):
-        if self.supervisor.check(self._now()):
+        now = self._now()
+        if self.supervisor.check(now):
             self.get_logger().error(self.supervisor.reason)
             if self.last_out is not None:  # command the failsafe outputs right away
                 stamp = self.last_out[0]
@@ -326,7 +333,14 @@ class MixerNode(Node):
                 out = cdr.encode_joint_state(stamp, 'base_link', MOTOR_NAMES, effort=(
                     ft, ft, self.config.servo_middle_left, self.config.servo_middle_right))
                 self.last_out = (stamp, out)
-                self.pub.publish(out)
+                self._publish(out)
+        elif not self.lockstep and self.last_out is not None and \
+                now - self._sent_at >= HOLD_EVERY:
+            # a board's PWM timer repeats the last pulse while its loop computes no new one: the
+            # ESCs hold it (and the plant's ESC model, which stops the motors after its
+            # command_timeout_s without a pulse, does not cut them before the failsafe decides)
+            self.counts['held'] += 1
+            self._publish(self.last_out[1])
 
     def _status(self):
         s = self.supervisor

@@ -65,7 +65,7 @@ class ArmingConfig:
 
     max_tilt: float = math.radians(25.0)
     input_timeout: float = 0.25
-    failsafe_timeout: float = 0.25
+    failsafe_timeout: float = 0.75
     max_arm_throttle: float = 1300.0
     max_attitude_stddev: float = math.radians(5.0)
     late_check: float = 0.1

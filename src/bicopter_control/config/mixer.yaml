@@ -14,5 +14,5 @@ mixer:
     dir_pitch_right: -1
     dir_yaw_left: -1
     dir_yaw_right: -1
-    failsafe_timeout: 0.25
+    failsafe_timeout: 0.75   # s: docs/control.md, "Arming and failsafe", says why
     failsafe_throttle: 1000.0

@@ -7,6 +7,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from bicopter_common.qos import RELIABLE, SENSOR
+from bicopter_common.stamps import to_ns
 
 AXES = ('roll', 'pitch', 'yaw')
 
@@ -81,10 +82,14 @@ def test_limits_clamps_and_the_failsafe_cause(ros_graph):
                      30, 'the clamp counted')
     feed.throttle_us = 1500.0
 
-    # pid_pitch stops: the failsafe cuts, and says which input stopped
+    # pid_pitch stops: the last command is held (as a board's PWM timer repeats the last pulse)
+    # until the failsafe cuts, and says which input stopped
     feed.axes.discard('pitch')
     probe.wait_until(lambda: list(commands[-1].effort) == [1000.0, 1000.0, 1500.0, 1500.0], 30,
                      'the failsafe command')
+    last = to_ns(commands[-1].header.stamp)  # the failsafe goes out with the last set's stamp
+    held = [m for m in commands[:-1] if to_ns(m.header.stamp) == last]
+    assert len(held) >= 2 and all(m.effort[0] == 1510.0 for m in held), held
     probe.wait_until(lambda: 'failsafe' in (_status(diags, 'mixer: arming')[0] or ''), 30,
                      'the failsafe on /diagnostics')
     message, values = _status(diags, 'mixer: arming')

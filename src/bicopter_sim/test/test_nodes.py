@@ -1,11 +1,12 @@
-"""The plant and imu nodes as processes: sample timing, static reading, lockstep, bad input."""
+"""The plant and imu nodes as processes: sample timing, static reading, lockstep, a stall, bad
+input."""
 
 import statistics
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
-from builtin_interfaces.msg import Time
 from std_msgs.msg import Header
 
 from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
