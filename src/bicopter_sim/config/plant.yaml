@@ -15,4 +15,5 @@ plant:
     servo_dir_right: -1
     lockstep: false
     lockstep_resend_s: 0.5
+    stall_timeout_s: 10.0     # lockstep: ERROR on /diagnostics after this long without a step
     command_timeout_s: 0.25
