@@ -81,6 +81,7 @@ def test_limits_clamps_and_the_failsafe_cause(ros_graph):
     probe.wait_until(lambda: int(_status(diags, 'mixer: arming')[1].get('clamped_inputs', 0)) > 0,
                      30, 'the clamp counted')
     feed.throttle_us = 1500.0
+    probe.wait_until(lambda: commands[-1].effort[0] == 1510.0, 30, 'back at 1500')
 
     # pid_pitch stops: the last command is held (as a board's PWM timer repeats the last pulse)
     # until the failsafe cuts, and says which input stopped
