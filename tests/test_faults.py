@@ -71,10 +71,11 @@ def test_lockstep_outlives_a_stray_sample_and_a_burst(ros_graph):  # noqa: F811
         sample then comes stamped before them, every time."""
         assert probe.set_parameters('plant', {'paused': True}) == [(True, '')]
         probe.wait_until(lambda: commands and commands[-1] >= raw[-1], 30, 'the step answered')
-        first = raw[-1] + stamps[0]
+        step = raw[-1]
         for offset in stamps:
-            pub.publish(stray(raw[-1] + offset))
-        probe.wait_until(lambda: first in commands, 60, 'a command from a stray sample')
+            pub.publish(stray(step + offset))
+        # (KEEP_LAST queues may drop part of a burst: any stray sample will do)
+        probe.wait_until(lambda: commands[-1] > step, 60, 'a command from a stray sample')
         assert probe.set_parameters('plant', {'paused': False}) == [(True, '')]
         _advance(probe, clocks, 0.5, f'sim time going on after {what}')
 
