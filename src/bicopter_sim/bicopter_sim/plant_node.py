@@ -310,13 +310,13 @@ class PlantNode(Node):
 
     def _watch_progress(self, now):
         """Lockstep: a run without a step for ``stall_timeout_s`` (not paused) has stalled; say
-        once, in one line, what the plant waits for and what it got instead."""
+        in one line what the plant waits for and what it got instead (logged once, kept up to
+        date on /diagnostics)."""
         age = (now - self._stepped_ns) * 1e-9
         if self.params['paused'] or age < self.params['stall_timeout_s']:
             self._stalled = ''
             return
-        if self._stalled:
-            return
+        first_report = not self._stalled
         t = self.k * self.period_ns * 1e-9
         got = ''
         other = self._last_other_ns
@@ -328,7 +328,8 @@ class PlantNode(Node):
         self._stalled = (f'lockstep stalled: no step for {age:.1f} s at sim time {t:.4f} s, '
                          f'waiting for actuators/command stamped {t:.6f} s{first}, '
                          f'{self.stats["resends"]} re-sends{got}')
-        self.get_logger().error(self._stalled)
+        if first_report:
+            self.get_logger().error(self._stalled)
 
     # ------------------------------------------------------------ publishing
     def _publish_step(self, out):

@@ -108,8 +108,8 @@ def test_lockstep_without_progress_reports_a_stall_on_the_wall_clock(ros_graph):
     probe.wait_until(lambda: ideal and pub.get_subscription_count(), 60, 'the plant')
     ahead = Header(stamp=Time(sec=0, nanosec=PERIOD_NS + 1000))
     pub.publish(JointState(header=ahead, name=NAMES, effort=[1500.0] * 4))
-    probe.wait_until(lambda: stepping() and stepping().level == DiagnosticStatus.ERROR, 60,
-                     'the stall on /diagnostics')
+    probe.wait_until(lambda: stepping() and stepping().level == DiagnosticStatus.ERROR and
+                     'ahead of the step' in stepping().message, 60, 'the stall on /diagnostics')
     st = stepping()
     assert st.message.startswith('lockstep stalled: no step for'), st.message
     assert 'waiting for actuators/command stamped 0.000000 s' in st.message, st.message
