@@ -4,7 +4,10 @@
     servo_left  = middle_left  + dir_yaw_left·yaw  + dir_pitch_left·pitch
     servo_right = middle_right + dir_yaw_right·yaw + dir_pitch_right·pitch
 
-Servos are clamped to [servo_min, servo_max]. Motors: when the higher motor exceeds
+Inputs are first clamped to their physical range (:data:`THROTTLE_RANGE`, ±``demand_limit``),
+so that no arithmetic ever sees a value like 1e308 (which would cancel to 0 in the saturation
+below); :attr:`MixResult.input_clamped` says when that happened. Servos are clamped to
+[servo_min, servo_max]. Motors: when the higher motor exceeds
 ``max_throttle`` the excess is taken off both (MultiWii's rule, which keeps the roll difference,
 i.e. attitude authority, at full throttle); when the lower one falls below ``min_throttle`` the
 deficit is added to both as long as that does not push the higher one over the top (our addition,
@@ -33,6 +36,13 @@ MOTOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 MULTIWII_DIRECTIONS = (1, -1, 1, 1)
 FLU_DIRECTIONS = (1, -1, -1, -1)
 
+#: Physical range of a throttle input (µs): an RC pulse, MultiWii's rcData interval [1000, 2000].
+THROTTLE_RANGE = (1000.0, 2000.0)
+#: Largest PID output the mixer takes (µs): the PIDs' own output clamp goes up to this.
+DEMAND_LIMIT = 1000.0
+#: The firmware's ``axisPID`` are int16: :func:`mix_multiwii_int` takes what they can hold.
+INT16_LIMIT = 32767
+
 
 @dataclass
 class MixerConfig:
@@ -50,6 +60,7 @@ class MixerConfig:
     min_check: float = 1100.0
     idle_below_min_check: bool = True
     mix_servos_disarmed: bool = False
+    demand_limit: float = DEMAND_LIMIT
 
     def check(self):
         """A reason these limits are inconsistent, or None."""
@@ -75,6 +86,7 @@ class MixResult:
     servo_right: float
     motor_saturated: bool = False
     servo_saturated: bool = False
+    input_clamped: bool = False
 
     def as_tuple(self):
         return (self.motor_left, self.motor_right, self.servo_left, self.servo_right)
@@ -92,8 +104,13 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
     ``rcCommand``); None: ``throttle`` itself.
     """
     c = config
+    inputs = (throttle, roll, pitch, yaw)
+    throttle = _clamp(throttle, *THROTTLE_RANGE)
+    roll, pitch, yaw = (_clamp(v, -c.demand_limit, c.demand_limit) for v in (roll, pitch, yaw))
+    clamped = inputs != (throttle, roll, pitch, yaw)
     if not armed and not c.mix_servos_disarmed:
-        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right)
+        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right,
+                         input_clamped=clamped)
     pl, pr, yl, yr = c.directions
     sl = c.servo_middle_left + yl * yaw + pl * pitch
     sr = c.servo_middle_right + yr * yaw + pr * pitch
@@ -101,7 +118,7 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
     sl = _clamp(sl, c.servo_min, c.servo_max)
     sr = _clamp(sr, c.servo_min, c.servo_max)
     if not armed:
-        return MixResult(c.min_command, c.min_command, sl, sr, False, servo_sat)
+        return MixResult(c.min_command, c.min_command, sl, sr, False, servo_sat, clamped)
 
     ml = throttle + roll
     mr = throttle - roll
@@ -124,7 +141,7 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
     stick = throttle if stick_throttle is None else stick_throttle
     if c.idle_below_min_check and stick < c.min_check:
         ml = mr = c.min_throttle
-    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat)
+    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat, clamped)
 
 
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,
@@ -141,7 +158,8 @@ def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII
     """
     cfg = MixerConfig(min_throttle, max_throttle, min_command, servo_min, servo_max,
                       servo_middle, servo_middle, tuple(directions), keep_authority_low=False,
-                      min_check=min_check, idle_below_min_check=True, mix_servos_disarmed=True)
+                      min_check=min_check, idle_below_min_check=True, mix_servos_disarmed=True,
+                      demand_limit=INT16_LIMIT)
     r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed,
             None if stick_throttle is None else int(stick_throttle))
     return tuple(int(v) for v in r.as_tuple())
