@@ -24,7 +24,7 @@ import sys
 import tempfile
 import time
 
-from bicopter_bridge.bagfile import open_bag
+from bicopter_bags.bagfile import open_bag
 from bicopter_common.testing import DomainLease, RosProcess, node_command
 
 PERIOD = 0.0028
@@ -129,7 +129,7 @@ def main():
     lease = DomainLease()
     work = Path(tempfile.mkdtemp(prefix='bench_recorder_'))
     bag = work / 'bag'
-    recorder = RosProcess(node_command('bicopter_bridge', 'recorder', '--ros-args',
+    recorder = RosProcess(node_command('bicopter_bags', 'recorder', '--ros-args',
                                        '-p', f'output_dir:={work}', '-p', 'bag_name:=bag',
                                        '-p', f'storage:={args.storage}',
                                        '-p', f'flush_interval:={args.flush_interval}'),

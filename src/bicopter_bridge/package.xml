@@ -3,7 +3,7 @@
 <package format="3">
   <name>bicopter_bridge</name>
   <version>0.1.0</version>
-  <description>MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board, rosbag2 recorder and replay; nodes serial_bridge, recorder, replay and the virtual_board process.</description>
+  <description>MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge and the virtual_board process.</description>
   <maintainer email="bicopter@example.com">Bicopter developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -17,14 +17,12 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board, rosbag2 recorder and replay; nodes serial_bridge, recorder, replay and the virtual_board process.',
+    description='MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge and the virtual_board process.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'serial_bridge = bicopter_bridge.bridge_node:main',
             'virtual_board = bicopter_bridge.virtual_board:main',
-            'recorder = bicopter_bridge.recorder_node:main',
-            'replay = bicopter_bridge.replay_node:main',
         ],
     },
 )

@@ -12,6 +12,7 @@
   <exec_depend>bicopter_estimation</exec_depend>
   <exec_depend>bicopter_control</exec_depend>
   <exec_depend>bicopter_bridge</exec_depend>
+  <exec_depend>bicopter_bags</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>

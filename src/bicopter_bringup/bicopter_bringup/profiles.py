@@ -17,7 +17,7 @@ A profile is a YAML file in ``config/profiles/<name>.yaml`` of this package (or 
     options:                       # launcher option → node parameters (value × scale)
       wind: [{node: plant, parameter: wind_speed, scale: 0.514444}]
       seed: [{node: plant, parameter: seed}]
-    record: {name: recorder, package: bicopter_bridge, executable: recorder,
+    record: {name: recorder, package: bicopter_bags, executable: recorder,
              parameter: output_dir}
 
 The same file is read by the launcher (``bicopter launch``) and by the ``ros2 launch`` files

@@ -8,7 +8,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
-from bicopter_bridge.bagfile import BagWriter, bag_info
+from bicopter_bags.bagfile import BagWriter, bag_info
 from bicopter_bringup.analysis import metrics
 from bicopter_bringup.analysis.series import load_run
 from bicopter_common.msgtypes import message_definition
@@ -54,13 +54,13 @@ def test_replayed_imu_into_a_differently_tuned_estimator(ros_graph, tmp_path):  
     ros_graph.start('bicopter_estimation', 'attitude_estimator', '--ros-args',
                     '-p', 'method:=complementary', '-p', 'cutoff_hz:=0.5',
                     '-p', 'calibration_time:=0.5', '-p', 'lockstep:=true')  # reliable: no drops
-    ros_graph.start('bicopter_bridge', 'recorder', '--ros-args', '-p', f'output_dir:={tmp_path}',
+    ros_graph.start('bicopter_bags', 'recorder', '--ros-args', '-p', f'output_dir:={tmp_path}',
                     '-p', 'bag_name:=reestimated', '-p', 'topics:=[/attitude,/sim/state]')
     probe = ros_graph.probe
     probe.wait_until(lambda: ('attitude_estimator', '/') in
                      probe.node.get_node_names_and_namespaces(), timeout=30,
                      what='the estimator')
-    replay = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={run}',
+    replay = ros_graph.start('bicopter_bags', 'replay', '--ros-args', '-p', f'bag:={run}',
                              '-p', 'topics:=[/imu/data_raw,/sim/state]', '-p', 'rate:=1.0',
                              '-p', 'delay:=2.0')
     probe.wait_until(lambda: not replay.alive(), timeout=60, what='the replay to finish')

@@ -47,7 +47,7 @@ def station(tmp_path_factory):
                 profile, spec, 'realtime', {'wind': 8.0, 'seed': 1},
                 {'mixer.auto_arm_after': -1.0}))
             mixer = proc if spec.name == 'mixer' else mixer
-        graph.start('bicopter_bridge', 'recorder', '--ros-args', '-p', 'autostart:=false',
+        graph.start('bicopter_bags', 'recorder', '--ros-args', '-p', 'autostart:=false',
                     '-p', f'output_dir:={bags}')
         found = graph.probe.wait_until(
             lambda: re.search(r'on (http://127\.0\.0\.1:\d+/) ; Foxglove endpoint (ws://\S+)',

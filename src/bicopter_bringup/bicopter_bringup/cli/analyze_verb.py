@@ -3,7 +3,7 @@
 from pathlib import Path
 import sys
 
-from bicopter_bridge.bagfile import BagError
+from bicopter_bags.bagfile import BagError
 
 HELP = 'RMSE, step response, PID terms and saturation of a recorded run; tables and plots'
 

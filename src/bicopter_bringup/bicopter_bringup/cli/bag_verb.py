@@ -3,7 +3,7 @@
 import json
 import sys
 
-from bicopter_bridge.bagfile import BagError, bag_info, format_info, repair
+from bicopter_bags.bagfile import BagError, bag_info, format_info, repair
 
 from . import record_verb, replay_verb
 

@@ -35,7 +35,7 @@ def _budget(args):
 
 
 def _decode(args):
-    from bicopter_bridge.bagfile import BagError, check_topics, deserializer, iter_messages, \
+    from bicopter_bags.bagfile import BagError, check_topics, deserializer, iter_messages, \
         open_bag
     from bicopter_bridge.msp import messages as m
     from bicopter_bridge.msp.parser import StreamParser

@@ -48,4 +48,4 @@ def main(args):
     if args.output and Path(args.output).exists():
         print(f'error: {args.output}: exists already, not overwriting', file=sys.stderr)
         return 1
-    return run_main(['bicopter_bridge', 'recorder', *recorder_ros_args(args)])
+    return run_main(['bicopter_bags', 'recorder', *recorder_ros_args(args)])

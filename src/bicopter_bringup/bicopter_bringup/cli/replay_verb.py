@@ -3,7 +3,7 @@
 import sys
 
 from bicopter_common.run import main as run_main
-from bicopter_bridge.bagfile import BagError, bag_info
+from bicopter_bags.bagfile import BagError, bag_info
 
 HELP = 'play a bag back with its timing and /clock (`ros2 bag play`)'
 
@@ -46,4 +46,4 @@ def main(args):
     except BagError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1
-    return run_main(['bicopter_bridge', 'replay', *replay_ros_args(args)])
+    return run_main(['bicopter_bags', 'replay', *replay_ros_args(args)])

@@ -23,5 +23,5 @@ nodes:
 options:
   wind: [{node: virtual_board, parameter: wind_knots}]
   seed: [{node: virtual_board, parameter: seed}]
-record: {name: recorder, package: bicopter_bridge, executable: recorder, parameter: output_dir,
-         param_files: [bicopter_bridge/recorder.yaml]}
+record: {name: recorder, package: bicopter_bags, executable: recorder, parameter: output_dir,
+         param_files: [bicopter_bags/recorder.yaml]}

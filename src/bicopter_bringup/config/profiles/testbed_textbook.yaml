@@ -50,5 +50,5 @@ nodes:
 options:
   wind: [{node: plant, parameter: wind_speed_knots}]
   seed: [{node: plant, parameter: seed}, {node: imu, parameter: seed}]
-record: {name: recorder, package: bicopter_bridge, executable: recorder, parameter: output_dir,
-         param_files: [bicopter_bridge/recorder.yaml]}
+record: {name: recorder, package: bicopter_bags, executable: recorder, parameter: output_dir,
+         param_files: [bicopter_bags/recorder.yaml]}

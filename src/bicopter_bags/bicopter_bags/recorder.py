@@ -1,8 +1,8 @@
 """Recorder core (ROS-free): which topics to record, bag naming, and a recording with bounded flush.
 
-The ``recorder`` node (:mod:`bicopter_bridge.recorder_node`) subscribes to the graph and hands
+The ``recorder`` node (:mod:`bicopter_bags.recorder_node`) subscribes to the graph and hands
 every serialized message to :meth:`Recording.write` with its receive time; the core writes it to a
-:class:`~bicopter_bridge.bagfile.BagWriter` and flushes whenever ``flush_interval`` seconds have
+:class:`~bicopter_bags.bagfile.BagWriter` and flushes whenever ``flush_interval`` seconds have
 passed since the last flush (checked on every message and by the node's timer), so at most that
 much is lost to a SIGKILL.
 """

@@ -1,4 +1,4 @@
-# Defaults of the recorder node (bicopter_bridge recorder). See docs/bags.md.
+# Defaults of the recorder node (bicopter_bags recorder). See docs/bags.md.
 recorder:
   ros__parameters:
     output_dir: bags          # each bag is a directory inside this one

@@ -7,7 +7,7 @@ import time
 import yaml
 from std_srvs.srv import Trigger
 
-from bicopter_bridge.bagfile import bag_info, deserializer, iter_messages, open_bag, repair
+from bicopter_bags.bagfile import bag_info, deserializer, iter_messages, open_bag, repair
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 
 # Publishes exactly COUNT reliable messages once a subscriber (the recorder) has matched, then
@@ -50,7 +50,7 @@ def start_talker(ros_graph, count):  # noqa: F811
 def start_recorder(ros_graph, out, *params):  # noqa: F811
     args = ['--ros-args', '-p', f'output_dir:={out}', '-p', 'bag_name:=run',
             '-p', 'flush_interval:=0.2', *[x for p in params for x in ('-p', p)]]
-    return ros_graph.start('bicopter_bridge', 'recorder', *args)
+    return ros_graph.start('bicopter_bags', 'recorder', *args)
 
 
 def recorded(bag):
@@ -134,7 +134,7 @@ def test_a_signal_inside_a_locked_callback_still_closes_the_bag(tmp_path):
     import threading
 
     import rclpy
-    from bicopter_bridge.recorder_node import RecorderNode
+    from bicopter_bags.recorder_node import RecorderNode
     from bicopter_common.testing import DomainLease
 
     lease = DomainLease()

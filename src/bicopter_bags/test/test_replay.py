@@ -5,8 +5,8 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
-from bicopter_bridge.bagfile import BagError, BagWriter
-from bicopter_bridge.replay import BagSource, Timeline
+from bicopter_bags.bagfile import BagError, BagWriter
+from bicopter_bags.replay import BagSource, Timeline
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE
@@ -62,7 +62,7 @@ def test_replay_node_publishes_with_filter_offset_and_clock(ros_graph, tmp_path)
     chatter = probe.collect(String, 'chatter', RELIABLE)
     other = probe.collect(String, 'other', RELIABLE)
     clock = probe.collect(Clock, '/clock', RELIABLE)
-    proc = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={bag}',
+    proc = ros_graph.start('bicopter_bags', 'replay', '--ros-args', '-p', f'bag:={bag}',
                            '-p', 'topics:=[/chatter]', '-p', 'start_offset:=0.5',
                            '-p', 'rate:=2.0', '-p', 'delay:=2.0')
     probe.wait_until(lambda: len(chatter) >= 10, timeout=30, what='10 replayed messages')
@@ -79,7 +79,7 @@ def test_replay_node_publishes_with_filter_offset_and_clock(ros_graph, tmp_path)
 def test_replay_of_a_broken_bag_is_one_line(ros_graph, tmp_path):  # noqa: F811
     bad = tmp_path / 'bad.mcap'
     bad.write_bytes(b'\x89MCAP0\r\n' + b'\x00' * 20)
-    proc = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={bad}')
+    proc = ros_graph.start('bicopter_bags', 'replay', '--ros-args', '-p', f'bag:={bad}')
     assert proc.proc.wait(30) == 2
     out = proc.output().strip()
     assert out.startswith('error: ') and 'bad.mcap' in out and 'Traceback' not in out
@@ -88,7 +88,7 @@ def test_replay_of_a_broken_bag_is_one_line(ros_graph, tmp_path):  # noqa: F811
 def test_replay_loops(ros_graph, tmp_path):  # noqa: F811
     bag = make_bag(tmp_path / 'bag')
     chatter = ros_graph.probe.collect(String, 'chatter', RELIABLE)
-    proc = ros_graph.start('bicopter_bridge', 'replay', '--ros-args', '-p', f'bag:={bag}',
+    proc = ros_graph.start('bicopter_bags', 'replay', '--ros-args', '-p', f'bag:={bag}',
                            '-p', 'topics:=[/chatter]', '-p', 'loop:=true', '-p', 'rate:=4.0',
                            '-p', 'clock:=false', '-p', 'delay:=2.0')
     ros_graph.probe.wait_until(lambda: len(chatter) >= 45, timeout=60, what='three passes')

@@ -1,4 +1,4 @@
-# Defaults of the replay node (bicopter_bridge replay). See docs/bags.md.
+# Defaults of the replay node (bicopter_bags replay). See docs/bags.md.
 replay:
   ros__parameters:
     bag: ''                        # bag directory, .mcap or .db3 (required)

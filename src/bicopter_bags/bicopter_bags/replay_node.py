@@ -45,7 +45,7 @@ SPECS = [
 
 
 class ReplayNode(Node):
-    """Shell around :class:`~bicopter_bridge.replay.BagSource` and ``Timeline``."""
+    """Shell around :class:`~bicopter_bags.replay.BagSource` and ``Timeline``."""
 
     def __init__(self):
         super().__init__('replay')

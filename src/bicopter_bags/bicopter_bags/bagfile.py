@@ -45,7 +45,7 @@ OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 0x0D, 0x0E, 0x0F
 SUMMARY_REWRITE_LIMIT = 1 << 20   # bytes of summary rewritten per flush before it waits for close
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
-LIBRARY = 'bicopter_bridge'
+LIBRARY = 'bicopter_bags'
 
 
 QOS_DEFAULTS = {

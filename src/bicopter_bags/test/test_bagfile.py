@@ -7,9 +7,9 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from bicopter_bridge.bagfile import (BagError, BagWriter, bag_info, check_topics, deserializer,
+from bicopter_bags.bagfile import (BagError, BagWriter, bag_info, check_topics, deserializer,
                                      format_info, iter_messages, open_bag, repair)
-from bicopter_bridge.recorder import Recording, TopicSelector, unique_bag_path
+from bicopter_bags.recorder import Recording, TopicSelector, unique_bag_path
 from bicopter_common.msgtypes import message_definition
 
 QOS = [{'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
@@ -166,7 +166,7 @@ def test_recording_flushes_on_schedule(tmp_path):
 
 
 def test_long_recording_stops_rewriting_the_summary(tmp_path, monkeypatch):
-    import bicopter_bridge.bagfile as bagfile
+    import bicopter_bags.bagfile as bagfile
     monkeypatch.setattr(bagfile, 'SUMMARY_REWRITE_LIMIT', 600)  # a few chunk indexes
     writer = write_bag(tmp_path / 'bag', n=100, flush_every=5, close=False)
     shutil.copytree(tmp_path / 'bag', tmp_path / 'killed')

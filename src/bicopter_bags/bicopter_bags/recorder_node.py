@@ -60,7 +60,7 @@ SPECS = [
 
 
 class RecorderNode(Node):
-    """Shell around :class:`~bicopter_bridge.recorder.Recording`."""
+    """Shell around :class:`~bicopter_bags.recorder.Recording`."""
 
     def __init__(self):
         super().__init__('recorder')

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'bicopter_bags'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Bicopter developers',
+    maintainer_email='bicopter@example.com',
+    description='rosbag2 bags (MCAP and sqlite3): writing, reading, info and repair; nodes '
+                'recorder and replay.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'recorder = bicopter_bags.recorder_node:main',
+            'replay = bicopter_bags.replay_node:main',
+        ],
+    },
+)
