@@ -18,13 +18,14 @@ recorder's ``flush_interval`` (0.5 s) plus delivery delay.
 
 import argparse
 import json
+import os
 from pathlib import Path
 import signal
 import sys
 import tempfile
 import time
 
-from bicopter_bags.bagfile import open_bag
+from bicopter_bags.reader import open_bag
 from bicopter_common.testing import DomainLease, RosProcess, node_command
 
 PERIOD = 0.0028
@@ -117,6 +118,15 @@ def last_counts(text, before=None):
     return out
 
 
+def process_cpu_seconds(pid):
+    """User + system CPU time (s) of process ``pid`` so far (Linux /proc), None elsewhere."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=10.0, help='seconds of publishing')
@@ -127,6 +137,7 @@ def main():
     args = ap.parse_args()
 
     lease = DomainLease()
+    cpu_s = None
     work = Path(tempfile.mkdtemp(prefix='bench_recorder_'))
     bag = work / 'bag'
     recorder = RosProcess(node_command('bicopter_bags', 'recorder', '--ros-args',
@@ -149,6 +160,7 @@ def main():
             recorder.signal(signal.SIGKILL)
             recorder.proc.wait(10)
         publisher.proc.wait(args.duration + 60)
+        cpu_s = process_cpu_seconds(recorder.pid)
     finally:
         publisher.stop()
         recorder.stop()
@@ -187,6 +199,9 @@ def main():
         print(f'{t:24} {rate[t]:8.1f} {published[t]:10d} {r:10d} {published[t] - r:8d}')
     print(f'{"total":24} {total_p / args.duration:8.1f} {total_p:10d} {total_r:10d} '
           f'{total_p - total_r:8d}')
+    if cpu_s:
+        print(f'recorder CPU time {cpu_s:.2f} s: {1e6 * cpu_s / max(1, total_r):.1f} µs per '
+              f'recorded message ({total_r / cpu_s:.0f} messages per CPU second)')
 
 
 if __name__ == '__main__':

@@ -1,17 +1,35 @@
-"""Recorder core (ROS-free): which topics to record, bag naming, and a recording with bounded flush.
+"""Recorder core (ROS-free): which topics to record, bag naming, and a recording that writes
+to disk in its own thread on a fixed schedule.
 
-The ``recorder`` node (:mod:`bicopter_bags.recorder_node`) subscribes to the graph and hands
-every serialized message to :meth:`Recording.write` with its receive time; the core writes it to a
-:class:`~bicopter_bags.bagfile.BagWriter` and flushes whenever ``flush_interval`` seconds have
-passed since the last flush (checked on every message and by the node's timer), so at most that
-much is lost to a SIGKILL.
+The ``recorder`` node (:mod:`bicopter_bags.recorder_node`) takes every serialized message from
+its subscriptions and hands it to :meth:`Recording.write` with its receive time and publisher
+sequence number. ``write`` only appends to an in-memory list, so the intake never waits for the
+disk. A writer thread (:meth:`Recording.start`) wakes every ``flush_interval`` seconds, writes
+what has collected to the :class:`~bicopter_bags.writer.BagWriter` and flushes it (chunk to the
+file, ``metadata.yaml``, fsync in the background). So a message the recorder has taken is in the
+file at most ``flush_interval`` plus the flush's own duration later: that, plus how long it
+waited to be taken (the intake lag), bounds what a SIGKILL loses. Both durations are kept
+(:attr:`Recording.flush_seconds`, the node reports them with the intake lag on ``/diagnostics``).
+
+A write that fails (a full disk) stops the recording: the bag is cut back to its last complete
+flush and closed, :attr:`Recording.error` says why, and later messages are counted in
+:attr:`Recording.dropped` instead of written. So are messages beyond ``MAX_PENDING_BYTES`` when
+the disk is too slow for the stream.
 """
 
+from collections import deque
 import datetime
+import errno
 from pathlib import Path
 import re
+import threading
+import time
 
-from .bagfile import BagError, BagWriter
+from .errors import BagError
+from .writer import BagWriter
+
+MAX_PENDING_BYTES = 256 << 20  # messages held for the writer thread before new ones are dropped
+
 
 class TopicSelector:
     """Decides which topics a recording takes.
@@ -63,50 +81,118 @@ def unique_bag_path(output_dir, name):
 class Recording:
     """One bag being recorded.
 
-    ``clock()`` gives monotonic seconds for the flush schedule (injected for tests).
+    ``custom_data()`` (optional) returns the bag's ``custom_data`` (str → str), asked at every
+    flush. ``clock()`` gives monotonic seconds (injected for tests).
     """
 
-    def __init__(self, path, storage='mcap', flush_interval=0.5, clock=None, fsync=True,
-                 custom_data=None):
-        import time
-        self.clock = clock or time.monotonic
+    def __init__(self, path, storage='mcap', flush_interval=0.25, fsync=True,
+                 custom_data=None, clock=time.monotonic):
+        self.clock = clock
         self.flush_interval = float(flush_interval)
-        self.writer = BagWriter(path, storage, fsync=fsync, custom_data=custom_data)
+        self.writer = BagWriter(path, storage, fsync=fsync)
         self.path = self.writer.path
-        self.last_flush = self.clock()
+        self.custom_data = custom_data
         self.flushes = 0
-        self.write_errors = 0
+        self._flushed = 0              # messages in the file as of the last complete flush
+        self.flush_seconds = 0.0       # duration of the last flush
+        self.max_flush_seconds = 0.0   # longest flush so far
+        self.error = ''                # why the recording stopped ('' while it runs)
+        self._dropped_in = 0           # refused by write (after an error, or over the bound)
+        self._dropped_queued = 0       # queued when the error came
+        self._pending = deque()        # (topic, stamp ns, data, sequence); thread-safe
+        self._bytes_in = 0             # queued bytes, counted by the intake only
+        self._bytes_out = 0            # and by the writer thread only: no shared counter
+        self._lock = threading.Lock()  # the BagWriter: writer thread vs add_topic/close
+        self._wake = threading.Event()
+        self._thread = None
+        self._closed = False
+
+    def start(self):
+        """Start the writer thread (flushes every ``flush_interval`` until :meth:`close`)."""
+        self._thread = threading.Thread(target=self._run, name='bag_writer', daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        due = self.clock() + self.flush_interval
+        while not self._wake.wait(max(0.0, due - self.clock())):
+            self.flush()
+            # flushes start on a fixed schedule; one that ran long is followed at once
+            due = max(due + self.flush_interval, self.clock())
 
     def add_topic(self, name, type_name, definition, type_hash, offered_qos=()):
-        return self.writer.add_topic(name, type_name, definition, type_hash, offered_qos)
+        with self._lock:
+            return self.writer.add_topic(name, type_name, definition, type_hash, offered_qos)
 
-    def write(self, topic, timestamp_ns, data):
-        try:
-            self.writer.write(topic, int(timestamp_ns), data)
-        except (OSError, BagError):
-            self.write_errors += 1
+    def write(self, topic, timestamp_ns, data, sequence=0):
+        """Queue one message for the next flush (never blocks on the disk)."""
+        if self.error or self._bytes_in - self._bytes_out > MAX_PENDING_BYTES:
+            self._dropped_in += 1
             return
-        self.maybe_flush()
-
-    def maybe_flush(self):
-        """Flush if ``flush_interval`` has passed since the last one; return whether it did."""
-        now = self.clock()
-        if now - self.last_flush < self.flush_interval:
-            return False
-        self.flush()
-        return True
+        self._pending.append((topic, int(timestamp_ns), data, sequence))
+        self._bytes_in += len(data)
 
     def flush(self):
-        self.writer.flush()
-        self.last_flush = self.clock()
-        self.flushes += 1
+        """Write the queued messages and flush the bag; on a failed write stop (see module)."""
+        with self._lock:
+            if self.error or self.writer.closed:
+                return
+            start = self.clock()
+            pending = self._pending
+            try:
+                for _ in range(len(pending)):  # what is queued now; later ones wait
+                    topic, stamp, data, sequence = pending.popleft()
+                    self._bytes_out += len(data)
+                    self.writer.write(topic, stamp, data, sequence)
+                if self.custom_data is not None:
+                    self.writer.custom_data = self.custom_data()
+                self.writer.flush()
+            except (OSError, BagError) as exc:
+                self._fail(exc)
+                return
+            self.flushes += 1
+            self._flushed = self.writer.message_count
+            self.flush_seconds = self.clock() - start
+            self.max_flush_seconds = max(self.max_flush_seconds, self.flush_seconds)
+
+    def _fail(self, exc):
+        if isinstance(exc, OSError):
+            what = {errno.ENOSPC: 'disk full', errno.EDQUOT: 'disk quota exceeded',
+                    errno.EFBIG: 'file size limit reached'}.get(exc.errno, 'write failed')
+            self.error = f'{what} ({exc.strerror or exc}); recording stopped'
+        else:
+            self.error = f'write failed ({exc}); recording stopped'
+        self._dropped_queued += len(self._pending)
+        self._pending.clear()
+        self.writer.abandon()
 
     def close(self):
-        self.writer.close()
+        """Stop the writer thread, write what is queued and finish the bag."""
+        if self._closed:
+            return
+        self._closed = True
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=30.0)
+        self.flush()
+        with self._lock:
+            if self.error:
+                return
+            try:
+                self.writer.close()
+            except (OSError, BagError) as exc:
+                self._fail(exc)
+                return
+            self._flushed = self.writer.message_count
+
+    @property
+    def dropped(self):
+        """Messages taken but not written (after an error, or beyond the pending bound)."""
+        return self._dropped_in + self._dropped_queued
 
     @property
     def message_count(self):
-        return self.writer.message_count
+        """Messages in the bag's file (as of the last complete flush)."""
+        return self._flushed
 
     def counts(self):
         """``{topic: messages written}``."""

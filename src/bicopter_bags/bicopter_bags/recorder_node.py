@@ -1,21 +1,32 @@
 """Node ``recorder``: every topic of the graph (or a selection) into a rosbag2 bag.
 
 Subscribes with ``raw=True`` (the serialized CDR bytes go to the bag untouched), with a QoS
-matched to each topic's publishers (reliable where they all are, so nothing that reaches the
-recorder is lost), and scans the graph every ``discovery_period`` for topics that appear later.
+matched to each topic's publishers (reliable where they all are) and a deep history
+(``queue_depth``), and scans the graph every ``discovery_period`` for topics that appear later.
 
 rclpy's executor costs a wait-set rebuild per callback, which caps a Python subscriber at about
 a thousand messages per second in all. So the subscriptions live on a hidden intake node that is
 in no executor, and an intake thread drains them directly (``take_message`` until empty, then
-a 1 ms nap when nothing came), writing each message and flushing on schedule.
+a 1 ms nap when nothing came). The intake only queues each message: the disk is written by the
+recording's writer thread (:class:`~bicopter_bags.recorder.Recording`), so neither a slow disk
+nor a graph scan (which holds the subscription table only to swap it) ever holds the intake up.
+While the intake keeps up nothing is lost; when it does not (the process gets too little CPU),
+a reader's history overflows and DDS drops the oldest messages. Those are **counted**: every
+message carries its publisher's sequence number (:mod:`bicopter_bags.missed`), and the gaps go to
+``/diagnostics`` (WARN) and into the bag's ``custom_data`` (``bicopter bag info`` shows them).
+
 Services ``recorder/start`` and ``recorder/stop`` (std_srvs/Trigger) open and close bags; a
-SIGINT/SIGTERM closes the bag completely (``close`` runs from ``run_node``). Timestamps are receive
-times on the node's clock, so with ``use_sim_time`` the bag is in simulation time.
+SIGINT/SIGTERM closes the bag completely. A full disk stops the recording (ERROR on
+``/diagnostics`` with the reason; the bag keeps everything up to its last flush) and leaves the
+node running. Timestamps are receive times on the node's clock, so with ``use_sim_time`` the bag
+is in simulation time.
 """
 
+import json
 import signal
 import sys
 import threading
+import time
 
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.msgtypes import (message_class, message_definition, qos_matching_publishers,
@@ -30,8 +41,14 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from .bagfile import BagError
+from .errors import BagError
+from .metadata import BEFORE_KEY, MISSED_KEY
+from .missed import MissedCounter
 from .recorder import Recording, TopicSelector, default_bag_name, unique_bag_path
+
+# Fast DDS (the default rmw) keeps at most 5000 samples per reader (its default resource limit,
+# measured: a depth of 20000 held 5000), so a deeper history is not offered.
+MAX_QUEUE_DEPTH = 5000
 
 SPECS = [
     Param('output_dir', 'bags', 'directory in which each bag directory is created',
@@ -49,13 +66,16 @@ SPECS = [
           read_only=True),
     Param('autostart', True, 'open a bag at start-up (else wait for recorder/start)',
           read_only=True),
-    Param('flush_interval', 0.5, 'time between flushes to disk: bound on what a SIGKILL loses',
+    Param('flush_interval', 0.25, 'time between flushes to disk; a SIGKILL loses what arrived '
+          'in the last flush_interval plus the flush and intake lag (docs/bags.md)',
           unit='s', min=0.01, max=60.0),
     Param('discovery_period', 0.25, 'time between graph scans for new topics', unit='s',
           min=0.02, max=10.0, read_only=True),
-    Param('fsync', True, 'fsync on every flush (survives power loss, not only a crash)'),
-    Param('queue_depth', 1000, 'subscription history depth: messages buffered while busy',
-          min=1, max=100000, read_only=True),
+    Param('fsync', True, 'fsync on every flush (survives power loss, not only a crash)',
+          read_only=True),
+    Param('queue_depth', MAX_QUEUE_DEPTH, 'subscription history depth: messages held per topic '
+          'while the intake is behind (Fast DDS keeps at most 5000)', min=1,
+          max=MAX_QUEUE_DEPTH, read_only=True),
 ]
 
 
@@ -64,7 +84,7 @@ class RecorderNode(Node):
 
     def __init__(self):
         super().__init__('recorder')
-        self.params = Parameters(self, SPECS)
+        self.params = Parameters(self, SPECS, on_change=self._on_params)
         p = self.params
         try:
             self.selector = TopicSelector(p['topics'], p['regex'], p['exclude'],
@@ -72,10 +92,16 @@ class RecorderNode(Node):
         except ValueError as exc:
             raise ConfigError(f'recorder: {exc}') from None
         self.recording = None
-        self.subscriptions_by_topic = {}   # topic -> (subscription, reliable?, bag topic)
+        self.missed = MissedCounter()
+        self.failure = ''                  # why the last bag stopped early ('' = it did not)
+        # topic -> (subscription, reliable?, bag topic); replaced whole, never changed in place,
+        # so the intake thread reads it without a lock
+        self.subscriptions_by_topic = {}
         self.skipped = {}                  # topic -> reason it is not recorded
         self.bags = []
-        self._lock = threading.Lock()      # recording and subscriptions: executor vs intake
+        self.intake_lag = 0.0              # s, longest receive-to-take wait since last report
+        self._types = {}                   # type name -> (class, definition, hash)
+        self._lock = threading.Lock()      # held by the intake for one pass; by start/stop
         self._intake = Node('_recorder_intake', namespace=self.get_namespace(),
                             context=self.context, use_global_arguments=False,
                             start_parameter_services=False, enable_rosout=False)
@@ -104,6 +130,10 @@ class RecorderNode(Node):
             if not ok:
                 raise ConfigError(message)
 
+    def _on_params(self, changed):
+        if 'flush_interval' in changed and self.recording is not None:
+            self.recording.flush_interval = float(changed['flush_interval'])
+
     # bags ---------------------------------------------------------------------------------------
     def start(self):
         """Open a new bag; ``(ok, message)``."""
@@ -113,12 +143,17 @@ class RecorderNode(Node):
         name = p['bag_name'] if p['bag_name'] and not self.bags else \
             (p['bag_name'] or default_bag_name())
         path = unique_bag_path(p['output_dir'], name)
+        missed = MissedCounter()
         try:
-            recording = Recording(path, p['storage'], p['flush_interval'], fsync=p['fsync'])
+            recording = Recording(path, p['storage'], p['flush_interval'], fsync=p['fsync'],
+                                  custom_data=lambda: _custom_data(missed))
         except (BagError, OSError) as exc:
             return False, f'cannot create bag {path}: {exc}'
+        recording.start()
         with self._lock:
             self.recording = recording
+            self.missed = missed
+            self.failure = ''
             self.subscriptions_by_topic = {}
         self.bags.append(path)
         self._discover()
@@ -130,13 +165,20 @@ class RecorderNode(Node):
         with self._lock:
             if self.recording is None:
                 return False, 'not recording'
-            self._drain(self.recording)  # what arrived up to now goes in
-            for entry in self.subscriptions_by_topic.values():
-                self._intake.destroy_subscription(entry[0])
-            self.subscriptions_by_topic = {}
-            rec, self.recording = self.recording, None
-            rec.close()
+            rec = self.recording
+            self._drain(rec)  # what arrived up to now goes in
+            subs, self.subscriptions_by_topic = self.subscriptions_by_topic, {}
+            self.recording = None
+        for entry in subs.values():
+            self._intake.destroy_subscription(entry[0])
+        rec.close()
+        if rec.error:
+            self.failure = f'{rec.path}: {rec.error}'
         message = f'closed {rec.path}: {rec.message_count} messages'
+        if rec.error:
+            message += f' ({rec.error}; {rec.dropped} messages not written)'
+        if self.missed.missed:
+            message += f'; {self.missed.missed} missed (publisher sequence gaps)'
         if log:
             self.get_logger().info(message)
         else:  # shutting down: the logger's rosout publisher is gone
@@ -153,9 +195,9 @@ class RecorderNode(Node):
 
     def _on_signal(self, signum, _frame):
         # Python runs this in the main thread between two bytecodes, possibly inside a callback
-        # that holds self._lock (discovery): closing here would wait for that lock forever. A
-        # thread closes instead, then ends the spin by shutting the context down (run_node then
-        # exits cleanly; raising KeyboardInterrupt would surface inside a C++ executor callback).
+        # that holds self._lock: closing here would wait for that lock forever. A thread closes
+        # instead, then ends the spin by shutting the context down (run_node then exits cleanly;
+        # raising KeyboardInterrupt would surface inside a C++ executor callback).
         threading.Thread(target=self._close_and_shut_down, name='recorder_close').start()
 
     def _close_and_shut_down(self):
@@ -173,11 +215,17 @@ class RecorderNode(Node):
         self._intake.destroy_node()
 
     # intake --------------------------------------------------------------------------------------
-    def _drain(self, rec, limit=1000):
-        """Take up to ``limit`` waiting messages per subscription into ``rec``; return count."""
+    def _drain(self, rec, table=None, limit=1000):
+        """Take up to ``limit`` waiting messages per subscription of ``table`` (default: all)
+        into ``rec``; return how many."""
         got = 0
         clock = self.get_clock()
-        for sub, _, bag_topic in self.subscriptions_by_topic.values():
+        missed = self.missed
+        lag = self.intake_lag
+        table = self.subscriptions_by_topic if table is None else table
+        for sub, _, bag_topic in table.values():
+            name = bag_topic.name
+            first = None
             for _ in range(limit):
                 try:
                     with sub.handle:
@@ -187,76 +235,126 @@ class RecorderNode(Node):
                 if taken is None:
                     break
                 data, info = taken
-                stamp = clock.now().nanoseconds if self._sim_time else info['received_timestamp']
-                rec.write(bag_topic, stamp, data)
+                received = info['received_timestamp']
+                if first is None:
+                    first = received
+                seq = info.get('publication_sequence_number') or 0
+                missed.add(name, seq)
+                rec.write(bag_topic, clock.now().nanoseconds if self._sim_time else received,
+                          data, seq)
                 got += 1
+            if first is not None:  # the oldest one taken: how long it waited
+                lag = max(lag, time.time() - first * 1e-9)
+        self.intake_lag = lag
         return got
 
     def _intake_loop(self):
         while not self._stop_intake.is_set():
             with self._lock:
                 rec = self.recording
-                got = self._drain(rec) if rec is not None else 0
-                if rec is not None:
-                    rec.maybe_flush()
+                got = self._drain(rec) if rec is not None and not rec.error else 0
             if not got:
                 self._stop_intake.wait(0.001)
 
     # graph ---------------------------------------------------------------------------------------
     def _discover(self):
-        with self._lock:
-            if self.recording is not None:
-                self._discover_locked()
-
-    def _discover_locked(self):
+        """Subscribe to new topics. Graph queries and subscription set-up run without the lock;
+        only swapping in the new subscription table takes it (for microseconds)."""
+        rec = self.recording
+        if rec is None:
+            return
+        if rec.error:  # a full disk: stop cleanly, keep the node (and its services) up
+            self.get_logger().error(f'{rec.path}: {rec.error}')
+            self.stop()
+            return
+        current = self.subscriptions_by_topic
+        added, replaced = {}, []
         for topic, types in self.get_topic_names_and_types():
             if not self.selector.wants(topic):
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
                 continue  # only subscribers so far: their publisher's QoS is not known yet
-            current = self.subscriptions_by_topic.get(topic)
+            self.missed.publishers(topic, len(infos))
             qos = qos_matching_publishers(infos, self.params['queue_depth'])
             reliable = qos.reliability == ReliabilityPolicy.RELIABLE
-            if current is not None:
-                if current[1] and not reliable:  # a best-effort publisher joined: re-subscribe
-                    self._drain(self.recording)
-                    self._intake.destroy_subscription(current[0])
-                else:
-                    continue
+            entry = current.get(topic)
+            if entry is not None and (reliable or not entry[1]):
+                continue
             if len(types) != 1:
                 self.skipped[topic] = f'several types {types}'
                 continue
-            self._subscribe(topic, types[0], infos, qos, reliable)
+            sub = self._subscribe(rec, topic, types[0], infos, qos, reliable)
+            if sub is not None:
+                added[topic] = sub
+                if entry is not None:  # a best-effort publisher joined: re-subscribe
+                    replaced.append(entry[0])
+        if not added:
+            return
+        with self._lock:
+            if self.recording is not rec:
+                stale = [entry[0] for entry in added.values()]
+            else:
+                for old in replaced:
+                    self._drain(rec, {t: e for t, e in current.items() if e[0] is old})
+                self.subscriptions_by_topic = {**self.subscriptions_by_topic, **added}
+                stale = replaced
+        for sub in stale:
+            self._intake.destroy_subscription(sub)
 
-    def _subscribe(self, topic, type_name, infos, qos, reliable):
+    def _subscribe(self, rec, topic, type_name, infos, qos, reliable):
         try:
-            cls = message_class(type_name)
-            definition, type_hash = message_definition(type_name)
+            if type_name not in self._types:
+                self._types[type_name] = (message_class(type_name),
+                                          *message_definition(type_name))
+            cls, definition, type_hash = self._types[type_name]
         except (LookupError, ValueError) as exc:
             if topic not in self.skipped:
                 self.get_logger().warning(f'not recording {topic}: {exc}')
             self.skipped[topic] = str(exc)
-            return
-        bag_topic = self.recording.add_topic(topic, type_name, definition, type_hash,
-                                             [qos_to_dict(i.qos_profile) for i in infos])
+            return None
+        bag_topic = rec.add_topic(topic, type_name, definition, type_hash,
+                                  [qos_to_dict(i.qos_profile) for i in infos])
         # the callback is never called: the intake thread takes the messages itself
         sub = self._intake.create_subscription(cls, topic, _never_called, qos, raw=True)
-        self.subscriptions_by_topic[topic] = (sub, reliable, bag_topic)
         self.skipped.pop(topic, None)
+        return sub, reliable, bag_topic
 
     def _status(self):
-        if self.recording is None:
-            return OK, 'idle', {'bags': len(self.bags)}
+        lag, self.intake_lag = self.intake_lag, 0.0
         rec = self.recording
+        if rec is None:
+            if self.failure:
+                return ERROR, self.failure, {'bags': len(self.bags)}
+            return OK, 'idle', {'bags': len(self.bags)}
+        missed = self.missed
         values = {'bag': rec.path, 'topics': len(rec.writer.topics),
                   'messages': rec.message_count, 'flushes': rec.flushes,
-                  'write_errors': rec.write_errors, 'skipped': len(self.skipped)}
-        if rec.write_errors:
-            return ERROR, f'{rec.write_errors} messages could not be written', values
+                  'flush_ms': round(rec.flush_seconds * 1e3, 1),
+                  'max_flush_ms': round(rec.max_flush_seconds * 1e3, 1),
+                  'intake_lag_ms': round(lag * 1e3, 1),
+                  'missed': missed.missed, 'dropped': rec.dropped,
+                  'skipped': len(self.skipped)}
+        if rec.error:
+            return ERROR, f'{rec.path}: {rec.error}', values
+        if missed.missed:
+            return WARN, (f'{missed.missed} messages missed (publisher sequence gaps): ' +
+                          ', '.join(f'{t} {n}' for t, n in missed.missed_by_topic().items())), \
+                values
+        if rec.dropped:
+            return WARN, f'{rec.dropped} messages dropped: the disk is too slow', values
         if self.skipped:
             return WARN, 'not recording: ' + ', '.join(sorted(self.skipped)), values
         return OK, 'recording', values
+
+
+def _custom_data(missed):
+    """The bag's ``custom_data``: what the recording missed and what came before it started."""
+    out = {MISSED_KEY: json.dumps(missed.missed_by_topic()),
+           BEFORE_KEY: json.dumps(missed.before_by_topic())}
+    if missed.uncounted():
+        out['uncounted_topics'] = json.dumps(missed.uncounted())
+    return out
 
 
 def _never_called(_data):

@@ -8,7 +8,8 @@ now. A recorded ``/clock`` topic is left out unless asked for, since the replay 
 
 from dataclasses import dataclass
 
-from .bagfile import BagError, check_topics, iter_messages, open_bag
+from .errors import BagError
+from .reader import check_topics, iter_messages, open_bag
 
 CLOCK_TOPIC = '/clock'
 
@@ -19,17 +20,8 @@ class BagTopic:
 
     name: str
     type: str
-    offered_qos: list     # offered QoS dicts as recorded (rosbags Qos → dict)
+    offered_qos: list     # offered QoS dicts as recorded (metadata.yaml keys)
     count: int
-
-
-def _qos_dicts(connection):
-    out = []
-    for q in connection.ext.offered_qos_profiles:
-        out.append({'history': q.history.name.lower(), 'depth': q.depth,
-                    'reliability': q.reliability.name.lower(),
-                    'durability': q.durability.name.lower()})
-    return out
 
 
 class BagSource:
@@ -50,11 +42,11 @@ class BagSource:
                 t = self.topics.get(conn.topic)
                 if t is None:
                     self.topics[conn.topic] = BagTopic(conn.topic, conn.msgtype,
-                                                       _qos_dicts(conn), conn.msgcount)
+                                                       conn.offered_qos, conn.msgcount)
                 else:
                     t.count += conn.msgcount
-            self.start_ns = reader.start_time if reader.message_count else 0
-            self.end_ns = reader.end_time - 1 if reader.message_count else 0
+            self.start_ns = reader.start_ns if reader.message_count else 0
+            self.end_ns = reader.end_ns if reader.message_count else 0
         if not self.topics:
             raise BagError(f'{path}: nothing to replay (no topics left after the filter)')
 

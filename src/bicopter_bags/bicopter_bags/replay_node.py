@@ -20,7 +20,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from .bagfile import BagError
+from .errors import BagError
 from .replay import CLOCK_TOPIC, BagSource, Timeline
 
 REPLAY_DEPTH = 1000  # keep-last history of every replayed topic

@@ -7,7 +7,9 @@ import time
 import yaml
 from std_srvs.srv import Trigger
 
-from bicopter_bags.bagfile import bag_info, deserializer, iter_messages, open_bag, repair
+from bicopter_bags.info import bag_info
+from bicopter_bags.reader import deserializer, iter_messages, open_bag
+from bicopter_bags.repair import repair
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 
 # Publishes exactly COUNT reliable messages once a subscriber (the recorder) has matched, then
@@ -87,9 +89,9 @@ def test_records_every_reliable_message_and_stops_on_service(ros_graph, tmp_path
     assert [m.data for m in msgs['/counter']] == list(range(500)), ros_graph.logs()
     assert len(msgs['/imu/data_raw']) > 0  # best-effort publisher heard too
     with open_bag(bag) as reader:
-        qos = {c.topic: c.ext.offered_qos_profiles[0].reliability.name
-               for c in reader.connections if c.ext.offered_qos_profiles}
-    assert qos['/counter'] == 'RELIABLE' and qos['/imu/data_raw'] == 'BEST_EFFORT'
+        qos = {c.topic: c.offered_qos[0]['reliability']
+               for c in reader.connections if c.offered_qos}
+    assert qos['/counter'] == 'reliable' and qos['/imu/data_raw'] == 'best_effort'
     # a second start makes a new bag next to the first
     resp = probe.call(Trigger, 'recorder/start', Trigger.Request())
     assert resp.success and 'run_2' in resp.message

@@ -5,7 +5,8 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
-from bicopter_bags.bagfile import BagError, BagWriter
+from bicopter_bags.errors import BagError
+from bicopter_bags.writer import BagWriter
 from bicopter_bags.replay import BagSource, Timeline
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401

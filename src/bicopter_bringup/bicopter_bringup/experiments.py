@@ -128,7 +128,7 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
         elif not bag.exists():
             outcome.message = f'no bag at {bag} (recorder did not start?)'
         else:
-            from bicopter_bags.bagfile import BagError
+            from bicopter_bags.errors import BagError
             try:
                 (outcome.rmse_estimate_deg, outcome.rmse_truth_deg,
                  outcome.rmse_estimate_vs_truth_deg, outcome.yaw_amplitude_deg,

@@ -10,7 +10,7 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
-from bicopter_bags.bagfile import BagWriter
+from bicopter_bags.writer import BagWriter
 from bicopter_bringup.analysis import metrics, report
 from bicopter_bringup.analysis.plots import plot_attitude
 from bicopter_bringup.analysis.series import load_run

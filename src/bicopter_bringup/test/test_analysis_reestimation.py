@@ -8,7 +8,8 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 from std_srvs.srv import Trigger
 
-from bicopter_bags.bagfile import BagWriter, bag_info
+from bicopter_bags.info import bag_info
+from bicopter_bags.writer import BagWriter
 from bicopter_bringup.analysis import metrics
 from bicopter_bringup.analysis.series import load_run
 from bicopter_common.msgtypes import message_definition

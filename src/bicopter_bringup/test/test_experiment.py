@@ -7,7 +7,7 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 
-from bicopter_bags.bagfile import BagWriter
+from bicopter_bags.writer import BagWriter
 from bicopter_bringup.experiments import (PAPER_RUNS, markdown_table, outcomes_json, run_paper)
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.stamps import from_sec

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bicopter_bags.bagfile import BagError, check_topics, deserializer, iter_messages, open_bag
+from bicopter_bags.errors import BagError
+from bicopter_bags.reader import check_topics, deserializer, iter_messages, open_bag
 from bicopter_estimation.quaternion import euler_zyx
 
 AXES = ('roll', 'pitch', 'yaw')

@@ -3,7 +3,7 @@
 from pathlib import Path
 import sys
 
-from bicopter_bags.bagfile import BagError
+from bicopter_bags.errors import BagError
 
 HELP = 'RMSE, step response, PID terms and saturation of a recorded run; tables and plots'
 

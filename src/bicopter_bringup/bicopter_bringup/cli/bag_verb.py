@@ -3,7 +3,9 @@
 import json
 import sys
 
-from bicopter_bags.bagfile import BagError, bag_info, format_info, repair
+from bicopter_bags.errors import BagError
+from bicopter_bags.info import bag_info, format_info
+from bicopter_bags.repair import repair
 
 from . import record_verb, replay_verb
 

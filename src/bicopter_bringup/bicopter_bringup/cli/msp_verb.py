@@ -35,8 +35,8 @@ def _budget(args):
 
 
 def _decode(args):
-    from bicopter_bags.bagfile import BagError, check_topics, deserializer, iter_messages, \
-        open_bag
+    from bicopter_bags.errors import BagError
+    from bicopter_bags.reader import check_topics, deserializer, iter_messages, open_bag
     from bicopter_bridge.msp import messages as m
     from bicopter_bridge.msp.parser import StreamParser
     parser = StreamParser(max_payload=65535, timeout=None)  # bag time is not byte time

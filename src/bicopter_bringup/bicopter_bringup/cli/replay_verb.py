@@ -3,7 +3,8 @@
 import sys
 
 from bicopter_common.run import main as run_main
-from bicopter_bags.bagfile import BagError, bag_info
+from bicopter_bags.errors import BagError
+from bicopter_bags.info import bag_info
 
 HELP = 'play a bag back with its timing and /clock (`ros2 bag play`)'
 
