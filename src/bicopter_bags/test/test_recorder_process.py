@@ -166,3 +166,111 @@ def test_a_signal_inside_a_locked_callback_still_closes_the_bag(tmp_path):
             signal.signal(s, handler)
         rclpy.try_shutdown()
         lease.release()
+
+
+def recorder_status(box):
+    """The latest ``recorder: recording`` status in the collected ``/diagnostics`` arrays."""
+    for array in reversed(box):
+        for status in array.status:
+            if status.name.startswith('recorder'):
+                return status
+    return None
+
+
+def test_messages_the_recorder_missed_are_counted(ros_graph, tmp_path):  # noqa: F811
+    """Issue 13: a recorder that fell behind lost reliable messages and said skipped 0. Here it
+    is frozen (SIGSTOP) while 20 000 reliable messages of 1 KiB (more than the transport
+    buffers hold) go out from a publisher that keeps 10: most never reach it, and every one is
+    accounted for by the publisher's sequence numbers."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import String
+
+    from bicopter_common.qos import RELIABLE
+    total = 20000
+    recorder = start_recorder(ros_graph, tmp_path)
+    probe = ros_graph.probe
+    pub = probe.node.create_publisher(String, 'counter', RELIABLE)
+    pad = 'x' * 1024
+    probe.wait_until(lambda: pub.get_subscription_count() >= 1, timeout=60,
+                     what='the recorder to subscribe')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    bag = tmp_path / 'run'
+    recorder.signal(signal.SIGSTOP)
+    try:
+        for i in range(total):
+            pub.publish(String(data=f'{i} {pad}'))
+    finally:
+        recorder.signal(signal.SIGCONT)
+
+    def last_recorded():
+        try:
+            values = recorded(bag).get('/counter', [])
+        except Exception:
+            return -1
+        return int(values[-1].data.split()[0]) if values else -1
+    probe.wait_until(lambda: last_recorded() == total - 1, timeout=60,
+                     what='the last message in the bag')
+    probe.wait_until(lambda: recorder_status(diagnostics) is not None and
+                     recorder_status(diagnostics).level == b'\x01', timeout=30,
+                     what='a WARN on /diagnostics')
+    status = recorder_status(diagnostics)
+    assert 'missed' in status.message and '/counter' in status.message, status.message
+    assert probe.call(Trigger, 'recorder/stop', Trigger.Request()).success
+    got = [int(m.data.split()[0]) for m in recorded(bag)['/counter']]
+    info = bag_info(bag)
+    missed = info['missed'].get('/counter', 0)
+    before = info['before'].get('/counter', 0)  # lost ahead of the first that came
+    assert missed > 0, ros_graph.logs()
+    assert len(got) + missed + before == total
+    assert got == sorted(got) and got[-1] == total - 1
+
+
+# Re-executes Python with its files limited to LIMIT bytes (a disk that fills up at LIMIT):
+# RLIMIT_FSIZE and an ignored SIGXFSZ survive exec, so a write past it fails with EFBIG.
+LIMITED_EXEC = '''
+import os, resource, signal, sys
+limit = int(sys.argv[1])
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+os.execv(sys.executable, [sys.executable] + sys.argv[2:])
+'''
+
+
+def test_a_full_disk_stops_the_recording_with_an_error(ros_graph, tmp_path):  # noqa: F811
+    """Issue 14: on a full disk the intake died, /diagnostics said OK and SIGINT did not stop
+    the recorder. Now: ERROR with the reason, the bag readable up to the last flush, and a
+    clean exit on SIGINT."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import UInt8MultiArray
+
+    from bicopter_common.qos import RELIABLE
+    limit = 3 << 20
+    recorder = ros_graph.start_command(
+        [sys.executable, '-c', LIMITED_EXEC, str(limit), '-m', 'bicopter_common.run',
+         'bicopter_bags', 'recorder', '--ros-args', '-p', f'output_dir:={tmp_path}',
+         '-p', 'bag_name:=run', '-p', 'flush_interval:=0.1'], label='recorder')
+    probe = ros_graph.probe
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    pub = probe.node.create_publisher(UInt8MultiArray, 'blob', RELIABLE)
+    probe.wait_until(lambda: pub.get_subscription_count() >= 1, timeout=60,
+                     what='the recorder to subscribe')
+    blob = UInt8MultiArray(data=bytes(range(256)) * 128)  # 32 KiB
+
+    def stopped():
+        status = recorder_status(diagnostics)
+        if status is None or status.level != b'\x02':
+            pub.publish(blob)
+            return False
+        return True
+    probe.wait_until(stopped, timeout=120, what='an ERROR on /diagnostics')
+    status = recorder_status(diagnostics)
+    assert 'file size limit' in status.message and 'recording stopped' in status.message
+    recorder.signal(signal.SIGINT)
+    assert recorder.proc.wait(30) == 0, recorder.output()[-2000:]
+    out = recorder.output()
+    assert 'Traceback' not in out, out[-2000:]
+    bag = tmp_path / 'run'
+    blobs = recorded(bag)['/blob']
+    assert 0 < len(blobs) and all(bytes(b.data) == bytes(blob.data) for b in blobs)
+    assert (bag / 'run.mcap').stat().st_size <= limit
+    assert bag_info(bag)['message_count'] >= len(blobs)

@@ -148,24 +148,28 @@ class _Monitor:
         else:
             self.schedule.add(to_ns(msg.header.stamp), (msg.vector.x, msg.vector.y))
 
-    def ready(self, node_names, recording):
-        """True once every launched node is in the graph, this monitor is matched to
-        ``attitude`` and ``sim/state``, and (``recording``) the recorder subscribes to every
-        published topic."""
+    def not_ready(self, node_names, recording):
+        """What the run still waits for before a held lockstep plant may start ('' = nothing):
+        every launched node in the graph, this monitor matched to ``attitude`` and
+        ``sim/state``, and (``recording``) the recorder subscribed to every published topic."""
         from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
         n = self.node
-        if not node_names <= set(n.get_node_names()):
-            return False
+        absent = node_names - set(n.get_node_names())
+        if absent:
+            return 'nodes not in the graph yet: ' + ', '.join(sorted(absent))
         if not (n.count_publishers('attitude') and n.count_publishers('sim/state')):
-            return False
+            return 'no publisher of attitude and sim/state yet'
         if recording:
+            unrecorded = []
             for topic, _ in n.get_topic_names_and_types():
                 if topic_or_service_is_hidden(topic) or not n.count_publishers(topic):
                     continue
                 subs = n.get_subscriptions_info_by_topic(topic)
                 if not any(s.node_name == '_recorder_intake' for s in subs):
-                    return False
-        return True
+                    unrecorded.append(topic)
+            if unrecorded:
+                return 'the recorder has not subscribed to ' + ', '.join(sorted(unrecorded))
+        return ''
 
     def release(self, plant):
         """Ask the lockstep plant named ``plant`` to unpause; False while its parameter service
@@ -293,7 +297,6 @@ def _running_nodes(domain_id, names, wait=1.0):
 #: ``container``): ``control`` = the loop nodes of bicopter_control (PIDs and mixer), ``loop`` =
 #: every loop node (plant, imu, estimator, PIDs, mixer).
 COMPOSED = ('control', 'loop')
-RELEASE_TIMEOUT = 20.0  # s: a lockstep plant starts at the latest this long after launch
 
 
 def _composed_group(composed):
@@ -431,18 +434,21 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                       else '')
             say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '
                 f'{env["ROS_DOMAIN_ID"]}, {settings["clock"]} clock{placed}; logs in {log_path}')
-            release_by = time.monotonic() + RELEASE_TIMEOUT
+            t_released = None if held else t_wall0
             while True:
                 monitor.spin(0.05)
                 if held:
-                    # composition keeps every node's own name in the graph
-                    ready = monitor.ready({s.name for s in prof.nodes}, record is not None)
-                    late = time.monotonic() > release_by
-                    if (ready or late) and monitor.release(plants[0]):
-                        if not ready:
-                            say(f'the monitor or recorder is not subscribed after '
-                                f'{RELEASE_TIMEOUT:.0f} s; starting anyway')
+                    # a condition, not a time: under load the nodes may take long to start, and
+                    # the plant must not step before the monitor and the recorder listen
+                    waiting = monitor.not_ready({s.name for s in prof.nodes}, record is not None)
+                    if not waiting and monitor.release(plants[0]):
                         held = False
+                        t_released = time.monotonic()
+                    elif time.monotonic() - t_wall0 > startup_timeout:
+                        result.stopped_by = (f'the graph was not ready after '
+                                             f'{startup_timeout:.0f} s ({waiting or "the plant '
+                                             f'did not answer"})')
+                        break
                 if stop.reason:
                     result.stopped_by = stop.reason
                     break
@@ -456,7 +462,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     first_sim = monitor.attitude[0][0]
                     say('graph running')
                 if first_wall is None:
-                    if time.monotonic() - t_wall0 > startup_timeout:
+                    if t_released is not None and time.monotonic() - t_released > startup_timeout:
                         result.stopped_by = f'no attitude sample within {startup_timeout:.0f} s'
                         break
                     continue
