@@ -112,7 +112,7 @@ def write_metadata(bag_dir, metadata):
 
 
 def read_metadata(bag_dir):
-    """The ``rosbag2_bagfile_information`` mapping of ``bag_dir``; ``{}`` if absent or unreadable."""
+    """The ``rosbag2_bagfile_information`` of ``bag_dir``; ``{}`` if absent or unreadable."""
     try:
         data = yaml.safe_load((Path(bag_dir) / 'metadata.yaml').read_text(encoding='utf-8'))
     except (OSError, UnicodeDecodeError, yaml.YAMLError):

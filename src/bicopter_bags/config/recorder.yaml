@@ -9,7 +9,7 @@ recorder:
     exclude: ''
     include_hidden: false
     autostart: true
-    flush_interval: 0.5       # s; a SIGKILL loses at most this much
+    flush_interval: 0.25      # s between flushes; bounds what a SIGKILL loses (docs/bags.md)
     discovery_period: 0.25    # s between scans for new topics
-    fsync: true
-    queue_depth: 1000
+    fsync: true               # fsync after every flush (survives power loss)
+    queue_depth: 5000         # per topic, while the intake is behind (Fast DDS keeps ≤ 5000)

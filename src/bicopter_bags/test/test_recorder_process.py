@@ -1,4 +1,5 @@
-"""The ``recorder`` node as a process: nothing lost on reliable topics, services, SIGTERM, SIGKILL."""
+"""The ``recorder`` node as a process: reliable topics, services, SIGTERM, SIGKILL, missed
+messages counted, a full disk."""
 
 import signal
 import sys

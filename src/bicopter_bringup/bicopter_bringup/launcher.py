@@ -445,9 +445,9 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                         held = False
                         t_released = time.monotonic()
                     elif time.monotonic() - t_wall0 > startup_timeout:
+                        why = waiting or 'the plant did not answer'
                         result.stopped_by = (f'the graph was not ready after '
-                                             f'{startup_timeout:.0f} s ({waiting or "the plant '
-                                             f'did not answer"})')
+                                             f'{startup_timeout:.0f} s ({why})')
                         break
                 if stop.reason:
                     result.stopped_by = stop.reason

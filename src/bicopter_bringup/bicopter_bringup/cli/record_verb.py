@@ -1,4 +1,4 @@
-"""``bicopter record [TOPIC …]``: ``ros2 bag record`` with the ``recorder`` node, in this process."""
+"""``bicopter record [TOPIC …]``: ``ros2 bag record`` with the ``recorder`` node, in-process."""
 
 import sys
 from pathlib import Path
@@ -19,7 +19,7 @@ def add_arguments(parser):
     parser.add_argument('--include-hidden-topics', action='store_true')
     parser.add_argument('--use-sim-time', action='store_true',
                         help='stamp messages with /clock time')
-    parser.add_argument('--flush-interval', type=float, default=0.5,
+    parser.add_argument('--flush-interval', type=float, default=0.25,
                         help='seconds between flushes to disk (default %(default)s)')
     parser.add_argument('--start-paused', action='store_true',
                         help='wait for the recorder/start service before recording')
