@@ -94,6 +94,7 @@ class Recording:
         self.custom_data = custom_data
         self.flushes = 0
         self._flushed = 0              # messages in the file as of the last complete flush
+        self._topics_flushed = 0       # topics in metadata.yaml as of then
         self.flush_seconds = 0.0       # duration of the last flush
         self.max_flush_seconds = 0.0   # longest flush so far
         self.error = ''                # why the recording stopped ('' while it runs)
@@ -136,8 +137,10 @@ class Recording:
         with self._lock:
             if self.error or self.writer.closed:
                 return
-            start = self.clock()
             pending = self._pending
+            if not pending and len(self.writer.topics) == self._topics_flushed:
+                return  # nothing new: no write, no fsync
+            start = self.clock()
             try:
                 for _ in range(len(pending)):  # what is queued now; later ones wait
                     topic, stamp, data, sequence = pending.popleft()
@@ -151,6 +154,7 @@ class Recording:
                 return
             self.flushes += 1
             self._flushed = self.writer.message_count
+            self._topics_flushed = len(self.writer.topics)
             self.flush_seconds = self.clock() - start
             self.max_flush_seconds = max(self.max_flush_seconds, self.flush_seconds)
 

@@ -6,9 +6,9 @@ matched to each topic's publishers (reliable where they all are) and a deep hist
 
 rclpy's executor costs a wait-set rebuild per callback, which caps a Python subscriber at about
 a thousand messages per second in all. So the subscriptions live on a hidden intake node that is
-in no executor, and an intake thread drains them directly (``take_message`` until empty, then
-a 1 ms nap when nothing came). The intake only queues each message: the disk is written by the
-recording's writer thread (:class:`~bicopter_bags.recorder.Recording`), so neither a slow disk
+in no executor, and an intake thread drains them directly (``take_message`` until empty, every
+2 ms while messages flow; when none do it blocks in a wait set, costing no CPU). The intake
+only queues each message: the disk is written by the recording's writer thread (:class:`~bicopter_bags.recorder.Recording`), so neither a slow disk
 nor a graph scan (which holds the subscription table only to swap it) ever holds the intake up.
 While the intake keeps up nothing is lost; when it does not (the process gets too little CPU),
 a reader's history overflows and DDS drops the oldest messages. Those are **counted**: every
@@ -22,6 +22,7 @@ node running. Timestamps are receive times on the node's clock, so with ``use_si
 is in simulation time.
 """
 
+from contextlib import ExitStack
 import json
 import signal
 import sys
@@ -37,6 +38,7 @@ from rcl_interfaces.msg import ParameterType
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -49,6 +51,8 @@ from .recorder import Recording, TopicSelector, default_bag_name, unique_bag_pat
 # Fast DDS (the default rmw) keeps at most 5000 samples per reader (its default resource limit,
 # measured: a depth of 20000 held 5000), so a deeper history is not offered.
 MAX_QUEUE_DEPTH = 5000
+BATCH_PERIOD = 0.002  # s between intake passes while messages flow
+IDLE_WAIT = 0.05      # s at most in the wait set (new subscriptions and a stop are seen then)
 
 SPECS = [
     Param('output_dir', 'bags', 'directory in which each bag directory is created',
@@ -101,7 +105,9 @@ class RecorderNode(Node):
         self.bags = []
         self.intake_lag = 0.0              # s, longest receive-to-take wait since last report
         self._types = {}                   # type name -> (class, definition, hash)
+        self._publisher_counts = {}        # topic -> publishers at the last scan
         self._lock = threading.Lock()      # held by the intake for one pass; by start/stop
+        self._graph_lock = threading.RLock()  # discovery vs start/stop/close (never the intake)
         self._intake = Node('_recorder_intake', namespace=self.get_namespace(),
                             context=self.context, use_global_arguments=False,
                             start_parameter_services=False, enable_rosout=False)
@@ -162,6 +168,10 @@ class RecorderNode(Node):
 
     def stop(self, log=True):
         """Close the current bag; ``(ok, message)``."""
+        with self._graph_lock:
+            return self._stop(log)
+
+    def _stop(self, log):
         with self._lock:
             if self.recording is None:
                 return False, 'not recording'
@@ -205,14 +215,15 @@ class RecorderNode(Node):
         rclpy.try_shutdown(context=self.context)
 
     def close(self):
-        if self._closed:
-            return
-        self._closed = True
-        self._stop_intake.set()
-        self._intake_thread.join(timeout=5.0)
-        if self.recording is not None:
-            self.stop(log=False)
-        self._intake.destroy_node()
+        with self._graph_lock:
+            if self._closed:
+                return
+            self._closed = True
+            self._stop_intake.set()
+            self._intake_thread.join(timeout=5.0)
+            if self.recording is not None:
+                self._stop(log=False)
+            self._intake.destroy_node()
 
     # intake --------------------------------------------------------------------------------------
     def _drain(self, rec, table=None, limit=1000):
@@ -249,17 +260,45 @@ class RecorderNode(Node):
         return got
 
     def _intake_loop(self):
+        """Drain, in batches while messages flow; block in a wait set while none do."""
         while not self._stop_intake.is_set():
             with self._lock:
                 rec = self.recording
                 got = self._drain(rec) if rec is not None and not rec.error else 0
-            if not got:
-                self._stop_intake.wait(0.001)
+            if got:
+                self._stop_intake.wait(BATCH_PERIOD)  # let a batch collect: fewer, fuller passes
+            else:
+                self._wait_for_messages(IDLE_WAIT)
+
+    def _wait_for_messages(self, timeout):
+        """Block until a subscription has a message or ``timeout`` (s) passes; no CPU while
+        idle (a poll of 16 subscriptions every millisecond cost 8 % of a core)."""
+        table = self.subscriptions_by_topic
+        if not table:
+            self._stop_intake.wait(timeout)
+            return
+        try:
+            with ExitStack() as stack:
+                for sub, _, _ in table.values():
+                    stack.enter_context(sub.handle)
+                stack.enter_context(self.context.handle)
+                wait_set = _rclpy.WaitSet(len(table), 0, 0, 0, 0, 0, self.context.handle)
+                wait_set.clear_entities()
+                for sub, _, _ in table.values():
+                    wait_set.add_subscription(sub.handle)
+                wait_set.wait(int(timeout * 1e9))
+        except (InvalidHandle, RuntimeError):  # a subscription went, or the context shut down
+            self._stop_intake.wait(0.001)
 
     # graph ---------------------------------------------------------------------------------------
     def _discover(self):
-        """Subscribe to new topics. Graph queries and subscription set-up run without the lock;
-        only swapping in the new subscription table takes it (for microseconds)."""
+        """Subscribe to new topics. Graph queries and subscription set-up run without the
+        intake's lock; only swapping in the new subscription table takes it (microseconds)."""
+        with self._graph_lock:
+            if not self._closed:
+                self._discover_unlocked()
+
+    def _discover_unlocked(self):
         rec = self.recording
         if rec is None:
             return
@@ -272,9 +311,13 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if not self.selector.wants(topic):
                 continue
+            count = self.count_publishers(topic)
+            if topic in current and self._publisher_counts.get(topic) == count:
+                continue  # nothing changed (the cheap check: this runs 4 times a second)
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
                 continue  # only subscribers so far: their publisher's QoS is not known yet
+            self._publisher_counts[topic] = len(infos)
             self.missed.publishers(topic, len(infos))
             qos = qos_matching_publishers(infos, self.params['queue_depth'])
             reliable = qos.reliability == ReliabilityPolicy.RELIABLE

@@ -56,6 +56,26 @@ def start_recorder(ros_graph, out, *params):  # noqa: F811
     return ros_graph.start('bicopter_bags', 'recorder', *args)
 
 
+def call_once(probe, name, timeout=60.0):
+    """Call the Trigger service ``name`` once (a start or stop is not safe to repeat, and
+    closing a bag with its fsync can take longer than the probe's re-send wait)."""
+    from bicopter_common import services
+
+    def spin_until(predicate, seconds):
+        end = time.monotonic() + seconds
+        while not predicate() and time.monotonic() < end:
+            probe.spin()
+    client = probe.node.create_client(Trigger, name)
+    try:
+        probe.wait_until(client.service_is_ready, 30, what=f'service {name}')
+        response = services.call(client, Trigger.Request(), spin_until, timeout,
+                                 first_wait=timeout)
+    finally:
+        probe.node.destroy_client(client)
+    assert response is not None, f'no answer from {name}'
+    return response
+
+
 def recorded(bag):
     with open_bag(bag) as reader:
         decode = deserializer(reader)
@@ -83,7 +103,7 @@ def test_records_every_reliable_message_and_stops_on_service(ros_graph, tmp_path
     bag = tmp_path / 'run'
     probe.wait_until(lambda: flushed_count(bag, '/counter') >= 500, timeout=30,
                      what='500 messages flushed')
-    resp = probe.call(Trigger, 'recorder/stop', Trigger.Request())
+    resp = call_once(probe, 'recorder/stop')
     assert resp.success, resp.message
     assert 'closed' in resp.message
     msgs = recorded(bag)
@@ -94,9 +114,9 @@ def test_records_every_reliable_message_and_stops_on_service(ros_graph, tmp_path
                for c in reader.connections if c.offered_qos}
     assert qos['/counter'] == 'reliable' and qos['/imu/data_raw'] == 'best_effort'
     # a second start makes a new bag next to the first
-    resp = probe.call(Trigger, 'recorder/start', Trigger.Request())
+    resp = call_once(probe, 'recorder/start')
     assert resp.success and 'run_2' in resp.message
-    assert not probe.call(Trigger, 'recorder/start', Trigger.Request()).success
+    assert not call_once(probe, 'recorder/start').success
 
 
 def test_sigterm_closes_a_complete_bag(ros_graph, tmp_path):  # noqa: F811
@@ -216,7 +236,7 @@ def test_messages_the_recorder_missed_are_counted(ros_graph, tmp_path):  # noqa:
                      what='a WARN on /diagnostics')
     status = recorder_status(diagnostics)
     assert 'missed' in status.message and '/counter' in status.message, status.message
-    assert probe.call(Trigger, 'recorder/stop', Trigger.Request()).success
+    assert call_once(probe, 'recorder/stop').success
     got = [int(m.data.split()[0]) for m in recorded(bag)['/counter']]
     info = bag_info(bag)
     missed = info['missed'].get('/counter', 0)
