@@ -8,12 +8,16 @@ rclpy's executor costs a wait-set rebuild per callback, which caps a Python subs
 a thousand messages per second in all. So the subscriptions live on a hidden intake node that is
 in no executor, and an intake thread drains them directly (``take_message`` until empty, every
 2 ms while messages flow; when none do it blocks in a wait set, costing no CPU). The intake
-only queues each message: the disk is written by the recording's writer thread (:class:`~bicopter_bags.recorder.Recording`), so neither a slow disk
-nor a graph scan (which holds the subscription table only to swap it) ever holds the intake up.
-While the intake keeps up nothing is lost; when it does not (the process gets too little CPU),
-a reader's history overflows and DDS drops the oldest messages. Those are **counted**: every
-message carries its publisher's sequence number (:mod:`bicopter_bags.missed`), and the gaps go to
-``/diagnostics`` (WARN) and into the bag's ``custom_data`` (``bicopter bag info`` shows them).
+only queues each message: the disk is written by the recording's writer thread
+(:class:`~bicopter_bags.recorder.Recording`), so neither a slow disk nor a graph scan (which
+holds the subscription table only to swap it) ever holds the intake up.
+
+A recorder that gets too little CPU for the stream still loses messages: its reader histories
+overflow (``queue_depth``), and, for reliable topics, messages its starved DDS threads did not
+take in time are repaired only while they are in the publisher's history (the lockstep profile
+keeps 100). Those are **counted**: every message carries its publisher's sequence number
+(:mod:`bicopter_bags.missed`), and the gaps go to ``/diagnostics`` (WARN) and into the bag's
+``custom_data`` (``bicopter bag info`` shows them).
 
 Services ``recorder/start`` and ``recorder/stop`` (std_srvs/Trigger) open and close bags; a
 SIGINT/SIGTERM closes the bag completely. A full disk stops the recording (ERROR on
