@@ -9,9 +9,11 @@ counted. ``--qos lockstep`` makes the loop topics reliable on both ends as the l
 does (``sensor`` = best effort, where DDS itself may drop on a loaded machine).
 
 ``--kill`` SIGKILLs the recorder while the publisher is still running and prints, per topic, how
-much was lost: published up to the kill minus what the bag holds (no repair needed: the file is
-complete as of the last flush), expressed in seconds of that topic's stream; the bound is the
-recorder's ``flush_interval`` (0.5 s) plus delivery delay.
+old the last recorded message was at the kill: the bag (read as the kill left it, unfinished,
+without repair) says which message of the topic it holds last (its publisher sequence number
+*n*), and the publisher's log says when it had published *n* (it logs its counts every 6 steps,
+17 ms). The bound the recorder holds is
+``flush_interval`` + the flush's duration + the intake lag (docs/bags.md).
 
     .venv/bin/python benchmarks/bench_recorder.py [--duration 10] [--qos sensor|lockstep] [--kill]
 """
@@ -26,7 +28,7 @@ import tempfile
 import time
 
 from bicopter_bags.reader import open_bag
-from bicopter_common.testing import DomainLease, RosProcess, node_command
+from bicopter_common.testing import DomainLease, GraphProbe, RosProcess, node_command
 
 PERIOD = 0.0028
 SUBSTEPS = 4
@@ -56,6 +58,10 @@ def cls(name):
     pkg, _, t = name.split('/')
     return getattr(importlib.import_module(pkg + '.msg'), t)
 loop_qos = LOCKSTEP if cfg['qos'] == 'lockstep' else SENSOR
+if cfg['depth']:
+    from rclpy.qos import QoSProfile
+    loop_qos = QoSProfile(history=loop_qos.history, depth=cfg['depth'],
+                          reliability=loop_qos.reliability, durability=loop_qos.durability)
 pubs = {}
 def add(topic, type_name, qos, per_step):
     c = cls(type_name)
@@ -95,7 +101,7 @@ while True:
             p[0].publish(p[1])
             p[3] += 1
     step += 1
-    if step % 18 == 0:  # every 50 ms, with the (system-wide) monotonic time
+    if step % 6 == 0:  # every 17 ms, with the (system-wide) monotonic time
         print('COUNTS %.4f ' % time.monotonic() + json.dumps({t: p[3] for t, p in pubs.items()}),
               flush=True)
 print('COUNTS %.4f ' % time.monotonic() + json.dumps({t: p[3] for t, p in pubs.items()}),
@@ -107,6 +113,44 @@ rclpy.shutdown()
 '''
 
 
+def count_log(text):
+    """``[(monotonic time, {topic: published so far})]`` from the publisher's log."""
+    out = []
+    for line in text.splitlines():
+        if line.startswith('COUNTS '):
+            _, t, data = line.split(' ', 2)
+            out.append((float(t), json.loads(data)))
+    return out
+
+
+def last_sequences(mcap):
+    """``{topic: publisher sequence number of its last message}`` of an MCAP file, read as it is
+    (finished or not) with mcap's stream reader."""
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    topics, last = {}, {}
+    with open(mcap, 'rb') as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Channel):
+                    topics[record.id] = record.topic.lstrip('/')
+                elif isinstance(record, Message):
+                    topic = topics[record.channel_id]
+                    last[topic] = max(last.get(topic, 0), record.sequence)
+        except EndOfFile:
+            pass  # the unflushed rest of a killed recording
+    return last
+
+
+def published_when(log, topic, n):
+    """Monotonic time of the first report with at least ``n`` messages of ``topic``."""
+    for t, counts in log:
+        if counts.get(topic, 0) >= n:
+            return t
+    return None
+
+
 def last_counts(text, before=None):
     """Publisher counts of the last report (at or before monotonic time ``before``)."""
     out = {}
@@ -116,6 +160,24 @@ def last_counts(text, before=None):
             if before is None or float(t) <= before:
                 out = json.loads(data)
     return out
+
+
+def recorder_values(arrays):
+    """Largest ``intake_lag_ms``, ``max_flush_ms`` and ``missed`` in the recorder's diagnostics."""
+    out = {'intake_lag_ms': 0.0, 'max_flush_ms': 0.0, 'missed': 0}
+    for array in arrays:
+        for status in array.status:
+            if status.name.startswith('recorder'):
+                for kv in status.values:
+                    if kv.key in out:
+                        out[kv.key] = max(out[kv.key], type(out[kv.key])(float(kv.value)))
+    return out
+
+
+def spin_for(probe, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        probe.spin(0.02)
 
 
 def process_cpu_seconds(pid):
@@ -132,8 +194,10 @@ def main():
     ap.add_argument('--duration', type=float, default=10.0, help='seconds of publishing')
     ap.add_argument('--qos', choices=['sensor', 'lockstep'], default='sensor')
     ap.add_argument('--kill', action='store_true', help='SIGKILL the recorder mid-run')
-    ap.add_argument('--flush-interval', type=float, default=0.5)
+    ap.add_argument('--flush-interval', type=float, default=0.25)
     ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
+    ap.add_argument('--publisher-depth', type=int, default=None,
+                    help='history depth of the loop publishers (default: the QoS profile\'s)')
     args = ap.parse_args()
 
     lease = DomainLease()
@@ -146,25 +210,32 @@ def main():
                                        '-p', f'flush_interval:={args.flush_interval}'),
                           lease.domain_id, work / 'recorder.log')
     cfg = {'qos': args.qos, 'duration': args.duration, 'period': PERIOD, 'substeps': SUBSTEPS,
-           'loop': LOOP_TOPICS}
+           'loop': LOOP_TOPICS, 'depth': args.publisher_depth}
     publisher = RosProcess([sys.executable, '-c', PUBLISHER, json.dumps(cfg)], lease.domain_id,
                            work / 'publisher.log')
+    from diagnostic_msgs.msg import DiagnosticArray
+    from bicopter_common.qos import RELIABLE
+    probe = GraphProbe(lease.domain_id, 'bench_probe')
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
     try:
         while 'START' not in publisher.output():
             if not publisher.alive():
                 sys.exit('publisher failed:\n' + publisher.output())
-            time.sleep(0.1)
+            spin_for(probe, 0.1)
         if args.kill:
-            time.sleep(args.duration / 2 + 0.37)
+            spin_for(probe, args.duration / 2 + 0.37)
             kill_time = time.monotonic()
             recorder.signal(signal.SIGKILL)
             recorder.proc.wait(10)
-        publisher.proc.wait(args.duration + 60)
+        while publisher.alive():
+            spin_for(probe, 0.1)
         cpu_s = process_cpu_seconds(recorder.pid)
     finally:
         publisher.stop()
         recorder.stop()
+        probe.close()
         lease.release()
+    seen = recorder_values(diagnostics)
     out = publisher.log_path.read_text(errors='replace')
     published = last_counts(out)
     if args.kill:
@@ -179,17 +250,23 @@ def main():
           f'{args.storage}, flush_interval {args.flush_interval} s; publisher steps/s '
           f'{achieved[0].split()[1] if achieved else "?"} (nominal {1 / PERIOD:.1f})')
     if args.kill:
-        print(f'SIGKILL after {args.duration / 2 + 0.37:.2f} s; "lost" = published up to the '
-              'kill (count ≤ 50 ms before it) minus recorded, in seconds of the stream')
-        print(f'{"topic":24} {"rate Hz":>8} {"pub@kill":>9} {"recorded":>9} {"lost s":>7}')
+        log = count_log(out)
+        last = last_sequences(bag / 'bag.mcap') if args.storage == 'mcap' else recorded
+        print(f'SIGKILL after {args.duration / 2 + 0.37:.2f} s; "age" = kill time minus the time '
+              'the last recorded message was published (within 17 ms)')
+        print(f'{"topic":24} {"rate Hz":>8} {"pub@kill":>9} {"recorded":>9} {"last #":>7} '
+              f'{"age s":>7}')
         worst = 0.0
         for t in sorted(published_at_kill):
             r = recorded.get(t, 0)
-            lost = max(0.0, (published_at_kill[t] - r) / rate[t]) if rate[t] else 0.0
-            worst = max(worst, lost)
-            print(f'{t:24} {rate[t]:8.1f} {published_at_kill[t]:9d} {r:9d} {lost:7.3f}')
-        print(f'worst loss: {worst:.3f} s of stream (within 50 ms); flush_interval '
-              f'{args.flush_interval} s + delivery and intake lag')
+            n = last.get(t, 0)
+            when = published_when(log, t, n) if n else None
+            age = kill_time - when if when is not None else float('nan')
+            worst = max(worst, age) if when is not None else worst
+            print(f'{t:24} {rate[t]:8.1f} {published_at_kill[t]:9d} {r:9d} {n:7d} {age:7.3f}')
+        print(f'worst age at the kill: {worst:.3f} s; flush_interval {args.flush_interval} s, '
+              f'longest flush {seen["max_flush_ms"]:.0f} ms, largest intake lag '
+              f'{seen["intake_lag_ms"]:.0f} ms (recorder diagnostics, 1 Hz)')
         return
     total_p = sum(published.values())
     total_r = sum(recorded.get(t, 0) for t in published)
@@ -199,6 +276,8 @@ def main():
         print(f'{t:24} {rate[t]:8.1f} {published[t]:10d} {r:10d} {published[t] - r:8d}')
     print(f'{"total":24} {total_p / args.duration:8.1f} {total_p:10d} {total_r:10d} '
           f'{total_p - total_r:8d}')
+    print(f'recorder diagnostics: missed {seen["missed"]}, longest flush '
+          f'{seen["max_flush_ms"]:.0f} ms, largest intake lag {seen["intake_lag_ms"]:.0f} ms')
     if cpu_s:
         print(f'recorder CPU time {cpu_s:.2f} s: {1e6 * cpu_s / max(1, total_r):.1f} µs per '
               f'recorded message ({total_r / cpu_s:.0f} messages per CPU second)')
