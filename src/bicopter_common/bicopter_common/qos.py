@@ -17,9 +17,13 @@ RELIABLE = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
+# A reliable publisher re-sends a lost message only while it is still in its history: 1000
+# (2.8 s of a loop topic) lets a subscriber that falls behind under load, such as the recorder,
+# catch up without a gap (measured: with 100, a loaded recorder missed ~2 000 of 57 500 messages
+# in 10 s; with 1000, none; benchmarks/bench_recorder.py --qos lockstep --publisher-depth).
 LOCKSTEP = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=1000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
