@@ -17,6 +17,7 @@ Every problem a user can cause (missing path, foreign file, corrupt data) raises
 
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
 import sqlite3
 import struct
@@ -140,7 +141,9 @@ def check_topics(bag, names):
     have = sorted({c.topic for c in bag.connections})
     missing = [n for n in names if n not in have]
     if missing:
-        raise BagError(f'{bag.path}: no topic {", ".join(missing)} in the bag; topics: '
+        cut = '' if bag.finished else ' (a truncated or unfinished file: only its complete ' \
+                                      'chunks count)'
+        raise BagError(f'{bag.path}: no topic {", ".join(missing)} in the bag{cut}; topics: '
                        f'{", ".join(have) or "none"}')
 
 
@@ -154,6 +157,7 @@ def _connection(channel, schema):
 
 
 def _check_mcap_start(path, f):
+    """Check the magic and the ros2 header; return where the header ends (bytes)."""
     head = f.read(len(MCAP_MAGIC))
     if head != MCAP_MAGIC:
         raise BagError(f'{path}: not a ROS 2 MCAP file (File magic is invalid)')
@@ -165,7 +169,9 @@ def _check_mcap_start(path, f):
         raise BagError(f'{path}: MCAP file does not start with a header record')
     if header.profile != 'ros2':
         raise BagError(f'{path}: not a ROS 2 MCAP file (profile is {header.profile!r})')
+    header_end = f.tell()
     f.seek(0)
+    return header_end
 
 
 def _open_mcap(path, files, metadata):
@@ -175,7 +181,7 @@ def _open_mcap(path, files, metadata):
     except OSError as exc:
         raise BagError(f'{mcap}: {reason(exc)}') from None
     with f:
-        _check_mcap_start(mcap, f)
+        header_end = _check_mcap_start(mcap, f)
         summary = _summary(f)
         if summary is not None and summary.statistics is not None:
             stats = summary.statistics
@@ -186,7 +192,7 @@ def _open_mcap(path, files, metadata):
                 conns.append(conn)
             return Bag(path, 'mcap', files, conns, stats.message_start_time,
                        stats.message_end_time, metadata=metadata)
-        return _scan_mcap(path, files, metadata, f)
+        return _scan_mcap(path, files, metadata, f, header_end)
 
 
 def _summary(f):
@@ -199,8 +205,9 @@ def _summary(f):
         f.seek(0)
 
 
-def _scan_mcap(path, files, metadata, f):
-    """Read an unfinished MCAP file record by record up to its first incomplete one."""
+def _scan_mcap(path, files, metadata, f, header_end):
+    """Read an unfinished MCAP file record by record up to its first incomplete one (a file
+    that holds only its header is a recording that has not flushed yet: an empty bag)."""
     schemas, channels, messages, problem = {}, {}, [], ''
     try:
         for record in StreamReader(f, validate_crcs=True).records:
@@ -214,6 +221,10 @@ def _scan_mcap(path, files, metadata, f):
         problem = ''  # the file ends inside (or right after) a record: the unflushed rest
     except (McapError, CRCValidationError, struct.error, ValueError) as exc:
         problem = reason(exc)
+    if not channels and os.path.getsize(f.name) > header_end:
+        raise BagError(f'{path}: truncated or unfinished MCAP file with no complete chunk' +
+                       (f' ({problem})' if problem else '') +
+                       f'; nothing to read (`bicopter bag repair {path}` says what is there)')
     conns = {cid: _connection(ch, schemas.get(ch.schema_id)) for cid, ch in channels.items()}
     messages = [m for m in messages if m[0] in conns]
     messages.sort(key=lambda m: m[1])
