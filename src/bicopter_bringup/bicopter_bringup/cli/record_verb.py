@@ -1,4 +1,4 @@
-"""``bicopter record [TOPIC …]``: ``ros2 bag record`` with the ``recorder`` node, in this process."""
+"""``bicopter record [TOPIC …]``: ``ros2 bag record`` with the ``recorder`` node, in-process."""
 
 import sys
 from pathlib import Path
@@ -19,7 +19,7 @@ def add_arguments(parser):
     parser.add_argument('--include-hidden-topics', action='store_true')
     parser.add_argument('--use-sim-time', action='store_true',
                         help='stamp messages with /clock time')
-    parser.add_argument('--flush-interval', type=float, default=0.5,
+    parser.add_argument('--flush-interval', type=float, default=0.25,
                         help='seconds between flushes to disk (default %(default)s)')
     parser.add_argument('--start-paused', action='store_true',
                         help='wait for the recorder/start service before recording')
@@ -48,4 +48,4 @@ def main(args):
     if args.output and Path(args.output).exists():
         print(f'error: {args.output}: exists already, not overwriting', file=sys.stderr)
         return 1
-    return run_main(['bicopter_bridge', 'recorder', *recorder_ros_args(args)])
+    return run_main(['bicopter_bags', 'recorder', *recorder_ros_args(args)])

@@ -20,7 +20,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from .bagfile import BagError
+from .errors import BagError
 from .replay import CLOCK_TOPIC, BagSource, Timeline
 
 REPLAY_DEPTH = 1000  # keep-last history of every replayed topic
@@ -40,12 +40,15 @@ SPECS = [
           read_only=True),
     Param('delay', 1.0, 'wait this long after creating publishers (discovery) before playing',
           unit='s', min=0.0, max=60.0, read_only=True),
+    Param('wait_for_subscribers', 0, 'before playing, wait until every replayed topic has at '
+          'least this many subscribers (0: do not wait; the delay still applies)', min=0,
+          max=1000, read_only=True),
     Param('exit_when_done', True, 'shut the node down after the last message', read_only=True),
 ]
 
 
 class ReplayNode(Node):
-    """Shell around :class:`~bicopter_bridge.replay.BagSource` and ``Timeline``."""
+    """Shell around :class:`~bicopter_bags.replay.BagSource` and ``Timeline``."""
 
     def __init__(self):
         super().__init__('replay')
@@ -82,7 +85,7 @@ class ReplayNode(Node):
 
     def _play(self):
         p = self.params
-        if self._stop.wait(p['delay']):
+        if self._stop.wait(p['delay']) or not self._subscribed(p['wait_for_subscribers']):
             return
         try:
             while not self._stop.is_set():
@@ -99,6 +102,14 @@ class ReplayNode(Node):
                                    f'{self.passes} pass(es)')
             if p['exit_when_done']:
                 self.context.try_shutdown()
+
+    def _subscribed(self, count):
+        """Wait until every replayed topic has ``count`` subscribers; False when stopped."""
+        while not all(pub.get_subscription_count() >= count
+                      for pub in self.publishers_by_topic.values()):
+            if self._stop.wait(0.05):
+                return False
+        return True
 
     def _one_pass(self):
         p = self.params
