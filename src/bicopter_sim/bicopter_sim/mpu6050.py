@@ -25,7 +25,14 @@ reads the same parameter to undo it.
 from dataclasses import dataclass, fields
 import math
 
-from .rigid_body import rpy_to_matrix, rotate_t
+import numpy as np
+
+from . import mpu6050_kernel as K
+from .layout import (NQ, NS, Q_ACCEL_BANDWIDTH, Q_ACCEL_DENSITY, Q_ACCEL_LSB, Q_ACCEL_WALK,
+                     Q_GYRO_BANDWIDTH, Q_GYRO_DENSITY, Q_GYRO_LSB, Q_GYRO_WALK, Q_MOUNT,
+                     Q_QUANTIZE, S_ACCEL_BIAS, S_COEF_DT, S_GYRO_BIAS, S_STARTED)
+from .noise import NormalStream
+from .rigid_body import rotate_t, rpy_to_matrix
 
 G0 = 9.80665  # m/s² per g, the datasheet's unit
 DEG = math.pi / 180.0
@@ -36,7 +43,7 @@ ACCEL_FULL_SCALE_G = (2.0, 4.0, 8.0, 16.0)
 ACCEL_LSB_PER_G = (16384.0, 8192.0, 4096.0, 2048.0)
 DLPF_ACCEL_HZ = (260.0, 184.0, 94.0, 44.0, 21.0, 10.0, 5.0)
 DLPF_GYRO_HZ = (256.0, 188.0, 98.0, 42.0, 20.0, 10.0, 5.0)
-_POLE_FACTOR = 1.0 / math.sqrt(math.sqrt(2.0) - 1.0)  # two equal poles: −3 dB at f
+NOISE_BLOCK = 6000  # standard normals drawn per numpy call
 
 
 @dataclass(frozen=True)
@@ -94,9 +101,32 @@ class Mpu6050Config:
         return DLPF_GYRO_HZ[self.dlpf_cfg]
 
 
-def _pole(bandwidth_hz, dt):
-    """Coefficient a of y ← a·y + (1 − a)·x for one of the two DLPF poles at step ``dt``."""
-    return math.exp(-2.0 * math.pi * bandwidth_hz * _POLE_FACTOR * dt)
+def sensor_params(config):
+    """The parameter array (NQ,) of :mod:`.layout` for a :class:`Mpu6050Config`."""
+    c = config
+    q = np.zeros(NQ)
+    q[Q_MOUNT:Q_MOUNT + 9] = rpy_to_matrix(*(float(v) for v in c.mounting_rpy))
+    q[Q_ACCEL_BANDWIDTH] = c.accel_bandwidth
+    q[Q_GYRO_BANDWIDTH] = c.gyro_bandwidth
+    q[Q_ACCEL_DENSITY] = c.accel_noise_density
+    q[Q_GYRO_DENSITY] = c.gyro_noise_density
+    q[Q_GYRO_WALK] = c.gyro_bias_walk
+    q[Q_ACCEL_WALK] = c.accel_bias_walk
+    q[Q_ACCEL_LSB] = c.accel_lsb
+    q[Q_GYRO_LSB] = c.gyro_lsb
+    q[Q_QUANTIZE] = 1.0 if c.quantize else 0.0
+    return q
+
+
+def initial_sensor_state(config, rng):
+    """The state array (NS,) of a chip just powered on: turn-on biases drawn from ``rng`` (six
+    standard normals), filters not yet started."""
+    s = np.zeros(NS)
+    b = rng.standard_normal(6)
+    s[S_GYRO_BIAS:S_GYRO_BIAS + 3] = config.gyro_bias_sigma * b[:3]
+    s[S_ACCEL_BIAS:S_ACCEL_BIAS + 3] = config.accel_bias_sigma * b[3:]
+    s[S_COEF_DT] = np.nan
+    return s
 
 
 class Mpu6050:
@@ -104,6 +134,8 @@ class Mpu6050:
     ``numpy.random.Generator`` (noise, turn-on bias, bias walk).
 
     Feed every physics sample with :meth:`update`; take the chip's reading with :meth:`read`.
+    The Python face of :mod:`.mpu6050_kernel`: ``s`` is the sensor's state array and ``q`` its
+    parameter array (:mod:`.layout`), ``noise`` the stream of standard normals.
     """
 
     def __init__(self, config=None, rng=None):
@@ -114,85 +146,48 @@ class Mpu6050:
         if rng is None:
             raise ValueError('Mpu6050 needs an rng (numpy.random.Generator)')
         self.rng = rng
-        c = self.config
-        self._R = rpy_to_matrix(*c.mounting_rpy)
-        b = rng.standard_normal(6).tolist()
-        self.gyro_bias = [c.gyro_bias_sigma * v for v in b[:3]]
-        self.accel_bias = [c.accel_bias_sigma * v for v in b[3:]]
-        self._state = None  # 12 filter states: accel (pole 1, pole 2) × 3, gyro × 3
-        self._coef_dt = None
-        self._buf = []
-        self._i = 0
-        self._since_read = 0.0
+        self.q = sensor_params(self.config)
+        self.s = initial_sensor_state(self.config, rng)
+        self.noise = NormalStream(rng, NOISE_BLOCK)
+        self._out = np.empty(6)
 
-    def _normals(self, n):
-        if self._i + n > len(self._buf):
-            self._buf = self.rng.standard_normal(6000).tolist()
-            self._i = 0
-        i = self._i
-        self._i = i + n
-        return self._buf[i:i + n]
+    @property
+    def gyro_bias(self):
+        """Current gyro bias (imu_link, rad/s), a view of the state."""
+        return self.s[S_GYRO_BIAS:S_GYRO_BIAS + 3]
+
+    @property
+    def accel_bias(self):
+        """Current accelerometer bias (imu_link, m/s²), a view of the state."""
+        return self.s[S_ACCEL_BIAS:S_ACCEL_BIAS + 3]
 
     def to_imu_frame(self, v):
         """A base_link vector in imu_link (v_imu = Rᵀ·v)."""
-        return rotate_t(self._R, v[0], v[1], v[2])
+        return rotate_t(tuple(self.q[Q_MOUNT:Q_MOUNT + 9].tolist()), float(v[0]), float(v[1]),
+                        float(v[2]))
 
     def update(self, specific_force, omega, dt):
         """Feed one true sample (base_link: specific force m/s², rates rad/s) lasting ``dt`` s.
 
         The first sample initialises the filters as if the chip had been at that input for long.
         """
-        c = self.config
-        f = rotate_t(self._R, specific_force[0], specific_force[1], specific_force[2])
-        w = rotate_t(self._R, omega[0], omega[1], omega[2])
-        if self._state is None:
-            self._state = [f[0], f[0], f[1], f[1], f[2], f[2],
-                           w[0], w[0], w[1], w[1], w[2], w[2]]
-            return
-        if dt <= 0:
-            return
-        if self._coef_dt != dt:
-            self._coef_dt = dt
-            self._aa = _pole(c.accel_bandwidth, dt)
-            self._ag = _pole(c.gyro_bandwidth, dt)
-            self._sa = c.accel_noise_density * math.sqrt(0.5 / dt)
-            self._sg = c.gyro_noise_density * math.sqrt(0.5 / dt)
-        n = self._normals(6)
-        s = self._state
-        aa, ag, sa, sg = self._aa, self._ag, self._sa, self._sg
-        for i in range(3):
-            x = f[i] + sa * n[i]
-            j = 2 * i
-            s[j] = aa * s[j] + (1.0 - aa) * x
-            s[j + 1] = aa * s[j + 1] + (1.0 - aa) * s[j]
-            x = w[i] + sg * n[3 + i]
-            j = 6 + 2 * i
-            s[j] = ag * s[j] + (1.0 - ag) * x
-            s[j + 1] = ag * s[j + 1] + (1.0 - ag) * s[j]
-        self._since_read += dt
+        buf, i = self.noise.reserve(6)
+        f, w = specific_force, omega
+        i = K.update(self.s, self.q, float(f[0]), float(f[1]), float(f[2]), float(w[0]),
+                     float(w[1]), float(w[2]), float(dt), buf, i)
+        self.noise.advance(i)
 
     def read(self):
         """The chip's reading now: (accel m/s², gyro rad/s) in imu_link, as 3-tuples.
 
         Advances the bias random walk by the time since the last read.
         """
-        if self._state is None:
+        if self.s[S_STARTED] == 0.0:
             raise RuntimeError('Mpu6050.read before any update')
-        c = self.config
-        t = self._since_read
-        self._since_read = 0.0
-        if t > 0 and (c.gyro_bias_walk > 0 or c.accel_bias_walk > 0):
-            n = self._normals(6)
-            r = math.sqrt(t)
-            for i in range(3):
-                self.gyro_bias[i] += c.gyro_bias_walk * r * n[i]
-                self.accel_bias[i] += c.accel_bias_walk * r * n[3 + i]
-        s = self._state
-        acc = tuple(_register(s[2 * i + 1] + self.accel_bias[i], c.accel_lsb, c.quantize)
-                    for i in range(3))
-        gyro = tuple(_register(s[7 + 2 * i] + self.gyro_bias[i], c.gyro_lsb, c.quantize)
-                     for i in range(3))
-        return acc, gyro
+        buf, i = self.noise.reserve(6)
+        self.noise.advance(K.read(self.s, self.q, buf, i, self._out))
+        v = self._out.tolist()
+        return tuple(v[:3]), tuple(v[3:])
 
     def to_counts(self, acc, gyro):
         """A reading (SI, as from :meth:`read`) as the chip's signed 16-bit register counts:
@@ -210,8 +205,8 @@ class Mpu6050:
         input samples ``dt`` apart (exact for the discrete filter, stationary)."""
         c = self.config
         white = math.sqrt(0.5 / dt)
-        return (c.accel_noise_density * white * _cascade_gain(_pole(c.accel_bandwidth, dt)),
-                c.gyro_noise_density * white * _cascade_gain(_pole(c.gyro_bandwidth, dt)))
+        return (c.accel_noise_density * white * _cascade_gain(K.pole(c.accel_bandwidth, dt)),
+                c.gyro_noise_density * white * _cascade_gain(K.pole(c.gyro_bandwidth, dt)))
 
     def covariances(self, dt):
         """Diagonal variances (accel (m/s²)², gyro (rad/s)²) of the reading's noise: filtered
@@ -228,12 +223,3 @@ def _cascade_gain(a):
     # H(z) = (1−a)²/(1 − a z⁻¹)²: Σ h_k² = (1−a)⁴·(1 + a²)/(1 − a²)³
     return math.sqrt((1 - a) ** 4 * (1 + a * a) / (1 - a * a) ** 3)
 
-
-def _register(value, lsb, quantize):
-    """A value as the 16-bit register holds it (saturated at −32768…32767 LSB), back in SI."""
-    if not quantize:
-        top = 32767 * lsb
-        return top if value > top else (-32768 * lsb if value < -top else value)
-    n = round(value / lsb)
-    n = 32767 if n > 32767 else (-32768 if n < -32768 else n)
-    return n * lsb

@@ -1,6 +1,10 @@
 """The bicopter plant: actuators, rigid body (RK4), test-bed rig or free flight with ground
 contact, wind. ROS-free; state, time step and random numbers are passed in explicitly.
 
+:class:`Plant` is the Python face of the compiled kernels in :mod:`.plant_kernel` (one
+implementation, compiled with numba): it packs :class:`PlantState` into the state array of
+:mod:`.layout`, calls the kernel and unpacks the result.
+
 Conventions (REP-103, DESIGN.md):
 - body ``base_link`` FLU, origin at the CoG; world ENU, z up, gravity (0, 0, −g);
 - quaternion [w, x, y, z] body→world; ``omega`` body rates (rad/s); ``velocity`` world (m/s);
@@ -28,14 +32,28 @@ FLU), which is 1939.7/s² with the paper profile.
 import math
 from typing import NamedTuple
 
-from .actuators import (InputCounts, motor_step, rotor_speed_target, sanitize, servo_step,
-                        servo_target)
-from .rigid_body import (cross, quat_derivative, quat_from_rpy, quat_normalize, quat_to_matrix,
-                         quat_to_rpy, rk4, rotate, rotate_t)
-from .testbed import inertia_matrix, invert3, rig_torque
+import numpy as np
+
+from . import plant_kernel as K
+from .actuators import InputCounts, as_floats, servo_tilt
+from .layout import (MAX_CONTACTS, NP, NX, P_CONTACTS, P_COP, P_DRAG_AREA, P_INERTIA,
+                     P_INERTIA_INV, P_PIVOT, P_RIG_COULOMB, P_RIG_LIMITS, P_RIG_VISCOUS,
+                     P_SERVO_DIR_L, P_SERVO_DIR_R, P_WIND_COS, P_WIND_INTENSITY, P_WIND_LENGTH,
+                     P_WIND_ONSET, P_WIND_SIN, P_WIND_SPEED, P_WIND_TURBULENT, X_GUST, X_HDOT,
+                     X_OMEGA, X_POS, X_PWM, X_QUAT, X_ROTOR, X_T, X_TILT, X_VEL)
+from .layout import (P_ARM, P_ESC_MAX, P_ESC_MIN, P_FLAPPING, P_FLIGHT, P_GRAVITY, P_GROUND_C,
+                     P_GROUND_K, P_GROUND_MU, P_HEIGHT, P_KQ, P_KT, P_MASS, P_MAX_SPEED,
+                     P_N_CONTACTS, P_REACH, P_RHO, P_RIG_STOP_C, P_RIG_STOP_K, P_ROTOR_DRAG,
+                     P_ROTOR_J, P_ROTOR_TAU, P_SERVO_CENTER, P_SERVO_DEADBAND, P_SERVO_MAX,
+                     P_SERVO_MIN, P_SERVO_RANGE, P_SERVO_RATE, P_SERVO_TAU, P_SERVO_US_PER_RAD,
+                     P_SPIN_L, P_SPIN_R)
+from .noise import NormalStream
+from .rigid_body import quat_from_rpy, quat_normalize, quat_to_matrix, quat_to_rpy, rotate
+from .testbed import inertia_matrix, invert3
 from .wind import Wind
 
 MODES = ('testbed', 'flight')
+WIND_BLOCK = 3000  # standard normals drawn per numpy call for the turbulence
 
 
 class PlantState(NamedTuple):
@@ -60,6 +78,85 @@ class PlantState(NamedTuple):
     rotor_momentum_rate: tuple = (0.0, 0.0, 0.0)
 
 
+def pack_state(state, out=None):
+    """A :class:`PlantState` as the state array (NX,) of :mod:`.layout`."""
+    x = np.empty(NX) if out is None else out
+    x[X_T] = state.t
+    x[X_POS:X_POS + 3] = state.position
+    x[X_VEL:X_VEL + 3] = state.velocity
+    x[X_QUAT:X_QUAT + 4] = state.quaternion
+    x[X_OMEGA:X_OMEGA + 3] = state.omega
+    x[X_ROTOR:X_ROTOR + 2] = state.rotor_speed
+    x[X_TILT:X_TILT + 2] = state.tilt
+    x[X_PWM:X_PWM + 4] = state.pwm
+    x[X_GUST:X_GUST + 5] = state.gust
+    x[X_HDOT:X_HDOT + 3] = state.rotor_momentum_rate
+    return x
+
+
+def unpack_state(x):
+    """The state array (NX,) as a :class:`PlantState`."""
+    v = x.tolist()
+    return PlantState(v[X_T], tuple(v[X_POS:X_POS + 3]), tuple(v[X_VEL:X_VEL + 3]),
+                      tuple(v[X_QUAT:X_QUAT + 4]), tuple(v[X_OMEGA:X_OMEGA + 3]),
+                      tuple(v[X_ROTOR:X_ROTOR + 2]), tuple(v[X_TILT:X_TILT + 2]),
+                      tuple(v[X_PWM:X_PWM + 4]), tuple(v[X_GUST:X_GUST + 5]),
+                      tuple(v[X_HDOT:X_HDOT + 3]))
+
+
+def plant_params(params, mode, wind):
+    """The parameter array (NP,) of :mod:`.layout` for one vehicle (:class:`VehicleParams`) in
+    ``mode`` ('testbed' or 'flight') with ``wind`` (:class:`Wind`)."""
+    p = params
+    out = np.zeros(NP)
+    flight = mode == 'flight'
+    pivot = (0.0, 0.0, 0.0) if flight else tuple(p.rig_pivot)
+    inertia = inertia_matrix(p, pivot)
+    contacts = tuple(p.feet) + tuple(p.contact_points)
+    if len(contacts) > MAX_CONTACTS:
+        raise ValueError(f'at most {MAX_CONTACTS} feet and contact points, got {len(contacts)}')
+    scalars = {
+        P_MASS: p.mass, P_GRAVITY: p.gravity, P_KT: p.k_thrust, P_KQ: p.k_torque,
+        P_ARM: p.arm_length, P_HEIGHT: p.rotor_height, P_ROTOR_J: p.rotor_inertia,
+        P_SPIN_L: p.spin_left, P_SPIN_R: p.spin_right, P_ROTOR_TAU: p.rotor_time_constant,
+        P_MAX_SPEED: p.max_rotor_speed, P_ESC_MIN: p.esc_pwm_min, P_ESC_MAX: p.esc_pwm_max,
+        P_SERVO_MIN: p.servo_pwm_min, P_SERVO_MAX: p.servo_pwm_max,
+        P_SERVO_CENTER: p.servo_center_us, P_SERVO_US_PER_RAD: p.servo_us_per_rad,
+        P_SERVO_RANGE: p.servo_range, P_SERVO_RATE: p.servo_rate_max,
+        P_SERVO_TAU: p.servo_time_constant, P_SERVO_DEADBAND: p.servo_deadband_us,
+        P_SERVO_DIR_L: p.servo_dir_left, P_SERVO_DIR_R: p.servo_dir_right,
+        P_RHO: p.air_density, P_ROTOR_DRAG: p.rotor_drag_coefficient,
+        P_FLAPPING: p.flapping_coefficient, P_RIG_STOP_K: p.rig_stop_stiffness,
+        P_RIG_STOP_C: p.rig_stop_damping, P_GROUND_K: p.ground_stiffness,
+        P_GROUND_C: p.ground_damping, P_GROUND_MU: p.ground_friction,
+        P_FLIGHT: 1.0 if flight else 0.0,
+        P_REACH: max(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) for f in contacts),
+        P_N_CONTACTS: len(contacts),
+    }
+    for i, v in scalars.items():
+        out[i] = v
+    for offset, values in ((P_DRAG_AREA, p.drag_area), (P_COP, p.centre_of_pressure),
+                           (P_PIVOT, pivot), (P_INERTIA, inertia),
+                           (P_INERTIA_INV, invert3(inertia)), (P_RIG_VISCOUS, p.rig_viscous),
+                           (P_RIG_COULOMB, p.rig_coulomb), (P_RIG_LIMITS, p.rig_limits)):
+        out[offset:offset + len(values)] = values
+    for j, f in enumerate(contacts):
+        out[P_CONTACTS + 3 * j:P_CONTACTS + 3 * j + 3] = f
+    set_wind(out, wind)
+    return out
+
+
+def set_wind(p, wind):
+    """Write ``wind`` (:class:`Wind`) into the parameter array ``p`` (in place)."""
+    p[P_WIND_SPEED] = wind.speed
+    p[P_WIND_COS] = math.cos(wind.direction)
+    p[P_WIND_SIN] = math.sin(wind.direction)
+    p[P_WIND_INTENSITY] = wind.intensity
+    p[P_WIND_LENGTH] = wind.length_scale
+    p[P_WIND_ONSET] = wind.onset
+    p[P_WIND_TURBULENT] = 1.0 if wind.turbulent else 0.0
+
+
 class Plant:
     """Bicopter dynamics for one vehicle.
 
@@ -69,26 +166,34 @@ class Plant:
     ``numpy.random.Generator`` for the turbulence (needed only with turbulent wind).
 
     ``counts`` holds the bad-command counters (:class:`~bicopter_sim.actuators.InputCounts`).
+    ``p`` is the parameter array the kernels read (:mod:`.layout`); assigning ``params`` or
+    calling :meth:`set_wind` rewrites it.
     """
 
     def __init__(self, params, mode='testbed', wind=None, rng=None):
         if mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
-        self.params = params
         self.mode = mode
         self.rng = rng
         self.counts = InputCounts()
-        self._noise = None
-        self.set_wind(wind if wind is not None else Wind(speed_knots=0.0, turbulence='none'))
-        p = params
+        self.noise = None
         self._flight = mode == 'flight'
-        self._pivot = (0.0, 0.0, 0.0) if self._flight else tuple(p.rig_pivot)
-        self._I = inertia_matrix(p, self._pivot)
-        self._Iinv = invert3(self._I)
-        self._kT, self._kQ = p.k_thrust, p.k_torque
-        self._g = p.gravity
-        self._feet = p.feet + p.contact_points
-        self._reach = max(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2) for f in self._feet)
+        self.wind = wind if wind is not None else Wind(speed_knots=0.0, turbulence='none')
+        self.params = params
+        self.set_wind(self.wind)
+        self._x = np.empty(NX)
+        self._out = np.empty(NX)
+
+    @property
+    def params(self):
+        """The :class:`~bicopter_sim.vehicle.VehicleParams` (assignable: repacks :attr:`p`)."""
+        return self._params
+
+    @params.setter
+    def params(self, params):
+        p = params
+        self._params = p
+        self.p = plant_params(p, self.mode, self.wind)
         lowest = min(f[2] for f in p.feet)
         standing = sum(1 for f in p.feet if f[2] == lowest)
         self._sag = p.mass * p.gravity / (standing * p.ground_stiffness)
@@ -100,8 +205,15 @@ class Plant:
         if wind.turbulent and self.rng is None:
             raise ValueError('turbulent wind needs an rng (numpy.random.Generator)')
         self.wind = wind
-        if wind.turbulent and self._noise is None:
-            self._noise = _NormalBlock(self.rng)
+        set_wind(self.p, wind)
+        if wind.turbulent and self.noise is None:
+            self.noise = NormalStream(self.rng, WIND_BLOCK)
+
+    def set_servo_dirs(self, left, right):
+        """Change the servo mounting directions (±1) from the next step on."""
+        self._params = self._params.with_servo_dirs(left, right)
+        self.p[P_SERVO_DIR_L] = left
+        self.p[P_SERVO_DIR_R] = right
 
     # ----------------------------------------------------------------- state
     def initial_state(self, rpy=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0), position=None,
@@ -112,12 +224,12 @@ class Plant:
         Test bed: the CoG where the rig holds it (pivot at the world origin).
         """
         p = self.params
-        q = quat_normalize(*quat_from_rpy(*rpy))
+        q = quat_normalize(*(float(v) for v in quat_from_rpy(*rpy)))
         if pwm is None:
             pwm = (p.esc_pwm_min, p.esc_pwm_min, p.servo_center_us, p.servo_center_us)
         if tilt is None:
-            tilt = (servo_target(p, pwm[2], p.servo_dir_left),
-                    servo_target(p, pwm[3], p.servo_dir_right))
+            tilt = (servo_tilt(p, pwm[2], p.servo_dir_left),
+                    servo_tilt(p, pwm[3], p.servo_dir_right))
         if self._flight:
             if position is None:
                 position = (0.0, 0.0, -self._lowest - self._sag)
@@ -132,208 +244,38 @@ class Plant:
 
     def _rig_position(self, q):
         R = quat_to_matrix(*q)
-        d = self._pivot
+        d = self.p[P_PIVOT:P_PIVOT + 3].tolist()
         return rotate(R, -d[0], -d[1], -d[2])
 
     # ------------------------------------------------------------------ step
+    def noise_for(self, n_steps):
+        """(buffer, index) of the turbulence normals ``n_steps`` physics steps need."""
+        if self.noise is None or self.p[P_WIND_TURBULENT] == 0.0:
+            return _NO_NOISE, 0
+        return self.noise.reserve(3 * n_steps)
+
     def step(self, state, pwm, dt):
         """Advance ``state`` by ``dt`` seconds under the command ``pwm`` (4 × µs); new state.
 
         Bad command values are held (NaN, inf) or clamped (out of range) and counted in
         :attr:`counts`.
         """
-        p = self.params
-        cmd = sanitize(pwm, state.pwm, p, self.counts)
-        wl0, wr0 = state.rotor_speed
-        gl0, gr0 = state.tilt
-        tau = p.rotor_time_constant
-        wl = motor_step(wl0, rotor_speed_target(p, cmd[0]), dt, tau)
-        wr = motor_step(wr0, rotor_speed_target(p, cmd[1]), dt, tau)
-        gl = servo_step(gl0, servo_target(p, cmd[2], p.servo_dir_left), dt, p)
-        gr = servo_step(gr0, servo_target(p, cmd[3], p.servo_dir_right), dt, p)
-        h0 = self._rotor_momentum(wl0, wr0, gl0, gr0)
-        h1 = self._rotor_momentum(wl, wr, gl, gr)
-        hdot = ((h1[0] - h0[0]) / dt, (h1[1] - h0[1]) / dt, (h1[2] - h0[2]) / dt)
-        gust = state.gust
-        if self.wind.turbulent:
-            gust = self.wind.step(gust, dt, self._noise.take3())
-        inp = self._inputs(wl, wr, gl, gr, hdot, self.wind.velocity(gust, state.t))
-        y = [*state.position, *state.velocity, *state.quaternion, *state.omega]
-        y = rk4(lambda s: self._deriv(s, inp), y, dt)
-        q = quat_normalize(y[6], y[7], y[8], y[9])
-        if self._flight:
-            pos, vel = (y[0], y[1], y[2]), (y[3], y[4], y[5])
-        else:
-            pos, vel = self._rig_position(q), (0.0, 0.0, 0.0)
-        return PlantState(state.t + dt, pos, vel, q, (y[10], y[11], y[12]), (wl, wr), (gl, gr),
-                          cmd, gust, hdot)
-
-    def _rotor_momentum(self, wl, wr, gl, gr):
-        """Angular momentum of both rotors (body, N·m·s)."""
-        p = self.params
-        J = p.rotor_inertia
-        hl = J * p.spin_left * wl
-        hr = J * p.spin_right * wr
-        return (hl * math.sin(gl) + hr * math.sin(gr), 0.0, hl * math.cos(gl) + hr * math.cos(gr))
-
-    def _inputs(self, wl, wr, gl, gr, hdot, wind_world):
-        """Everything the rigid-body derivative holds constant over one step."""
-        p = self.params
-        L, h = p.arm_length, p.rotor_height
-        sl, cl, sr, cr = math.sin(gl), math.cos(gl), math.sin(gr), math.cos(gr)
-        TL, TR = self._kT * wl * wl, self._kT * wr * wr
-        QL, QR = self._kQ * wl * wl, self._kQ * wr * wr
-        fx = TL * sl + TR * sr
-        fz = TL * cl + TR * cr
-        # r × F of both rotors + reaction torques −spin·Q·a − ḣ_r
-        mx = L * (TL * cl - TR * cr) - p.spin_left * QL * sl - p.spin_right * QR * sr - hdot[0]
-        my = h * (TL * sl + TR * sr) - hdot[1]
-        mz = L * (TR * sr - TL * sl) - p.spin_left * QL * cl - p.spin_right * QR * cr - hdot[2]
-        hr = self._rotor_momentum(wl, wr, gl, gr)
-        return (fx, fz, mx, my, mz, hr, wind_world, wl, wr, sl, cl, sr, cr)
-
-    def _deriv(self, y, inp):
-        """Time derivative of y = [p(3), v(3), q(4), ω(3)]."""
-        p = self.params
-        fx, fz, mx, my, mz, hr, wind, wl, wr, sl, cl, sr, cr = inp
-        qw, qx, qy, qz = y[6], y[7], y[8], y[9]
-        wx, wy, wz = y[10], y[11], y[12]
-        R = quat_to_matrix(qw, qx, qy, qz)
-        d = self._pivot
-        # velocity of the CoG relative to the air, body frame
-        awx, awy, awz = rotate_t(R, wind[0], wind[1], wind[2])
-        if self._flight:
-            vbx, vby, vbz = rotate_t(R, y[3], y[4], y[5])
-        else:
-            vbx, vby, vbz = cross(wx, wy, wz, -d[0], -d[1], -d[2])
-        vbx -= awx
-        vby -= awy
-        vbz -= awz
-        Fx, Fy, Fz = fx, 0.0, fz
-        Mx, My, Mz = mx, my, mz
-        # body drag at the centre of pressure
-        cp = p.centre_of_pressure
-        ox, oy, oz = cross(wx, wy, wz, cp[0], cp[1], cp[2])
-        ux, uy, uz = vbx + ox, vby + oy, vbz + oz
-        speed = math.sqrt(ux * ux + uy * uy + uz * uz)
-        if speed > 0.0:
-            k = -0.5 * p.air_density * speed
-            da = p.drag_area
-            dfx, dfy, dfz = k * da[0] * ux, k * da[1] * uy, k * da[2] * uz
-            tx, ty, tz = cross(cp[0], cp[1], cp[2], dfx, dfy, dfz)
-            Fx += dfx
-            Fy += dfy
-            Fz += dfz
-            Mx += tx
-            My += ty
-            Mz += tz
-        # rotor drag (H-force) and blade flapping at each hub
-        ch, cf = p.rotor_drag_coefficient, p.flapping_coefficient
-        L, h = p.arm_length, p.rotor_height
-        for ry, w_r, s_, c_ in ((L, wl, sl, cl), (-L, wr, sr, cr)):
-            if w_r == 0.0:
-                continue
-            ox, oy, oz = cross(wx, wy, wz, 0.0, ry, h)
-            ux, uy, uz = vbx + ox, vby + oy, vbz + oz
-            along = ux * s_ + uz * c_
-            px, py, pz = ux - along * s_, uy, uz - along * c_
-            kf = -ch * w_r
-            hfx, hfy, hfz = kf * px, kf * py, kf * pz
-            tx, ty, tz = cross(0.0, ry, h, hfx, hfy, hfz)
-            ax, ay, az = cross(s_, 0.0, c_, px, py, pz)
-            km = -cf * w_r
-            Fx += hfx
-            Fy += hfy
-            Fz += hfz
-            Mx += tx + km * ax
-            My += ty + km * ay
-            Mz += tz + km * az
-        I = self._I
-        Lx = I[0] * wx + I[1] * wy + I[2] * wz + hr[0]
-        Ly = I[3] * wx + I[4] * wy + I[5] * wz + hr[1]
-        Lz = I[6] * wx + I[7] * wy + I[8] * wz + hr[2]
-        gx, gy, gz = cross(wx, wy, wz, Lx, Ly, Lz)
-        m = p.mass
-        if self._flight:
-            dvx, dvy, dvz = rotate(R, Fx / m, Fy / m, Fz / m)
-            dvz -= self._g
-            if y[2] < self._reach:
-                cfx, cfy, cfz, ctx, cty, ctz = self._contact(y, R)
-                dvx += cfx / m
-                dvy += cfy / m
-                dvz += cfz / m
-                Mx += ctx
-                My += cty
-                Mz += ctz
-            dpx, dpy, dpz = y[3], y[4], y[5]
-        else:
-            # moments about the pivot: τ_cg − d × (F + m·g_body), plus the rig's own torques
-            gbx, gby, gbz = rotate_t(R, 0.0, 0.0, -m * self._g)
-            tx, ty, tz = cross(d[0], d[1], d[2], Fx + gbx, Fy + gby, Fz + gbz)
-            rig = rig_torque(p, (qw, qx, qy, qz), (wx, wy, wz))
-            Mx += rig[0] - tx
-            My += rig[1] - ty
-            Mz += rig[2] - tz
-            dpx = dpy = dpz = dvx = dvy = dvz = 0.0
-        Mx -= gx
-        My -= gy
-        Mz -= gz
-        Ii = self._Iinv
-        dq = quat_derivative(qw, qx, qy, qz, wx, wy, wz)
-        return [dpx, dpy, dpz, dvx, dvy, dvz, dq[0], dq[1], dq[2], dq[3],
-                Ii[0] * Mx + Ii[1] * My + Ii[2] * Mz,
-                Ii[3] * Mx + Ii[4] * My + Ii[5] * Mz,
-                Ii[6] * Mx + Ii[7] * My + Ii[8] * Mz]
-
-    def _contact(self, y, R):
-        """Ground reaction (world force, body moment about the CoG) of the contact points below
-        z = 0."""
-        p = self.params
-        k, c, mu = p.ground_stiffness, p.ground_damping, p.ground_friction
-        wx, wy, wz = y[10], y[11], y[12]
-        Fx = Fy = Fz = Mx = My = Mz = 0.0
-        for f in self._feet:
-            rx, ry, rz = rotate(R, f[0], f[1], f[2])
-            z = y[2] + rz
-            if z >= 0.0:
-                continue
-            ox, oy, oz = cross(wx, wy, wz, f[0], f[1], f[2])
-            vx, vy, vz = rotate(R, ox, oy, oz)
-            vx += y[3]
-            vy += y[4]
-            vz += y[5]
-            fn = -k * z - c * vz
-            if fn <= 0.0:
-                continue
-            vt = math.sqrt(vx * vx + vy * vy)
-            ft = c * vt
-            if ft > mu * fn:
-                ft = mu * fn
-            fx = -ft * vx / vt if vt > 0 else 0.0
-            fy = -ft * vy / vt if vt > 0 else 0.0
-            bx, by, bz = rotate_t(R, fx, fy, fn)
-            tx, ty, tz = cross(f[0], f[1], f[2], bx, by, bz)
-            Fx += fx
-            Fy += fy
-            Fz += fn
-            Mx += tx
-            My += ty
-            Mz += tz
-        return Fx, Fy, Fz, Mx, My, Mz
+        x = pack_state(state, self._x)
+        buf, i = self.noise_for(1)
+        i, bad, clamped = K.step_command(x, self.p, tuple(as_floats(pwm)), float(dt), buf, i,
+                                         self._out)
+        if buf is not _NO_NOISE:
+            self.noise.advance(i)
+        if bad or clamped:
+            self.counts.add(bad, clamped)
+        return unpack_state(self._out)
 
     # ---------------------------------------------------------------- output
-    def _state_derivative(self, state):
-        (wl, wr), (gl, gr) = state.rotor_speed, state.tilt
-        inp = self._inputs(wl, wr, gl, gr, state.rotor_momentum_rate,
-                           self.wind.velocity(state.gust, state.t))
-        y = [*state.position, *state.velocity, *state.quaternion, *state.omega]
-        return self._deriv(y, inp)
-
     def accelerations(self, state):
         """(CoG acceleration, world m/s²; angular acceleration ω̇, body rad/s²) at ``state``,
-        with its actuator states and wind. In test-bed mode the first is (0, 0, 0): the rig
-        holds the vehicle (the CoG's motion about the pivot shows in :meth:`ideal_imu`)."""
-        dy = self._state_derivative(state)
+        with its actuator states and wind held (test bed: the CoG's acceleration is not
+        returned, the CoG's motion about the pivot shows in :meth:`ideal_imu`)."""
+        dy = K.state_derivative(pack_state(state, self._x), self.p)
         return (dy[3], dy[4], dy[5]), (dy[10], dy[11], dy[12])
 
     def ideal_imu(self, state):
@@ -342,24 +284,14 @@ class Plant:
         Specific force = acceleration of the CoG minus gravity, in the body frame: +g on z at
         rest. Evaluated with the actuator states and wind held in ``state``.
         """
-        dy = self._state_derivative(state)
-        R = quat_to_matrix(*state.quaternion)
-        wx, wy, wz = state.omega
-        if self._flight:
-            ax, ay, az = dy[3], dy[4], dy[5] + self._g
-            f = rotate_t(R, ax, ay, az)
-        else:
-            d = self._pivot
-            ex, ey, ez = cross(dy[10], dy[11], dy[12], -d[0], -d[1], -d[2])
-            cx, cy, cz = cross(wx, wy, wz, *cross(wx, wy, wz, -d[0], -d[1], -d[2]))
-            gx, gy, gz = rotate_t(R, 0.0, 0.0, self._g)
-            f = (ex + cx + gx, ey + cy + gy, ez + cz + gz)
-        return f, (wx, wy, wz)
+        f0, f1, f2, w0, w1, w2 = K.ideal_imu(pack_state(state, self._x), self.p)
+        return (f0, f1, f2), (w0, w1, w2)
 
     def thrusts(self, state):
         """(T_left, T_right) in N of ``state``'s rotor speeds."""
         wl, wr = state.rotor_speed
-        return self._kT * wl * wl, self._kT * wr * wr
+        kT = self.params.k_thrust
+        return kT * wl * wl, kT * wr * wr
 
     def wind_velocity(self, state):
         """Air velocity (m/s, world) of ``state``."""
@@ -371,19 +303,4 @@ class Plant:
         return quat_to_rpy(*state.quaternion)
 
 
-class _NormalBlock:
-    """Standard normals drawn from ``rng`` in blocks (one numpy call per 3000 values)."""
-
-    def __init__(self, rng, size=3000):
-        self._rng = rng
-        self._size = size
-        self._buf = []
-        self._i = 0
-
-    def take3(self):
-        if self._i + 3 > len(self._buf):
-            self._buf = self._rng.standard_normal(self._size).tolist()
-            self._i = 0
-        i = self._i
-        self._i = i + 3
-        return self._buf[i:i + 3]
+_NO_NOISE = np.zeros(0)

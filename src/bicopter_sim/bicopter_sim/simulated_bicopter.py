@@ -4,16 +4,20 @@ and the virtual flight board (which runs MultiWii's loop on it at 357 Hz).
 Same cores as the ``plant`` and ``imu`` nodes, same order of operations: one :meth:`step` is N
 physics substeps of ``imu_period/N`` with the command held, every substep's true specific force
 and rate fed to the MPU6050, and the chip read at the end of the period. The sample for step k is
-stamped k·imu_period, as in lockstep.
+stamped k·imu_period, as in lockstep. One :meth:`SimulatedBicopter.step` is one call of the
+compiled :func:`~bicopter_sim.period_kernel.period` on the plant's and the chip's state arrays.
 """
 
 from typing import NamedTuple
 
 import numpy as np
 
-from .actuators import sanitize
+from . import period_kernel
+from .actuators import as_floats
+from .layout import X_PWM
 from .mpu6050 import Mpu6050, Mpu6050Config
-from .plant import Plant
+from .plant import Plant, pack_state, unpack_state
+from .rigid_body import quat_to_rpy
 from .vehicle import load_profile
 from .wind import Wind
 
@@ -72,10 +76,22 @@ class SimulatedBicopter:
         self.imu_period = float(imu_period)
         self.substeps = int(substeps)
         self.dt = self.imu_period / self.substeps
-        self.state = self.plant.initial_state(**(initial or {}))
+        self.x = pack_state(self.plant.initial_state(**(initial or {})))
         self.k = 0
+        self._truth = np.empty(6)
+        self._reading = np.empty(6)
         f, w = self.plant.ideal_imu(self.state)
         self.imu.update(f, w, self.dt)
+
+    @property
+    def state(self):
+        """The plant's :class:`~bicopter_sim.plant.PlantState` (assignable, e.g.
+        ``sim.state = sim.state._replace(...)``); ``x`` is its array."""
+        return unpack_state(self.x)
+
+    @state.setter
+    def state(self, value):
+        pack_state(value, self.x)
 
     @property
     def time(self):
@@ -95,20 +111,31 @@ class SimulatedBicopter:
         """Run one IMU period under ``pwm`` = (motor_left, motor_right, servo_left, servo_right)
         in µs and return the :class:`Sample` at its end. Bad values are held or clamped and
         counted once in :attr:`input_counts`."""
-        plant, imu, dt = self.plant, self.imu, self.dt
-        s = self.state
-        pwm = sanitize(pwm, s.pwm, self.params, plant.counts)  # count a bad command once
-        f = w = None
-        for _ in range(self.substeps):
-            s = plant.step(s, pwm, dt)
-            f, w = plant.ideal_imu(s)
-            imu.update(f, w, dt)
-        self.state = s
+        plant, imu = self.plant, self.imu
+        c = as_floats(pwm)
+        pbuf, pi = plant.noise_for(self.substeps)
+        ibuf, ii = imu.noise.reserve(6 * self.substeps + 6)
+        pi, ii, bad, clamped = period_kernel.period(
+            self.x, plant.p, imu.s, imu.q, c[0], c[1], c[2], c[3], self.dt, self.substeps, pbuf,
+            pi, ibuf, ii, self._truth, self._reading)
+        if plant.noise is not None:
+            plant.noise.advance(pi)
+        imu.noise.advance(ii)
+        if bad or clamped:
+            plant.counts.add(bad, clamped)
         self.k += 1
-        acc, gyro = imu.read()
-        return Sample(self.k * self.imu_period, acc, gyro, s.quaternion, s.omega,
-                      plant.rpy(s), s.position, s.velocity, s.rotor_speed, s.tilt, f, s)
+        s = self.state
+        r = self._reading.tolist()
+        t = self._truth.tolist()
+        return Sample(self.k * self.imu_period, tuple(r[:3]), tuple(r[3:]), s.quaternion,
+                      s.omega, quat_to_rpy(*s.quaternion), s.position, s.velocity,
+                      s.rotor_speed, s.tilt, tuple(t[:3]), s)
 
     def run(self, pwm, steps):
         """``steps`` periods under a constant command; the list of samples."""
         return [self.step(pwm) for _ in range(steps)]
+
+    @property
+    def applied_pwm(self):
+        """The last applied command (µs, CHANNELS order)."""
+        return tuple(self.x[X_PWM:X_PWM + 4].tolist())

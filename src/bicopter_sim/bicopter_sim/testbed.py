@@ -9,7 +9,9 @@ I_p the inertia about the pivot (parallel-axis theorem) and τ_p the moments of 
 
 import math
 
-from .rigid_body import quat_to_rpy
+from .jit import kernel
+from .layout import P_RIG_COULOMB, P_RIG_LIMITS, P_RIG_STOP_C, P_RIG_STOP_K, P_RIG_VISCOUS
+from .rigid_body import quat_to_rpy_k
 
 
 def inertia_matrix(params, pivot=(0.0, 0.0, 0.0)):
@@ -38,28 +40,35 @@ def invert3(M):
 COULOMB_SMOOTHING = 0.05  # rad/s: Coulomb friction is τ_c·tanh(ω/this), smooth for RK4
 
 
-def rig_torque(params, q, omega):
-    """Friction and end-stop torques (body, N·m) of the rig at attitude ``q``, rates ``omega``.
+@kernel
+def rig_torque(p, qw, qx, qy, qz, wx, wy, wz):
+    """Friction and end-stop torques (body, N·m) of the rig at attitude q, rates ω (rad/s);
+    ``p`` the plant's parameter array (:mod:`.layout`).
 
     End stops act on the ZYX Euler angles (roll, pitch, yaw) beyond ``rig_limits`` as a spring-
     damper about the matching body axis (a small-angle mapping, good within the rig's ±30°).
     """
-    cv, cc, lim = params.rig_viscous, params.rig_coulomb, params.rig_limits
-    out = [0.0, 0.0, 0.0]
-    for i in range(3):
-        w = omega[i]
-        out[i] = -cv[i] * w - cc[i] * math.tanh(w / COULOMB_SMOOTHING)
+    cv, cc, lim = P_RIG_VISCOUS, P_RIG_COULOMB, P_RIG_LIMITS
+    t0 = -p[cv] * wx - p[cc] * math.tanh(wx / COULOMB_SMOOTHING)
+    t1 = -p[cv + 1] * wy - p[cc + 1] * math.tanh(wy / COULOMB_SMOOTHING)
+    t2 = -p[cv + 2] * wz - p[cc + 2] * math.tanh(wz / COULOMB_SMOOTHING)
     # cos(tilt) = cos(roll)·cos(pitch): below the smaller roll/pitch limit no stop can touch
-    qw, qx, qy, qz = q
     cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
-    near = cos_tilt < math.cos(min(lim[0], lim[1], math.pi))
-    if near or math.isfinite(lim[2]):
-        angles = quat_to_rpy(*q)
-        k, c = params.rig_stop_stiffness, params.rig_stop_damping
-        for i in range(3):
-            a = angles[i]
-            if a > lim[i]:
-                out[i] -= k * (a - lim[i]) + c * omega[i]
-            elif a < -lim[i]:
-                out[i] -= k * (a + lim[i]) + c * omega[i]
-    return out
+    near = cos_tilt < math.cos(min(p[lim], p[lim + 1], math.pi))
+    if near or math.isfinite(p[lim + 2]):
+        k, c = p[P_RIG_STOP_K], p[P_RIG_STOP_C]
+        a0, a1, a2 = quat_to_rpy_k(qw, qx, qy, qz)
+        t0 -= _stop(a0, p[lim], wx, k, c)
+        t1 -= _stop(a1, p[lim + 1], wy, k, c)
+        t2 -= _stop(a2, p[lim + 2], wz, k, c)
+    return t0, t1, t2
+
+
+@kernel
+def _stop(a, limit, w, k, c):
+    """End-stop torque magnitude of angle ``a`` beyond ±``limit`` (0 within)."""
+    if a > limit:
+        return k * (a - limit) + c * w
+    if a < -limit:
+        return k * (a + limit) + c * w
+    return 0.0

@@ -16,6 +16,7 @@ spectrum. 8, 9 and 10 knots are the paper's fan settings (``tab:RMSE static nois
 from dataclasses import dataclass
 import math
 
+from .jit import kernel
 from .vehicle import KNOT
 
 SQRT3 = math.sqrt(3.0)
@@ -75,30 +76,42 @@ class Wind:
         """Advance the turbulence by ``dt`` (s) with three standard normals ``noise``."""
         if not self.turbulent:
             return state
-        V = self.speed
-        s = self.intensity * V
-        T = self.length_scale / V
-        phi = math.exp(-dt / T)
-        kick = math.sqrt(1.0 - phi * phi)
-        u, av, bv, aw, bw = state
-        a_sd = s / math.sqrt(2.0)
-        u = phi * u + s * kick * noise[0]
-        bv = phi * bv + (1.0 - phi) * av
-        bw = phi * bw + (1.0 - phi) * aw
-        av = phi * av + a_sd * kick * noise[1]
-        aw = phi * aw + a_sd * kick * noise[2]
-        return (u, av, bv, aw, bw)
+        return dryden_step(*state, self.speed, self.intensity, self.length_scale, dt,
+                           float(noise[0]), float(noise[1]), float(noise[2]))
 
     def velocity(self, state, t=None):
         """Air velocity (m/s, world ENU) = mean + turbulence; still air before ``onset`` when the
         sim time ``t`` (s) is given."""
         if t is not None and t < self.onset:
             return (0.0, 0.0, 0.0)
-        V = self.speed
-        c, s = math.cos(self.direction), math.sin(self.direction)
-        u, av, bv, aw, bw = state
-        gv = SQRT3 * av + (1.0 - SQRT3) * bv
-        gw = SQRT3 * aw + (1.0 - SQRT3) * bw
-        # along-wind axis is −(c, s, 0); cross-wind axis (−s, c, 0); vertical +z
-        along = V + u
-        return (-c * along - s * gv, -s * along + c * gv, gw)
+        return air_velocity(*state, self.speed, math.cos(self.direction),
+                            math.sin(self.direction))
+
+
+@kernel
+def dryden_step(u, av, bv, aw, bw, V, intensity, length_scale, dt, n0, n1, n2):
+    """Turbulence state (u, a_v, b_v, a_w, b_w) after ``dt`` (s) with three standard normals,
+    for mean speed ``V`` (m/s), ``intensity`` σ/V and ``length_scale`` L (m)."""
+    s = intensity * V
+    T = length_scale / V
+    phi = math.exp(-dt / T)
+    kick = math.sqrt(1.0 - phi * phi)
+    a_sd = s / math.sqrt(2.0)
+    u = phi * u + s * kick * n0
+    bv = phi * bv + (1.0 - phi) * av
+    bw = phi * bw + (1.0 - phi) * aw
+    av = phi * av + a_sd * kick * n1
+    aw = phi * aw + a_sd * kick * n2
+    return (u, av, bv, aw, bw)
+
+
+@kernel
+def air_velocity(u, av, bv, aw, bw, V, cos_dir, sin_dir):
+    """Air velocity (m/s, world ENU) of mean speed ``V`` from the direction (cos, sin) plus the
+    turbulence state."""
+    c, s = cos_dir, sin_dir
+    gv = SQRT3 * av + (1.0 - SQRT3) * bv
+    gw = SQRT3 * aw + (1.0 - SQRT3) * bw
+    # along-wind axis is −(c, s, 0); cross-wind axis (−s, c, 0); vertical +z
+    along = V + u
+    return (-c * along - s * gv, -s * along + c * gv, gw)

@@ -121,12 +121,12 @@ def test_torque_free_tumbling_conserves_energy_and_momentum():
     p = still(DEFAULT)
     plant = Plant(p, 'flight')
     s = plant.initial_state(position=(0, 0, 1e4), omega=(1.0, 8.0, 0.5))
-    I = p.inertia
+    inertia = p.inertia
 
     def invariants(s):
         w = s.omega
-        e = 0.5 * sum(I[i] * w[i] ** 2 for i in range(3))
-        hb = [I[i] * w[i] for i in range(3)]
+        e = 0.5 * sum(inertia[i] * w[i] ** 2 for i in range(3))
+        hb = [inertia[i] * w[i] for i in range(3)]
         hw = rotate(quat_to_matrix(*s.quaternion), *hb)
         return e, hw
 
