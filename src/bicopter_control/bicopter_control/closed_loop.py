@@ -1,10 +1,11 @@
 """The attitude loop in one process, one IMU period per step, on the real cores.
 
 For tuning, the sign-chain test and quick RMSE numbers without a ROS graph: the simulator's
-:class:`~bicopter_sim.simulated_bicopter.SimulatedBicopter` (plant + MPU6050), an attitude source
-(ground truth, or an estimator core fed with the MPU6050 reading), the three PID cores of this
-package and the BI mixer core. The same order of operations as the lockstep graph: the command
-computed from sample k is applied during step k+1.
+:class:`~bicopter_sim.simulated_bicopter.SimulatedBicopter` (plant + MPU6050, compiled), an
+attitude source (ground truth, a filter core, or the estimator node's core fed with the MPU6050
+reading), the three PID cores of this package and the BI mixer core. The same order of
+operations as the lockstep graph: the command computed from sample k is applied during step k+1.
+The plant is compiled; the estimator, PIDs and mixer here are the Python cores.
 """
 
 from dataclasses import dataclass, field
@@ -37,6 +38,7 @@ class LoopRun:
     estimate: np.ndarray    # (n, 3)
     command: np.ndarray     # (n, 4) µs
     pid: np.ndarray         # (n, 3) µs
+    saturated: np.ndarray = None  # (n, 2) bool: motor, servo clipped by the mixer
     info: dict = field(default_factory=dict)
 
     def rmse_deg(self, skip=2.0, which='estimate'):
@@ -79,6 +81,24 @@ class EstimatorAttitude:
         return self._euler(self._filter.quaternion), (wx, wy, wz)
 
 
+class NodeEstimatorAttitude:
+    """Attitude source: the ``attitude_estimator`` node's core (``bicopter_estimation.estimator.
+    AttitudeEstimator``: input checks, start-up gyro calibration, the configured filter) on the
+    MPU6050 reading, stamped like the lockstep graph. ``config``: its ``EstimatorConfig`` (the
+    node's defaults if None).
+    """
+
+    def __init__(self, config=None):
+        from bicopter_estimation.estimator import AttitudeEstimator
+        from bicopter_estimation.quaternion import euler_zyx
+        self._core = AttitudeEstimator(config)
+        self._euler = euler_zyx
+
+    def __call__(self, sample):
+        _, est = self._core.process(round(sample.time * 1e9), sample.gyro, sample.acc)
+        return self._euler(est.quaternion), est.angular_velocity
+
+
 def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpoint=(0, 0, 0),
         arm_after=0.0, delay_steps=0):
     """Close the loop for ``seconds`` of sim time and return a :class:`LoopRun`.
@@ -91,7 +111,7 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
     """
     mixer = mixer or MixerConfig()
     n = int(round(seconds / sim.imu_period))
-    rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid')}
+    rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid', 'saturated')}
     cmd = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
     queue = [cmd] * delay_steps
     for _ in range(n):
@@ -107,10 +127,14 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
             else:
                 out[axis] = pid.update(rpy[i], setpoint[i], rates[i], thr).output
         armed = s.time >= arm_after
-        cmd = mix(mixer, thr, out['roll'], out['pitch'], out['yaw'], armed).as_tuple()
+        mixed = mix(mixer, thr, out['roll'], out['pitch'], out['yaw'], armed)
+        cmd = mixed.as_tuple()
         rows['time'].append(s.time)
         rows['truth'].append(s.rpy)
         rows['estimate'].append(rpy)
         rows['command'].append(cmd)
         rows['pid'].append((out['roll'], out['pitch'], out['yaw']))
-    return LoopRun(**{k: np.asarray(v, dtype=float) for k, v in rows.items()})
+        rows['saturated'].append((mixed.motor_saturated, mixed.servo_saturated))
+    saturated = np.asarray(rows.pop('saturated'), dtype=bool).reshape(-1, 2)
+    return LoopRun(**{k: np.asarray(v, dtype=float) for k, v in rows.items()},
+                   saturated=saturated)

@@ -1,0 +1,152 @@
+"""``bicopter autotune``: search a gain set that minimises the robust objective, with optuna.
+
+The search space is the form's own units: for the MultiWii form the board's u8 integers (P8,
+I8, D8 and LEVEL P8, I8 per axis; the gain set carries them as the GUI shows them, P8/10 …),
+for the textbook form kp, ki, kd in µs per rad (log-uniform kp and kd). Each trial evaluates
+the candidate on every scenario (winds × seeds) through an executor; trials are asked and told
+in batches so a pool or a cluster stays busy. The study lives in an SQLite file: running the
+same command again resumes it (trials interrupted mid-way are marked failed).
+"""
+
+from dataclasses import dataclass
+import math
+
+from .evaluation import Objective
+
+#: (name, low, high) per tuned parameter and form; MultiWii values are the u8 integers.
+SPACES = {
+    'multiwii': (('kp', 5, 120), ('ki', 0, 200), ('kd', 0, 100), ('level_kp', 10, 250),
+                 ('level_ki', 0, 100)),
+    'textbook': (('kp', 20.0, 3000.0), ('ki', 0.0, 1000.0), ('kd', 1.0, 300.0)),
+}
+U8_SCALE = {'kp': 10, 'ki': 1000, 'kd': 1, 'level_kp': 10, 'level_ki': 1000}
+SAMPLERS = ('tpe', 'cmaes')
+
+
+def suggest(trial, base, axes):
+    """The candidate :class:`GainSet` of an optuna ``trial``: ``base`` with the tuned
+    parameters of ``axes`` replaced."""
+    changes = {}
+    for axis in axes:
+        for name, lo, hi in SPACES[base.form]:
+            key = f'{axis}.{name}'
+            if base.form == 'multiwii':
+                changes[key] = trial.suggest_int(key, lo, hi) / U8_SCALE[name]
+            elif name in ('kp', 'kd'):
+                changes[key] = trial.suggest_float(key, lo, hi, log=True)
+            else:
+                changes[key] = trial.suggest_float(key, lo, hi)
+    return base.replace(label=f'trial {trial.number}', **changes)
+
+
+def start_values(base, axes):
+    """The base gains as trial parameters (enqueued as the first trial, so the study starts from
+    what is flown today and can only improve on it); None where they lie outside the space."""
+    params = {}
+    for axis in axes:
+        for name, lo, hi in SPACES[base.form]:
+            v = base.axes[axis][name]
+            if base.form == 'multiwii':
+                v = int(round(v * U8_SCALE[name]))
+            if not lo <= v <= hi:
+                return None
+            params[f'{axis}.{name}'] = v
+    return params
+
+
+@dataclass
+class TuneResult:
+    """The best trial: its gains, objective value and details, and the study's size."""
+
+    gains: object
+    value: float
+    details: dict
+    trials: int
+    study_name: str
+    storage: str
+
+
+def make_sampler(name, seed):
+    import optuna
+    if name == 'cmaes':
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+    if name == 'tpe':
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True)
+    raise ValueError(f'sampler must be one of {SAMPLERS}, got {name!r}')
+
+
+def open_study(storage, study_name, sampler):
+    """Create or resume the study; trials left RUNNING by an interrupted run are failed."""
+    import optuna
+    from optuna.trial import TrialState
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(storage=storage, study_name=study_name, direction='minimize',
+                                sampler=sampler, load_if_exists=True)
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        study.tell(t.number, state=TrialState.FAIL)
+    return study
+
+
+def tune(base, axes, scenarios, executor, trials, storage, study_name, sampler='tpe', seed=0,
+         objective=None, batch=None, progress=None):
+    """Run the study until it holds ``trials`` complete trials; the :class:`TuneResult`.
+
+    ``base``: the :class:`GainSet` whose ``axes`` are tuned (the others kept); ``scenarios``:
+    what each candidate is evaluated on; ``batch``: trials evaluated together (default: enough
+    to give every worker a run); ``progress(done, total, best)`` after each batch.
+    """
+    from optuna.trial import TrialState
+    objective = objective or Objective()
+    study = open_study(storage, study_name, make_sampler(sampler, seed))
+    complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    if not study.get_trials(deepcopy=False):
+        start = start_values(base, axes)
+        if start is not None:
+            study.enqueue_trial(start, user_attrs={'start': 'base gains'})
+    batch = batch or max(1, math.ceil(executor.workers / len(scenarios)))
+    done = len(complete)
+    while done < trials:
+        asked = [study.ask() for _ in range(min(batch, trials - done))]
+        candidates = [suggest(t, base, axes) for t in asked]
+        pairs = [(g, s) for g in candidates for s in scenarios]
+        results = executor.evaluate(pairs)
+        for i, (trial, gains) in enumerate(zip(asked, candidates)):
+            runs = results[i * len(scenarios):(i + 1) * len(scenarios)]
+            value, details = objective(runs)
+            for k, v in details.items():
+                trial.set_user_attr(k, v)
+            study.tell(trial, value)
+        done += len(asked)
+        if progress:
+            progress(done, trials, study.best_value)
+    best = study.best_trial
+    gains = base.replace(label='autotuned', **_gain_changes(base, best.params))
+    return TuneResult(gains, best.value, dict(best.user_attrs), len(study.trials), study_name,
+                      storage)
+
+
+def _gain_changes(base, params):
+    out = {}
+    for key, value in params.items():
+        name = key.split('.', 1)[1]
+        out[key] = value / U8_SCALE[name] if base.form == 'multiwii' else value
+    return out
+
+
+def result_header(result, base, scenarios, objective):
+    """The comment block of the result YAML: what was tuned against what."""
+    winds = sorted({s.wind_knots for s in scenarios})
+    seeds = sorted({s.seed for s in scenarios})
+    d = result.details
+    return '\n'.join([
+        f'bicopter autotune: {result.trials} trials of study {result.study_name!r} '
+        f'({result.storage})',
+        f'base gains: {base.label}; winds {winds} kn, seeds {seeds}, '
+        f'{scenarios[0].duration:g} s runs on {scenarios[0].profile}/{scenarios[0].mode}',
+        f'objective {result.value:.4f} = mean {d.get("mean_deg", math.nan):.4f}° + '
+        f'{objective.worst:g} × worst {d.get("worst_deg", math.nan):.4f}° + '
+        f'{objective.saturation:g} × saturation {d.get("saturation_pct", math.nan):.3f} % + '
+        f'{objective.oscillation:g} × oscillation {d.get("oscillation_deg", math.nan):.4f}° '
+        f'({objective.metric} RMSE of {"+".join(objective.axes)})',
+        'load on running nodes: bicopter param load pid_pitch THIS.yaml (and pid_roll, pid_yaw)',
+    ])
