@@ -16,6 +16,11 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ros2launch</exec_depend>
 
+  <!-- bicopter autotune / sweep: optuna (+ cmaes for its CMA-ES sampler), tqdm; ray optional -->
+  <exec_depend>python3-optuna-pip</exec_depend>
+  <exec_depend>python3-cmaes-pip</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
