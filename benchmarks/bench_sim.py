@@ -1,82 +1,192 @@
-"""Simulator speed: plant-core steps/s, SimulatedBicopter periods/s, imu node rate and jitter.
+"""Simulator speed: compiled kernels beside the scalar Python they replaced, batches, the loop.
 
-Run: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 10]``. Prints numbers, asserts nothing.
-The node part starts ``plant`` and ``imu`` as processes on a private loopback domain
-(``bicopter_common.testing``) and listens to ``imu/data_raw`` for ``--seconds``.
+Run: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 10] [--no-nodes] [--tuning]``.
+Prints numbers, asserts nothing; rates are per second of CPU time of this process (the machine
+may be shared: CPU time is what the code costs, wall time also counts other processes).
+
+- first compile: the kernels compiled into an empty cache (a subprocess with its own
+  ``NUMBA_CACHE_DIR``), then loaded from it by a second one;
+- plant core and ``SimulatedBicopter``: compiled, and the scalar Python of ``--baseline``
+  (default: the last commit before compilation, extracted with ``git archive`` into a temporary
+  directory; skipped outside a git checkout);
+- ``Fleet``: plant + MPU6050 of 1, 64 and 1024 vehicles in one call, vehicle-seconds per second;
+- the nodes ``plant`` + ``imu`` as processes (unless ``--no-nodes``);
+- ``--tuning``: objective evaluations (one gain set on winds 8/9/10 kn × 2 seeds) per second on
+  1 and 2 cores and the wall time a 200-evaluation tune would take;
+- last line: the in-process closed loop (``bicopter_control.closed_loop``: compiled plant and
+  MPU6050, the attitude_estimator node's core, MultiWii PIDs, BI mixer) as ``closed loop: <N>x
+  real time on one core``.
 """
 
 import argparse
+import importlib
 import os
+from pathlib import Path
+import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
 
+ROOT = Path(__file__).resolve().parent.parent
+BASELINE_COMMIT = 'a58cfc6'  # the last commit with the scalar-Python plant
+PERIOD = 0.0028
+
 
 def rate(fn, n):
-    """Calls per second of CPU time of this process (the machine is shared: CPU time is what the
-    code costs; wall time also counts other processes)."""
+    """Calls per second of CPU time of this process."""
     t0 = time.process_time()
     fn(n)
     return n / (time.process_time() - t0)
 
 
-def bench_vectors(n=50_000):
-    """Why the per-step code is scalar: a 3-vector cross product, numpy vs plain floats."""
-    from bicopter_sim.rigid_body import cross
-    a, b = np.array([0.1, 0.2, 0.3]), np.array([1.0, -2.0, 0.5])
-    ta = time.process_time()
-    for _ in range(n):
-        np.cross(a, b)
-    t_np = (time.process_time() - ta) / n
-    ta = time.process_time()
-    for _ in range(n):
-        cross(0.1, 0.2, 0.3, 1.0, -2.0, 0.5)
-    t_py = (time.process_time() - ta) / n
-    return t_np, t_py
+# ------------------------------------------------------------------------ compile and cache
+COMPILE = '''
+import time
+t = time.process_time()
+from bicopter_sim.simulated_bicopter import SimulatedBicopter
+from bicopter_sim.fleet import Fleet
+sim = SimulatedBicopter(wind_knots=9.0, seed=1)
+hp = sim.hover_pwm()
+sim.step((hp, hp, 1500, 1500))
+sim.plant.ideal_imu(sim.plant.step(sim.state, (hp, hp, 1500, 1500), 0.0007))
+Fleet([SimulatedBicopter(sim.params, seed=2)]).run((hp, hp, 1500, 1500), 2)
+print(time.process_time() - t)
+'''
 
 
-def bench_plant():
-    from bicopter_sim.plant import Plant
+def bench_compile():
+    """(cold s, warm s, cache size MB): CPU time from import to the first results, compiling
+    into an empty cache and then loading from it."""
+    with tempfile.TemporaryDirectory(prefix='bench_numba_') as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        env.pop('PYTHONDONTWRITEBYTECODE', None)
+        runs = [float(subprocess.run([sys.executable, '-c', COMPILE], env=env, check=True,
+                                     capture_output=True, text=True).stdout)
+                for _ in range(2)]
+        size = sum(f.stat().st_size for f in Path(cache).rglob('*') if f.is_file()) / 1e6
+    return runs[0], runs[1], size
+
+
+# ------------------------------------------------------------------------------ baseline
+def load_baseline(commit):
+    """The scalar-Python ``bicopter_sim`` and ``bicopter_control`` of ``commit`` as the packages
+    ``baseline_sim`` and ``baseline_control`` (from a temporary ``git archive``), or None."""
+    tmp = Path(tempfile.mkdtemp(prefix='bench_baseline_'))
+    try:
+        archive = subprocess.run(
+            ['git', '-C', str(ROOT), 'archive', commit, 'src/bicopter_sim/bicopter_sim',
+             'src/bicopter_control/bicopter_control'], capture_output=True, check=True)
+        subprocess.run(['tar', '-x', '-C', str(tmp)], input=archive.stdout, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    (tmp / 'src/bicopter_sim/bicopter_sim').rename(tmp / 'baseline_sim')
+    (tmp / 'src/bicopter_control/bicopter_control').rename(tmp / 'baseline_control')
+    sys.path.insert(0, str(tmp))
+    return (importlib.import_module('baseline_sim.plant'),
+            importlib.import_module('baseline_sim.simulated_bicopter'),
+            importlib.import_module('baseline_sim.wind'),
+            importlib.import_module('baseline_control.closed_loop'))
+
+
+# -------------------------------------------------------------------------------- plant
+def bench_plant(plant_mod, wind_mod, n=20000):
     from bicopter_sim.vehicle import load_profile
-    from bicopter_sim.wind import Wind
     p = load_profile('default')
-    hp = p.hover_pwm()
-    w0 = p.hover_rotor_speed()
+    hp, w0 = p.hover_pwm(), p.hover_rotor_speed()
     cases = [('testbed, still air', 'testbed', None, {}),
-             ('testbed, 9 kn Dryden', 'testbed', Wind(speed_knots=9.0), {}),
+             ('testbed, 9 kn Dryden', 'testbed', wind_mod.Wind(speed_knots=9.0), {}),
              ('flight, airborne', 'flight', None, {'position': (0, 0, 5)}),
              ('flight, on the ground', 'flight', None, {})]
     out = []
     for label, mode, wind, init in cases:
-        plant = Plant(p, mode, wind, np.random.default_rng(0))
+        plant = plant_mod.Plant(p, mode, wind, np.random.default_rng(0))
         state = [plant.initial_state(rotor_speed=(w0, w0), pwm=(hp, hp, 1500, 1500), **init)]
 
-        def run(n, plant=plant, state=state):
+        def run(k, plant=plant, state=state):
             s = state[0]
             cmd = (hp, hp, 1520, 1480)
-            for _ in range(n):
+            for _ in range(k):
                 s = plant.step(s, cmd, 0.0007)
             state[0] = s
 
-        out.append((label, rate(run, 20000)))
+        run(10)
+        out.append((label, rate(run, n)))
     return out
 
 
-def bench_simulated_bicopter():
-    from bicopter_sim.simulated_bicopter import SimulatedBicopter
+def bench_simulated_bicopter(sim_mod, n=3000):
     out = []
     for label, kw in (('testbed, still air, 4 substeps', {}),
                       ('testbed, 9 kn, 4 substeps', {'wind_knots': 9.0}),
                       ('flight, 4 substeps', {'mode': 'flight'})):
-        sim = SimulatedBicopter(seed=0, **kw)
+        sim = sim_mod.SimulatedBicopter(seed=0, **kw)
         hp = sim.hover_pwm()
-        r = rate(lambda n: sim.run((hp, hp, 1500, 1500), n), 3000)
-        out.append((label, r, r * sim.imu_period))
+        sim.step((hp, hp, 1500, 1500))
+        out.append((label, rate(lambda k: sim.run((hp, hp, 1500, 1500), k), n)))
     return out
 
 
+def bench_fleet(sizes=(1, 64, 1024), periods=357, vehicle_periods=100_000):
+    """{V: vehicle-periods per CPU second} of ``Fleet.run``: every vehicle its own seed, 9 kn,
+    hover command, one second of sim time from level (the same trajectories for every V; small
+    fleets are run again until ``vehicle_periods`` are done)."""
+    from bicopter_sim.fleet import Fleet
+    from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    from bicopter_sim.vehicle import load_profile
+    p = load_profile('default')
+    hp = p.hover_pwm()
+    out = {}
+    for v in sizes:
+        cpu = done = 0
+        while done < vehicle_periods:
+            fleet = Fleet([SimulatedBicopter(p, seed=i, wind_knots=9.0) for i in range(v)])
+            t0 = time.process_time()
+            fleet.run((hp, hp, 1500, 1500), periods)
+            cpu += time.process_time() - t0
+            done += v * periods
+        out[v] = done / cpu
+    return out
+
+
+# --------------------------------------------------------------------------- closed loop
+def closed_loop_rate(sim_mod, loop_mod, seconds=10.0):
+    """Real-time factor per CPU second of one closed-loop run: test bed, 9 kn, MultiWii test-bed
+    gains, the attitude_estimator node's core."""
+    from bicopter_control.closed_loop import NodeEstimatorAttitude
+    sim = sim_mod.SimulatedBicopter(wind_knots=9.0, seed=1, wind_start=2.0)
+    pids = loop_mod.make_pids('multiwii', 'testbed')
+    t0 = time.process_time()
+    loop_mod.run(sim, pids, 1650.0, seconds, attitude=NodeEstimatorAttitude(), arm_after=1.0)
+    return seconds / (time.process_time() - t0)
+
+
+def bench_tuning(trials=4):
+    """(evaluations per wall second on 1 and 2 workers): one evaluation = one gain set on the
+    robust objective's 6 runs (8/9/10 kn × seeds 1, 2) of 14 s."""
+    from bicopter_bringup.tuning.evaluation import Objective
+    from bicopter_bringup.tuning.executors import PoolExecutor, SerialExecutor
+    from bicopter_bringup.tuning.gains import GainSet
+    from bicopter_bringup.tuning.scenarios import paper_winds
+    base = GainSet.preset('testbed')
+    scenarios = paper_winds()
+    gains = [base.replace(label=f'g{i}', **{'pitch.kp': 3.0 + 0.1 * i}) for i in range(trials)]
+    pairs = [(g, s) for g in gains for s in scenarios]
+    out = {}
+    for workers, ex in ((1, SerialExecutor()), (2, PoolExecutor(2))):
+        try:
+            ex.evaluate(pairs[:workers])  # start the workers, load the kernels
+            t0 = time.monotonic()
+            results = ex.evaluate(pairs)
+            out[workers] = trials / (time.monotonic() - t0)
+        finally:
+            ex.close()
+    Objective()(results[:len(scenarios)])
+    return out
+
+
+# ---------------------------------------------------------------------------------- nodes
 def cpu_seconds(pid):
     """User + system CPU time (s) of a process, from /proc."""
     with open(f'/proc/{pid}/stat') as f:
@@ -114,7 +224,7 @@ def bench_nodes(seconds):
     recv = np.array([a for a, _ in arrivals], dtype=np.int64)
     stamps = np.array([s for _, s in arrivals], dtype=np.int64)
     span = (stamps[-1] - stamps[0]) * 1e-9
-    expected = round(span / 0.0028) + 1
+    expected = round(span / PERIOD) + 1
     gaps = np.diff(recv) * 1e-6  # ms
     stamp_gaps = np.diff(stamps) * 1e-6
     latency = (recv - stamps) * 1e-6
@@ -130,32 +240,10 @@ def bench_nodes(seconds):
     }
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--seconds', type=float, default=10.0, help='node measurement time')
-    ap.add_argument('--no-nodes', action='store_true', help='skip the node processes')
-    args = ap.parse_args(argv)
-
-    print('load average %.1f %.1f %.1f on %d CPUs; rates are per second of CPU time'
-          % (*os.getloadavg(), os.cpu_count()))
-    t_np, t_py = bench_vectors()
-    print('3-vector cross product: numpy %.2f µs, scalar Python %.2f µs (%.0f× faster)'
-          % (t_np * 1e6, t_py * 1e6, t_np / t_py))
-    print('\nPlant core (one RK4 physics step of 0.7 ms, default profile):')
-    for label, r in bench_plant():
-        print(f'  {label:26s} {r:9.0f} steps/s  ({r * 0.0007:5.1f}× real time at the 1428 Hz '
-              'physics rate)')
-    print('\nSimulatedBicopter (plant + MPU6050, one 2.8 ms IMU period per step):')
-    for label, r, rt in bench_simulated_bicopter():
-        print(f'  {label:32s} {r:7.0f} periods/s  ({rt:5.1f}× real time)')
-    print('\nAnchors (ANCHORS.md): RotorPy sequential < 1 k steps/s (batched ~12 k/s); '
-          'gym-pybullet-drones ~15× real time at 240 Hz; crazyswarm2 sim 0.7× real time for one '
-          'drone, 0.07× through its ROS launch. None of them models tilting rotors.')
-    if args.no_nodes:
-        return 0
-    print(f'\nNodes plant + imu (real time, processes, loopback), {args.seconds:.0f} s of '
+def print_nodes(seconds):
+    print(f'\nNodes plant + imu (real time, processes, loopback), {seconds:.0f} s of '
           'imu/data_raw:')
-    r = bench_nodes(args.seconds)
+    r = bench_nodes(seconds)
     print(f'  samples {r["samples"]}, achieved rate {r["rate_hz"]:.1f} Hz (target 357.1), '
           f'lost {r["lost_pct"]:.2f} %')
     print('  stamp gap median %.3f ms, max %.3f ms' % r['stamp_gap_ms'])
@@ -166,6 +254,70 @@ def main(argv=None):
     print('  CPU: plant %.0f %%, imu %.0f %% of one core = %.2f / %.2f ms per delivered sample '
           '(real time needs < 2.8 ms together, plus the rest of the graph)'
           % (*r['cpu_pct'], *per))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--seconds', type=float, default=10.0, help='node measurement time')
+    ap.add_argument('--no-nodes', action='store_true', help='skip the node processes')
+    ap.add_argument('--tuning', action='store_true',
+                    help='also measure objective evaluations per second (1 and 2 workers)')
+    ap.add_argument('--baseline', default=BASELINE_COMMIT,
+                    help='git commit of the scalar-Python plant to compare with (default '
+                         '%(default)s; "none" to skip)')
+    args = ap.parse_args(argv)
+
+    print('load average %.1f %.1f %.1f on %d CPUs; rates are per second of CPU time'
+          % (*os.getloadavg(), os.cpu_count()))
+    cold, warm, size = bench_compile()
+    print(f'first compile of the kernels: {cold:.1f} s CPU (import to first results, empty '
+          f'cache); from the cache: {warm:.2f} s; cache {size:.1f} MB')
+    from bicopter_control import closed_loop
+    from bicopter_sim import plant, simulated_bicopter, wind
+    base = None if args.baseline == 'none' else load_baseline(args.baseline)
+    if base is None and args.baseline != 'none':
+        print(f'(no scalar-Python baseline: git archive {args.baseline} failed)')
+
+    def both(label, new, old, unit, scale, scale_label):
+        print(f'\n{label}:')
+        old = dict(old) if old is not None else {}
+        for name, r in new:
+            line = f'  {name:32s} compiled {r:9.0f} {unit} ({r * scale:6.1f}× {scale_label})'
+            if name in old:
+                o = old[name]
+                line += f'   scalar Python {o:7.0f} ({o * scale:5.1f}×)  → {r / o:4.1f}× faster'
+            print(line)
+
+    both('Plant core (one RK4 physics step of 0.7 ms, default profile, Plant.step from Python)',
+         bench_plant(plant, wind), bench_plant(base[0], base[2]) if base else None,
+         'steps/s', 0.0007, 'real time')
+    both('SimulatedBicopter (plant + MPU6050, one 2.8 ms IMU period per step)',
+         bench_simulated_bicopter(simulated_bicopter),
+         bench_simulated_bicopter(base[1]) if base else None, 'periods/s', PERIOD, 'real time')
+    print('\nFleet (plant + MPU6050 of V vehicles in one compiled call, 9 kn, constant '
+          'command):')
+    for v, r in bench_fleet().items():
+        print(f'  {v:5d} vehicles: {r:9.0f} vehicle-periods/s = {r * PERIOD:7.0f} simulated '
+              'vehicle-seconds per CPU second')
+    print('\nAnchors (ANCHORS.md): RotorPy sequential < 1 k steps/s (batched ~12 k/s); '
+          'gym-pybullet-drones ~15× real time at 240 Hz; crazyswarm2 sim 0.7× real time for one '
+          'drone, 0.07× through its ROS launch. None of them models tilting rotors.')
+    if args.tuning:
+        r = bench_tuning()
+        print('\nObjective evaluations (one gain set on 8/9/10 kn × 2 seeds, 14 s runs; wall '
+              'time):')
+        for workers, v in r.items():
+            print(f'  {workers} worker(s): {v:.3f} evaluations/s → a 200-evaluation tune '
+                  f'takes {200 / v / 60:.0f} min')
+    if not args.no_nodes:
+        print_nodes(args.seconds)
+    loop = closed_loop_rate(simulated_bicopter, closed_loop)
+    if base:
+        old = closed_loop_rate(base[1], base[3])
+        print(f'\nclosed loop before compilation (scalar-Python plant): {old:.1f}× real time; '
+              'now the plant and MPU6050 are compiled, the estimator, PIDs and mixer are still '
+              'Python')
+    print(f'closed loop: {loop:.1f}x real time on one core')
     return 0
 
 
