@@ -65,13 +65,25 @@ def test_the_result_file_is_taken_by_a_pid_node_at_start_and_by_param_load(
         lambda: ('pid_pitch', '/') in ros_graph.probe.node.get_node_names_and_namespaces(),
         timeout=60, what='the pid_pitch node')
     assert (get('kp'), get('kd'), get('level_kp')) == (4.7, 31.0, 12.3)
-    second = tmp_path / 'again.yaml'
-    tuned.replace(**{'pitch.kp': 2.2, 'pitch.ki': 0.05}).dump(second)
+    files = tuned.replace(**{'pitch.kp': 2.2, 'pitch.ki': 0.05}).dump_per_node(
+        tmp_path / 'again.yaml')
     capsys.readouterr()
-    assert cli_main(['param', 'load', 'pid_pitch', str(second), '--timeout', '30']) == 0
+    assert cli_main(['param', 'load', 'pid_pitch', str(files['pitch']), '--timeout', '30']) == 0
     out = capsys.readouterr().out
     assert 'Set parameter kp successful' in out
     assert (get('kp'), get('ki')) == (2.2, 0.05)
+    # what `ros2 param load /pid_pitch FILE` runs in Jazzy: rclpy's parameter client, which
+    # sets every section of the file on the node — hence one file per node
+    from rclpy.parameter_client import AsyncParameterClient
+    probe = ros_graph.probe
+    client = AsyncParameterClient(probe.node, 'pid_pitch')
+    probe.wait_until(client.services_are_ready, 30, 'the parameter services')
+    files = tuned.replace(**{'pitch.kp': 5.5, 'pitch.kd': 17.0}).dump_per_node(
+        tmp_path / 'third.yaml')
+    future = client.load_parameter_file(str(files['pitch']))
+    probe.wait_until(future.done, 30, 'set_parameters')
+    assert all(r.successful for r in future.result().results)
+    assert (get('kp'), get('kd'), get('ki')) == (5.5, 17.0, 0.03)
 
 
 def test_perturbed_inertia_stays_physical():

@@ -92,7 +92,8 @@ def main(args):
         if bar is not None:
             bar.close()
         executor.close()
-    result.gains.dump(args.out, result_header(result, base, scenarios, objective))
+    singles = result.gains.dump_per_node(args.out, result_header(result, base, scenarios,
+                                                                 objective))
     d = result.details
     print(f'best objective {result.value:.4f} (mean {d["mean_deg"]:.3f}°, worst '
           f'{d["worst_deg"]:.3f}°, saturation {d["saturation_pct"]:.2f} %, oscillation '
@@ -102,5 +103,7 @@ def main(args):
         g = result.gains.axes[axis]
         print(f'  {axis}: ' + ', '.join(f'{k} {g[k]:g}' for k in sorted(g)
                                         if isinstance(g[k], float)))
-    print(f'wrote {args.out}')
+    print(f'wrote {args.out} (all nodes, for --params-file) and '
+          f'{", ".join(str(p) for p in singles.values())} (one per running node: '
+          '`bicopter param load pid_pitch FILE`, `ros2 param load /pid_pitch FILE`)')
     return 0

@@ -148,5 +148,6 @@ def result_header(result, base, scenarios, objective):
         f'{objective.saturation:g} × saturation {d.get("saturation_pct", math.nan):.3f} % + '
         f'{objective.oscillation:g} × oscillation {d.get("oscillation_deg", math.nan):.4f}° '
         f'({objective.metric} RMSE of {"+".join(objective.axes)})',
-        'load on running nodes: bicopter param load pid_pitch THIS.yaml (and pid_roll, pid_yaw)',
+        'start nodes with --params-file THIS.yaml; on running nodes load the per-node files:',
+        'bicopter param load pid_pitch THIS.pid_pitch.yaml (or ros2 param load /pid_pitch …)',
     ])

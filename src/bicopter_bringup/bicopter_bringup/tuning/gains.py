@@ -110,6 +110,22 @@ class GainSet:
         with open(path, 'w') as f:
             f.write(f'# form: {self.form}\n' + lines + text)
 
+    def dump_per_node(self, path, header='', axes=AXES):
+        """Write :meth:`dump` to ``path`` (every node's section: for ``--params-file``, where rcl
+        picks each node's section) and one file per node beside it, ``<stem>.pid_<axis>.yaml``:
+        Jazzy's ``ros2 param load NODE FILE`` (rclpy's ``AsyncParameterClient.
+        load_parameter_file``) sets the parameters of *every* section of a file on NODE, so a
+        running node must be given its own file. Returns the per-node paths."""
+        from pathlib import Path
+        path = Path(path)
+        self.dump(path, header, axes)
+        out = {}
+        for axis in axes:
+            single = path.with_name(f'{path.stem}.pid_{axis}{path.suffix or ".yaml"}')
+            self.dump(single, header, (axis,))
+            out[axis] = single
+        return out
+
     @classmethod
     def load(cls, path, form=None, label=None):
         """Read a params file with ``pid_roll``/``pid_pitch``/``pid_yaw`` sections (the
