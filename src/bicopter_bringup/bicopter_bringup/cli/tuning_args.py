@@ -21,7 +21,10 @@ def add_run(parser, duration=14.0):
                    help='fan switch-on time, s (default %(default)s)')
     g.add_argument('--measure-from', type=float, default=4.0,
                    help='start of the RMSE window, s (default %(default)s)')
-    g.add_argument('--throttle', type=float, default=1650.0, help='µs (default %(default)s)')
+    g.add_argument('--throttle', type=float, default=1650.0,
+                   help='test bed: throttle µs (default %(default)s)')
+    g.add_argument('--altitude', type=float, default=1.0,
+                   help='flight: height the altitude hold keeps, m (default %(default)s)')
     g.add_argument('--estimator', choices=('node', 'truth'), default='node',
                    help="attitude the PIDs see: the attitude_estimator node's core on the "
                         'MPU6050 (default) or the true attitude')
@@ -44,7 +47,7 @@ def add_executor(parser):
 def run_kwargs(args):
     return dict(profile=args.profile, mode=args.mode, duration=args.duration,
                 wind_start=args.wind_start, measure_from=args.measure_from,
-                throttle=args.throttle, estimator=args.estimator)
+                throttle=args.throttle, altitude=args.altitude, estimator=args.estimator)
 
 
 def load_gains(spec, form=None):

@@ -119,7 +119,9 @@ class InProcessLoop:
                                 imu_config=scenario.imu_config(),
                                 wind_start=scenario.wind_start)
         attitude = NodeEstimatorAttitude() if scenario.estimator == 'node' else truth_attitude
-        return run(sim, gains.controllers(), scenario.throttle, scenario.duration,
+        throttle = scenario.throttle if scenario.mode == 'testbed' else altitude_hold(
+            sim, scenario)
+        return run(sim, gains.controllers(), throttle, scenario.duration,
                    attitude=attitude, arm_after=scenario.arm_after)
 
     def evaluate(self, pairs):
@@ -130,6 +132,22 @@ class InProcessLoop:
             out.append(metrics_of(loop_run, scenario, gains.label,
                                   time.process_time() - t0))
         return out
+
+
+def altitude_hold(sim, scenario):
+    """Flight: the throttle ``(time, sample) → µs`` of an altitude hold on the true height at
+    ``scenario.altitude`` (hover feed-forward of the vehicle), integrating only once armed."""
+    from bicopter_control.altitude import AltitudeGains, AltitudeHold
+    hold = AltitudeHold(AltitudeGains(hover=sim.hover_pwm()))
+
+    def throttle(t, s):
+        if t < scenario.arm_after:
+            return hold.gains.hover
+        w, x, y, _ = s.quaternion
+        tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+        return hold.update(scenario.altitude, s.position[2], s.velocity[2], tilt,
+                           sim.imu_period)
+    return throttle
 
 
 def backend(name=DEFAULT_BACKEND):

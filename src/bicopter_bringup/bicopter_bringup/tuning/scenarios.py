@@ -33,8 +33,10 @@ IMU_SCALES = {
 class Scenario:
     """One run. Times in s of sim time; ``wind_knots`` the fan's mean speed, switched on at
     ``wind_start``; ``measure_from`` the start of the RMSE window (to ``duration``); ``throttle``
-    µs (constant); ``arm_after`` s (the mixer arms then); ``estimator``: 'node' (the
-    attitude_estimator node's core with its defaults) or 'truth'.
+    µs (constant, test bed); ``altitude`` m (flight: ``bicopter_control.altitude.AltitudeHold`` on
+    the true height sets the throttle, as the flight profile does); ``arm_after`` s (the mixer
+    arms then); ``estimator``: 'node' (the attitude_estimator node's core with its defaults) or
+    'truth'.
 
     ``vehicle``: ((field, factor or value), …) applied to the profile (:data:`VEHICLE_SCALES`
     are factors, ``inertia`` takes three, :data:`VEHICLE_VALUES` are values); ``imu``:
@@ -49,6 +51,7 @@ class Scenario:
     profile: str = 'default'
     mode: str = 'testbed'
     throttle: float = 1650.0
+    altitude: float = 1.0
     arm_after: float = 2.5
     estimator: str = 'node'
     vehicle: tuple = ()
