@@ -50,6 +50,9 @@ def main(args):
     from ..tuning.executors import make_executor
     from ..tuning.scenarios import paper_winds
     from . import tuning_args
+    if args.trials < 1:
+        print(f'error: --trials must be ≥ 1, got {args.trials}', file=sys.stderr)
+        return 2
     try:
         base = tuning_args.load_gains(args.gains, args.form)
         scenarios = paper_winds(tuple(args.seeds), tuple(args.winds),

@@ -38,6 +38,9 @@ def main(args):
     from ..tuning.executors import make_executor
     from ..tuning.scenarios import Spread, sample_scenarios
     from . import tuning_args
+    if args.runs < 1:
+        print(f'error: --runs must be ≥ 1, got {args.runs}', file=sys.stderr)
+        return 2
     try:
         gains = tuning_args.load_gains(args.gains)
         spread = Spread.parse(args.spread)

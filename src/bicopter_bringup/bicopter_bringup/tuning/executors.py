@@ -8,8 +8,12 @@ evaluated deterministically, so the same pairs give the same numbers on any exec
 import concurrent.futures as cf
 import multiprocessing
 import os
+import signal
+import time
 
 from .evaluation import DEFAULT_BACKEND, evaluate_chunk
+
+LOCAL_START_ATTEMPTS = 3
 
 
 def _chunks(items, n):
@@ -89,9 +93,23 @@ class RayExecutor:
                   'configure_logging': False}
         if address == 'local':
             kwargs['num_cpus'] = cpus or len(os.sched_getaffinity(0))
-            ray.init(**kwargs)
         else:
-            ray.init(address=address, **kwargs)
+            kwargs['address'] = address
+        # a private instance on a loaded machine may miss Ray's fixed 30 s for its raylet to
+        # register; starting again usually succeeds
+        attempts = LOCAL_START_ATTEMPTS if address == 'local' else 1
+        for attempt in range(attempts):
+            before = _children()
+            try:
+                ray.init(**kwargs)
+                break
+            except Exception as exc:  # Ray raises bare Exceptions (timeouts, refused connections)
+                ray.shutdown()
+                _stop(_children() - before)  # what the failed start left running
+                if attempt + 1 == attempts:
+                    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                    raise RuntimeError(f'could not start or reach Ray at {address!r}: {text}'
+                                       ) from None
         self.workers = int(ray.cluster_resources().get('CPU', 1))
         self.backend = backend
         self.chunks_per_worker = chunks_per_worker
@@ -121,9 +139,51 @@ class RayExecutor:
         self._ray.shutdown()
 
 
+def _children():
+    """PIDs of this process's child processes (from /proc)."""
+    me, out = os.getpid(), set()
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                with open(f'/proc/{entry}/stat') as f:
+                    ppid = int(f.read().rsplit(')', 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == me:
+                out.add(int(entry))
+    return out
+
+
+def _stop(pids, grace=5.0):
+    """SIGTERM ``pids``, SIGKILL those still alive after ``grace`` seconds, reap them."""
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + grace
+    left = set(pids)
+    while left and time.monotonic() < deadline:
+        for pid in list(left):
+            try:
+                if os.waitpid(pid, os.WNOHANG)[0]:
+                    left.discard(pid)
+            except ChildProcessError:
+                left.discard(pid)
+        time.sleep(0.1)
+    for pid in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            pass
+
+
 def make_executor(workers=None, ray_address=None, ray_cpus=None, backend=DEFAULT_BACKEND):
     """The executor the command line asks for: Ray if ``ray_address``, else a pool of
     ``workers`` processes (this process alone for 1)."""
+    if workers is not None and workers < 1:
+        raise RuntimeError(f'--workers must be ≥ 1, got {workers}')
     if ray_address:
         return RayExecutor(ray_address, ray_cpus, backend)
     if workers == 1:
