@@ -98,6 +98,7 @@ class MultiWiiFirmware:
         self._rc_timer_us = 0
         self.armed = False
         self.arm_refusals = 0
+        self.arm_guard = None  # () -> bool: a personality's own arming rules (board_msp.py)
         self.motor = [MINCOMMAND] * 8
         self.servo = [1500] * 8
         self.axis_pid = [0, 0, 0]
@@ -114,6 +115,11 @@ class MultiWiiFirmware:
         self._motor_test_loops = 0
 
     # --- what MSP reads and writes -------------------------------------------------------
+    @property
+    def calibrating(self):
+        """True while the gyro calibration of the first loops runs."""
+        return self._calibrating > 0
+
     def mode_flags(self):
         return (1 << BOXARM if self.armed else 0) | (1 << BOXANGLE)
 
@@ -247,7 +253,8 @@ class MultiWiiFirmware:
                            data[2] - MIDRC, self._throttle(data[3])]
 
     def _go_arming(self):
-        if self.dynbalance or self._calibrating > 0 or not self.imu.small_angles_25:
+        if self.dynbalance or self._calibrating > 0 or not self.imu.small_angles_25 or (
+                self.arm_guard is not None and not self.arm_guard()):
             self.arm_refusals += 1
             return
         self.armed = True

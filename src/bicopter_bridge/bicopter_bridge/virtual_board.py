@@ -5,10 +5,15 @@ PID and BI mixer on the simulated MPU6050 and plant) at 357 Hz in real time, and
 pseudo-terminal (``--pty PATH``: a symlink to the new ``/dev/pts/N``, opened by the bridge like a
 USB adapter) or a TCP port on 127.0.0.1 (``--tcp PORT``, the bridge's
 ``socket://127.0.0.1:PORT``). Replies leave at the configured baud (``--baud``, 0 = unpaced), one
-MSP frame handled per loop, as the firmware does. No ROS: it stands where the hardware stands.
+MSP frame handled per loop, as the firmware does; ``--dialect betaflight`` answers as Betaflight
+4.5 does instead (one command per 10 ms serial task, its units and axes, arming-disable flags:
+:class:`~bicopter_bridge.board_msp.BetaflightResponder`). No ROS: it stands where the hardware
+stands. It prints a line when the host's RC starts or stops asking to arm, when the board arms
+or disarms, and after the first 10 RC frames.
 
     virtual_board --pty /tmp/bicopter_board
     virtual_board --tcp 5762 --mode flight --seed 3
+    virtual_board --tcp 5761 --dialect betaflight --arm-aux 1
 
 Started by the launcher like a node (``--ros-args -r __node:=NAME --params-file F -p k:=v``),
 it takes its options from the ``-p`` values and from ``ros__parameters`` of its name in the
@@ -137,10 +142,11 @@ class BoardProcess:
     """The real-time loop: firmware step, MSP in, one frame answered, bytes out at the baud."""
 
     def __init__(self, port, firmware, baud=115200, loop_hz=1e6 / LOOP_TIME_US,
-                 dialect='multiwii'):
+                 dialect='multiwii', acc_1g=2048, echo=False):
         self.port = port
         self.fw = firmware
-        self.msp = responder(firmware, dialect)
+        self.msp = responder(firmware, dialect, acc_1g)
+        self.echo = echo
         self.baud = baud
         self.period = 1.0 / loop_hz
         self.tx = bytearray()
@@ -166,6 +172,9 @@ class BoardProcess:
                 self.msp.receive(data, now)
             if len(self.tx) <= TX_BUSY:
                 self.tx += self.msp.service()
+            for event in self.msp.take_events():
+                if self.echo:
+                    print(f'virtual_board: {event}', flush=True)
             self._write(now - last)
             last = now
             nxt += period
@@ -220,8 +229,12 @@ def _parser():
     p.add_argument('--wind-knots', type=float, default=0.0, help='mean wind speed (knots)')
     p.add_argument('--seed', type=int, default=0, help='seed of the plant and sensor noise')
     p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii',
-                   help='answer MSP as MultiWii 2.4 (default) or in Betaflight 4.5\'s dialect '
-                        '(same firmware loop underneath; arm it with --arm-aux 1)')
+                   help='answer MSP as MultiWii 2.4 (default) or as Betaflight 4.5 (one command '
+                        'per 10 ms task, its units, axes and arming-disable flags; same firmware '
+                        'loop underneath; arm it with --arm-aux 1)')
+    p.add_argument('--acc-1g', type=int, default=2048, choices=(256, 512, 2048, 4096),
+                   help='Betaflight dialect: accelerometer counts per g in RAW_IMU (2048 as an '
+                        'MPU6000; 256 as the simulator\'s virtual sensor; 4096 as a BMI160)')
     p.add_argument('--dynbalance', action='store_true',
                    help='a DYNBALANCE build: SET_MOTOR drives the motors, no flight mixer')
     p.add_argument('--arm-aux', type=int, default=0, choices=range(5),
@@ -294,7 +307,8 @@ def main(argv=None):
     except (OSError, ValueError, KeyError) as exc:
         print(f'virtual_board: error: {exc}', file=sys.stderr)
         return 2
-    proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz, dialect=args.dialect)
+    proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz, dialect=args.dialect,
+                        acc_1g=args.acc_1g, echo=True)
 
     def stop(signum, frame):
         proc.running = False
@@ -308,8 +322,11 @@ def main(argv=None):
         proc.run(args.duration)
     finally:
         port.close()
-    print(f'virtual_board: stopped after {fw.loops} loops, {proc.msp.n["handled"]} MSP frames, '
-          f'{proc.overruns} overruns', flush=True)
+    n = proc.msp.n
+    extra = (f', RX losses {n["rx_losses"]}, largest RC gap {n["rc_gap_max_ms"]:.0f} ms'
+             if 'rx_losses' in n else '')
+    print(f'virtual_board: stopped after {fw.loops} loops, {n["handled"]} MSP frames, '
+          f'{n["rc_frames"]} RC frames, {proc.overruns} overruns{extra}', flush=True)
     return 0
 
 

@@ -1,5 +1,6 @@
 """The host session core driven frame by frame (no port): identification of both dialects,
-transactions, refusals, timeouts, RC keep-alive."""
+transactions, refusals, timeouts, RC keep-alive first and its gaps, sample stamps, parser bound,
+nothing of a previous board kept."""
 
 import pytest
 
@@ -45,17 +46,35 @@ def test_multiwii_identification_then_pid_read():
     assert c.pid.axis('roll') == (33, 30, 23)
 
 
-def test_betaflight_identification_and_acc_scale():
+def test_betaflight_identification_asks_board_info_and_scales_by_it():
     wire = Wire()
     c = BoardClient(wire)
     c.on_connect(0.0)
     c.tick(0.0)
+    wire.frames()
     feed(c, encode_v1(m.IDENT, b'', ERROR),
          m.reply(m.ApiVersion(0, 1, 46), m.BETAFLIGHT), m.reply(m.FcVariant('BTFL'),
                                                                  m.BETAFLIGHT))
+    assert c.state == IDENTIFYING
+    assert [f.cmd for f in wire.frames()] == [m.BOARD_INFO]
+    feed(c, m.reply(m.BoardInfo('SITL', target='SITL'), m.BETAFLIGHT))
     assert c.state == READY and c.dialect == m.BETAFLIGHT
-    assert c.info.describe() == 'BTFL API 1.46'
-    assert units.imu_scale(c.dialect, c.info.api.version).acc_per_g == 2048.0
+    assert c.info.describe() == 'BTFL API 1.46 on SITL'
+    scale = units.imu_scale(c.dialect, c.info.api.version, board_id=c.info.board.identifier)
+    assert (scale.acc_per_g, scale.source, scale.axes) == (256.0, 'board', units.FLU_AXES)
+    assert c.poller.max_in_flight == 2  # Betaflight: one command per 10 ms task
+
+
+def test_betaflight_without_board_info_assumes_and_says_so():
+    c = BoardClient(Wire())
+    c.on_connect(0.0)
+    c.tick(0.0)
+    feed(c, encode_v1(m.IDENT, b'', ERROR), m.reply(m.ApiVersion(0, 1, 46), m.BETAFLIGHT),
+         m.reply(m.FcVariant('BTFL'), m.BETAFLIGHT), encode_v1(m.BOARD_INFO, b'', ERROR))
+    assert c.state == READY and c.info.board is None
+    scale = units.imu_scale(c.dialect, c.info.api.version)
+    assert scale.acc_per_g == 2048.0 and scale.source == 'assumed' and '2048' in scale.reason
+    assert units.imu_scale(m.BETAFLIGHT, (1, 45)).acc_per_g == 512.0
 
 
 def test_handshake_is_retried_while_the_board_boots():
@@ -124,3 +143,62 @@ def test_late_and_unknown_replies_are_counted():
     feed(c, encode_v1(m.SET_PID, b'', FROM_BOARD))  # an ack nobody waits for
     feed(c, encode_v1(m.ATTITUDE, b'\x01', FROM_BOARD))  # too short
     assert c.n['unsolicited'] == 2 and c.n['acks'] == 1 and c.n['decode_errors'] == 1
+
+
+def test_rc_goes_first_and_its_gaps_are_measured():
+    wire = Wire()
+    c = ready(wire, rc_hz=25.0, rates={m.RAW_IMU: 100, m.ATTITUDE: 50})
+    c.set_rc((1500, 1500, 1500, 1000, 1000, 1000, 1000, 1000))
+    c.tick(0.1)
+    assert [f.cmd for f in wire.frames()][0] == m.SET_RAW_RC  # before the polls of this pass
+    c.tick(0.14)  # 40 ms later: the next keep-alive
+    c.tick(0.30)  # a 160 ms stall of the link thread
+    rc = [f for f in wire.frames() if f.cmd == m.SET_RAW_RC]
+    assert len(rc) == 2
+    assert c.rc_gap_max == pytest.approx(0.16)
+    assert c.take_rc_gap_window() == pytest.approx(0.16) and c.take_rc_gap_window() == 0.0
+
+
+def test_polls_are_stamped_from_the_request_time_not_a_burst_arrival():
+    wire = Wire()
+    c = ready(wire, rates={m.RAW_IMU: 100})
+    got = []
+
+    class L:
+        def on_message(self, msg, now, stamp):
+            got.append((now, stamp))
+    c.listener = L()
+    # a quick round trip first: the link's shortest round trip is 4 ms
+    c.tick(1.000)
+    wire.frames()
+    feed(c, m.reply(m.RawImu()), now=1.004)
+    # then three polls 10 ms apart whose replies an adapter releases together at 1.055
+    for t in (1.010, 1.020, 1.030):
+        c.tick(t)
+    assert [f.cmd for f in wire.frames()].count(m.RAW_IMU) == 3
+    feed(c, m.reply(m.RawImu()) * 3, now=1.055)
+    stamps = [s for _, s in got[1:]]
+    assert stamps == pytest.approx([1.012, 1.022, 1.032])  # request + half the 4 ms round trip
+    assert all(now == 1.055 for now, _ in got[1:])
+
+
+def test_a_new_connection_forgets_the_previous_board():
+    wire = Wire()
+    c = ready(wire)
+    assert c.pid is not None and len(c.pid.gains) == 10
+    c.on_disconnect(1.0)
+    assert c.pid is None
+    c.on_connect(2.0)
+    assert c.pid is None and c.info is None and c.timing.min_rtt is None
+
+
+def test_parser_bound_follows_the_replies_awaited():
+    wire = Wire()
+    c = ready(wire, rates={m.RAW_IMU: 100, m.ATTITUDE: 50})
+    assert c.payload_limit() == 30  # RAW_IMU 18, ATTITUDE 6 planned, PID 30 may come
+    c.transact(m.RC)
+    c.tick(1.0)
+    assert c.payload_limit() == 30
+    c.transact(123)  # a command of unknown reply size: the dialect's largest reply
+    c.tick(1.01)
+    assert c.payload_limit() == m.MAX_REPLY[m.MULTIWII]

@@ -73,12 +73,68 @@ def test_imu_units_invert_the_virtual_boards_conversion():
     assert w2 == pytest.approx(w, abs=math.radians(1 / 4.1))
 
 
-def test_imu_scale_by_dialect_and_version():
-    assert units.imu_scale(m.MULTIWII) == units.ImuScale(512.0, 4.1)
+def test_imu_scale_by_dialect_version_and_board():
+    mw = units.imu_scale(m.MULTIWII)
+    assert (mw.acc_per_g, mw.gyro_per_dps, mw.axes) == (512.0, 4.1, units.MULTIWII_AXES)
     assert units.imu_scale(m.BETAFLIGHT, (1, 45)).acc_per_g == 512.0
-    assert units.imu_scale(m.BETAFLIGHT, (1, 46)).acc_per_g == 2048.0
-    assert units.imu_scale(m.BETAFLIGHT, (1, 46), acc_per_g=4096).acc_per_g == 4096
-    assert units.imu_scale(m.BETAFLIGHT).gyro_per_dps == 1.0
+    bf = units.imu_scale(m.BETAFLIGHT, (1, 46))
+    assert (bf.acc_per_g, bf.source, bf.axes) == (2048.0, 'assumed', units.FLU_AXES)
+    assert units.imu_scale(m.BETAFLIGHT, (1, 46), board_id='SITL').acc_per_g == 256.0
+    user = units.imu_scale(m.BETAFLIGHT, (1, 46), acc_per_g=4096, board_id='SITL')
+    assert (user.acc_per_g, user.source) == (4096, 'parameter')
+    assert units.imu_scale(m.BETAFLIGHT).gyro_per_dps == pytest.approx(16.384)  # raw counts
+
+
+def test_betaflight_axes_are_the_identity_and_invert():
+    scale = units.imu_scale(m.BETAFLIGHT, (1, 46))
+    f, w = units.imu_to_flu(m.RawImu((100, -200, 2048), (164, -328, 16)), scale)
+    assert f == pytest.approx((100 / 2048 * units.G, -200 / 2048 * units.G, units.G))
+    assert w == pytest.approx(tuple(math.radians(v / 16.384) for v in (164, -328, 16)))
+    assert units.flu_to_imu(f, w, scale) == ((100, -200, 2048), (164, -328, 16))
+    mw = units.imu_scale(m.MULTIWII)
+    acc, gyro = si_to_driver(*w, *f)
+    assert units.flu_to_imu(*units.imu_to_flu(m.RawImu(acc, gyro), mw), mw) == (acc, gyro)
+
+
+def test_rest_check_names_the_likely_scale():
+    scale = units.imu_scale(m.BETAFLIGHT, (1, 46))
+    check = units.AccRestCheck(window=10)
+    assert check.verdict(scale)[0] is None
+    for _ in range(10):  # a 256-per-g board read as 2048: 1.23 m/s² at rest
+        check.add((0.0, 0.0, 256 / 2048 * units.G), (0.0, 0.0, 0.0), armed=False)
+    ok, text = check.verdict(scale)
+    assert ok is False and '1.23 m/s²' in text and '256 per g' in text
+    check.reset()
+    for _ in range(10):
+        check.add((0.0, 0.0, 30.0), (0.0, 0.0, 0.0), armed=True)  # armed: not at rest
+        check.add((0.0, 0.0, 30.0), (0.0, 0.0, 1.0), armed=False)  # turning: not at rest
+    assert check.verdict(scale)[0] is None
+    for _ in range(10):
+        check.add((0.1, 0.0, 9.8), (0.0, 0.01, 0.0), armed=False)
+    assert check.verdict(scale)[0] is True
+
+
+def test_betaflight_status_fields_and_flag_names():
+    from bicopter_bridge.msp import flags
+    bf = m.BetaflightStatus(123, 26, (1 << 2) | (1 << 12) | (1 << 25), 1, 41)
+    st = m.Status.betaflight_reply(312, 33, 1, bf)
+    payload = st.to_payload(m.BETAFLIGHT)
+    assert len(payload) == 24
+    back = m.Status.from_payload(payload, m.BETAFLIGHT)
+    assert back.armed() and back.betaflight() == bf
+    assert flags.names(bf.arming_disable_flags, 26, (1, 46)) == ['RXLOSS', 'CALIB', 'ARMSWITCH']
+    assert flags.names(1 << 3, 26, (1, 45)) == ['BADRX']
+    assert flags.names(1 << 28, 29) == ['ARM_SWITCH']
+    assert flags.names(1 << 29 | 1 << 26, 30) == ['FLAG26', 'ARMSWITCH']
+    assert m.Status(2800, 0, 1, 1, 0).betaflight() is None  # MultiWii's 11 bytes
+
+
+def test_board_info_layout():
+    info = m.BoardInfo('VBRD', target='BICOPTER_VIRTUAL', gyro_rate=357, problems=2)
+    back = m.BoardInfo.from_payload(info.to_payload())
+    assert back == info
+    with pytest.raises(m.PayloadError):
+        m.BoardInfo.from_payload(info.to_payload()[:12])
 
 
 def test_attitude_to_flu():
@@ -114,11 +170,20 @@ def test_budget_of_the_default_plan_by_hand():
     # replies: RAW_IMU 24 B ×100, ATTITUDE 12×50, MOTOR 22×20, SERVO 22×20, ANALOG 13×5,
     # STATUS 17×5 = 2400+600+440+440+65+85 = 4030 B/s; requests 6 B × 200/s = 1200 B/s,
     # SET_RAW_RC 22 B × 25/s = 550 B/s
-    b = budget(PLANS['default'], m.MULTIWII, 115200, rc_hz=25)
+    b = budget(PLANS[m.MULTIWII]['default'], m.MULTIWII, 115200, rc_hz=25)
     assert b['down'] == pytest.approx(4030)
     assert b['up'] == pytest.approx(1750)
     assert b['capacity'] == pytest.approx(11520)
     assert b['frames'] == pytest.approx(225)
+
+
+def test_betaflight_default_plan_fits_its_pace_with_margin():
+    b = budget(PLANS[m.BETAFLIGHT]['default'], m.BETAFLIGHT, 115200, rc_hz=25)
+    assert b['frames'] == pytest.approx(60) and b['frame_load'] <= 0.6
+    # STATUS is 24 bytes on 4.5, ALTITUDE 6, and every RC frame is acknowledged (6 bytes down)
+    assert budget({'status': 1}, m.BETAFLIGHT)['down'] == 30
+    assert budget({'altitude': 1}, m.BETAFLIGHT)['down'] == 12
+    assert budget({}, m.BETAFLIGHT, rc_hz=10)['down'] == 60
 
 
 def test_poller_spreads_requests_and_counts_timeouts():
@@ -153,8 +218,13 @@ def test_bench_test_refusals():
 
 def test_plans_that_do_not_fit_the_link_are_refused():
     from bicopter_bridge.msp.plan import plan_refusal
-    for rates in PLANS.values():
-        assert plan_refusal(rates, 115200, rc_hz=25) is None
-    assert 'B/s' in plan_refusal({'raw_imu': 450}, 115200, rc_hz=25)  # 10 800 B/s > 90 %
-    assert 'frames/s' in plan_refusal({'raw_imu': 300, 'attitude': 50}, 115200, rc_hz=25)
-    assert plan_refusal({'raw_imu': 100}, 9600) is not None  # 2400 B/s > 960 B/s
+    for dialect, plans in PLANS.items():
+        for rates in plans.values():
+            assert plan_refusal(rates, dialect, 115200, rc_hz=25) is None
+    mw = m.MULTIWII
+    assert 'B/s' in plan_refusal({'raw_imu': 450}, mw, 115200, rc_hz=25)  # 10 800 B/s > 90 %
+    assert 'frames/s' in plan_refusal({'raw_imu': 300, 'attitude': 50}, mw, 115200, rc_hz=25)
+    assert plan_refusal({'raw_imu': 100}, mw, 9600) is not None  # 2400 B/s > 960 B/s
+    # MultiWii's default plan is far beyond Betaflight's one command per 10 ms task
+    reason = plan_refusal(PLANS[mw]['default'], m.BETAFLIGHT, 115200, rc_hz=25)
+    assert '225 frames/s' in reason and '10 ms' in reason

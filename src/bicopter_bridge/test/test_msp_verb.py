@@ -15,7 +15,10 @@ def run(argv, capsys):
 def test_budget_table(capsys):
     rc, out = run(['budget', '--plan', 'default'], capsys)
     assert rc == 0
-    assert '| default | 4030 | 1750 | 35% | 225 |' in out.out
+    assert '| default | 4030 | 1750 | 35% | 225 | 63% of 357 | yes |' in out.out
+    rc, out = run(['budget', '--dialect', 'betaflight'], capsys)
+    assert rc == 0
+    assert '| default | 935 | 760 | 8% | 60 | 60% of 100 | yes |' in out.out
 
 
 def test_decode_reports_a_missing_bag_in_one_line(capsys, tmp_path):

@@ -2,13 +2,20 @@
 
 ROS-free and I/O-free: the link thread calls :meth:`BoardClient.on_connect`,
 :meth:`~BoardClient.on_frames` and :meth:`~BoardClient.tick` with the current time, and the
-client writes through the ``send(bytes)`` it was given. Other threads (the ROS executor) call
-:meth:`~BoardClient.transact` and :meth:`~BoardClient.set_rc`; those only queue work under a lock
-and return a ``concurrent.futures.Future``.
+client writes through the ``send(bytes)`` it was given. Other threads may call
+:meth:`~BoardClient.transact`, :meth:`~BoardClient.set_rc` and :meth:`~BoardClient.set_rates`:
+those only queue work under a lock, applied by the link thread at its next tick, and return at
+once (``transact`` a ``concurrent.futures.Future``).
 
-Identification: IDENT (MultiWii) and API_VERSION (Betaflight) are both asked; the one the board
-answers (the other gets ``$M!``) fixes the dialect unless it was given. Then the PID table is read
-and polling starts.
+Identification: IDENT (MultiWii) and API_VERSION + FC_VARIANT (Betaflight) are all asked; the one
+the board answers (the other gets ``$M!``) fixes the dialect unless it was given. A Betaflight
+board is also asked BOARD_INFO (its identifier tells the simulator, whose accelerometer has its
+own scale). Then the PID table is read and polling starts. A new connection forgets everything
+about the previous board (PID table, identity, round trips) before anything can use it.
+
+Each pass sends, in this order: the SET_RAW_RC keep-alive when due (on its own cadence, never
+behind polls), queued transactions, then polls up to ``max_in_flight`` outstanding. The gaps
+between RC frames as sent are measured (:attr:`BoardClient.rc_gap_max`).
 """
 
 from concurrent.futures import Future
@@ -17,14 +24,15 @@ import threading
 
 from . import messages as m
 from .codec import TO_BOARD, encode_v1
-from .plan import Poller
+from .plan import MAX_IN_FLIGHT, Poller, reply_limit
+from .timing import ReplyTiming
 
 DISCONNECTED = 'disconnected'
 IDENTIFYING = 'identifying'
 READY = 'ready'
 
 
-_HANDSHAKE = (m.IDENT, m.API_VERSION, m.FC_VARIANT)
+_HANDSHAKE = (m.IDENT, m.API_VERSION, m.FC_VARIANT, m.BOARD_INFO)
 
 
 class MspRefused(Exception):
@@ -37,27 +45,30 @@ class MspTimeout(TimeoutError):
 
 @dataclass
 class BoardInfo:
-    """What identification found: ``dialect``, MultiWii ``ident`` or Betaflight ``api`` and
-    ``variant``."""
+    """What identification found: ``dialect``, MultiWii ``ident`` or Betaflight ``api``,
+    ``variant`` and ``board`` (:class:`~.messages.BoardInfo`, None if not answered)."""
 
     dialect: str
     ident: object = None
     api: object = None
     variant: str = ''
+    board: object = None
 
     def describe(self):
         if self.dialect == m.MULTIWII and self.ident is not None:
             v = self.ident.version
             return f'MultiWii {v // 100}.{v % 100} multitype {self.ident.multitype}'
         if self.api is not None:
-            return (f'{self.variant or "Betaflight"} API {self.api.major}.{self.api.minor}')
+            board = f' on {self.board.identifier}' if self.board is not None else ''
+            return f'{self.variant or "Betaflight"} API {self.api.major}.{self.api.minor}{board}'
         return self.dialect
 
 
 class _Txn:
-    __slots__ = ('frame', 'expect', 'timeout', 'future', 'deadline')
+    __slots__ = ('cmd', 'frame', 'expect', 'timeout', 'future', 'deadline')
 
-    def __init__(self, frame, expect, timeout):
+    def __init__(self, cmd, frame, expect, timeout):
+        self.cmd = cmd
         self.frame = frame
         self.expect = expect
         self.timeout = timeout
@@ -70,26 +81,37 @@ class BoardClient:
 
     ``send(bytes)``: write to the link (called from the link thread). ``dialect``: ``'auto'``,
     ``'multiwii'`` or ``'betaflight'``. ``rates``: ``{cmd: Hz}`` telemetry plan. ``rc_hz``:
-    SET_RAW_RC keep-alive rate while RC is set. ``listener``: object with optional
-    ``on_message(msg, now)``, ``on_state(state, info)`` methods, called on the link thread.
+    SET_RAW_RC keep-alive rate while RC is set. ``max_in_flight``: polls outstanding at once
+    (0 = the dialect's :data:`~.plan.MAX_IN_FLIGHT`). ``listener``: object with optional
+    ``on_message(msg, now, stamp)`` (``stamp`` = when the board took a polled sample, from
+    :class:`~.timing.ReplyTiming`; ``now`` otherwise), ``on_state(state, info)`` and
+    ``on_frame(frame, now)`` (every frame from the board, before it is decoded), all called
+    on the link thread.
     """
 
     def __init__(self, send, dialect='auto', rates=None, rc_hz=25.0, reply_timeout=0.1,
-                 max_in_flight=4, handshake_timeout=0.5, listener=None):
+                 max_in_flight=0, handshake_timeout=0.5, listener=None):
         self._send = send
         self.requested_dialect = dialect
-        self.poller = Poller(rates or {}, max_in_flight, reply_timeout)
+        self.max_in_flight = max_in_flight
+        self.poller = Poller(rates or {}, max_in_flight or MAX_IN_FLIGHT[m.MULTIWII],
+                             reply_timeout)
         self.rc_hz = rc_hz
         self.handshake_timeout = handshake_timeout
         self.listener = listener
+        self.timing = ReplyTiming()
         self.state = DISCONNECTED
         self.info = None
         self.pid = None
         self._lock = threading.Lock()
         self._queue = []
+        self._new_rates = None
         self._pending = []
         self._rc = None
         self._rc_next = 0.0
+        self._rc_last = None
+        self.rc_gap_max = 0.0  # largest gap between RC frames sent this session (s)
+        self.rc_gap_window = 0.0  # largest since :meth:`take_rc_gap_window`
         self._hs_deadline = 0.0
         self._hs_answers = {}
         self.last_frame_time = None
@@ -116,7 +138,7 @@ class BoardClient:
             cmd, payload = msg_or_cmd, b''
         else:
             cmd, payload = msg_or_cmd.CMD, msg_or_cmd.to_payload(self.dialect)
-        txn = _Txn(encode_v1(cmd, payload, TO_BOARD), cmd if expect else None, timeout)
+        txn = _Txn(cmd, encode_v1(cmd, payload, TO_BOARD), cmd if expect else None, timeout)
         with self._lock:
             if self.state == DISCONNECTED:
                 txn.future.set_exception(ConnectionError('board not connected'))
@@ -138,13 +160,19 @@ class BoardClient:
         return self._rc
 
     def set_rates(self, rates):
+        """A new poll plan ``{cmd: Hz}``, applied at the next tick."""
         with self._lock:
-            self.poller.set_rates(rates)
+            self._new_rates = dict(rates)
 
     # --- link-thread side --------------------------------------------------------------
     def on_connect(self, now):
+        """A new port: nothing of the previous board is kept."""
         self.poller.reset()
+        self.timing.reset()
         self.info = None
+        self.pid = None
+        self._rc_last = None
+        self.rc_gap_max = self.rc_gap_window = 0.0
         self._hs_answers = {}
         self._set_state(IDENTIFYING)
         self._hs_deadline = 0.0
@@ -158,16 +186,29 @@ class BoardClient:
             if not txn.future.done():
                 txn.future.set_exception(ConnectionError('link lost'))
         self.poller.reset()
+        self.pid = None
         self._set_state(DISCONNECTED)
 
     def tick(self, now):
-        """Send what is due: handshake, queued transactions, polls, RC keep-alive."""
+        """Send what is due: handshake, the RC keep-alive, queued transactions, polls."""
         self._expire(now)
         if self.state == IDENTIFYING and now >= self._hs_deadline:
             self._handshake(now)
         with self._lock:
             queue, self._queue = self._queue, []
             rc = self._rc
+            rates, self._new_rates = self._new_rates, None
+        if rates is not None:
+            self.poller.set_rates(rates)
+        if self.state == READY and rc is not None and self.rc_hz > 0 and now >= self._rc_next:
+            self._send(encode_v1(m.SET_RAW_RC, m.SetRawRc(rc).to_payload(self.dialect)))
+            self.n['rc_sent'] += 1
+            if self._rc_last is not None:
+                gap = now - self._rc_last
+                self.rc_gap_max = max(self.rc_gap_max, gap)
+                self.rc_gap_window = max(self.rc_gap_window, gap)
+            self._rc_last = now
+            self._rc_next = max(self._rc_next + 1.0 / self.rc_hz, now)
         for txn in queue:
             self._send(txn.frame)
             if txn.expect is None:
@@ -179,16 +220,34 @@ class BoardClient:
             for cmd in self.poller.take(now, len(self._pending)):
                 self._send(m.request(cmd))
                 self.n['requests_sent'] += 1
-            if rc is not None and self.rc_hz > 0 and now >= self._rc_next:
-                self._send(encode_v1(m.SET_RAW_RC, m.SetRawRc(rc).to_payload(self.dialect)))
-                self.n['rc_sent'] += 1
-                self._rc_next = max(self._rc_next + 1.0 / self.rc_hz, now)
+
+    def rc_due(self, now):
+        """Whether the next tick at ``now`` sends an RC frame (so its content is decided now)."""
+        return self.state == READY and self.rc_hz > 0 and now >= self._rc_next
+
+    def take_rc_gap_window(self):
+        """The largest RC gap since the last call (s), and start a new window."""
+        gap, self.rc_gap_window = self.rc_gap_window, 0.0
+        return gap
+
+    def payload_limit(self):
+        """The largest reply payload expected now: that of the replies awaited and planned
+        (a corrupted length byte above it is dropped at once instead of holding the frames
+        behind it); the dialect's largest reply while identifying."""
+        if self.state != READY:
+            return m.MAX_REPLY[m.BETAFLIGHT]
+        cmds = ({c for c, _, _ in self.poller.in_flight} | set(self.poller.commands) |
+                {t.expect for t in self._pending} | {m.PID})
+        return reply_limit(cmds, self.dialect)
 
     def on_frames(self, frames, now):
         for f in frames:
             if f.direction == TO_BOARD:
                 continue
             self.last_frame_time = now
+            cb = getattr(self.listener, 'on_frame', None)
+            if cb is not None:
+                cb(f, now)
             self._on_frame(f, now)
 
     # --- internals ---------------------------------------------------------------------
@@ -228,7 +287,7 @@ class BoardClient:
             return  # the dialect's other identification request, answered late or refused
         if txn is not None:
             self._pending.remove(txn)
-        polled = txn is None and self.poller.on_reply(f.cmd)
+        sent = self.poller.on_reply(f.cmd) if txn is None else None
         if f.is_error:
             self.n['error_replies'] += 1
             if txn is not None:
@@ -236,16 +295,17 @@ class BoardClient:
                     f'board refused {m.NAMES.get(f.cmd, f.cmd)} (error reply)'))
             return
         self.n['replies'] += 1
+        stamp = now if sent is None else self.timing.on_reply(sent, now)
         if txn is not None:
             txn.future.set_result(f)
-        elif not polled:
+        elif sent is None:
             if f.cmd >= 200 and not f.payload:
                 self.n['acks'] += 1
                 return
             self.n['unsolicited'] += 1
-        self._publish(f, now)
+        self._publish(f, now, stamp)
 
-    def _publish(self, f, now):
+    def _publish(self, f, now, stamp):
         try:
             msg = m.decode(f, self.dialect)
         except m.PayloadError as exc:
@@ -258,7 +318,7 @@ class BoardClient:
             self.pid = msg
         cb = getattr(self.listener, 'on_message', None)
         if cb is not None:
-            cb(msg, now)
+            cb(msg, now, stamp)
 
     def _on_handshake_frame(self, f, now):
         if f.cmd not in _HANDSHAKE:
@@ -273,10 +333,17 @@ class BoardClient:
                 variant = self._hs_answers.get(m.FC_VARIANT)
                 if variant is None and self.requested_dialect != m.MULTIWII:
                     return  # wait for FC_VARIANT
+                if f.cmd == m.FC_VARIANT or (f.cmd == m.API_VERSION and variant is not None):
+                    self._send(m.request(m.BOARD_INFO))
+                    return  # wait for BOARD_INFO (or its error reply)
+                board = self._hs_answers.get(m.BOARD_INFO)
+                if board is None:
+                    return
                 name = ('' if variant is None or variant.is_error
                         else m.FcVariant.from_payload(variant.payload).identifier)
                 self.info = BoardInfo(m.BETAFLIGHT, api=m.ApiVersion.from_payload(api.payload),
-                                      variant=name)
+                                      variant=name, board=None if board.is_error else
+                                      m.BoardInfo.from_payload(board.payload))
             else:
                 return
         except m.PayloadError as exc:
@@ -285,6 +352,7 @@ class BoardClient:
             return
         if self.requested_dialect not in ('auto', self.info.dialect):
             self.info = BoardInfo(self.requested_dialect, self.info.ident, self.info.api,
-                                  self.info.variant)
+                                  self.info.variant, self.info.board)
+        self.poller.max_in_flight = self.max_in_flight or MAX_IN_FLIGHT[self.dialect]
         self._set_state(READY)
-        self.transact(m.PID)
+        self.transact(m.PID, timeout=0.5)

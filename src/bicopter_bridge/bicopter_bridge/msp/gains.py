@@ -5,7 +5,7 @@ Betaflight's configurator shows the integers themselves. Values that fall betwee
 steps are refused rather than rounded, so what a user sets is what the board runs.
 """
 
-from .messages import BETAFLIGHT, MULTIWII
+from .messages import BETAFLIGHT, MULTIWII, PID_AXES
 
 TERMS = ('kp', 'ki', 'kd')
 
@@ -18,7 +18,8 @@ AXES = ('roll', 'pitch', 'yaw', 'level')
 
 
 def to_board(value, term, dialect):
-    """``(integer, None)`` for a GUI-unit gain, or ``(None, reason)`` if the board cannot hold it."""
+    """``(integer, None)`` for a GUI-unit gain, or ``(None, reason)`` if the board cannot hold
+    it."""
     scale = SCALE[dialect][term]
     x = float(value) * scale
     n = round(x)
@@ -34,3 +35,49 @@ def from_board(n, term, dialect):
     """GUI-unit value of a board integer gain."""
     return n / SCALE[dialect][term]
 
+
+
+def names():
+    """The gain parameter names, ``roll.kp`` … ``level.kd``."""
+    return [f'{a}.{t}' for a in AXES for t in TERMS]
+
+
+def reasons(values, dialect):
+    """Why some of ``values`` (``{'roll.kp': 3.3, …}``) cannot be held by the board, or None."""
+    for axis in AXES:
+        if axis not in PID_AXES[dialect]:
+            continue
+        for term in TERMS:
+            name = f'{axis}.{term}'
+            if name in values:
+                _, reason = to_board(values[name], term, dialect)
+                if reason:
+                    return f'{name}: {reason}'
+    return None
+
+
+def table_with(pid, values, dialect):
+    """The PID table ``pid`` (:class:`~.messages.Pid`) with the gains of ``values`` put in, or
+    ``(None, reason)``; rows the parameters do not cover are kept as read."""
+    for axis in AXES:
+        if axis not in PID_AXES[dialect]:
+            continue
+        row = []
+        for term in TERMS:
+            name = f'{axis}.{term}'
+            n, reason = to_board(values[name], term, dialect)
+            if reason:
+                return None, f'{name}: {reason}'
+            row.append(n)
+        pid = pid.with_axis(axis, row, dialect)
+    return pid, None
+
+
+def values_of(pid, dialect):
+    """``{'roll.kp': …}`` in GUI units of the board's PID table ``pid``."""
+    out = {}
+    for axis in AXES:
+        if axis in PID_AXES[dialect]:
+            for term, n in zip(TERMS, pid.axis(axis, dialect)):
+                out[f'{axis}.{term}'] = from_board(n, term, dialect)
+    return out

@@ -18,6 +18,7 @@ DIALECTS = (MULTIWII, BETAFLIGHT)
 API_VERSION = 1
 FC_VARIANT = 2
 FC_VERSION = 3
+BOARD_INFO = 4
 IDENT = 100
 STATUS = 101
 RAW_IMU = 102
@@ -28,14 +29,16 @@ ATTITUDE = 108
 ALTITUDE = 109
 ANALOG = 110
 PID = 112
+STATUS_EX = 150
 SET_RAW_RC = 200
 SET_PID = 202
 SET_MOTOR = 214
 EEPROM_WRITE = 250
 
 NAMES = {API_VERSION: 'API_VERSION', FC_VARIANT: 'FC_VARIANT', FC_VERSION: 'FC_VERSION',
-         IDENT: 'IDENT', STATUS: 'STATUS', RAW_IMU: 'RAW_IMU', SERVO: 'SERVO', MOTOR: 'MOTOR',
-         RC: 'RC', ATTITUDE: 'ATTITUDE', ALTITUDE: 'ALTITUDE', ANALOG: 'ANALOG', PID: 'PID',
+         BOARD_INFO: 'BOARD_INFO', STATUS_EX: 'STATUS_EX', IDENT: 'IDENT', STATUS: 'STATUS',
+         RAW_IMU: 'RAW_IMU', SERVO: 'SERVO', MOTOR: 'MOTOR', RC: 'RC', ATTITUDE: 'ATTITUDE',
+         ALTITUDE: 'ALTITUDE', ANALOG: 'ANALOG', PID: 'PID',
          SET_RAW_RC: 'SET_RAW_RC', SET_PID: 'SET_PID', SET_MOTOR: 'SET_MOTOR',
          EEPROM_WRITE: 'EEPROM_WRITE'}
 
@@ -45,8 +48,12 @@ PID_AXES = {
     BETAFLIGHT: ('roll', 'pitch', 'yaw', 'level', 'mag'),
 }
 
-#: Largest payload the firmware accepts (bytes).
+#: Largest payload the firmware accepts (bytes): MultiWii's ``INBUF_SIZE``, Betaflight's
+#: ``MSP_PORT_INBUF_SIZE``.
 MAX_PAYLOAD = {MULTIWII: 64, BETAFLIGHT: 192}
+#: Largest reply payload the firmware sends without a jumbo frame (bytes): MultiWii's 128-byte TX
+#: ring less the 6 framing bytes; Betaflight's ``MSP_PORT_OUTBUF_SIZE`` (256).
+MAX_REPLY = {MULTIWII: 122, BETAFLIGHT: 256}
 
 #: MultiWii 2.4 multitype codes (IDENT).
 MULTITYPE_BI = 4
@@ -138,11 +145,105 @@ class FcVariant:
 
 
 @dataclass(frozen=True)
+class FcVersion:
+    """Betaflight FC_VERSION: firmware ``major``.``minor``.``patch`` (4.5.2)."""
+
+    CMD = FC_VERSION
+    major: int = 4
+    minor: int = 5
+    patch: int = 2
+
+    def to_payload(self, dialect=BETAFLIGHT):
+        return bytes((self.major, self.minor, self.patch))
+
+    @classmethod
+    def from_payload(cls, payload, dialect=BETAFLIGHT):
+        _need(payload, 3, 'FC_VERSION')
+        return cls(payload[0], payload[1], payload[2])
+
+
+@dataclass(frozen=True)
+class BoardInfo:
+    """Betaflight BOARD_INFO (``msp.c``): ``identifier`` (4 ASCII letters; ``SITL`` for the
+    simulator), ``hardware_revision``, ``fc_type`` (0 FC, 2 with MAX7456 OSD),
+    ``capabilities`` bits, ``target`` name, ``board_name``, ``manufacturer``, 32-byte
+    ``signature``, ``mcu_type``, ``config_state``, ``gyro_rate`` (Hz), ``problems`` bits (bit 0
+    accelerometer not calibrated, bit 1 motor protocol disabled). Only the identifier and target
+    are needed by the bridge; the rest is kept when present."""
+
+    CMD = BOARD_INFO
+    identifier: str = 'BTFL'
+    hardware_revision: int = 0
+    fc_type: int = 0
+    capabilities: int = 0
+    target: str = ''
+    board_name: str = ''
+    manufacturer: str = ''
+    mcu_type: int = 0
+    config_state: int = 0
+    gyro_rate: int = 0
+    problems: int = 0
+
+    def to_payload(self, dialect=BETAFLIGHT):
+        def text(s):
+            b = s.encode('ascii', 'replace')
+            return bytes((len(b),)) + b
+        return (self.identifier.encode('ascii', 'replace')[:4].ljust(4, b' ') +
+                struct.pack('<HBB', self.hardware_revision, self.fc_type, self.capabilities) +
+                text(self.target) + text(self.board_name) + text(self.manufacturer) +
+                bytes(32) + struct.pack('<BBHIBB', self.mcu_type, self.config_state,
+                                        self.gyro_rate, self.problems, 0, 0))
+
+    @classmethod
+    def from_payload(cls, payload, dialect=BETAFLIGHT):
+        _need(payload, 9, 'BOARD_INFO')
+        ident = bytes(payload[:4]).decode('ascii', 'replace')
+        rev, fc_type, caps = struct.unpack_from('<HBB', payload, 4)
+        strings = []
+        i = 8
+        for _ in range(3):
+            if i >= len(payload) or i + 1 + payload[i] > len(payload):
+                raise PayloadError(f'BOARD_INFO: string at byte {i} runs past the payload of '
+                                   f'{len(payload)} bytes')
+            n = payload[i]
+            strings.append(bytes(payload[i + 1:i + 1 + n]).decode('ascii', 'replace'))
+            i += 1 + n
+        rest = {}
+        if len(payload) >= i + 32 + 8:
+            mcu, cfg, rate, problems = struct.unpack_from('<BBHI', payload, i + 32)
+            rest = dict(mcu_type=mcu, config_state=cfg, gyro_rate=rate, problems=problems)
+        return cls(ident, rev, fc_type, caps, *strings, **rest)
+
+
+@dataclass(frozen=True)
+class BetaflightStatus:
+    """What Betaflight appends to STATUS / STATUS_EX (``msp.c``, ``MSP_STATUS``), decoded.
+
+    ``load`` (system load, 0.1 %), ``arming_flag_count`` (``ARMING_DISABLE_FLAGS_COUNT``: 26 on
+    4.4 and 4.5), ``arming_disable_flags`` (bit i = ``armingDisableFlagNames[i]``, see
+    :mod:`.flags`), ``config_state`` (bit 0: reboot required), ``cpu_temp`` (°C, API 1.46 on;
+    None before).
+    """
+
+    load: int = 0
+    arming_flag_count: int = 0
+    arming_disable_flags: int = 0
+    config_state: int = 0
+    cpu_temp: int = None
+
+
+@dataclass(frozen=True)
 class Status:
     """STATUS: ``cycle_time`` (µs), ``i2c_errors``, ``sensors`` bits (acc 1, baro 2, mag 4,
-    gps 8, sonar 16), ``mode_flags`` (bit i = box i active; MultiWii box 0 is ARM), ``setting``
-    (MultiWii: current setting; Betaflight: PID profile). Betaflight appends more fields (system
-    load, arming-disable flags…), kept as ``extra`` bytes."""
+    gps 8, sonar 16; Betaflight adds gyro 32), ``mode_flags`` (bit i = box i active; box 0 is ARM
+    on both), ``setting`` (MultiWii: current setting; Betaflight: PID profile). Betaflight appends
+    more fields, kept as ``extra`` bytes and decoded by :meth:`betaflight`.
+
+    Betaflight 4.5's layout after the 11 common bytes (``msp.c``; 24 bytes in all, as captured
+    from 4.5.2): u16 system load, u16 gyro cycle time (STATUS) or u8 PID-profile count + u8
+    rate profile (STATUS_EX), u8 n + n bytes of further flight-mode flags, u8 arming-disable
+    flag count, u32 arming-disable flags, u8 configuration state, u16 CPU temperature (API 1.46).
+    """
 
     CMD = STATUS
     cycle_time: int = 0
@@ -165,12 +266,39 @@ class Status:
         """Whether the ARM box (``arm_box``, 0 on MultiWii and Betaflight) is active."""
         return bool(self.mode_flags >> arm_box & 1)
 
+    def betaflight(self):
+        """The Betaflight fields of ``extra`` (:class:`BetaflightStatus`), or None when ``extra``
+        is too short to hold them (MultiWii, or a truncated reply)."""
+        x = self.extra
+        if len(x) < 5:
+            return None
+        n = x[4] & 0x0F
+        i = 5 + n
+        if len(x) < i + 6:
+            return None
+        count = x[i]
+        flags = struct.unpack_from('<I', x, i + 1)[0]
+        temp = struct.unpack_from('<H', x, i + 6)[0] if len(x) >= i + 8 else None
+        return BetaflightStatus(struct.unpack_from('<H', x, 0)[0], count, flags, x[i + 5], temp)
+
+    @classmethod
+    def betaflight_reply(cls, cycle_time, sensors, mode_flags, bf, profile=0, i2c_errors=0,
+                         extended=False):
+        """A Betaflight 4.5 STATUS (or STATUS_EX when ``extended``) carrying ``bf``
+        (:class:`BetaflightStatus`); what the virtual board's Betaflight personality sends."""
+        middle = bytes((4, 0)) if extended else struct.pack('<H', 0)
+        extra = (struct.pack('<H', bf.load) + middle + bytes((0, bf.arming_flag_count)) +
+                 struct.pack('<IBH', bf.arming_disable_flags, bf.config_state,
+                             bf.cpu_temp or 0))
+        return cls(cycle_time, i2c_errors, sensors, mode_flags, profile, extra)
+
 
 @dataclass(frozen=True)
 class RawImu:
-    """RAW_IMU: ``acc``, ``gyro``, ``mag`` — three i16 each, board axes (x, y, z), in the
-    firmware's units (MultiWii/MPU6050: acc 512 per g, gyro ≈ 4.1 per °/s; Betaflight: gyro
-    °/s, acc scale by version — :mod:`.units`)."""
+    """RAW_IMU: ``acc``, ``gyro``, ``mag`` — three i16 each, in the firmware's axes and units
+    (MultiWii/MPU6050: its remapped axes, acc 512 per g, gyro ≈ 4.1 per °/s; Betaflight: body
+    axes x forward, y left, z up, gyro in raw counts ≈ 16.4 per °/s, acc in the sensor's counts
+    per g since 4.5 — :mod:`.units`)."""
 
     CMD = RAW_IMU
     acc: tuple = (0, 0, 0)
@@ -388,12 +516,16 @@ class EepromWrite:
 
 
 MESSAGES = {cls.CMD: cls for cls in (
-    Ident, ApiVersion, FcVariant, Status, RawImu, Servo, Motor, Rc, Attitude, Altitude, Analog,
-    Pid, SetPid, SetRawRc, SetMotor, EepromWrite)}
+    Ident, ApiVersion, FcVariant, FcVersion, BoardInfo, Status, RawImu, Servo, Motor, Rc,
+    Attitude, Altitude, Analog, Pid, SetPid, SetRawRc, SetMotor, EepromWrite)}
+
+
+MESSAGES[STATUS_EX] = Status
 
 
 def decode(frame, dialect=MULTIWII):
     """The typed message of a reply ``frame``; None for an unknown command or an empty ack.
+    STATUS_EX decodes as :class:`Status` (same layout but for two bytes, see there).
 
     Acks of SET_* commands are empty replies and decode to None. Raises :class:`PayloadError`
     for a payload too short for its message.

@@ -1,6 +1,6 @@
 """Board units ↔ SI and the board's axes ↔ REP-103 FLU, per dialect and firmware version.
 
-MultiWii's board frame (after its ``ACC_ORIENTATION``/``GYRO_ORIENTATION``), read from its
+**MultiWii 2.4.** Its board frame (after ``ACC_ORIENTATION``/``GYRO_ORIENTATION``), read from its
 estimator and mixers: angles and rates are positive for right side down (roll), nose down
 (pitch) and clockwise seen from above (yaw, heading); the accelerometer's ROLL slot measures along
 the left axis and its PITCH slot along the tail (``rotateV`` in ``IMU.cpp`` rotates the gravity
@@ -8,12 +8,24 @@ estimate that way), Z up, +1 g at rest. In FLU (x forward, y left, z up) that is
 
 - specific force ``f = (-acc[1], acc[0], acc[2]) / acc_per_g · g``
 - rate ``ω = (gyro[0], gyro[1], -gyro[2]) / gyro_per_dps`` (°/s → rad/s)
-- roll = +roll, pitch = +pitch (FLU roll lowers the right side, FLU pitch lowers the nose),
-  yaw = −heading.
 
-The same layout as ``bicopter_estimation.multiwii`` (whose ``si_to_driver`` is the inverse, used
-by the virtual board). Betaflight inherited these layouts from MultiWii through Baseflight; its
-scales differ (:func:`imu_scale`).
+The same layout as ``bicopter_estimation.multiwii`` (whose ``si_to_driver`` is the inverse).
+Scales: accelerometer 512 per g (MPU6050 at ±8 g, raw >> 3), gyro 4.1 per °/s (±2000 °/s,
+raw >> 2).
+
+**Betaflight.** MSP_RAW_IMU is already in Betaflight's body frame, x forward, y left, z up (its
+sensor alignment is applied before MSP sees the values): the mapping is the identity, checked
+against the 4.5.2 simulator capture in ``test/data/betaflight_4.5.2_sitl``. The gyro is in raw
+counts (``gyroRateDps()`` is the filtered rate divided by the sensor scale, 2000/32768 °/s per
+count for the ±2000 °/s sensors: 16.384 counts per °/s), the same from 4.0 on. The accelerometer
+is in the sensor's native counts per g since 4.5 (API 1.46): 2048 (MPU6000/6500, ICM426xx,
+BMI270, LSM6DSO), 4096 (BMI160, BMA280), 256 (the simulator's virtual sensor, ADXL345). 4.4 and
+earlier divided by a "hack scale" to about 512 per g (``acc_1G`` 1024–4096 → 512; 256 and 512 →
+256). The reply does not carry the scale: :func:`imu_scale` takes it from the parameter, from
+BOARD_INFO (the simulator says ``SITL``), or assumes it and says so.
+
+**ATTITUDE** (both): roll and pitch in 0.1° with FLU's signs (right side down, nose down
+positive), heading in ° clockwise from north, so yaw = −heading.
 """
 
 from dataclasses import dataclass
@@ -28,37 +40,62 @@ DEG = math.pi / 180.0
 MULTIWII_ACC_PER_G = 512.0
 #: MultiWii MPU6050 driver: gyro at ±2000 °/s (16.4 LSB per °/s), raw >> 2 → 4.1 per °/s.
 MULTIWII_GYRO_PER_DPS = 16.4 / 4.0
-#: Betaflight reports gyro in °/s.
-BETAFLIGHT_GYRO_PER_DPS = 1.0
-#: Betaflight's accelerometer scale before 4.5 (API < 1.46): rescaled to 512 per g.
+#: Betaflight: raw gyro counts, ``GYRO_SCALE_2000DPS`` = 2000/32768 °/s per count.
+BETAFLIGHT_GYRO_PER_DPS = 32768.0 / 2000.0
+#: Betaflight before 4.5 (API < 1.46): ``MSP_RAW_IMU``'s hack scale, ≈ 512 per g.
 BETAFLIGHT_OLD_ACC_PER_G = 512.0
-#: Betaflight 4.5 on (API ≥ 1.46): the sensor's native units, 2048 per g on the common ±16 g.
+#: Betaflight 4.5 on (API ≥ 1.46): the sensor's native units; 2048 per g on the common ±16 g
+#: sensors (MPU6000/6500, ICM426xx, BMI270, LSM6DSO), assumed when the board does not say.
 BETAFLIGHT_ACC_PER_G = 2048.0
+#: Betaflight's simulator (BOARD_INFO identifier ``SITL``): virtual accelerometer, acc_1G 256.
+BETAFLIGHT_SITL_ACC_PER_G = 256.0
+#: Counts per g a Betaflight accelerometer may report (for the at-rest scale check).
+KNOWN_ACC_PER_G = (256.0, 512.0, 1024.0, 2048.0, 4096.0, 8192.0)
+
+MULTIWII_AXES = 'multiwii'
+FLU_AXES = 'flu'
 
 
 @dataclass(frozen=True)
 class ImuScale:
-    """RAW_IMU scales: ``acc_per_g`` (units per g), ``gyro_per_dps`` (units per °/s)."""
+    """RAW_IMU units: ``acc_per_g`` (counts per g), ``gyro_per_dps`` (counts per °/s), ``axes``
+    (``'multiwii'`` or ``'flu'``), and ``source``: where the accelerometer scale came from
+    (``parameter``, ``board``, ``firmware`` or ``assumed``) with a readable ``reason``."""
 
     acc_per_g: float
     gyro_per_dps: float
+    axes: str = MULTIWII_AXES
+    source: str = 'firmware'
+    reason: str = ''
 
 
-def imu_scale(dialect, api_version=None, acc_per_g=0.0, gyro_per_dps=0.0):
-    """The RAW_IMU scale for a board; nonzero ``acc_per_g``/``gyro_per_dps`` override.
+def imu_scale(dialect, api_version=None, acc_per_g=0.0, gyro_per_dps=0.0, board_id=None):
+    """The RAW_IMU units of a board; nonzero ``acc_per_g``/``gyro_per_dps`` override.
 
-    ``api_version`` = (major, minor) from API_VERSION (Betaflight only): from 1.46 (BF 4.5) the
-    accelerometer is reported in the sensor's native units, assumed 2048 per g.
+    ``api_version`` = (major, minor) from API_VERSION and ``board_id`` = BOARD_INFO's identifier
+    (Betaflight only).
     """
     if dialect == MULTIWII:
-        acc, gyro = MULTIWII_ACC_PER_G, MULTIWII_GYRO_PER_DPS
+        acc, gyro, axes = MULTIWII_ACC_PER_G, MULTIWII_GYRO_PER_DPS, MULTIWII_AXES
+        source, reason = 'firmware', 'MultiWii 2.4 MPU6050 driver: 512 per g'
     elif dialect == BETAFLIGHT:
-        new = api_version is None or tuple(api_version) >= (1, 46)
-        acc = BETAFLIGHT_ACC_PER_G if new else BETAFLIGHT_OLD_ACC_PER_G
-        gyro = BETAFLIGHT_GYRO_PER_DPS
+        gyro, axes = BETAFLIGHT_GYRO_PER_DPS, FLU_AXES
+        if api_version is not None and tuple(api_version) < (1, 46):
+            acc, source = BETAFLIGHT_OLD_ACC_PER_G, 'firmware'
+            reason = 'Betaflight before 4.5 scales RAW_IMU to about 512 per g'
+        elif board_id == 'SITL':
+            acc, source = BETAFLIGHT_SITL_ACC_PER_G, 'board'
+            reason = 'BOARD_INFO says SITL: the simulator\'s virtual accelerometer, 256 per g'
+        else:
+            acc, source = BETAFLIGHT_ACC_PER_G, 'assumed'
+            reason = ('assumed 2048 per g (Betaflight 4.5 reports the sensor\'s own counts; '
+                      '2048 on MPU6000/6500, ICM426xx, BMI270, LSM6DSO; set acc_per_g '
+                      'otherwise)')
     else:
         raise ValueError(f'unknown dialect {dialect!r}')
-    return ImuScale(acc_per_g or acc, gyro_per_dps or gyro)
+    if acc_per_g:
+        acc, source, reason = acc_per_g, 'parameter', f'acc_per_g = {acc_per_g:g}'
+    return ImuScale(acc, gyro_per_dps or gyro, axes, source, reason)
 
 
 def imu_to_flu(raw, scale):
@@ -66,8 +103,34 @@ def imu_to_flu(raw, scale):
     a = G / scale.acc_per_g
     w = DEG / scale.gyro_per_dps
     acc, gyro = raw.acc, raw.gyro
+    if scale.axes == FLU_AXES:
+        return (acc[0] * a, acc[1] * a, acc[2] * a), (gyro[0] * w, gyro[1] * w, gyro[2] * w)
     return ((-acc[1] * a, acc[0] * a, acc[2] * a),
             (gyro[0] * w, gyro[1] * w, -gyro[2] * w))
+
+
+def flu_to_imu(acc, gyro, scale):
+    """The inverse of :func:`imu_to_flu`: FLU m/s² and rad/s → RAW_IMU ``(acc, gyro)`` integer
+    tuples (rounded, clipped to i16), for boards that are simulated."""
+    ka = scale.acc_per_g / G
+    kw = scale.gyro_per_dps / DEG
+
+    def i16(v):
+        return int(max(-32768, min(32767, round(v))))
+    if scale.axes == FLU_AXES:
+        a = (acc[0], acc[1], acc[2])
+        w = (gyro[0], gyro[1], gyro[2])
+    else:
+        a = (acc[1], -acc[0], acc[2])
+        w = (gyro[0], gyro[1], -gyro[2])
+    return tuple(i16(v * ka) for v in a), tuple(i16(v * kw) for v in w)
+
+
+def nearest_acc_scale(norm_counts):
+    """The :data:`KNOWN_ACC_PER_G` closest (in ratio) to a measured ``norm_counts`` at rest."""
+    if not norm_counts > 0:
+        return None
+    return min(KNOWN_ACC_PER_G, key=lambda k: abs(math.log(norm_counts / k)))
 
 
 def attitude_to_flu(att):
@@ -87,3 +150,46 @@ def battery_volts(analog, dialect):
 def battery_amps(analog):
     """Current (A) from ANALOG's ``amperage`` (0.01 A)."""
     return analog.amperage * 0.01
+
+
+class AccRestCheck:
+    """Does the accelerometer scale fit? At rest |a| must be g: a wrong counts-per-g shows as a
+    constant factor (1.23 m/s² at rest is a 256-per-g sensor read as 2048).
+
+    Samples count while the board is disarmed and the gyro reads below ``still`` rad/s; the
+    verdict needs ``window`` of them (their median |a|). ``tolerance``: m/s² around g.
+    """
+
+    def __init__(self, window=50, still=math.radians(3.0), tolerance=0.5):
+        self.window = window
+        self.still = still
+        self.tolerance = tolerance
+        self._norms = []
+
+    def reset(self):
+        self._norms = []
+
+    def add(self, acc, gyro, armed):
+        """One sample: FLU ``acc`` (m/s²), ``gyro`` (rad/s); ``armed``: the board's state."""
+        if armed or math.hypot(*gyro) > self.still:
+            return
+        self._norms.append(math.hypot(*acc))
+        del self._norms[:-self.window]
+
+    def median(self):
+        """Median |a| at rest (m/s²), None until ``window`` samples."""
+        if len(self._norms) < self.window:
+            return None
+        return sorted(self._norms)[len(self._norms) // 2]
+
+    def verdict(self, scale):
+        """``(ok, text)``: ok None until judged; the text names the likely scale when wrong."""
+        med = self.median()
+        if med is None:
+            return None, 'not judged yet (needs the board at rest)'
+        if abs(med - G) <= self.tolerance:
+            return True, f'|a| at rest {med:.2f} m/s² with {scale.acc_per_g:g} per g'
+        likely = nearest_acc_scale(med / G * scale.acc_per_g)
+        return False, (f'|a| at rest is {med:.2f} m/s², not 9.81 ± {self.tolerance:g}: the '
+                       f'accelerometer scale {scale.acc_per_g:g} per g ({scale.source}) is wrong; '
+                       f'the board looks like {likely:g} per g (set acc_per_g)')

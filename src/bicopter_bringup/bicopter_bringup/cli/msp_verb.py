@@ -7,10 +7,12 @@ HELP = 'MSP link budget of a poll plan; re-decode board/raw bytes from a bag'
 
 
 def add_arguments(parser):
-    from bicopter_bridge.msp.plan import PLANS
+    from bicopter_bridge.msp.plan import PLAN_NAMES
     sub = parser.add_subparsers(dest='msp_verb', metavar='{budget,decode}')
-    p = sub.add_parser('budget', help='bytes/s and frames/s of a poll plan on a UART')
-    p.add_argument('--plan', choices=sorted(PLANS), default=None, help='one plan (default all)')
+    p = sub.add_parser('budget', help='bytes/s and frames/s of a poll plan on a UART, against '
+                                      'the dialect\'s pace')
+    p.add_argument('--plan', choices=sorted(PLAN_NAMES), default=None,
+                   help='one plan (default all)')
     p.add_argument('--baud', type=int, default=115200)
     p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii')
     p.add_argument('--rc-rate', type=float, default=25.0, help='SET_RAW_RC keep-alive (Hz)')
@@ -22,15 +24,19 @@ def add_arguments(parser):
 
 
 def _budget(args):
-    from bicopter_bridge.msp.plan import PLANS, budget
-    plans = [args.plan] if args.plan else sorted(PLANS)
-    print(f'| plan | board→host B/s | host→board B/s | link load | frames/s |  '
-          f'({args.baud} baud = {args.baud / 10:.0f} B/s each way; SET_RAW_RC {args.rc_rate:g} Hz)')
-    print('|---|---|---|---|---|')
-    for name in plans:
-        b = budget(PLANS[name], args.dialect, args.baud, args.rc_rate)
+    from bicopter_bridge.msp.plan import PLANS, budget, plan_refusal
+    plans = PLANS[args.dialect]
+    names = [args.plan] if args.plan else sorted(plans)
+    print(f'{args.dialect}: {args.baud} baud = {args.baud / 10:.0f} B/s each way; SET_RAW_RC '
+          f'{args.rc_rate:g} Hz')
+    print('| plan | board→host B/s | host→board B/s | link load | frames/s | of the pace | fits |')
+    print('|---|---|---|---|---|---|---|')
+    for name in names:
+        b = budget(plans[name], args.dialect, args.baud, args.rc_rate)
+        reason = plan_refusal(plans[name], args.dialect, args.baud, args.rc_rate)
         print(f'| {name} | {b["down"]:.0f} | {b["up"]:.0f} | {100 * b["load"]:.0f}% | '
-              f'{b["frames"]:.0f} |')
+              f'{b["frames"]:.0f} | {100 * b["frame_load"]:.0f}% of {b["pace"]:.0f} | '
+              f'{reason or "yes"} |')
     return 0
 
 
