@@ -30,7 +30,7 @@ class Collector:
     def __init__(self):
         self.msgs = []
 
-    def on_message(self, msg, now):
+    def on_message(self, msg, now, stamp):
         self.msgs.append(msg)
 
     def count(self, cls):
@@ -176,9 +176,9 @@ def test_a_failing_session_callback_does_not_kill_the_link(tmp_path):
 
 
 def test_betaflight_dialect_end_to_end(tmp_path, session):
-    """The board in Betaflight's dialect: identified as such, IMU scaled by API version, five
-    PID rows, acknowledged RC, motor test only while disarmed."""
-    from bicopter_bridge.board_msp import responder
+    """The board in Betaflight's dialect: identified as such (BOARD_INFO too), IMU in body axes
+    at the assumed 2048 per g, five PID rows, acknowledged RC, motor test only while
+    disarmed."""
     from bicopter_bridge.msp import units
     port = PtyPort(str(tmp_path / 'bf'))
     fw = MultiWiiFirmware(SimulatedBicopter(seed=5), arm_aux=1)
@@ -189,6 +189,7 @@ def test_betaflight_dialect_end_to_end(tmp_path, session):
         link, client, col = session(str(tmp_path / 'bf'))
         wait(lambda: client.state == READY and col.count(m.RawImu) >= 20, what='BF telemetry')
         assert client.info.dialect == m.BETAFLIGHT and client.info.variant == 'BTFL'
+        assert client.info.board.identifier == 'VBRD'
         scale = units.imu_scale(m.BETAFLIGHT, client.info.api.version)
         acc, _ = units.imu_to_flu([x for x in col.msgs if isinstance(x, m.RawImu)][-1], scale)
         assert 9.0 < acc[2] < 10.6

@@ -126,3 +126,89 @@ def test_board_attitude_through_the_bridge_units_matches_the_plant():
     assert abs(true_roll) > math.radians(3) and abs(true_pitch) > math.radians(3)
     assert roll == pytest.approx(true_roll, abs=math.radians(1.5))
     assert pitch == pytest.approx(true_pitch, abs=math.radians(1.5))
+
+
+# --- the Betaflight personality --------------------------------------------------------------
+
+BF_IDLE = (1500, 1500, 1000, 1500, 1000, 1000, 1000, 1000)  # AETR, throttle low, AUX1 low
+BF_ARM = (1500, 1500, 1000, 1500, 1900, 1000, 1000, 1000)  # AUX1 high
+
+
+def bf_board(arm_aux=1, acc_1g=2048, **kw):
+    from bicopter_bridge.board_msp import BetaflightResponder
+    return BetaflightResponder(board(arm_aux=arm_aux, **kw), acc_1g)
+
+
+def bf_run(r, loops, rc=None, every=9, ask=b''):
+    """``loops`` firmware loops, an RC frame every ``every`` loops (25 ms), ``ask`` sent once;
+    the frames answered."""
+    r.receive(ask, 0.0)
+    out = b''
+    for i in range(loops):
+        if rc is not None and i % every == 0:
+            r.receive(m.command(m.SetRawRc(rc)), 0.0)
+        r.fw.step()
+        out += r.service()
+    return StreamParser().feed(out, 0.0)
+
+
+def bf_status(r):
+    [f] = [f for f in bf_run(r, 4, ask=m.request(m.STATUS)) if f.cmd == m.STATUS]
+    st = m.Status.from_payload(f.payload, m.BETAFLIGHT)
+    from bicopter_bridge.msp import flags
+    bf = st.betaflight()
+    return st.armed(), flags.names(bf.arming_disable_flags, bf.arming_flag_count, (1, 46))
+
+
+def test_betaflight_answers_one_command_per_10ms_task():
+    r = bf_board()
+    frames = bf_run(r, 36, ask=m.request(m.STATUS) * 12)  # 36 loops × 2.8 ms = 100.8 ms
+    assert len(frames) == 11  # tasks at 0, 10, …, 100 ms
+    assert all(len(f.payload) == 24 for f in frames)
+
+
+def test_betaflight_raw_imu_native_units_and_body_axes():
+    import math
+    from bicopter_bridge.msp import units
+    from bicopter_bridge.board_msp import BetaflightResponder
+    r = BetaflightResponder(MultiWiiFirmware(SimulatedBicopter(
+        mode='testbed', seed=1, initial={'rpy': (0.2, 0.0, 0.0)}), arm_aux=1), 2048)
+    bf_run(r, 700)  # the low-passed accelerometer settles
+    [f] = [f for f in bf_run(r, 4, ask=m.request(m.RAW_IMU)) if f.cmd == m.RAW_IMU]
+    raw = m.RawImu.from_payload(f.payload)
+    assert raw.acc[2] == pytest.approx(2048 * math.cos(r.fw.sample.rpy[0]), abs=80)
+    assert raw.acc[1] > 200  # right side down: gravity's reaction along +y (left) in FLU
+    mw_acc, _ = units.imu_to_flu(m.RawImu(tuple(r.fw.acc_smooth), tuple(r.fw.gyro_data)),
+                                 units.imu_scale(m.MULTIWII))
+    bf_acc, _ = units.imu_to_flu(raw, units.imu_scale(m.BETAFLIGHT, (1, 46)))
+    assert bf_acc == pytest.approx(mw_acc, abs=0.05)
+    sitl = bf_board(acc_1g=256)
+    bf_run(sitl, 300)
+    [f] = [f for f in bf_run(sitl, 4, ask=m.request(m.RAW_IMU)) if f.cmd == m.RAW_IMU]
+    assert m.RawImu.from_payload(f.payload).acc[2] == pytest.approx(256, abs=8)
+
+
+def test_betaflight_flags_rx_loss_calibration_and_recovery():
+    r = bf_board()
+    armed, names = bf_status(r)
+    assert not armed and names == ['RXLOSS', 'CALIB']
+    bf_run(r, 600, BF_IDLE)  # 1.7 s of RC: calibrated, RX recovered
+    assert bf_status(r) == (False, [])
+    bf_run(r, 40)  # 112 ms without an RC frame
+    assert bf_status(r)[1] == ['RXLOSS']
+    assert r.n['rx_losses'] == 1
+
+
+def test_betaflight_arm_switch_must_be_cycled_after_boot():
+    r = bf_board()
+    bf_run(r, 900, BF_ARM)  # the AUX high from the first frame: latched, never arms
+    armed, names = bf_status(r)
+    assert not armed and names == ['ARMSWITCH']
+    assert r.take_events()[:2] == ['host RC asks to arm', '10 RC frames from the host']
+    bf_run(r, 40, BF_IDLE)
+    assert bf_status(r) == (False, [])
+    bf_run(r, 40, BF_ARM)
+    assert bf_status(r)[0]
+    assert 'armed' in r.take_events()
+    bf_run(r, 40, BF_IDLE)
+    assert not bf_status(r)[0]
