@@ -13,8 +13,8 @@ SET_MOTOR (dynamic-balance build only) and EEPROM_WRITE; SET_RAW_RC gets no repl
 checked against the simulator capture in ``test/data/betaflight_4.5.2_sitl``), see its docstring.
 
 Both note what a test of the host wants to see in :attr:`MspResponder.events`: the host's RC
-starting to ask for arming (or stopping), the board arming or disarming, and the first
-:data:`RC_MILESTONE` RC frames. The firmware object
+starting to ask for arming (or stopping), the board arming or disarming, the end of its gyro
+calibration and the first :data:`RC_MILESTONE` RC frames. The firmware object
 (:class:`~bicopter_bridge.board_firmware.MultiWiiFirmware`) supplies the state and accepts the
 SET commands.
 """
@@ -49,6 +49,7 @@ class MspResponder:
         self.events = []
         self._host_arm = False
         self._armed = firmware.armed
+        self._calibrating = firmware.calibrating
 
     def receive(self, data, now):
         """Bytes from the host."""
@@ -83,6 +84,9 @@ class MspResponder:
         if self.fw.armed != self._armed:
             self._armed = self.fw.armed
             self.events.append('armed' if self._armed else 'disarmed')
+        if self._calibrating and not self.fw.calibrating:
+            self._calibrating = False
+            self.events.append('gyro calibrated')
 
     def _on_rc(self, logical):
         """A host RC frame in logical order roll, pitch, yaw, throttle, aux1–4."""

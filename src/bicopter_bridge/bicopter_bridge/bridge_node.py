@@ -289,8 +289,11 @@ class SerialBridge(Node):
         self.pub_bat.publish(msg)
 
     def log(self, level, text):
-        logger = self.get_logger()
-        (logger.info if level == INFO else logger.warning)(text)
+        # rclpy wants one severity per call site: two calls, not one with a chosen method
+        if level == INFO:
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
 
     def _on_bytes(self, data, now):
         self._raw.append(data)

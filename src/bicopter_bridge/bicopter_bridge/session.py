@@ -203,11 +203,11 @@ class BridgeSession:
             self.client.transact(m.STATUS, timeout=0.3)
             self._next_confirm = now + CONFIRM_STATUS_PERIOD
         self._update_rc(now)
-        self._publish_outcomes()
         self.client.tick(now)
         limit = self.client.payload_limit()
         self.parser.max_payload = min(limit, self.cfg.max_payload) if self.cfg.max_payload \
             else limit
+        self._publish_outcomes()
         if now >= self._next_rates:
             self.rates.update(now)
             self._next_rates = now + RATE_PERIOD

@@ -9,7 +9,7 @@ MSP frame handled per loop, as the firmware does; ``--dialect betaflight`` answe
 4.5 does instead (one command per 10 ms serial task, its units and axes, arming-disable flags:
 :class:`~bicopter_bridge.board_msp.BetaflightResponder`). No ROS: it stands where the hardware
 stands. It prints a line when the host's RC starts or stops asking to arm, when the board arms
-or disarms, and after the first 10 RC frames.
+or disarms, when its gyro calibration ends, and after the first 10 RC frames.
 
     virtual_board --pty /tmp/bicopter_board
     virtual_board --tcp 5762 --mode flight --seed 3

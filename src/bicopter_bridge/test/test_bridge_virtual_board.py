@@ -126,3 +126,83 @@ def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F81
     assert int(values['opens']) == 2 and int(values['disconnects']) == 1
     print('disconnect to reopen (includes the board process restart):',
           values['last_reconnect_s'], 's')
+
+
+def free_port():
+    """A TCP port on 127.0.0.1 nobody listens on now (picked by the kernel)."""
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class Caller:
+    """A service client kept for many calls (a new client per call waits for discovery)."""
+
+    def __init__(self, probe, srv_type, name):
+        self.probe = probe
+        self.client = probe.node.create_client(srv_type, name)
+        probe.wait_until(self.client.service_is_ready, 30.0, f'service {name}')
+
+    def __call__(self, request, timeout=30.0):
+        from bicopter_common import services
+
+        def spin_until(predicate, seconds):
+            end = time.monotonic() + seconds
+            while not predicate() and time.monotonic() < end:
+                self.probe.spin()
+        resp = services.call(self.client, request, spin_until, timeout)
+        assert resp is not None, 'no answer from the bridge'
+        return resp
+
+
+@pytest.mark.parametrize('dialect', ['multiwii', 'betaflight'])
+def test_arming_never_comes_back_after_board_restarts(ros_graph, dialect):  # noqa: F811
+    """Arm through the bridge, kill the board (SIGKILL), start it again, ten times, stick and
+    AUX arming in turn: after every restart the bridge sends no arming state until asked
+    again, and the board never reports armed. The board's own log says what it received."""
+    import signal
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    probe = ros_graph.probe
+    port = free_port()
+
+    def start(aux):
+        args = ['--tcp', str(port), '--dialect', dialect, '--arm-aux', str(aux)]
+        proc = ros_graph.start('bicopter_bridge', 'virtual_board', *args)
+        probe.wait_until(lambda: 'virtual_board:' in proc.output() or not proc.alive(), 30.0,
+                         'the board listening')
+        assert proc.alive(), ros_graph.logs()
+        return proc
+
+    board = start(0)
+    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p',
+                    f'port:=socket://127.0.0.1:{port}', '-p', 'arm_method:=sticks',
+                    '-p', 'setpoint_timeout:=60.0', '-p', 'backoff_max:=0.2')
+    arm = Caller(probe, SetBool, 'serial_bridge/arm')
+    params = Caller(probe, SetParameters, 'serial_bridge/set_parameters')
+    answers = []
+
+    def armed():
+        answers.append(arm(SetBool.Request(data=True)).message)
+        return answers[-1].startswith('board armed')
+
+    for i in range(10):
+        method = ('sticks', 'aux')[i % 2]
+        probe.wait_until(lambda: '10 RC frames from the host' in board.output(), 60.0,
+                         'RC from the bridge after the (re)start')
+        probe.wait_until(lambda: 'gyro calibrated' in board.output(), 30.0, 'calibration')
+        log = board.output()
+        assert 'host RC asks to arm' not in log and 'virtual_board: armed' not in log, (
+            f'restart {i}: the bridge asked to arm by itself\n{log}')
+        probe.wait_until(armed, 60.0, f'a fresh {method} arm request to be taken')
+        assert method in answers[-1]
+        probe.wait_until(lambda: 'virtual_board: armed' in board.output(), 30.0, 'board armed')
+        board.signal(signal.SIGKILL)
+        board.proc.wait(10)
+        nxt = ('sticks', 'aux')[(i + 1) % 2]
+        resp = params(SetParameters.Request(parameters=[
+            Parameter('arm_method', value=nxt).to_parameter_msg()]))
+        assert resp.results[0].successful
+        board = start(1 if nxt == 'aux' else 0)
+    print(f'{dialect}: arm answers {len(answers)} for 10 arms: {sorted(set(answers))}')

@@ -24,19 +24,24 @@ def outcome(a):
 def armed(method=AUX):
     a = ready(method)
     a.request(True, 0.1, 'arm')
-    a.rc_intent(0.1)
+    a.on_status(False, None, 0.12)
+    a.rc_intent(0.12)
     a.on_status(True, None, 0.3)
     assert a.state == ARMED and outcome(a).ok
     a.on_setpoint(0.3)
     return a
 
 
-def test_arm_confirmed_by_status():
+def test_arm_waits_for_a_fresh_status_then_is_confirmed():
     a = ready()
+    a.on_status(False, ['CALIB'], 0.05)  # an old STATUS: it does not refuse a later request
     a.request(True, 0.1, 'req')
     assert a.state == ARMING and a.take_outcomes() == []
-    assert a.rc_intent(0.1).aux_high
-    a.on_status(False, None, 0.2)
+    assert not a.rc_intent(0.1).aux_high  # nothing asked before a STATUS taken after it
+    a.on_status(False, ['CALIB'], 0.2, sampled=0.08)  # polled before the request
+    assert a.state == ARMING and not a.rc_intent(0.14).aux_high
+    a.on_status(False, [], 0.2)
+    assert a.rc_intent(0.18).aux_high
     a.on_status(True, None, 0.3)
     o = outcome(a)
     assert (o.token, o.ok, a.state) == ('req', True, ARMED)
@@ -45,16 +50,18 @@ def test_arm_confirmed_by_status():
 
 def test_arm_refused_by_the_board_names_its_flags():
     a = ready()
-    a.on_status(False, ['RXLOSS', 'CALIB'], 0.5)
     a.request(True, 0.6, 'req')
+    a.on_status(False, ['RXLOSS', 'CALIB'], 0.7)
     o = outcome(a)
     assert not o.ok and 'RXLOSS, CALIB' in o.message and a.state == DISARMED
-    assert not a.rc_intent(0.6).aux_high  # the AUX never went high
+    assert not a.rc_intent(0.7).aux_high  # the AUX never went high
 
 
 def test_arm_refused_while_trying_drops_the_aux_at_once():
     a = ready()
     a.request(True, 1.0, 'req')
+    a.on_status(False, [], 1.02)
+    assert a.rc_intent(1.02).aux_high
     a.on_status(False, ['ANGLE'], 1.05)  # sampled before the RC frame reached the board
     assert a.state == ARMING
     a.on_status(False, ['ANGLE', 'ARMSWITCH'], 1.2)
@@ -66,7 +73,8 @@ def test_arm_refused_while_trying_drops_the_aux_at_once():
 def test_arm_timeout_without_flags_gives_the_multiwii_reason_and_lets_go():
     a = ready(STICKS)
     a.request(True, 0.0, 'req')
-    assert a.rc_intent(0.0).gesture == ARM_GESTURE
+    a.on_status(False, None, 0.01)
+    assert a.rc_intent(0.01).gesture == ARM_GESTURE
     a.tick(1.0)
     assert a.state == ARMING
     a.tick(2.1)
@@ -174,6 +182,7 @@ def test_stale_setpoints_disarm():
 def test_setpoint_clock_starts_at_arming():
     a = ready(AUX)
     a.request(True, 10.0, 'req')
+    a.on_status(False, None, 10.1)
     a.on_status(True, None, 10.2)
     a.tick(11.0)
     assert a.state == ARMED  # no setpoint yet, but armed only 0.8 s ago
@@ -225,5 +234,6 @@ def test_arming_again_needs_a_new_request_after_any_loss(method):
         assert not i.aux_high and i.gesture is None and not a.want_armed
     a.request(True, 31.0, 'new')
     assert a.state == ARMING
+    a.on_status(False, None, 31.1)
     a.on_status(True, None, 31.2)
     assert a.state == ARMED and outcome(a).ok

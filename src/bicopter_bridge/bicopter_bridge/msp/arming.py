@@ -11,19 +11,19 @@ up. A disarm the board does not confirm is an error (``DISARM_FAILED``, ERROR on
 in the service reply) and is never reverted: the bridge keeps sending the disarmed state, and
 refuses arm requests, until the board reports disarmed.
 
-What the RC carries (:meth:`Arming.rc_intent`): with AUX arming the channel is high exactly while
-the state is ``ARMING`` or ``ARMED``. With stick arming the arm gesture (throttle low, yaw right)
-is held while ``ARMING``, the disarm gesture (throttle low, yaw left) while ``DISARMING``,
-``DISARM_FAILED`` or whenever the board reports armed against the bridge's wish; otherwise the
-sticks follow the setpoints.
+An arm request first waits for a STATUS taken after it: if the board reports arming-disable
+flags (Betaflight names them, :mod:`.flags`; they are passed in as names) the request is refused
+with their names before anything is sent — raising Betaflight's arm switch while a flag is set
+would latch ARMSWITCH until the switch is cycled. MultiWii reports none and gives no reason.
 
-Why a refusal: Betaflight names its arming-disable flags (STATUS, :mod:`.flags`); they are
-passed in as names. MultiWii gives none.
+What the RC carries (:meth:`Arming.rc_intent`): with AUX arming the channel is high exactly while
+the state is ``ARMING`` (after that check) or ``ARMED``. With stick arming the arm gesture
+(throttle low, yaw right) is held while ``ARMING`` (after the check), the disarm gesture
+(throttle low, yaw left) while ``DISARMING``, ``DISARM_FAILED`` or whenever the board reports
+armed against the bridge's wish; otherwise the sticks follow the setpoints.
 """
 
 from dataclasses import dataclass
-
-from .flags import SWITCH_FLAGS
 
 DISARMED = 'disarmed'
 ARMING = 'arming'
@@ -37,9 +37,7 @@ AUX = 'aux'
 ARM_GESTURE = 'arm'
 DISARM_GESTURE = 'disarm'
 
-#: A STATUS older than this (s) says nothing about whether the board would arm now.
-FRESH_STATUS = 1.0
-#: An RC frame with the arm request reaches the board within this (s) of the request.
+#: An RC frame with the arm request reaches the board within this (s) of being sent.
 RC_REACHES_BOARD = 0.1
 
 MULTIWII_REASON = ('MultiWii gives no reason: it refuses while it calibrates its gyro (about '
@@ -83,10 +81,10 @@ class Arming:
         self.ready = False
         self.board_armed = None  # unknown until a STATUS of this session
         self.board_flags = None  # Betaflight's arming-disable flag names, None on MultiWii
-        self._flags_time = None
         self._waiting = []  # tokens of requests the current attempt answers
         self._deadline = None
         self._started = None
+        self._checked = None
         self._armed_since = None
         self._last_setpoint = None
         self._last_rc = None
@@ -102,6 +100,11 @@ class Arming:
     @property
     def want_armed(self):
         return self.state in (ARMING, ARMED)
+
+    @property
+    def asking(self):
+        """True while the RC asks the board to arm (the AUX high or the arm gesture)."""
+        return self.state == ARMED or (self.state == ARMING and self._checked is not None)
 
     @property
     def error(self):
@@ -122,9 +125,9 @@ class Arming:
                                        f'({1e3 * self.rc_lapse:.0f} ms)')
         self._last_rc = now
         if self.method == AUX:
-            return Intent(aux_high=self.want_armed)
+            return Intent(aux_high=self.asking)
         if self.state == ARMING:
-            return Intent(gesture=ARM_GESTURE)
+            return Intent(gesture=ARM_GESTURE if self.asking else None)
         if self.state in (DISARMING, DISARM_FAILED) or (self.state == DISARMED and
                                                          self.board_armed):
             return Intent(gesture=DISARM_GESTURE)
@@ -155,6 +158,7 @@ class Arming:
             self.state = ARMING
             self._waiting = [token]
             self._started = now
+            self._checked = None  # the time a STATUS taken after the request allowed it
             self._deadline = now + self.timeout
             return
         if not self.ready:
@@ -185,10 +189,6 @@ class Arming:
             return 'an arm request is already in progress'
         if self.state == DISARMED and self.board_armed:
             return 'the board reports armed while the bridge is disarming it'
-        fresh = self._flags_time is not None and now - self._flags_time <= FRESH_STATUS
-        blocking = [f for f in self.board_flags or () if f not in SWITCH_FLAGS]
-        if fresh and blocking:
-            return f'board refuses to arm: {", ".join(blocking)} (arming-disable flags)'
         return None
 
     # --- events from the link ---------------------------------------------------------------
@@ -197,7 +197,6 @@ class Arming:
         self.ready = False
         self.board_armed = None
         self.board_flags = None
-        self._flags_time = None
         self._last_rc = None
 
     def on_ready(self, now, silent_reason=MULTIWII_REASON):
@@ -226,14 +225,22 @@ class Arming:
         sampled = now if sampled is None else sampled
         self.board_armed = armed
         self.board_flags = flags
-        self._flags_time = sampled
         if self.state == ARMING:
             if armed:
                 self.state = ARMED
                 self._armed_since = now
                 self.n['arms'] += 1
                 self._finish(True, f'board armed ({self.method})')
-            elif flags and sampled >= self._started + RC_REACHES_BOARD:
+            elif self._checked is None and sampled >= self._started:
+                if flags:
+                    self.n['refusals'] += 1
+                    self.state = DISARMED
+                    self._finish(False, f'board refuses to arm: {", ".join(flags)} '
+                                        f'(arming-disable flags)')
+                else:
+                    self._checked = now
+            elif self._checked is not None and flags and \
+                    sampled >= self._checked + RC_REACHES_BOARD:
                 self.n['refusals'] += 1
                 self.state = DISARMED
                 self._finish(False, f'board refused to arm: {", ".join(flags)} (arming-disable '

@@ -25,9 +25,6 @@ NAMES_4_5 = _COMMON + ('ARMSWITCH',)
 NAMES_4_4 = NAMES_4_5[:3] + ('BADRX',) + NAMES_4_5[4:20] + ('RPMFILTER',) + NAMES_4_5[21:]
 NAMES_2025_12 = _COMMON + ('FLIP_SWITCH', 'ALT_HOLD_SW', 'POS_HOLD_SW', 'ARM_SWITCH')
 
-#: Flags a host clears by what it sends: the arm switch (cycle it low) and the throttle.
-SWITCH_FLAGS = frozenset(('ARMSWITCH', 'ARM_SWITCH'))
-
 #: Bit numbers of the flags the virtual board's Betaflight personality models (4.5).
 RXLOSS = 2
 THROTTLE = 7
