@@ -4,7 +4,8 @@ pyserial's ``serial_for_url`` takes a device path (``/dev/ttyUSB0``, a pty symli
 ``socket://127.0.0.1:5761`` (flight-controller simulators) or ``rfc2217://host:port``. The
 thread owns the port: it opens it (retrying with exponential backoff from ``backoff_min`` to
 ``backoff_max`` seconds while the device is absent), reads with a short timeout, feeds the
-parser, calls the session's ``tick`` every pass, and writes what the session sends. A read or
+parser, calls the session's ``tick`` every pass (and once per reopen attempt while the port is
+closed, so the session still answers its callers), and writes what the session sends. A read or
 write error (device unplugged, pty closed, socket dropped) closes the port and goes back to
 opening it. Nothing here blocks the caller's thread, and nothing raises into it.
 
@@ -88,6 +89,8 @@ class SerialLink:
                 if self._open():
                     backoff = self.backoff_min
                 else:
+                    if self.session is not None:
+                        self._call(self.session.tick, self.clock())
                     self._stop.wait(backoff)
                     backoff = min(backoff * 2.0, self.backoff_max)
                     continue

@@ -175,6 +175,7 @@ class BridgeSession:
         self.scale = None
         self._pushed = False
         self.rest.reset()
+        self.snapshot = self._build_snapshot(now)
 
     def on_disconnect(self, now):
         self._now = now
@@ -184,6 +185,7 @@ class BridgeSession:
         self.flags = None
         self._end_exclusive()
         self._publish_outcomes()
+        self.snapshot = self._build_snapshot(now)  # no ticks while the port is closed
 
     def on_frames(self, frames, now):
         self._now = now

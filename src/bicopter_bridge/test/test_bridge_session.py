@@ -215,3 +215,18 @@ def test_stale_setpoints_disarm_and_stay_disarmed():
     assert not b.fw.armed and b.session.arming.state == DISARMED
     assert 'setpoints stale' in b.session.arming.reason
     assert not any('asks to arm' in e for e in b.board.take_events()[1:])
+
+
+def test_requests_are_answered_while_the_link_is_down():
+    b = Bench(m.MULTIWII)
+    b.run(until=lambda: b.session.snapshot['ready'])
+    b.session.on_disconnect(b.t)
+    assert not b.session.snapshot['ready']  # shown at once, not at the next tick
+    fut = Future()
+    b.session.submit('arm', True, fut, True)
+    b.session.tick(b.t + 0.2)  # the link calls tick once per reopen attempt
+    assert fut.result(0) == (False, 'board not connected')
+    fut = Future()
+    b.session.submit('gains', dict(b.session.cfg.gains), fut)
+    b.session.tick(b.t + 0.4)
+    assert fut.result(0)[0] is False and 'not connected' in fut.result(0)[1]
