@@ -4,29 +4,29 @@ serial_bridge:
     port: /tmp/bicopter_board     # /dev/ttyUSB0, socket://127.0.0.1:5762, rfc2217://host:port
     baud: 115200
     dialect: auto                 # auto | multiwii | betaflight
-    plan: default                 # default | imu_fast | telemetry | custom (poll.*)
+    plan: default                 # default | imu_fast | telemetry (per dialect) | custom (poll.*)
     reply_timeout: 0.1
-    max_in_flight: 4
+    max_in_flight: 0              # 0: by dialect (MultiWii 4, Betaflight 2)
     parser_timeout: 0.05
     backoff_min: 0.05
     backoff_max: 0.5
     silence_reopen: 0.0           # >0 reopens a silent port; that resets an Arduino (DTR)!
     frame_id: imu_link
-    acc_per_g: 0.0                # 0: by dialect and API version
+    acc_per_g: 0.0                # 0: by dialect, API version and BOARD_INFO (see /diagnostics)
     gyro_per_dps: 0.0
     servo_index_left: 4           # MultiWii BI servos
     servo_index_right: 5
     rc_override: true
-    rc_rate: 25.0                 # SET_RAW_RC keep-alive (MultiWii override lapses after ~0.1 s)
+    rc_rate: 25.0                 # SET_RAW_RC keep-alive (MultiWii lapses ~0.14 s, Betaflight 0.1 s)
     deg_per_us: 0.2               # MultiWii angle mode, RC rate 1.0, expo 0
     channel_order: ''             # '' = AERT1234 (MultiWii) / AETR1234 (Betaflight)
-    setpoint_timeout: 1.0
+    setpoint_timeout: 1.0         # stale setpoints: level + failsafe_throttle, and disarm
     failsafe_throttle: 1000.0
     arm_method: auto              # sticks (MultiWii) | aux (Betaflight)
     arm_aux_channel: 1
     arm_timeout: 2.0
-    auto_arm: false
+    auto_arm: false               # once after the first connection (simulated board only)
     bench_test: false             # SET_MOTOR from actuators/command, disarmed only
     multiwii_dynbalance: false
     push_gains_on_connect: false  # false: the board's gains are read into roll.kp …
-    gain_timeout: 0.5
+    gain_timeout: 0.5             # shortest wait; 3 x the measured round trips when longer

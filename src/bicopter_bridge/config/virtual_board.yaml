@@ -10,3 +10,5 @@ virtual_board:
     rc_rate: 100
     rc_expo: 0
     arm_aux: 0
+    dialect: multiwii             # multiwii | betaflight (its 4.5 personality; use arm_aux 1)
+    acc_1g: 2048                  # betaflight: accelerometer counts per g (256 = its simulator)
