@@ -470,7 +470,7 @@ class SerialBridge(Node):
                   'arming_disable_flags': ', '.join(snap['flags']),
                   'rc_override': self.params['rc_override'], 'rc': str(snap['rc']),
                   'rc_gap_max_ms': _ms(snap['rc_gap_max_s']),
-                  'rc_gap_last_window_ms': _ms(snap['rc_gap_window_s']),
+                  'rc_gap_last_s_ms': _ms(snap['rc_gap_last_s']),
                   'setpoint_age_s': f'{snap["setpoint_age_s"]:.2f}',
                   'bench_test': self.params['bench_test'], 'bench_last': snap['bench_last'],
                   'cycle_time_us': snap['cycle_time_us'] or '',

@@ -27,8 +27,7 @@ from .msp.arming import ARMED, AUX, DISARMED, STICKS, Arming
 from .msp.client import READY, BoardClient, MspRefused
 from .msp.flags import RXLOSS, names as flag_names
 from .msp.gain_write import GainWrite
-from .msp.plan import (MAX_IN_FLIGHT, PACE, POLLABLE, RC_LAPSE, budget, plan_items,
-                       plan_refusal)
+from .msp.plan import MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, budget, plan_items, plan_refusal
 from .msp.rc import MINCHECK, RcMapper
 from .msp.safety import bench_refusal
 
@@ -139,6 +138,7 @@ class BridgeSession:
         self._next_snapshot = 0.0
         self._next_rates = clock_start + RATE_PERIOD
         self._now = clock_start
+        self._rc_gap_last = 0.0  # largest RC gap of the last rate period (s)
         self._logged_events = 0
         self.bench_last = ''
         self.n = {'setpoints': 0, 'bench_commands': 0, 'bench_refused': 0, 'gain_sets': 0,
@@ -212,6 +212,7 @@ class BridgeSession:
         self._publish_outcomes()
         if now >= self._next_rates:
             self.rates.update(now)
+            self._rc_gap_last = self.client.take_rc_gap_window()
             self._next_rates = now + RATE_PERIOD
         if now >= self._next_snapshot:
             self.snapshot = self._build_snapshot(now)
@@ -225,8 +226,7 @@ class BridgeSession:
         d = info.dialect
         self.client.rc_hz = self.cfg.rc_rate
         self.client.set_rates(self._plan_rates(d))
-        in_flight = self.cfg.max_in_flight or MAX_IN_FLIGHT[d]
-        self.arming.rc_lapse = RC_LAPSE[d] - in_flight / PACE[d]
+        self.arming.rc_lapse = RC_LAPSE[d]
         self.arming.method = self._method(d)
         self._pending_method = None
         self.arming.on_ready(self._now, silent_reason=(
@@ -598,7 +598,7 @@ class BridgeSession:
             'rates': dict(self.rates.rates), 'planned': self._plan_items(d),
             'plan': self.cfg.plan, 'budget': self._budget_line(d),
             'plan_reason': self._plan_reason(d) or '',
-            'rc_gap_max_s': c.rc_gap_max, 'rc_gap_window_s': c.take_rc_gap_window(),
+            'rc_gap_max_s': c.rc_gap_max, 'rc_gap_last_s': self._rc_gap_last,
             'rc': c.rc, 'rtt_min_s': c.timing.min_rtt, 'rtt_p90_s': c.timing.rtt_quantile(0.9),
             'arming': a.state, 'arm_method': a.method, 'arming_error': a.error,
             'arming_reason': a.reason, 'arming_counts': dict(a.n),

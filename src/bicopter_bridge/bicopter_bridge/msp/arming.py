@@ -67,7 +67,7 @@ class Arming:
 
     ``method``: ``'sticks'`` or ``'aux'``. ``timeout``: s the board has to confirm an arm or a
     disarm. ``rc_lapse``: s without an RC frame after which the board drops the override
-    (MultiWii ≈ 0.14, Betaflight 0.1 minus the requests queued ahead). ``setpoint_timeout``: s
+    (MultiWii ≈ 0.14, Betaflight 0.1). ``setpoint_timeout``: s
     without a setpoint (counted from the later of the last setpoint and the arming) after which
     the bridge disarms.
     """
