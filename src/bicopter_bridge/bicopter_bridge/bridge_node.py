@@ -21,6 +21,7 @@ before the set is accepted.
 from collections import deque
 from concurrent.futures import Future, TimeoutError as FutureTimeout
 import math
+import sys
 import time
 
 from geometry_msgs.msg import Vector3Stamped
@@ -516,7 +517,6 @@ def main(args=None):
 
 
 def _fail(exc):
-    import sys
     print(f'error: {exc}', file=sys.stderr)
     sys.exit(2)
 

@@ -156,53 +156,74 @@ class Caller:
         return resp
 
 
-@pytest.mark.parametrize('dialect', ['multiwii', 'betaflight'])
-def test_arming_never_comes_back_after_board_restarts(ros_graph, dialect):  # noqa: F811
-    """Arm through the bridge, kill the board (SIGKILL), start it again, ten times, stick and
-    AUX arming in turn: after every restart the bridge sends no arming state until asked
-    again, and the board never reports armed. The board's own log says what it received."""
-    import signal
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    probe = ros_graph.probe
-    port = free_port()
+class RestartChain:
+    """One dialect's board and bridge (in their own namespace) through ten rounds of: RC from
+    the bridge after the (re)start and no arming asked for, a fresh arm request, the board
+    armed, the board killed (SIGKILL) and started again with the other arming method."""
 
-    def start(aux):
-        args = ['--tcp', str(port), '--dialect', dialect, '--arm-aux', str(aux)]
-        proc = ros_graph.start('bicopter_bridge', 'virtual_board', *args)
-        probe.wait_until(lambda: 'virtual_board:' in proc.output() or not proc.alive(), 30.0,
-                         'the board listening')
-        assert proc.alive(), ros_graph.logs()
-        return proc
+    ROUNDS = 10
 
-    board = start(0)
-    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p',
-                    f'port:=socket://127.0.0.1:{port}', '-p', 'arm_method:=sticks',
+    def __init__(self, graph, dialect):
+        from rcl_interfaces.srv import SetParameters
+        self.graph, self.dialect, self.port = graph, dialect, free_port()
+        self.ns = f'/{dialect}'
+        self.round, self.phase, self.answers = 0, 'wait', []
+        self.board = self._start_board()
+        graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-r', f'__ns:={self.ns}',
+                    '-p', f'port:=socket://127.0.0.1:{self.port}', '-p', 'arm_method:=sticks',
                     '-p', 'setpoint_timeout:=60.0', '-p', 'backoff_max:=0.2')
-    arm = Caller(probe, SetBool, 'serial_bridge/arm')
-    params = Caller(probe, SetParameters, 'serial_bridge/set_parameters')
-    answers = []
+        self.arm = Caller(graph.probe, SetBool, f'{self.ns}/serial_bridge/arm')
+        self.params = Caller(graph.probe, SetParameters,
+                             f'{self.ns}/serial_bridge/set_parameters')
 
-    def armed():
-        answers.append(arm(SetBool.Request(data=True)).message)
-        return answers[-1].startswith('board armed')
+    @property
+    def method(self):
+        return ('sticks', 'aux')[self.round % 2]
 
-    for i in range(10):
-        method = ('sticks', 'aux')[i % 2]
-        probe.wait_until(lambda: '10 RC frames from the host' in board.output(), 60.0,
-                         'RC from the bridge after the (re)start')
-        probe.wait_until(lambda: 'gyro calibrated' in board.output(), 30.0, 'calibration')
-        log = board.output()
-        assert 'host RC asks to arm' not in log and 'virtual_board: armed' not in log, (
-            f'restart {i}: the bridge asked to arm by itself\n{log}')
-        probe.wait_until(armed, 60.0, f'a fresh {method} arm request to be taken')
-        assert method in answers[-1]
-        probe.wait_until(lambda: 'virtual_board: armed' in board.output(), 30.0, 'board armed')
-        board.signal(signal.SIGKILL)
-        board.proc.wait(10)
-        nxt = ('sticks', 'aux')[(i + 1) % 2]
-        resp = params(SetParameters.Request(parameters=[
-            Parameter('arm_method', value=nxt).to_parameter_msg()]))
-        assert resp.results[0].successful
-        board = start(1 if nxt == 'aux' else 0)
-    print(f'{dialect}: arm answers {len(answers)} for 10 arms: {sorted(set(answers))}')
+    def _start_board(self):
+        return self.graph.start('bicopter_bridge', 'virtual_board', '--tcp', str(self.port),
+                                '--dialect', self.dialect, '--arm-aux',
+                                '1' if self.method == 'aux' else '0')
+
+    def step(self):
+        """Advance when the next condition holds; True once all rounds are done."""
+        import signal
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        log = self.board.output()
+        if self.phase == 'wait':
+            assert self.board.alive(), self.graph.logs()
+            if '10 RC frames from the host' in log and 'gyro calibrated' in log:
+                assert 'host RC asks to arm' not in log and 'virtual_board: armed' not in log, (
+                    f'{self.dialect} round {self.round}: the bridge asked to arm by itself\n{log}')
+                self.phase = 'arm'
+        elif self.phase == 'arm':
+            self.answers.append(self.arm(SetBool.Request(data=True)).message)
+            if self.answers[-1].startswith('board armed'):
+                assert self.method in self.answers[-1]
+                self.phase = 'armed'
+        elif self.phase == 'armed' and 'virtual_board: armed' in log:
+            self.board.signal(signal.SIGKILL)
+            self.board.proc.wait(10)
+            self.round += 1
+            if self.round == self.ROUNDS:
+                self.phase = 'done'
+                return True
+            resp = self.params(SetParameters.Request(parameters=[
+                Parameter('arm_method', value=self.method).to_parameter_msg()]))
+            assert resp.results[0].successful
+            self.board = self._start_board()
+            self.phase = 'wait'
+        return self.phase == 'done'
+
+
+def test_arming_never_comes_back_after_board_restarts(ros_graph):  # noqa: F811
+    """Both dialects side by side, stick and AUX arming in turn: armed through the bridge, the
+    board killed and started again, ten times each; after every restart the bridge sends no
+    arming state until asked again, and the board never reports armed (its own log says what it
+    received)."""
+    chains = [RestartChain(ros_graph, d) for d in ('multiwii', 'betaflight')]
+    ros_graph.probe.wait_until(lambda: all([c.step() for c in chains]), 600.0,
+                               'ten arm-kill-restart rounds of both dialects')
+    for c in chains:
+        print(f'{c.dialect}: {len(c.answers)} arm calls for {c.ROUNDS} arms')
