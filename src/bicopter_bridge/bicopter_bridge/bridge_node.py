@@ -75,8 +75,8 @@ def _specs():
               choices=('auto',) + m.DIALECTS, read_only=True),
         Param('plan', 'default', 'telemetry poll plan of the board\'s dialect (docs/bridge.md); '
               'custom uses poll.*', choices=PLAN_NAMES + ('custom',)),
-        Param('reply_timeout', 0.1, 'a poll without reply after this long is counted lost', 's',
-              min=0.005, max=5.0),
+        Param('reply_timeout', 0.0, 'a poll without reply after this long is counted lost; 0 = '
+              'by dialect (MultiWii 0.1 s, Betaflight 0.25 s)', 's', min=0.0, max=5.0),
         Param('max_in_flight', 0, 'requests awaiting replies at once; 0 = by dialect (MultiWii '
               '4: it buffers 64 input bytes; Betaflight 2: one per 10 ms task)', min=0, max=16),
         Param('parser_timeout', 0.05, 'inter-byte timeout dropping a half-received frame', 's',
@@ -501,8 +501,9 @@ def main(args=None):
     rclpy.init(args=args)
     node = None
     try:
-        node = SerialBridge()
+        # before the node: a Ctrl-C while it starts then reaches the executor's guard condition
         executor = MultiThreadedExecutor(num_threads=THREADS)
+        node = SerialBridge()
         executor.add_node(node)
         spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):

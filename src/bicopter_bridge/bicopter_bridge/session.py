@@ -23,11 +23,12 @@ import queue
 from .msp import gains as gains_mod
 from .msp import messages as m
 from .msp import units
-from .msp.arming import ARMED, AUX, DISARMED, STICKS, Arming
+from .msp.arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
 from .msp.client import READY, BoardClient, MspRefused
 from .msp.flags import RXLOSS, names as flag_names
 from .msp.gain_write import GainWrite
-from .msp.plan import MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, budget, plan_items, plan_refusal
+from .msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, budget, plan_items,
+                       plan_refusal)
 from .msp.rc import MINCHECK, RcMapper
 from .msp.safety import bench_refusal
 
@@ -55,7 +56,7 @@ class Config:
     plan: str = 'default'
     custom: dict = field(default_factory=dict)
     baud: int = 115200
-    reply_timeout: float = 0.1
+    reply_timeout: float = 0.0
     max_in_flight: int = 0
     parser_timeout: float = 0.05
     max_payload: int = 0
@@ -230,9 +231,7 @@ class BridgeSession:
         self.arming.method = self._method(d)
         self._pending_method = None
         self.arming.on_ready(self._now, silent_reason=(
-            'MultiWii gives no reason: it refuses while it calibrates its gyro (about 1.4 s '
-            'after power-up) or is tilted more than 25°' if d == m.MULTIWII else
-            'the board reported no arming-disable flag'))
+            MULTIWII_REASON if d == m.MULTIWII else 'the board reported no arming-disable flag'))
         self.scale = units.imu_scale(d, info.api.version if info.api else None,
                                      self.cfg.acc_per_g, self.cfg.gyro_per_dps,
                                      info.board.identifier if info.board else None)
@@ -352,7 +351,9 @@ class BridgeSession:
         if 'rc_rate' in changes:
             c.rc_hz = cfg.rc_rate
         if 'reply_timeout' in changes:
-            c.poller.reply_timeout = cfg.reply_timeout
+            c.reply_timeout = cfg.reply_timeout
+            if c.state == READY:
+                c.poller.reply_timeout = cfg.reply_timeout or REPLY_TIMEOUT[c.dialect]
         if 'max_in_flight' in changes:
             c.max_in_flight = cfg.max_in_flight
             if c.state == READY:
@@ -389,7 +390,8 @@ class BridgeSession:
         if self.arming.state == DISARMED and now >= self._auto_arm_next and \
                 self.client.state == READY:
             self._auto_arm_next = now + AUTO_ARM_RETRY
-            self.arming.request(True, now, 'auto_arm')
+            self.arming.request(True, now, 'auto_arm', None if self.cfg.rc_override else
+                                'rc_override is off')
 
     def _publish_outcomes(self):
         for o in self.arming.take_outcomes():
@@ -397,6 +399,9 @@ class BridgeSession:
                 if o.ok:
                     self._auto_arm_done = True
                     self.out.log(INFO, f'auto_arm: {o.message}')
+                elif o.message == 'rc_override is off':
+                    self._auto_arm_done = True
+                    self.out.log(WARNING, 'auto_arm: rc_override is off, not arming')
             else:
                 _answer(o.token, o.ok, o.message)
         for seq, _, text in self.arming.events:

@@ -5,7 +5,7 @@ serial_bridge:
     baud: 115200
     dialect: auto                 # auto | multiwii | betaflight
     plan: default                 # default | imu_fast | telemetry (per dialect) | custom (poll.*)
-    reply_timeout: 0.1
+    reply_timeout: 0.0            # 0: by dialect (MultiWii 0.1 s, Betaflight 0.25 s)
     max_in_flight: 0              # 0: by dialect (MultiWii 4, Betaflight 2)
     parser_timeout: 0.05
     backoff_min: 0.05

@@ -24,7 +24,7 @@ import threading
 
 from . import messages as m
 from .codec import TO_BOARD, encode_v1
-from .plan import MAX_IN_FLIGHT, Poller, reply_limit
+from .plan import MAX_IN_FLIGHT, REPLY_TIMEOUT, Poller, reply_limit
 from .timing import ReplyTiming
 
 DISCONNECTED = 'disconnected'
@@ -82,20 +82,22 @@ class BoardClient:
     ``send(bytes)``: write to the link (called from the link thread). ``dialect``: ``'auto'``,
     ``'multiwii'`` or ``'betaflight'``. ``rates``: ``{cmd: Hz}`` telemetry plan. ``rc_hz``:
     SET_RAW_RC keep-alive rate while RC is set. ``max_in_flight``: polls outstanding at once
-    (0 = the dialect's :data:`~.plan.MAX_IN_FLIGHT`). ``listener``: object with optional
+    (0 = the dialect's :data:`~.plan.MAX_IN_FLIGHT`); ``reply_timeout``: s after which a poll
+    is counted lost (0 = the dialect's :data:`~.plan.REPLY_TIMEOUT`). ``listener``: object with optional
     ``on_message(msg, now, stamp)`` (``stamp`` = when the board took a polled sample, from
     :class:`~.timing.ReplyTiming`; ``now`` otherwise), ``on_state(state, info)`` and
     ``on_frame(frame, now)`` (every frame from the board, before it is decoded), all called
     on the link thread.
     """
 
-    def __init__(self, send, dialect='auto', rates=None, rc_hz=25.0, reply_timeout=0.1,
+    def __init__(self, send, dialect='auto', rates=None, rc_hz=25.0, reply_timeout=0.0,
                  max_in_flight=0, handshake_timeout=0.5, listener=None):
         self._send = send
         self.requested_dialect = dialect
         self.max_in_flight = max_in_flight
+        self.reply_timeout = reply_timeout
         self.poller = Poller(rates or {}, max_in_flight or MAX_IN_FLIGHT[m.MULTIWII],
-                             reply_timeout)
+                             reply_timeout or REPLY_TIMEOUT[m.MULTIWII])
         self.rc_hz = rc_hz
         self.handshake_timeout = handshake_timeout
         self.listener = listener
@@ -354,5 +356,6 @@ class BoardClient:
             self.info = BoardInfo(self.requested_dialect, self.info.ident, self.info.api,
                                   self.info.variant, self.info.board)
         self.poller.max_in_flight = self.max_in_flight or MAX_IN_FLIGHT[self.dialect]
+        self.poller.reply_timeout = self.reply_timeout or REPLY_TIMEOUT[self.dialect]
         self._set_state(READY)
         self.transact(m.PID, timeout=0.5)

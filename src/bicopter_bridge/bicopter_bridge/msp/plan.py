@@ -41,6 +41,9 @@ RC_ACK = {MULTIWII: False, BETAFLIGHT: True}
 #: ``rcSerialCount`` (50, counted down 8 per 20 ms RC cycle) lapses after ~0.14 s; Betaflight flags
 #: RX loss (RXLOSS) after 100 ms.
 RC_LAPSE = {MULTIWII: 0.14, BETAFLIGHT: 0.1}
+#: Seconds after which an unanswered poll is counted lost, by default: MultiWii answers within a
+#: 2.8 ms loop; the Betaflight simulator's round trips reached 96 ms (p90 50 ms) on a loaded host.
+REPLY_TIMEOUT = {MULTIWII: 0.1, BETAFLIGHT: 0.25}
 #: Requests pipelined at once by default: MultiWii buffers 64 input bytes; Betaflight handles one
 #: per 10 ms task, so every request queued ahead of an RC frame delays it by 10 ms.
 MAX_IN_FLIGHT = {MULTIWII: 4, BETAFLIGHT: 2}
