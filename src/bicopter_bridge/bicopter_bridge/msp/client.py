@@ -83,8 +83,8 @@ class BoardClient:
     ``'multiwii'`` or ``'betaflight'``. ``rates``: ``{cmd: Hz}`` telemetry plan. ``rc_hz``:
     SET_RAW_RC keep-alive rate while RC is set. ``max_in_flight``: polls outstanding at once
     (0 = the dialect's :data:`~.plan.MAX_IN_FLIGHT`); ``reply_timeout``: s after which a poll
-    is counted lost (0 = the dialect's :data:`~.plan.REPLY_TIMEOUT`). ``listener``: object with optional
-    ``on_message(msg, now, stamp)`` (``stamp`` = when the board took a polled sample, from
+    is counted lost (0 = the dialect's :data:`~.plan.REPLY_TIMEOUT`). ``listener``: object with
+    optional ``on_message(msg, now, stamp)`` (``stamp`` = when the board took a polled sample, from
     :class:`~.timing.ReplyTiming`; ``now`` otherwise), ``on_state(state, info)`` and
     ``on_frame(frame, now)`` (every frame from the board, before it is decoded), all called
     on the link thread.
