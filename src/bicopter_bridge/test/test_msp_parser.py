@@ -153,3 +153,17 @@ def test_fuzz_truncated_frames_followed_by_silence(parts):
         t += 0.001
     got += p.poll(t + 1.0)
     assert [f.encode() for f in got] == expected
+
+
+def test_a_corrupt_length_does_not_hold_the_frames_behind_it_when_bounded():
+    """With the bound at the largest reply awaited (30 bytes here), a length byte corrupted to
+    200 is dropped at once; with a loose bound the next frames wait for 200 bytes or the
+    inter-byte timeout."""
+    from bicopter_bridge.msp import messages as m
+    good = m.reply(m.Attitude(1, 2, 3)) * 3
+    corrupt = b'$M>\xc8\x6c\x01\x02'  # ATTITUDE with its length byte hit
+    tight = StreamParser(max_payload=30, timeout=0.05)
+    assert len(tight.feed(corrupt + good, 0.0)) == 3 and tight.counts()['oversize'] == 1
+    loose = StreamParser(max_payload=1024, timeout=0.05)
+    assert loose.feed(corrupt + good, 0.0) == []
+    assert len(loose.poll(0.1)) == 3  # only after the timeout
