@@ -40,8 +40,8 @@ DISARM_GESTURE = 'disarm'
 #: An RC frame with the arm request reaches the board within this (s) of being sent.
 RC_REACHES_BOARD = 0.1
 
-MULTIWII_REASON = ('MultiWii gives no reason: it refuses while it calibrates its gyro (about '
-                   '1.4 s after power-up) or is tilted more than 25°')
+MULTIWII_REASON = ('MultiWii gives no reason: it refuses while it calibrates its gyro after '
+                   'power-up or is tilted more than 25°')
 
 
 @dataclass(frozen=True)
