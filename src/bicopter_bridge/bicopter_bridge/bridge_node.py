@@ -160,8 +160,8 @@ class _InGroup:
         self._node = node
         self._group = group
 
-    def create_timer(self, period, callback):
-        return self._node.create_timer(period, callback, callback_group=self._group)
+    def create_timer(self, period, callback, **kwargs):
+        return self._node.create_timer(period, callback, callback_group=self._group, **kwargs)
 
     def __getattr__(self, name):
         return getattr(self._node, name)
