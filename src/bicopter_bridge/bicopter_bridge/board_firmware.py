@@ -233,6 +233,7 @@ class MultiWiiFirmware:
         self.arm_refusals = 0
         self.servo_out = [1500] * 8  # what the servo pins carry (writeServos)
         self.gyro_adc = [0, 0, 0]  # the last gyro read, the estimator's input next loop
+        self.arm_guard = None  # () -> bool: a personality's own arming rules (board_msp.py)
         self.gyro_data = [0, 0, 0]
         self._calibrating = GYRO_CALIBRATION_READS
         self._cal_sum = [0, 0, 0]
@@ -285,6 +286,11 @@ class MultiWiiFirmware:
         return self.loop.imu.acc_smooth
 
     # --- what MSP reads and writes -------------------------------------------------------
+    @property
+    def calibrating(self):
+        """True while the gyro calibration of the first loops runs."""
+        return self._calibrating > 0
+
     def mode_flags(self):
         return (1 << BOXARM if self.armed else 0) | (1 << BOXANGLE)
 
@@ -410,7 +416,8 @@ class MultiWiiFirmware:
                 self._go_arming()
 
     def _go_arming(self):
-        if self.dynbalance or self._calibrating > 0 or not self.loop.imu.small_angles_25:
+        if self.dynbalance or self._calibrating > 0 or not self.loop.imu.small_angles_25 or (
+                self.arm_guard is not None and not self.arm_guard()):
             self.arm_refusals += 1
             return
         self.armed = True

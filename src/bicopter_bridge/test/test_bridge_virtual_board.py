@@ -126,3 +126,104 @@ def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F81
     assert int(values['opens']) == 2 and int(values['disconnects']) == 1
     print('disconnect to reopen (includes the board process restart):',
           values['last_reconnect_s'], 's')
+
+
+def free_port():
+    """A TCP port on 127.0.0.1 nobody listens on now (picked by the kernel)."""
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class Caller:
+    """A service client kept for many calls (a new client per call waits for discovery)."""
+
+    def __init__(self, probe, srv_type, name):
+        self.probe = probe
+        self.client = probe.node.create_client(srv_type, name)
+        probe.wait_until(self.client.service_is_ready, 30.0, f'service {name}')
+
+    def __call__(self, request, timeout=30.0):
+        from bicopter_common import services
+
+        def spin_until(predicate, seconds):
+            end = time.monotonic() + seconds
+            while not predicate() and time.monotonic() < end:
+                self.probe.spin()
+        resp = services.call(self.client, request, spin_until, timeout)
+        assert resp is not None, 'no answer from the bridge'
+        return resp
+
+
+class RestartChain:
+    """One dialect's board and bridge (in their own namespace) through ten rounds of: RC from
+    the bridge after the (re)start and no arming asked for, a fresh arm request, the board
+    armed, the board killed (SIGKILL) and started again with the other arming method."""
+
+    ROUNDS = 10
+
+    def __init__(self, graph, dialect):
+        from rcl_interfaces.srv import SetParameters
+        self.graph, self.dialect, self.port = graph, dialect, free_port()
+        self.ns = f'/{dialect}'
+        self.round, self.phase, self.answers = 0, 'wait', []
+        self.board = self._start_board()
+        graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-r', f'__ns:={self.ns}',
+                    '-p', f'port:=socket://127.0.0.1:{self.port}', '-p', 'arm_method:=sticks',
+                    '-p', 'setpoint_timeout:=60.0', '-p', 'backoff_max:=0.2')
+        self.arm = Caller(graph.probe, SetBool, f'{self.ns}/serial_bridge/arm')
+        self.params = Caller(graph.probe, SetParameters,
+                             f'{self.ns}/serial_bridge/set_parameters')
+
+    @property
+    def method(self):
+        return ('sticks', 'aux')[self.round % 2]
+
+    def _start_board(self):
+        return self.graph.start('bicopter_bridge', 'virtual_board', '--tcp', str(self.port),
+                                '--dialect', self.dialect, '--arm-aux',
+                                '1' if self.method == 'aux' else '0')
+
+    def step(self):
+        """Advance when the next condition holds; True once all rounds are done."""
+        import signal
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        log = self.board.output()
+        if self.phase == 'wait':
+            assert self.board.alive(), self.graph.logs()
+            if '10 RC frames from the host' in log and 'gyro calibrated' in log:
+                assert 'host RC asks to arm' not in log and 'virtual_board: armed' not in log, (
+                    f'{self.dialect} round {self.round}: the bridge asked to arm by itself\n{log}')
+                self.phase = 'arm'
+        elif self.phase == 'arm':
+            self.answers.append(self.arm(SetBool.Request(data=True)).message)
+            if self.answers[-1].startswith('board armed'):
+                assert self.method in self.answers[-1]
+                self.phase = 'armed'
+        elif self.phase == 'armed' and 'virtual_board: armed' in log:
+            self.board.signal(signal.SIGKILL)
+            self.board.proc.wait(10)
+            self.round += 1
+            if self.round == self.ROUNDS:
+                self.phase = 'done'
+                return True
+            resp = self.params(SetParameters.Request(parameters=[
+                Parameter('arm_method', value=self.method).to_parameter_msg()]))
+            assert resp.results[0].successful
+            self.board = self._start_board()
+            self.phase = 'wait'
+        return self.phase == 'done'
+
+
+def test_arming_never_comes_back_after_board_restarts(ros_graph):  # noqa: F811
+    """Both dialects side by side, stick and AUX arming in turn: armed through the bridge, the
+    board killed and started again, ten times each; after every restart the bridge sends no
+    arming state until asked again, and the board never reports armed (its own log says what it
+    received)."""
+    chains = [RestartChain(ros_graph, d) for d in ('multiwii', 'betaflight')]
+    ros_graph.probe.wait_until(lambda: all([c.step() for c in chains]), 600.0,
+                               'ten arm-kill-restart rounds of both dialects')
+    for c in chains:
+        print(f'{c.dialect}: {len(c.answers)} arm calls for {c.ROUNDS} arms')
