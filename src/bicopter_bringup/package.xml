@@ -7,15 +7,25 @@
   <maintainer email="bicopter@example.com">Bicopter developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>bicopter_common</exec_depend>
-  <exec_depend>bicopter_sim</exec_depend>
-  <exec_depend>bicopter_estimation</exec_depend>
-  <exec_depend>bicopter_control</exec_depend>
   <exec_depend>bicopter_bridge</exec_depend>
+  <exec_depend>bicopter_common</exec_depend>
+  <exec_depend>bicopter_control</exec_depend>
+  <exec_depend>bicopter_estimation</exec_depend>
+  <exec_depend>bicopter_ground_station</exec_depend>
+  <exec_depend>bicopter_sim</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>ros2launch</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>std_srvs</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

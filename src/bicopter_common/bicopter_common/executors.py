@@ -13,8 +13,7 @@ classic executor, also the fallback when this rclpy has no EventsExecutor).
 A quirk worked around here: in rclpy 7.1.6 ``EventsExecutor.spin()`` and
 ``spin_until_future_complete(f)`` without a timeout busy-wait at 100 % CPU and ignore SIGINT;
 with a finite timeout they sleep properly, so :func:`spin` loops on one-second waits until the
-context shuts down (Ctrl-C raises ``KeyboardInterrupt``, SIGTERM ``ExternalShutdownException``
-as with the classic executor).
+context shuts down or its ``until`` future is done (how ``run_node`` stops on a signal).
 """
 
 import os
@@ -51,18 +50,21 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
-def spin(executor, context=None):
-    """Spin ``executor`` until ``context`` shuts down (or Ctrl-C / SIGTERM raise).
+def spin(executor, context=None, until=None):
+    """Spin ``executor`` until ``context`` shuts down or the future ``until`` is done.
 
-    A signal that lands while the EventsExecutor hands a message to Python surfaces as pybind11's
-    ``RuntimeError: Unable to convert call argument '0' to Python object`` instead of
-    ``KeyboardInterrupt`` (seen in ~1 of 160 shutdowns of a launched graph): once the context
+    ``until`` (an ``rclpy.task.Future``, e.g. :class:`bicopter_common.stop_signals.StopSignals`'
+    future) may be completed from any thread: the spin ends after the callback running then.
+
+    A signal that lands while the EventsExecutor hands a message to Python can surface as
+    pybind11's ``RuntimeError: Unable to convert call argument '0' to Python object`` (seen in
+    ~1 of 160 shutdowns of a launched graph under rclpy's own signal handling): once the context
     is down, that error is the shutdown and spinning ends quietly; otherwise it is raised.
     """
-    never = Future()
-    while rclpy.ok(context=context):
+    target = Future() if until is None else until
+    while rclpy.ok(context=context) and not target.done():
         try:
-            executor.spin_until_future_complete(never, timeout_sec=1.0)
+            executor.spin_until_future_complete(target, timeout_sec=1.0)
         except RuntimeError:
             if rclpy.ok(context=context):
                 raise

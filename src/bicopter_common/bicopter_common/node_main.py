@@ -4,10 +4,12 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 from .affinity import pin_from_env
 from .executors import make_executor, spin
 from .params import ConfigError
+from .stop_signals import StopSignals
 
 
 def run_node(factory, args=None):
@@ -19,27 +21,35 @@ def run_node(factory, args=None):
 
     ``BICOPTER_CPUS`` (:mod:`bicopter_common.affinity`) pins the process before rclpy starts.
 
+    Signals are :class:`~bicopter_common.stop_signals.StopSignals`' (rclpy's handlers are not
+    installed): the first SIGINT or SIGTERM ends the spin after the callback that runs then; the
+    nodes' ``close()`` (if they have one) and ``destroy_node()`` run next, with the context still
+    valid, then the context shuts down, and the process exits 0. A second SIGINT changes nothing.
+
     A :class:`ConfigError` (bad parameter file, out-of-range start-up value, bad
     ``BICOPTER_CPUS``) prints one line on stderr and exits with status 2 instead of a traceback.
     """
+    stop = StopSignals()
     try:
         pin_from_env()
     except ConfigError as exc:
         _fail(exc)
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     try:
-        made = factory()
-        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-        executor = make_executor()
-        for node in nodes:
-            executor.add_node(node)
-        spin(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        if stop.received is None:
+            made = factory()
+            nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+            executor = make_executor()
+            for node in nodes:
+                executor.add_node(node)
+            spin(executor, until=stop.future)
+    except ExternalShutdownException:
         pass
     except ConfigError as exc:
         _fail(exc)
     finally:
+        stop.stopping()
         for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:

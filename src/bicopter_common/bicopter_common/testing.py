@@ -11,6 +11,7 @@ messages, parameters and services with deadlines instead of sleeps.
 import fcntl
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -56,7 +57,9 @@ def node_command(package, executable, *args):
 class RosProcess:
     """A node (or any command) started in its own process group with the test's ROS env."""
 
-    def __init__(self, argv, domain_id, log_path, extra_env=None):
+    def __init__(self, argv, domain_id, log_path, extra_env=None, process_group=None):
+        """``process_group``: join that process group (as the children of ``ros2 launch`` share
+        the terminal's) instead of starting a new session."""
         env = ros_environment(domain_id=domain_id)
         env['ROS_DOMAIN_ID'] = str(domain_id)
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -64,10 +67,12 @@ class RosProcess:
         self.argv = list(argv)
         self.log_path = Path(log_path)
         self._log = open(self.log_path, 'wb')
+        group = ({'start_new_session': True} if process_group is None
+                 else {'process_group': process_group})
         self.proc = subprocess.Popen(self.argv, env=env, stdout=self._log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     start_new_session=True)
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, **group)
         self.pid = self.proc.pid
+        self.pgid = self.pid if process_group in (None, 0) else process_group
 
     def alive(self):
         return self.proc.poll() is None
@@ -81,7 +86,7 @@ class RosProcess:
     def signal(self, sig):
         """Send ``sig`` to the whole process group."""
         try:
-            os.killpg(self.pid, sig)
+            os.killpg(self.pgid, sig)
         except ProcessLookupError:
             pass
 
@@ -229,3 +234,80 @@ class Graph:
     def logs(self):
         """All process output, for assertion messages."""
         return '\n'.join(f'--- {p.argv}\n{p.output()[-3000:]}' for p in self.processes)
+
+
+#: What a clean shutdown never prints: rclpy's FATAL/ERROR log lines, Python tracebacks, a C++
+#: exception escaping (``terminate called``), a signal's core dump.
+SHUTDOWN_PROBLEM = re.compile(r'\[(FATAL|ERROR)\]|Traceback|terminate called|core dumped|'
+                              r'KeyboardInterrupt')
+
+
+def start_group(commands, domain_id, log_dir):
+    """Start ``[(label, argv)]`` in one new process group, as ``ros2 launch`` starts its children
+    in the terminal's; return ``{label: RosProcess}`` (the first is the group leader)."""
+    procs, group = {}, 0
+    for i, (label, argv) in enumerate(commands):
+        proc = RosProcess(argv, domain_id, Path(log_dir) / f'{i:02d}_{label}.log',
+                          process_group=group)
+        group = proc.pgid
+        procs[label] = proc
+    return procs
+
+
+def interrupt(procs, second_after=None):
+    """Ctrl-C under ``ros2 launch``: SIGINT to the process group of ``procs`` (a
+    :func:`start_group` result); with ``second_after`` (s), launch's own SIGINT to each process
+    still running that long after."""
+    first = next(iter(procs.values()))
+    first.signal(signal.SIGINT)
+    if second_after is not None:
+        time.sleep(second_after)  # the emulated launch's reaction time, not a wait on the graph
+        for proc in procs.values():
+            if proc.alive():
+                try:
+                    os.kill(proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+
+
+def interrupt_graph(commands, log_dir, second_after=None, timeout=60.0, ready=None,
+                    domain_id=None, on_hang=None):
+    """Start ``commands`` as :func:`start_group`, wait for ``ready(probe)`` (a
+    :class:`GraphProbe` on the graph's domain) to return, :func:`interrupt` the group and wait up
+    to ``timeout`` s for every process to end; ``on_hang(label, proc)`` is called for each
+    process still running then (e.g. to dump its stacks), before it is killed.
+
+    Returns ``(clean, {label: exit code or None if killed}, [problem lines])``: clean when every
+    process exited 0 and none printed a :data:`SHUTDOWN_PROBLEM` line.
+    """
+    lease = DomainLease() if domain_id is None else None
+    domain = lease.domain_id if lease else domain_id
+    procs, probe = {}, None
+    try:
+        procs = start_group(commands, domain, log_dir)
+        if ready is not None:
+            probe = GraphProbe(domain, name='interrupt_probe')
+            ready(probe)
+        interrupt(procs, second_after)
+        deadline = time.monotonic() + timeout
+        for proc in procs.values():
+            try:
+                proc.proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        codes = {label: p.proc.poll() for label, p in procs.items()}
+        for label, proc in procs.items():
+            if codes[label] is None and on_hang is not None:
+                on_hang(label, proc)
+    finally:
+        for proc in procs.values():
+            proc.stop(timeout=3.0)
+        if probe is not None:
+            probe.close()
+        if lease is not None:
+            lease.release()
+    problems = [f'{label}: exit {code}' for label, code in codes.items() if code != 0]
+    for label, proc in procs.items():
+        problems += [f'{label}: {line.strip()}' for line in proc.output().splitlines()
+                     if SHUTDOWN_PROBLEM.search(line)]
+    return not problems, codes, problems

@@ -1,19 +1,21 @@
-"""The ground-station node as a process: `bicopter gui`, loopback, subscriptions only while
-watched, one-line errors."""
+"""The ground-station node as a process (as ``ros2 run bicopter_ground_station ground_station``
+starts it): loopback, subscriptions only while watched, one-line errors. ``bicopter gui`` is
+bicopter_bringup's (its test_gui_verb.py)."""
 
 import re
 import socket
-import sys
 import urllib.request
 
 from diagnostic_msgs.msg import DiagnosticArray
 
 from bicopter_common.qos import RELIABLE
-from bicopter_bringup.cli import gui_verb, main as cli_main
 
 
-def gui_argv(*options):
-    return [sys.executable, '-m', 'bicopter_bringup.cli.main', 'gui', *options]
+def start_station(graph, *params):
+    args = ['--ros-args']
+    for param in params:
+        args += ['-p', param]
+    return graph.start('bicopter_ground_station', 'ground_station', *args)
 
 
 def url_of(proc, probe):
@@ -30,19 +32,10 @@ def subscriptions(diagnostics):
     return None
 
 
-def test_gui_verb_options_become_node_parameters():
-    args = cli_main.build_parser().parse_args(
-        ['gui', '--port', '9000', '--no-foxglove', '--namespace', 'bicopter1'])
-    argv = gui_verb.node_argv(args)
-    assert argv[:2] == ['ground_station', '--ros-args']
-    assert 'host:=127.0.0.1' in argv and 'port:=9000' in argv and 'foxglove:=false' in argv
-    assert argv[-2:] == ['-r', '__ns:=/bicopter1']
-
-
 def test_serves_on_loopback_and_subscribes_only_while_a_page_is_open(ros_graph):
     probe = ros_graph.probe
     diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
-    proc = ros_graph.start_command(gui_argv('--port', '0', '--foxglove-port', '0'), label='gui')
+    proc = start_station(ros_graph, 'port:=0', 'foxglove_port:=0')
     url = url_of(proc, probe)
     assert url.startswith('http://127.0.0.1:')
     probe.wait_until(lambda: subscriptions(diagnostics) == 0, 30, 'no subscriptions without page')
@@ -66,8 +59,7 @@ def test_port_in_use_is_one_line_and_exit_2(ros_graph):
         taken.bind(('127.0.0.1', 0))
         taken.listen()
         port = taken.getsockname()[1]
-        proc = ros_graph.start_command(gui_argv('--port', str(port), '--no-foxglove'),
-                                       label='gui')
+        proc = start_station(ros_graph, f'port:={port}', 'foxglove:=false')
         ros_graph.probe.wait_until(lambda: not proc.alive(), 30, 'the ground station to exit')
     out = proc.output()
     assert proc.proc.returncode == 2, out

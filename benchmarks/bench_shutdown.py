@@ -1,0 +1,84 @@
+"""Ctrl-C under ``ros2 launch``, emulated: how many interrupts end every node cleanly.
+
+    .venv/bin/python benchmarks/bench_shutdown.py [--runs 20] [--profile testbed]
+        [--clock lockstep|realtime] [--record DIR]
+
+``ros2 launch`` starts every node as a child in its own (the terminal's foreground) process group.
+Ctrl-C sends SIGINT to that whole group; launch then sends each child a SIGINT of its own a moment
+later. Each run here starts the profile's nodes as launch does (one process group, each node
+``--ros-args -r __node:=… --params-file …``), waits until the loop closes (an ``attitude`` sample
+arrives), then sends SIGINT to the group and, in every run but the first of each pair, a second
+SIGINT to each node 0–500 ms later (uniformly drawn). A run is clean when every node exits with 0
+within the timeout and prints no FATAL/ERROR line, traceback or ``terminate called``.
+
+Prints one line per run and the count of clean runs (bar: all of them).
+"""
+
+import argparse
+from pathlib import Path
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+from geometry_msgs.msg import Vector3Stamped
+
+from bicopter_bringup.launcher import plan
+from bicopter_common.testing import interrupt_graph
+
+
+def one_run(profile, clock, second_after, log_dir, record=None, timeout=60.0):
+    """Start, interrupt, and return ``(clean, {node: exit code}, [problem lines])``."""
+    _prof, _settings, commands = plan(profile, clock=clock, duration=1e6, record=record,
+                                      cpus='all')
+    return interrupt_graph(commands, log_dir, second_after=second_after, timeout=timeout,
+                           ready=loop_closed, on_hang=dump_stacks)
+
+
+def dump_stacks(label, proc):
+    """Append the native stacks of every thread of a process that did not end (gdb, if any)."""
+    if shutil.which('gdb') is None:
+        return
+    stacks = subprocess.run(['gdb', '-p', str(proc.pid), '-batch', '-ex', 'thread apply all bt'],
+                            capture_output=True, text=True, timeout=120).stdout
+    with open(proc.log_path.with_suffix('.stacks'), 'w') as f:
+        f.write(stacks)
+
+
+def loop_closed(probe, timeout=120.0):
+    """Wait for one ``attitude`` sample: every loop node is up and running."""
+    probe.wait_messages(Vector3Stamped, 'attitude', timeout=timeout)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--runs', type=int, default=20)
+    parser.add_argument('--profile', default='testbed')
+    parser.add_argument('--clock', default='lockstep', choices=('lockstep', 'realtime'))
+    parser.add_argument('--record', help='add the recorder, writing into this directory')
+    parser.add_argument('--seed', type=int, default=1, help='seed of the second-SIGINT delays')
+    args = parser.parse_args(argv)
+    rng = random.Random(args.seed)
+    clean = 0
+    log_root = Path(tempfile.mkdtemp(prefix='bicopter_shutdown_'))
+    started = time.monotonic()
+    for run in range(args.runs):
+        second = None if run % 2 == 0 else rng.uniform(0.0, 0.5)
+        log_dir = log_root / f'run{run:02d}'
+        log_dir.mkdir()
+        ok, codes, problems = one_run(args.profile, args.clock, second, log_dir, args.record)
+        clean += ok
+        how = 'one SIGINT' if second is None else f'second SIGINT after {second * 1000:3.0f} ms'
+        bad = {n: c for n, c in codes.items() if c != 0}
+        print(f'run {run + 1:2d}: {how:31s} {"clean" if ok else "NOT CLEAN"}'
+              + (f'  exit codes {bad}' if bad else '')
+              + ''.join(f'\n    {line}' for line in problems[:6]), flush=True)
+    print(f'{clean} of {args.runs} interrupts ended every node with exit 0 and no error line '
+          f'({args.profile}, {args.clock}; {time.monotonic() - started:.0f} s; logs in {log_root})')
+    return 0 if clean == args.runs else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,45 @@
+# rosdep keys for the Python libraries our package.xml files name that rosdistro's
+# rosdep/python.yaml does not define. Add this source once, then rosdep resolves every key:
+#
+#   echo "yaml file://$PWD/rosdep.yaml" | sudo tee /etc/ros/rosdep/sources.list.d/50-bicopter.list
+#   rosdep update && rosdep install --from-paths src --ignore-src -y
+#
+# pip keys follow rosdistro's naming (python3-<pypi name>-pip); lz4 has a Debian/Ubuntu package.
+python3-backports-zstd-pip:
+  debian:
+    pip:
+      packages: [backports-zstd]
+  ubuntu:
+    pip:
+      packages: [backports-zstd]
+python3-foxglove-sdk-pip:
+  debian:
+    pip:
+      packages: [foxglove-sdk]
+  ubuntu:
+    pip:
+      packages: [foxglove-sdk]
+python3-lz4:
+  debian: [python3-lz4]
+  ubuntu: [python3-lz4]
+python3-playwright-pip:
+  debian:
+    pip:
+      packages: [playwright]
+  ubuntu:
+    pip:
+      packages: [playwright]
+python3-rosbags-pip:
+  debian:
+    pip:
+      packages: [rosbags]
+  ubuntu:
+    pip:
+      packages: [rosbags]
+python3-vqf-pip:
+  debian:
+    pip:
+      packages: [vqf]
+  ubuntu:
+    pip:
+      packages: [vqf]
