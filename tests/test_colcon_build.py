@@ -3,16 +3,28 @@
 colcon (from PyPI) builds the ament_python packages under src/ into a fresh install space; the
 test checks what `ros2 run` and `ros2 launch` look up there: the executables under
 lib/<package>/, the ament index markers, package.xml, config and launch files.
+
+Each package also runs with only what ``colcon build --packages-up-to <package>`` would build
+(:func:`up_to`: the package and, recursively, its run and build dependencies among src/'s
+packages, as colcon selects them): every module of the package imports and one executable starts,
+in an environment holding only those install prefixes (and the virtual environment's third-party
+libraries, without its editable installs of our packages). ament_python packages build without
+reading each other, so that install space is the one a separate ``--packages-up-to`` build gives.
 """
 
 import configparser
+import os
 from pathlib import Path
 import re
 import shutil
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 import pytest
+
+from bicopter_common.env import ros_environment
+from bicopter_common.testing import DomainLease, GraphProbe, RosProcess
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'src'
@@ -20,8 +32,57 @@ COLCON = Path(sys.executable).parent / 'colcon'
 
 
 def declared_executables(package_dir):
+    """console_scripts of a package's setup.py, in their order."""
     text = (package_dir / 'setup.py').read_text()
-    return re.findall(r"'(\w+) = [\w.]+:\w+'", text)
+    scripts = text.split("'console_scripts'", 1)[1].split(']', 1)[0]
+    return re.findall(r"'(\w+) = [\w.]+:\w+'", scripts)
+
+
+def source_packages():
+    return sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').exists())
+
+
+def up_to(package):
+    """The packages ``colcon build --packages-up-to package`` builds: it and, recursively, its
+    ``depend``/``exec_depend``/``build_depend``/``buildtool_depend`` among src/'s packages."""
+    ours = set(source_packages())
+    selected, todo = set(), [package]
+    while todo:
+        name = todo.pop()
+        if name in selected:
+            continue
+        selected.add(name)
+        root = ET.parse(SRC / name / 'package.xml').getroot()
+        for tag in ('depend', 'exec_depend', 'build_depend', 'buildtool_depend'):
+            todo += [e.text.strip() for e in root.findall(tag) if e.text.strip() in ours]
+    return selected
+
+
+#: Arguments for a node executable that needs some to start on its own (ports any free).
+NODE_ARGS = {'ground_station': ['--ros-args', '-p', 'port:=0', '-p', 'foxglove_port:=0']}
+
+#: Executables that are not a node by themselves: (arguments, expected exit status). The
+#: container without its node list says so in one line (its nodes are other packages').
+TOOLS = {'bicopter': (['node', 'list'], 0), 'container': ([], 2)}
+
+#: Runs a script with the virtual environment's editable installs of our packages removed, so
+#: only PYTHONPATH (the install space) can provide them.
+WITHOUT_EDITABLES = (
+    'import runpy, sys\n'
+    'def ours(x):\n'
+    '    return str(getattr(x, "__module__", "")).startswith("__editable__")\n'
+    'sys.meta_path[:] = [f for f in sys.meta_path if not ours(f)]\n'
+    'sys.path_hooks[:] = [h for h in sys.path_hooks if not ours(h)]\n'
+    'sys.path_importer_cache.clear()\n'
+    'sys.argv = sys.argv[1:]\n'
+    'runpy.run_path(sys.argv[0], run_name="__main__")\n')
+
+IMPORT_ALL = (
+    'import importlib, pkgutil, sys\n'
+    'package = importlib.import_module(sys.argv[1])\n'
+    'for info in pkgutil.walk_packages(package.__path__, sys.argv[1] + "."):\n'
+    '    importlib.import_module(info.name)\n'
+    'print("imported", sys.argv[1])\n')
 
 
 @pytest.fixture(scope='module')
@@ -59,3 +120,58 @@ def test_setup_cfg_puts_scripts_where_ros2_run_looks():
         cfg = configparser.ConfigParser()
         cfg.read(package_dir / 'setup.cfg')
         assert cfg['install']['install_scripts'] == f'$base/lib/{package_dir.name}'
+
+
+def closure_environment(install, package, domain_id=None):
+    """The environment of ``install`` restricted to what ``--packages-up-to package`` builds."""
+    prefixes = [install / name for name in sorted(up_to(package))]
+    env = ros_environment(domain_id=domain_id)
+    env['AMENT_PREFIX_PATH'] = os.pathsep.join([str(p) for p in prefixes] + [sys.prefix])
+    py = f'python{sys.version_info.major}.{sys.version_info.minor}'
+    env['PYTHONPATH'] = os.pathsep.join(str(p / 'lib' / py / 'site-packages') for p in prefixes)
+    return env
+
+
+@pytest.mark.parametrize('package', source_packages())
+def test_package_runs_with_only_what_packages_up_to_builds(install_space, package, tmp_path):
+    """With only its ``--packages-up-to`` install space, every module of the package imports
+    and its first executable starts: a node joins the graph and stops with exit 0 on SIGINT,
+    a command-line tool does its job (exit 0), a node that needs arguments says so in one line
+    (exit 2) — none stops at a missing module."""
+    script = tmp_path / 'without_editables.py'
+    script.write_text(IMPORT_ALL)
+    env = closure_environment(install_space, package)
+    result = subprocess.run([sys.executable, '-c', WITHOUT_EDITABLES, str(script), package],
+                            env=env, capture_output=True, text=True, timeout=240)
+    assert result.returncode == 0, f'{package} with {sorted(up_to(package))}:\n' + (
+        result.stdout[-2000:] + result.stderr[-3000:])
+
+    exe = declared_executables(SRC / package)[0]
+    path = install_space / package / 'lib' / package / exe
+    args, status = TOOLS.get(exe, (NODE_ARGS.get(exe, []), None))
+    lease = DomainLease()
+    probe = proc = None
+    try:
+        env = closure_environment(install_space, package, domain_id=lease.domain_id)
+        proc = RosProcess([sys.executable, '-c', WITHOUT_EDITABLES, str(path), *args],
+                          lease.domain_id, tmp_path / f'{exe}.log',
+                          extra_env={k: env[k] for k in ('AMENT_PREFIX_PATH', 'PYTHONPATH')})
+        probe = GraphProbe(lease.domain_id, name='colcon_probe')
+        if status is None:
+            probe.wait_until(lambda: not proc.alive() or set(probe.node.get_node_names())
+                             - {'colcon_probe'}, 120, f'{exe} to join the graph')
+            assert proc.alive(), proc.output()[-3000:]
+            assert proc.stop() == 0, proc.output()[-3000:]
+        else:
+            probe.wait_until(lambda: not proc.alive(), 120, f'{exe} {" ".join(args)} to end')
+            assert proc.proc.returncode == status, proc.output()[-3000:]
+        out = proc.output()
+        assert 'No module named' not in out and 'Traceback' not in out, out[-3000:]
+        if status == 2:
+            assert re.search(r'^error: ', out, re.M), out[-3000:]
+    finally:
+        if proc is not None:
+            proc.stop()
+        if probe is not None:
+            probe.close()
+        lease.release()
