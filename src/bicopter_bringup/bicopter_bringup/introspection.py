@@ -4,6 +4,7 @@
 lives in :mod:`bicopter_common.msgtypes` (the recorder uses it too) and is re-exported here.
 """
 
+import array
 from collections import OrderedDict
 
 import numpy
@@ -19,8 +20,11 @@ def _is_message(value):
 def message_to_ordereddict(msg, truncate_length=None, no_arr=False, no_str=False):
     """A message as an ``OrderedDict`` of plain Python values, fields in declaration order.
 
-    Arrays become lists (numpy arrays too); with ``truncate_length`` strings and arrays longer
-    than it are cut and marked ``'...'``; ``no_arr``/``no_str`` replace them by
+    Arrays become lists (rclpy gives ``array.array`` for numeric sequences such as
+    ``float64[]``, numpy arrays for fixed-size ones); ``byte``/``octet`` values (bytes) become a
+    string of those characters, as ``rosidl_runtime_py`` prints them; with
+    ``truncate_length`` strings and arrays longer than it are cut and marked ``'...'``;
+    ``no_arr``/``no_str`` replace them by
     ``'<array type: …, length: N>'``/``'<string length: N>'`` as ros2 does.
     """
     out = OrderedDict()
@@ -33,8 +37,10 @@ def _convert(value, field_type, truncate_length, no_arr, no_str):
     if _is_message(value):
         return message_to_ordereddict(value, truncate_length, no_arr, no_str)
     if isinstance(value, (bytes, bytearray)):
-        value = list(value)
-    if isinstance(value, numpy.ndarray):
+        cut = truncate_length is not None and len(value) > truncate_length
+        kept = value[:truncate_length] if cut else value
+        return ''.join(chr(c) for c in kept) + ('...' if cut else '')
+    if isinstance(value, (array.array, numpy.ndarray)):
         value = value.tolist()
     if isinstance(value, (list, tuple)):
         if no_arr:

@@ -1,4 +1,4 @@
-"""QoS profiles of the interface table (DESIGN.md, Interfaces).
+"""QoS profiles of the interface table (docs/interfaces.md).
 
 "sensor" is ``qos_profile_sensor_data`` on both ends; "reliable" is reliable, keep last 10. In the
 lockstep profile every loop topic is reliable on both ends, because a lost message would stall the

@@ -9,7 +9,7 @@ With no client connected nothing here runs.
 
 Plot points are lists ``[t, v1, v2, …]``: ``t`` is the sample's ``header.stamp`` in seconds (sim
 time in lockstep, wall time in real time), values are in the units humans read (degrees, deg/s,
-m/s², PWM µs), as DESIGN.md asks for plots.
+m/s², PWM µs), for the plots.
 """
 
 from collections import deque
@@ -160,7 +160,7 @@ class Stream:
 
 
 def default_streams():
-    """The page's streams (relative topic names, types as ``pkg/msg/Type``), DESIGN.md table."""
+    """The page's streams (relative topic names, types as ``pkg/msg/Type``), docs/interfaces.md."""
     s = [
         Stream('attitude', 'geometry_msgs/msg/Vector3Stamped', 'attitude', vector3_points),
         Stream('setpoint/attitude', 'geometry_msgs/msg/Vector3Stamped', 'setpoint',
