@@ -6,8 +6,8 @@ setpoint source here, and the mixer does not arm itself) and the recorder. The t
 user sees and that it reaches the nodes: the page loads, its plots move, a gain typed in the page
 becomes the node's parameter (and one set from outside shows in the page), an out-of-range gain
 shows the node's own rejection, arm/disarm reaches the mixer, the record buttons start and stop
-a bag, a setpoint slider publishes ``setpoint/attitude`` (in either sign convention), and Foxglove's WebSocket protocol gets
-the graph's topics as CDR.
+a bag, a setpoint slider publishes ``setpoint/attitude`` (in either sign convention), and
+Foxglove's WebSocket protocol gets the graph's topics as CDR.
 """
 
 import math

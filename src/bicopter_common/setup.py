@@ -17,7 +17,9 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='Shared ROS plumbing for the bicopter nodes: QoS profiles, parameter descriptors, diagnostics, node entry point, loopback environment, process-test harness.',
+    description=('Shared ROS plumbing for the bicopter nodes: QoS profiles, parameter '
+                 'descriptors, diagnostics, node entry point, loopback environment, '
+                 'process-test harness.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='Ground station: live web page of the graph (plots, gains, arming, setpoints, recording) and a Foxglove WebSocket endpoint; node ground_station.',
+    description=('Ground station: live web page of the graph (plots, gains, arming, setpoints, '
+                 'recording) and a Foxglove WebSocket endpoint; node ground_station.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,4 +1,5 @@
-"""``bicopter param|topic|node`` against a real node process (not one of ours: a plain rclpy node)."""
+"""``bicopter param|topic|node`` against a real node process (not one of ours: a plain rclpy
+node), and ``topic echo`` on every message type of docs/interfaces.md."""
 
 import os
 from pathlib import Path

@@ -67,7 +67,8 @@ def test_ground_truth_quaternion_becomes_roll_pitch_yaw():
 
 
 def test_actuator_names_are_looked_up_not_assumed_in_order():
-    j = JointState(name=['servo_left', 'motor_right', 'motor_left'], effort=[1510.0, 1300.0, 1200.0])
+    j = JointState(name=['servo_left', 'motor_right', 'motor_left'],
+                   effort=[1510.0, 1300.0, 1200.0])
     assert telemetry.joint_efforts(j, telemetry.MOTORS)[1:] == [1200.0, 1300.0]
     assert telemetry.joint_efforts(j, telemetry.SERVOS)[1:] == [1510.0, None]
 

@@ -1,7 +1,8 @@
 """Screenshot of the ground station under the test bed with wind, for the README.
 
-Runs ``bicopter launch testbed --wind 8 --clock lockstep`` and ``bicopter gui`` on a private domain, opens the
-page in headless chromium, lets the plots fill for ``--settle`` seconds and writes the PNG::
+Runs ``bicopter launch testbed --wind 8 --clock lockstep`` and ``bicopter gui`` on a private
+domain, opens the page in headless chromium, lets the plots fill for ``--settle`` seconds and
+writes the PNG::
 
     .venv/bin/python src/bicopter_ground_station/tools/screenshot.py docs/images/ground_station.png
 """
