@@ -8,6 +8,12 @@ serialized bytes rclpy received: no decoding, no re-encoding.
 ROS-free: the node tells it which topics exist (:meth:`advertise` / :meth:`unadvertise`) and hands
 it bytes (:meth:`log`); it tells the node which topics some Foxglove client is subscribed to
 (:meth:`wanted`), so the node subscribes to a topic only while someone watches it.
+
+foxglove-sdk's server checks no ``Origin``, so any web page the user opens could read the live
+telemetry through it: the SDK's server listens on a private loopback port and an
+:class:`~.origin_guard.OriginGuard` on the public address lets through only handshakes without
+an ``Origin`` (programs) or from ``allowed_origins`` (the Foxglove web app, the ground-station
+page), at most 32 connections at a time.
 """
 
 from collections import Counter
@@ -18,11 +24,13 @@ from foxglove.websocket import Capability
 
 from bicopter_common.msgtypes import message_definition
 
+from .origin_guard import OriginGuard
+
 
 class FoxgloveEndpoint:
     """A Foxglove WebSocket server on ``host:port`` (port 0 = any free one) in its own context."""
 
-    def __init__(self, host='127.0.0.1', port=8765, name='bicopter'):
+    def __init__(self, host='127.0.0.1', port=8765, name='bicopter', allowed_origins=()):
         self.host = host
         self.context = foxglove.Context()
         self.channels = {}  # topic -> (type name, Channel)
@@ -30,12 +38,17 @@ class FoxgloveEndpoint:
         self._subscribers = Counter()  # channel id -> subscribed clients
         self._lock = threading.Lock()
         self.server = foxglove.start_server(
-            name=name, host=host, port=port, context=self.context, server_listener=self,
+            name=name, host='127.0.0.1', port=0, context=self.context, server_listener=self,
             capabilities=[Capability.Time])
+        try:
+            self.guard = OriginGuard(host, port, self.server.port, allowed_origins)
+        except OSError:
+            self.server.stop()
+            raise
 
     @property
     def port(self):
-        return self.server.port
+        return self.guard.port
 
     @property
     def url(self):
@@ -87,6 +100,7 @@ class FoxgloveEndpoint:
         self.server.broadcast_time(time_ns)
 
     def stop(self):
+        self.guard.stop()
         self.server.stop()
 
     # -- foxglove.websocket.ServerListener --------------------------------------------------------

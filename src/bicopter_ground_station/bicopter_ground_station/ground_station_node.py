@@ -70,6 +70,9 @@ SPECS = [
           check=_check_host),
     Param('foxglove_port', 8765, 'TCP port of the Foxglove endpoint (0 = any free port)',
           min=0, max=65535, read_only=True),
+    Param('foxglove_origins', ['https://app.foxglove.dev'], 'web sites (Origin) that may open '
+          'the Foxglove endpoint besides this page; programs send no Origin and are let in',
+          read_only=True),
     Param('gain_nodes', ['pid_roll', 'pid_pitch', 'pid_yaw', 'serial_bridge'],
           'nodes whose numeric parameters (gains) the page shows and edits', read_only=True),
     Param('arm_services', ['mixer/arm', 'serial_bridge/arm'],
@@ -127,7 +130,8 @@ class GroundStation(Node):
             from .foxglove_endpoint import FoxgloveEndpoint
             try:
                 self.foxglove = FoxgloveEndpoint(p['foxglove_host'], p['foxglove_port'],
-                                                 name=self.get_fully_qualified_name())
+                                                 name=self.get_fully_qualified_name(),
+                                                 allowed_origins=p['foxglove_origins'])
             except Exception as exc:  # port in use, bad address: a user's mistake
                 raise ConfigError(f'cannot start the Foxglove endpoint on '
                                   f'{p["foxglove_host"]}:{p["foxglove_port"]}: {exc}') from None
@@ -140,6 +144,10 @@ class GroundStation(Node):
                 self.foxglove.stop()
             raise ConfigError(f'cannot serve the page on {p["host"]}:{p["port"]}: {exc}') from None
         self.web.start()
+        if self.foxglove is not None:  # the page itself may talk to the endpoint
+            web_host, web_port = self.web.address
+            for name in {web_host, '127.0.0.1', 'localhost'}:
+                self.foxglove.guard.allow(f'http://{name}:{web_port}')
         msg = f'ground station on {self.web.url}'
         if self.foxglove is not None:
             msg += f' ; Foxglove endpoint {self.foxglove.url}'

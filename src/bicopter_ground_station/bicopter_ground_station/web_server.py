@@ -17,8 +17,14 @@ answered) and carry no foreign ``Origin``; on a loopback address the ``Host`` mu
 name, which defeats DNS rebinding.
 
 ``GET /events?rate=HZ`` streams ``frame`` events at the client's display rate (0.5…``max_rate``
-frames/s) and ``state`` events when the state changes. Each stream is one server thread that ends
-when the tab closes (the next write fails) or the server stops, so a closed tab costs nothing.
+frames/s) and ``state`` events when the state changes; a value that is not finite (a NaN from a
+sensor) goes out as ``null``. Each stream is one server thread that ends when the tab closes (the
+next write fails) or the server stops, so a closed tab costs nothing.
+
+Bounded: at most ``max_connections`` connections at a time (more get 503 at once), and a
+connection that sends nothing for ``idle_timeout`` s (a half-open client, an idle keep-alive) or
+whose stream is not read for that long is closed. A body that is not usable JSON — malformed, too
+deep, an integer too long to convert — gets 400 with the reason.
 """
 
 import json
@@ -32,6 +38,8 @@ from urllib.parse import parse_qs, urlsplit
 from .telemetry import SIGNS
 
 MAX_BODY = 64 * 1024
+MAX_CONNECTIONS = 32
+IDLE_TIMEOUT = 30.0  # s
 CONTENT_TYPES = {
     '.html': 'text/html; charset=utf-8',
     '.js': 'text/javascript; charset=utf-8',
@@ -71,8 +79,10 @@ def parse_json_body(raw):
     """Decode a JSON object body; BadRequest with a reason otherwise."""
     try:
         body = json.loads(raw.decode('utf-8') or '{}')
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise BadRequest(f'body is not JSON: {exc}') from None
+    except RecursionError:
+        raise BadRequest('body is nested too deeply') from None
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, an integer of > 4300 digits
+        raise BadRequest(f'body is not usable JSON: {exc}') from None
     if not isinstance(body, dict):
         raise BadRequest('body must be a JSON object')
     return body
@@ -128,6 +138,17 @@ def host_allowed(host_header, bound_host, port):
     return host_header in {f'{name}:{port}' for name in LOOPBACK_NAMES}
 
 
+def json_safe(obj):
+    """``obj`` (dicts, lists, numbers…) with every NaN or infinity replaced by None (null)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {key: json_safe(value) for key, value in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(value) for value in obj]
+    return obj
+
+
 def origin_allowed(origin, host_header):
     """A request with an ``Origin`` must come from the page itself (same scheme, host, port)."""
     return origin is None or origin == f'http://{host_header}'
@@ -137,7 +158,7 @@ class GroundStationServer:
     """Serve ``web_dir`` and the API of ``backend`` on ``host:port`` (port 0 = any free one)."""
 
     def __init__(self, backend, web_dir, host='127.0.0.1', port=8080, default_rate=30.0,
-                 max_rate=60.0):
+                 max_rate=60.0, max_connections=MAX_CONNECTIONS, idle_timeout=IDLE_TIMEOUT):
         self.backend = backend
         self.web_dir = Path(web_dir)
         self.files = {'/' + p.name: p for p in self.web_dir.iterdir() if p.is_file()}
@@ -148,9 +169,8 @@ class GroundStationServer:
         self.stopping = threading.Event()
         self.clients = 0
         self._clients_lock = threading.Lock()
-        handler = type('Handler', (_Handler,), {'station': self})
-        self.httpd = ThreadingHTTPServer((host, port), handler)
-        self.httpd.daemon_threads = True
+        handler = type('Handler', (_Handler,), {'station': self, 'timeout': idle_timeout})
+        self.httpd = _BoundedServer((host, port), handler, max_connections)
         self._thread = None
 
     @property
@@ -180,6 +200,43 @@ class GroundStationServer:
     def _client(self, delta):
         with self._clients_lock:
             self.clients += delta
+
+
+class _BoundedServer(ThreadingHTTPServer):
+    """One thread per connection, at most ``max_connections`` of them; the rest get 503."""
+
+    daemon_threads = True
+
+    def __init__(self, address, handler, max_connections):
+        self._slots = threading.BoundedSemaphore(max_connections)
+        self._count_lock = threading.Lock()
+        self.active = 0  # connections being served
+        self.turned_away = 0
+        super().__init__(address, handler)
+
+    def _count(self, delta):
+        with self._count_lock:
+            self.active += delta
+
+    def process_request(self, request, client_address):
+        if not self._slots.acquire(blocking=False):
+            self.turned_away += 1
+            try:
+                request.sendall(b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n'
+                                b'Connection: close\r\n\r\n')
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        self._count(+1)
+        super().process_request(request, client_address)
+
+    def process_request_thread(self, request, client_address):
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._count(-1)
+            self._slots.release()
 
 
 class _Handler(BaseHTTPRequestHandler):
@@ -268,7 +325,7 @@ class _Handler(BaseHTTPRequestHandler):
             station._client(-1)
 
     def _event(self, name, obj):
-        data = json.dumps(obj, separators=(',', ':'), allow_nan=False, default=str)
+        data = json.dumps(json_safe(obj), separators=(',', ':'), allow_nan=False, default=str)
         self.wfile.write(f'event: {name}\ndata: {data}\n\n'.encode('utf-8'))
         self.wfile.flush()
 

@@ -166,3 +166,67 @@ def test_other_sites_cannot_drive_the_vehicle(server):
     assert backend.calls == []
     assert post(srv, 'api/arm', arm, Origin=f'http://{host}:{port}')[0] == 200  # the page itself
     assert post(srv, 'api/arm', arm, Host=f'localhost:{port}')[0] == 200
+
+
+def read_events(sock, frames):
+    """Read a stream until ``frames`` frame events or the server closes it; the event dicts."""
+    data = b''
+    while data.count(b'event: frame') < frames:
+        chunk = sock.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    body = data.partition(b'\r\n\r\n')[2]
+    return [json.loads(block.split(b'\n')[1][len(b'data: '):])
+            for block in body.split(b'\n\n') if block.startswith(b'event: frame')]
+
+
+def test_a_nan_goes_out_as_null_and_the_stream_goes_on(server):
+    """One NaN sample (a sensor fault on imu/data_raw) must not end the page's stream."""
+    srv, backend = server
+    backend.frame = lambda seen, signs: {
+        'series': {'gyro': [1.0, float('nan'), float('inf'), -float('inf')]}, 'values': {},
+        'rates': {'imu/data_raw': float('nan')}}
+    sock = socket.create_connection(srv.address, timeout=10)
+    host, port = srv.address
+    sock.sendall(f'GET /events?rate=50 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
+    frames = read_events(sock, 3)
+    sock.close()
+    assert len(frames) == 3, 'the stream ended'
+    assert frames[0]['series']['gyro'] == [1.0, None, None, None]
+    assert frames[0]['rates'] == {'imu/data_raw': None}
+
+
+@pytest.mark.parametrize('body', [b'[' * 30000 + b']' * 30000,
+                                  b'{"node": "pid_roll", "name": "kp", "value": '
+                                  + b'9' * 5000 + b'}'],
+                         ids=['nested 30000 deep', 'integer of 5000 digits'])
+def test_unusable_json_bodies_get_400_with_a_reason(server, body):
+    srv, backend = server
+    status, reply = post(srv, '/api/param', body)
+    assert status == 400 and reply['ok'] is False and reply['reason'], reply
+    assert backend.calls == []
+
+
+def test_connections_are_bounded_and_idle_ones_closed():
+    """Half-open clients (connected, silent) cannot hold a thread each for ever: past
+    ``max_connections`` a connection gets 503 at once, and a silent one is closed after
+    ``idle_timeout``."""
+    srv = GroundStationServer(FakeBackend(), share_dir('bicopter_ground_station') / 'web',
+                              port=0, max_connections=4, idle_timeout=1.0)
+    srv.start()
+    idle = []
+    try:
+        idle = [socket.create_connection(srv.address, timeout=30) for _ in range(4)]
+        wait_until(lambda: srv.httpd.active == 4, 30, what='four connections served')
+        extra = socket.create_connection(srv.address, timeout=30)
+        assert extra.recv(4096).startswith(b'HTTP/1.1 503')
+        extra.close()
+        for sock in idle:
+            assert sock.recv(4096) == b'', 'an idle connection was not closed'
+        with urllib.request.urlopen(srv.url, timeout=30) as r:  # served again
+            assert r.status == 200
+    finally:
+        for sock in idle:
+            sock.close()
+        srv.stop()

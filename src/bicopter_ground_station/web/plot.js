@@ -25,7 +25,8 @@ class StripChart {
     this.dirty = true;
   }
 
-  /** Append one point to series i; a stamp going backwards (restart, replay) clears it. */
+  /** Append one point to series i; a stamp going backwards (restart, replay) clears it. A
+   *  series never holds more than 1.5 windows of points. */
   add(i, t, v) {
     const s = this.series[i];
     if (v === null || v === undefined || !isFinite(v) || !isFinite(t)) return;
@@ -36,6 +37,9 @@ class StripChart {
     s.active = true;
     this.points += 1;
     this.dirty = true;
+    // Trimmed here, not only when drawn: a hidden tab gets no animation frames but keeps
+    // receiving points. In batches (past 1.5 windows, back to 1.2): amortised O(1) a point.
+    if (t - s.t[0] > this.window * 1.5) this._trim(t);
   }
 
   _trim(tEnd) {
