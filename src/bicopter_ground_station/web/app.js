@@ -82,12 +82,13 @@ function onFrame(f) {
     for (const [name, si, vi] of (routes[key] || [])) charts[name].add(si, points[0], points[vi]);
   }
   const rows = Object.entries(f.rates).sort().map(([t, hz]) =>
-    `<tr><td>${esc(t)}</td><td class="num">${hz.toFixed(1)} Hz</td></tr>`);
+    `<tr><td>${esc(t)}</td><td class="num">${hz === null ? '–' : hz.toFixed(1)} Hz</td></tr>`);
   $('rates').tBodies[0].innerHTML = rows.join('') || '<tr><td class="dim">no topics yet</td></tr>';
   followGraph(f);
   const v = [];
-  if (f.values.throttle !== undefined) v.push(`throttle setpoint ${f.values.throttle.toFixed(0)} µs`);
-  if (f.values.battery && f.values.battery.voltage !== undefined) v.push(`battery ${f.values.battery.voltage.toFixed(2)} V`);
+  // null: not a finite number (the server sends NaN as null)
+  if (f.values.throttle != null) v.push(`throttle setpoint ${f.values.throttle.toFixed(0)} µs`);
+  if (f.values.battery && f.values.battery.voltage != null) v.push(`battery ${f.values.battery.voltage.toFixed(2)} V`);
   if (v.length) $('values').textContent = v.join(' · ');
 }
 
