@@ -2,6 +2,8 @@
 
 import time
 
+import pytest
+
 from bicopter_common import services
 
 
@@ -48,19 +50,35 @@ def test_answered_request_is_sent_once():
     assert client.sent == ['req']
 
 
-def test_lost_answers_are_resent_with_doubling_waits():
+class FakeClock:
+    """``time.monotonic`` for ``services``: advances only when the caller waits (no real time,
+    so the waits can be checked exactly on a loaded machine)."""
+
+    def __init__(self, monkeypatch):
+        self.now = 0.0
+        self.waits = []
+        monkeypatch.setattr(services.time, 'monotonic', lambda: self.now)
+
+    def wait_until(self, predicate, seconds):
+        self.waits.append(seconds)
+        if not predicate():
+            self.now += seconds
+
+
+def test_lost_answers_are_resent_with_doubling_waits(monkeypatch):
+    clock = FakeClock(monkeypatch)
     client = LossyClient(lost=2)
-    t0 = time.monotonic()
-    assert services.call(client, 'req', wait_until, timeout=5.0, first_wait=0.05) == ('ok', 3)
-    # waited 0.05 then 0.1 s before the third send
-    assert 0.14 < time.monotonic() - t0 < 1.0
+    assert services.call(client, 'req', clock.wait_until, timeout=5.0, first_wait=0.05) == \
+        ('ok', 3)
+    assert clock.waits == [0.05, 0.1, 0.2]  # the third is answered at once
     assert client.sent == ['req'] * 3
     assert len(client.pending) == 1  # the unanswered ones are forgotten
 
 
-def test_gives_up_at_the_deadline():
+def test_gives_up_at_the_deadline(monkeypatch):
+    clock = FakeClock(monkeypatch)
     client = LossyClient(lost=10**6)
-    t0 = time.monotonic()
-    assert services.call(client, 'req', wait_until, timeout=0.3, first_wait=0.05) is None
-    assert 0.29 < time.monotonic() - t0 < 0.6
+    assert services.call(client, 'req', clock.wait_until, timeout=0.3, first_wait=0.05) is None
+    assert clock.waits == pytest.approx([0.05, 0.1, 0.15])  # the last one up to the deadline
+    assert clock.now == pytest.approx(0.3)
     assert client.pending == []

@@ -96,7 +96,7 @@ def test_stream_sends_state_then_frames_and_a_closed_tab_ends_its_thread(server)
     assert frame['series']['attitude'][1:] == [1.0, 2.0, 3.0]
     assert srv.clients == 1
     sock.close()
-    wait_until(lambda: srv.clients == 0, 10, what='the stream thread to end')
+    wait_until(lambda: srv.clients == 0, 30, what='the stream thread to end')
     frames = backend.frames
     time.sleep(0.2)  # no client: the backend is not asked for frames any more
     assert backend.frames == frames
