@@ -5,9 +5,11 @@
 Starts ``bicopter_sim plant`` in real time on a private domain and receives ``sim/imu_ideal`` in
 this process; for the samples on a control-period boundary (every 2.8 ms) it prints the
 distribution of receive time − stamp (ms): p50, p90, p99, max, and the share later than one
-period. The test suite checks only that no sample leaves before its stamp
-(``src/bicopter_sim/test/test_nodes.py``); this number depends on the machine's load, so the
-load average is printed beside it.
+period. It also sends an ``actuators/command`` every 0.1 s (a distinct left-motor PWM each) and
+counts the commands that ``sim/actuators`` shows applied to a period that began before the
+command was sent (the plant lagging behind the wall clock). The test suite checks only that no
+sample leaves before its stamp and that a command is held (``src/bicopter_sim/test/
+test_nodes.py``); these numbers depend on the machine's load, printed beside them.
 """
 
 import argparse
@@ -17,7 +19,7 @@ import tempfile
 import time
 
 import numpy as np
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, JointState
 
 from bicopter_common.qos import SENSOR
 from bicopter_common.stamps import to_ns
@@ -37,8 +39,24 @@ def main(argv=None):
         graph.probe.node.create_subscription(
             Imu, 'sim/imu_ideal', lambda m: got.append((to_ns(m.header.stamp), time.time_ns()))
             if to_ns(m.header.stamp) % PERIOD_NS == 0 else None, SENSOR)
-        graph.probe.wait_until(lambda: len(got) >= args.samples, 600,
-                               f'{args.samples} samples')
+        applied = {}  # command PWM -> stamp (ns) of the first period showing it
+        graph.probe.node.create_subscription(
+            JointState, 'sim/actuators', lambda m: applied.setdefault(
+                round(m.effort[0]), to_ns(m.header.stamp)) if m.effort else None, SENSOR)
+        pub = graph.probe.node.create_publisher(JointState, 'actuators/command', SENSOR)
+        sent = {}  # command PWM -> wall time (ns) it was sent
+        next_send = time.monotonic()
+
+        def done():
+            nonlocal next_send
+            if pub.get_subscription_count() and time.monotonic() >= next_send:
+                pwm = 1100 + len(sent) % 800
+                if pwm not in sent:
+                    sent[pwm] = time.time_ns()
+                    pub.publish(JointState(name=['motor_left'], effort=[float(pwm)]))
+                next_send += 0.1
+            return len(got) >= args.samples
+        graph.probe.wait_until(done, 900, f'{args.samples} samples')
     finally:
         graph.close()
     late = np.array([r - s for s, r in got[:args.samples]]) / 1e6
@@ -47,6 +65,9 @@ def main(argv=None):
           f'p90 {p90:.2f}, p99 {p99:.2f}, max {late.max():.2f}, min {late.min():.3f}; '
           f'{np.mean(late > PERIOD_NS / 1e6) * 100:.1f} % later than one period '
           f'(load average {os.getloadavg()[0]:.1f})')
+    early = [(applied[pwm] - PERIOD_NS - t) / 1e6 for pwm, t in sent.items() if pwm in applied]
+    print(f'{len(early)} commands seen applied, {sum(e < 0 for e in early)} of them to a period '
+          f'that began before they were sent (earliest {min(early, default=0):.2f} ms)')
     return 0
 
 

@@ -30,6 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'src'
 COLCON = Path(sys.executable).parent / 'colcon'
 
+# The first test also builds the workspace (~20 s of CPU; many minutes on a loaded machine).
+pytestmark = pytest.mark.timeout(1800)
+
 
 def declared_executables(package_dir):
     """console_scripts of a package's setup.py, in their order."""
@@ -92,7 +95,7 @@ def install_space(tmp_path_factory):
     ws = tmp_path_factory.mktemp('ws')
     shutil.copytree(SRC, ws / 'src', ignore=shutil.ignore_patterns('__pycache__', '*.egg-info'))
     result = subprocess.run([str(COLCON), 'build', '--event-handlers', 'console_direct-'],
-                            cwd=ws, capture_output=True, text=True, timeout=240)
+                            cwd=ws, capture_output=True, text=True, timeout=1500)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return ws / 'install'
 

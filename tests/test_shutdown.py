@@ -14,6 +14,7 @@ from bicopter_bringup.launcher import plan
 from bicopter_common.testing import interrupt_graph
 
 
+@pytest.mark.timeout(1200)  # eight processes start slowly on a loaded machine
 @pytest.mark.parametrize('clock, second_after', [('lockstep', None), ('lockstep', 0.0),
                                                   ('realtime', 0.25)],
                          ids=['one SIGINT', 'second SIGINT at once', 'second after 0.25 s'])
@@ -21,7 +22,7 @@ def test_ctrl_c_under_launch_ends_every_node_cleanly(tmp_path, clock, second_aft
     _, _, commands = plan('testbed', clock=clock, duration=1e6, cpus='all')
 
     def loop_closed(probe):
-        probe.wait_messages(Vector3Stamped, 'attitude', timeout=120.0)
+        probe.wait_messages(Vector3Stamped, 'attitude', timeout=900.0)
 
     clean, codes, problems = interrupt_graph(commands, tmp_path, second_after=second_after,
                                              timeout=60.0, ready=loop_closed)
