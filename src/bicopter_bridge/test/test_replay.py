@@ -93,5 +93,9 @@ def test_replay_loops(ros_graph, tmp_path):  # noqa: F811
                            '-p', 'clock:=false', '-p', 'delay:=2.0')
     ros_graph.probe.wait_until(lambda: len(chatter) >= 45, timeout=60, what='three passes')
     assert proc.alive()  # looping: not done
-    assert [m.data for m in chatter[:45]] == [str(i % 20) for i in range(45)]
+    # the first messages may go out before this subscription is matched (replay waits a fixed
+    # `delay`, discovery on a loaded machine can take longer); from the first one heard on,
+    # the 20 messages repeat without a gap
+    first = int(chatter[0].data)
+    assert [m.data for m in chatter[:45]] == [str((first + i) % 20) for i in range(45)]
     assert proc.stop() == 0
