@@ -28,7 +28,6 @@ is in simulation time.
 
 from contextlib import ExitStack
 import json
-import signal
 import sys
 import threading
 import time
@@ -39,7 +38,6 @@ from bicopter_common.msgtypes import (message_class, message_definition, qos_mat
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from rcl_interfaces.msg import ParameterType
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -128,12 +126,6 @@ class RecorderNode(Node):
         self.diagnostics = Diagnostics(self, 'recorder')
         self.diagnostics.add('recording', self._status)
         self._closed = False
-        # Ctrl-C / SIGTERM: drain what has arrived and close the bag while the context is still
-        # valid (rclpy's own handler shuts the context down first, and a shut-down context can
-        # no longer take the messages waiting in the subscriptions). The executor wakes at least
-        # every discovery_period, so the handler runs within that.
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
         self._intake_thread.start()
         if p['autostart']:
             ok, message = self.start()
@@ -206,17 +198,6 @@ class RecorderNode(Node):
     def _on_stop(self, _request, response):
         response.success, response.message = self.stop()
         return response
-
-    def _on_signal(self, signum, _frame):
-        # Python runs this in the main thread between two bytecodes, possibly inside a callback
-        # that holds self._lock: closing here would wait for that lock forever. A thread closes
-        # instead, then ends the spin by shutting the context down (run_node then exits cleanly;
-        # raising KeyboardInterrupt would surface inside a C++ executor callback).
-        threading.Thread(target=self._close_and_shut_down, name='recorder_close').start()
-
-    def _close_and_shut_down(self):
-        self.close()
-        rclpy.try_shutdown(context=self.context)
 
     def close(self):
         with self._graph_lock:

@@ -95,5 +95,7 @@ def test_replay_loops(ros_graph, tmp_path):  # noqa: F811
                            '-p', 'wait_for_subscribers:=1')
     ros_graph.probe.wait_until(lambda: len(chatter) >= 45, timeout=60, what='three passes')
     assert proc.alive()  # looping: not done
+    # wait_for_subscribers: the replay starts once this subscription is matched, so nothing is
+    # published before it listens
     assert [m.data for m in chatter[:45]] == [str(i % 20) for i in range(45)]
     assert proc.stop() == 0
