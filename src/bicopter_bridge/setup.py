@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge and the virtual_board process.',
+    description=(
+        'MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; '
+        'node serial_bridge and the virtual_board process.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

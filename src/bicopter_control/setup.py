@@ -17,7 +17,11 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='Attitude control: textbook and MultiWii PID, the bicopter (BI) mixer with arming and failsafe, setpoint sources, altitude loop, pole-placement tuning; nodes pid, mixer, setpoint.',
+    description=(
+        'Attitude control: textbook and MultiWii PID, the bicopter (BI) mixer with arming'
+        ' and failsafe, setpoint sources, altitude loop, pole-placement tuning; nodes '
+        'pid, mixer, setpoint.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='Newton-Euler bicopter plant (tilt rotors, ESC/motor and servo models, test-bed rig, wind) and MPU6050 IMU model; nodes plant and imu.',
+    description=(
+        'Newton-Euler bicopter plant (tilt rotors, ESC/motor and servo models, test-bed '
+        'rig, wind) and MPU6050 IMU model; nodes plant and imu.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,1 +1,3 @@
-"""MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge and the virtual_board process."""
+"""MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge
+and the virtual_board process.
+"""

@@ -1,4 +1,4 @@
-"""``bicopter experiment paper``: the table from recorded bags, and one real (short) lockstep run."""
+"""``bicopter experiment paper``: the table from recorded bags, and one short lockstep run."""
 
 import math
 

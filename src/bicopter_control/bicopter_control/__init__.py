@@ -1,1 +1,3 @@
-"""Attitude control: textbook and MultiWii PID, the bicopter (BI) mixer with arming and failsafe, setpoint sources, altitude loop, pole-placement tuning; nodes pid, mixer, setpoint."""
+"""Attitude control: textbook and MultiWii PID, the bicopter (BI) mixer with arming and failsafe,
+setpoint sources, altitude loop, pole-placement tuning; nodes pid, mixer, setpoint.
+"""

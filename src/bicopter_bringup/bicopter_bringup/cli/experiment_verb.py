@@ -1,4 +1,4 @@
-"""``bicopter experiment paper``: the paper's test-bed and flight experiments, recorded and tabled."""
+"""``bicopter experiment paper``: the paper's test-bed and flight runs, recorded and tabled."""
 
 import json
 from pathlib import Path
