@@ -17,7 +17,9 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description="Attitude estimation: the paper's complementary filter, MultiWii's gravity-vector filter, a bias-estimating quaternion filter and a VQF backend; node attitude_estimator.",
+    description=("Attitude estimation: the paper's complementary filter, MultiWii's gravity-vector "
+                 'filter, a bias-estimating quaternion filter and a VQF backend; node '
+                 'attitude_estimator.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -62,6 +62,7 @@ class ComplementaryFilter:
         self.high = [0.0, 0.0]   # HPF outputs (roll, pitch) of the integrated gyro angles
         self.roll = self.pitch = self.yaw = 0.0
         self.initialized = False
+        self.acc_used = False
 
     def set_bias(self, bx, by, bz):
         """Gyro bias (rad/s) subtracted from every sample."""
@@ -90,11 +91,17 @@ class ComplementaryFilter:
         self.initialized = True
 
     def update(self, wx, wy, wz, fx, fy, fz, dt, acc_ok=True):
-        """One sample: gyro rad/s, accelerometer m/s², ΔT s. ``acc_ok=False`` holds the LPF."""
+        """One sample: gyro rad/s, accelerometer m/s², ΔT s.
+
+        ``acc_ok=False``: pure gyro propagation (α = 0 for this sample: the LPF holds and the HPF
+        passes the whole gyro increment), so the estimate is not pulled towards an older
+        accelerometer angle.
+        """
         if not self.initialized:
             self.start(fx, fy, fz)
         rc = 1.0 / (_TWO_PI * self.cutoff_hz)
-        alpha = dt / (rc + dt)
+        alpha = dt / (rc + dt) if acc_ok else 0.0
+        self.acc_used = bool(acc_ok)
         p, q, r = wx - self.bx, wy - self.by, wz - self.bz
         if self.euler_kinematics:
             sr, cr = math.sin(self.roll), math.cos(self.roll)

@@ -2,15 +2,22 @@
 
 Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
 
-- subscribes ``imu/data_raw`` (sensor_msgs/Imu, REP-145 raw, frame ``imu_link``);
+- subscribes ``imu/data_raw`` (sensor_msgs/Imu, REP-145 raw, frame ``imu_frame_id``: samples
+  in another frame are used, counted as ``wrong_frame`` and reported with the frame seen);
 - publishes ``imu/data`` (orientation body→ENU of ``base_link`` with covariance, bias-corrected
   rates, specific force, all rotated from ``imu_link`` by ``mounting_rpy``) and ``attitude``
   (geometry_msgs/Vector3Stamped: x roll, y pitch, z yaw in rad, ZYX Euler of ``imu/data``), both
   stamped with the IMU sample's stamp;
 - QoS ``loop_qos(lockstep)``; a sample whose stamp repeats the last one re-publishes the cached
   output unchanged (docs/lockstep.md); messages travel as CDR bytes (:mod:`bicopter_common.cdr`);
-- ``/diagnostics``: method, bias, sample rate, every rejection counter; WARN while the estimate is
-  unreliable (calibrating, no usable accelerometer, after a stamp jump or saturation).
+- ``/diagnostics``: method, bias, sample rate, every counter of the core, the accumulated
+  gyro-only time and the tilt stddev; WARN while the estimate is unreliable (calibrating, gyro-only
+  too long, after a resync or an unusable gyro sample), and when samples since the last report
+  were gated (with their share), dropped for their stamps, lost, or in a wrong frame.
+
+Samples published before this node's subscription matched are lost without a trace (there is no
+stamp gap before the first one): a publisher that must not lose its first samples waits for the
+subscription (``publisher.get_subscription_count() > 0``) before its first sample.
 """
 
 import math
@@ -50,6 +57,8 @@ def structural_specs():
               'base_link (same value as the imu node, from the profile YAML)', 'rad',
               check=_check_rpy, read_only=True),
         Param('frame_id', 'base_link', 'frame of imu/data and attitude', read_only=True),
+        Param('imu_frame_id', 'imu_link', 'frame expected on imu/data_raw; samples in another '
+              'frame are used, counted (wrong_frame) and reported', read_only=True),
         Param('calibration_time', _D.calibration_time, 'start-up gyro-bias calibration at rest, '
               '0 = off', 's', min=0.0, max=60.0, read_only=True),
     ]
@@ -90,26 +99,24 @@ def tunable_specs():
               's', min=0.0, max=10.0),
         Param('vqf_tau_acc', d.vqf_tau_acc, 'vqf: accelerometer time constant', 's',
               min=0.05, max=100.0),
-        Param('max_gap', d.max_gap, 'a stamp step above this is a jump (counted, not integrated)',
+        Param('max_gap', d.max_gap, 'largest stamp step that continues the timeline; a stamp '
+              'further ahead (or backwards) is dropped, 3 consistent ones resynchronise',
               's', min=1e-4, max=10.0),
-        Param('recovery_time', d.recovery_time, 'unreliable this long after a jump or '
-              'saturation', 's', min=0.0, max=60.0),
-        Param('acc_min_g', d.acc_min_g, 'accelerometer magnitude below this is not used', 'g',
-              min=0.0, max=1.0),
-        Param('acc_max_g', d.acc_max_g, 'accelerometer magnitude above this is not used', 'g',
-              min=1.0, max=20.0),
-        Param('acc_range', d.acc_range, 'accelerometer axis at or above this counts as '
-              'saturated', 'm/s²', min=1.0, max=2000.0),
-        Param('gyro_range', d.gyro_range, 'gyro axis at or above this counts as saturated',
-              'rad/s', min=0.1, max=100.0),
+        Param('recovery_time', d.recovery_time, 'unreliable this long after a resync or an '
+              'unusable or saturated gyro sample', 's', min=0.0, max=60.0),
+        Param('acc_full_scale_g', d.acc_full_scale_g, 'accelerometer full scale: an axis within '
+              '0.1 % of it is saturated (used as read, flagged), beyond 1.05 times it is not a '
+              'reading (not used)', 'g', min=1.0, max=400.0),
+        Param('gyro_full_scale_dps', d.gyro_full_scale_dps, 'gyro full scale: an axis within '
+              '0.1 % of it is saturated (integrated as read, flagged), beyond 1.05 times it is '
+              'not a reading (not integrated)', 'deg/s', min=100.0, max=10000.0),
         Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation when '
               'all is well', 'rad', min=1e-5, max=1.0),
-        Param('tilt_drift_rate', d.tilt_drift_rate, 'growth of the roll/pitch stddev while no '
-              'accelerometer sample is usable', 'rad/s', min=0.0, max=1.0),
+        Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift bound: growth of the roll/pitch '
+              'stddev per second of gyro-only propagation; unreliable once the growth exceeds '
+              'orientation_stddev', 'rad/s', min=0.0, max=1.0),
         Param('yaw_drift_rate', d.yaw_drift_rate, 'growth of the yaw stddev (no magnetometer)',
               'rad/s', min=0.0, max=1.0),
-        Param('unreliable_after', d.unreliable_after, 'unreliable after this long without a '
-              'usable accelerometer sample', 's', min=0.0, max=60.0),
     ]
 
 
@@ -117,11 +124,12 @@ class AttitudeEstimatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__('attitude_estimator', **node_kwargs)
         self.structural = Parameters(self, structural_specs())
-        self.params = Parameters(self, tunable_specs(), self._on_change, self._cross_check)
+        self.params = Parameters(self, tunable_specs(), self._on_change)
         values = dict(self.structural.values)
         values.update(self.params.values)
         values.pop('lockstep')
         self.frame_id = values.pop('frame_id')
+        self.imu_frame_id = values.pop('imu_frame_id')
         values['mounting_rpy'] = tuple(values['mounting_rpy'])
         try:
             self.core = AttitudeEstimator(EstimatorConfig(**values))
@@ -129,7 +137,9 @@ class AttitudeEstimatorNode(Node):
             raise ConfigError(f'attitude_estimator: {exc}') from None
         self.cached = None
         self._cov_memo = {}
-        self.shell_counts = {'undecodable': 0}
+        self.shell_counts = {'undecodable': 0, 'wrong_frame': 0}
+        self._wrong_frame_seen = ''
+        self._wrong_frame_reported = 0
         qos = loop_qos(self.structural['lockstep'])
         self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
         self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
@@ -138,16 +148,13 @@ class AttitudeEstimatorNode(Node):
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
 
-    @staticmethod
-    def _cross_check(values):
-        if values['acc_min_g'] >= values['acc_max_g']:
-            return 'acc_min_g must be below acc_max_g'
-        return None
-
     def _on_change(self, changed):
         self.core.reconfigure(**changed)
 
     def _on_imu(self, msg):
+        if msg.frame_id != self.imu_frame_id:
+            self.shell_counts['wrong_frame'] += 1
+            self._wrong_frame_seen = msg.frame_id
         status, est = self.core.process(msg.stamp_ns, msg.angular_velocity,
                                         msg.linear_acceleration)
         if status == 'repeat':
@@ -179,6 +186,13 @@ class AttitudeEstimatorNode(Node):
 
     def _status(self):
         code, message = self.core.status()
+        wrong = self.shell_counts['wrong_frame']
+        if wrong > self._wrong_frame_reported:
+            note = (f'{wrong - self._wrong_frame_reported} samples on imu/data_raw in frame '
+                    f'{self._wrong_frame_seen!r}, expected {self.imu_frame_id!r}')
+            message = note if code == 0 else f'{message}; {note}'
+            code = max(code, 1)
+            self._wrong_frame_reported = wrong
         level = (OK, WARN, ERROR)[code]
         c = self.core
         bias = c.filter.bias if c.filter is not None else c.bias
@@ -186,9 +200,13 @@ class AttitudeEstimatorNode(Node):
         values = {'method': c.config.method,
                   'calibrated': c.calibrated,
                   'bias_dps': ' '.join(f'{v / _DEG:.3f}' for v in bias),
-                  'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0'}
+                  'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0',
+                  'gyro_only_s': f'{c.gyro_only_time:.3f}',
+                  'tilt_stddev_deg': f'{c.tilt_stddev() / _DEG:.2f}'}
         values.update(c.counts)
         values.update(self.shell_counts)
+        if self._wrong_frame_seen:
+            values['wrong_frame_id'] = self._wrong_frame_seen
         return level, message, values
 
 

@@ -18,10 +18,12 @@ written from scratch and reduced to what a scalar Python loop affords at > 50 00
 4. **Disturbance rejection.** Vibration and translational acceleration are zero-mean in I over a
    few seconds, so the low-pass filter in I is the main defence. Optionally (``acc_reject`` > 0,
    m/s²) the first ``reject_max_t`` seconds of a stretch in which the magnitude differs from the
-   running gravity magnitude by more than ``acc_reject`` are kept out of the low-pass filter (its
-   previous input is repeated): that cuts spikes (taps, bumps). It is off by default because
-   selecting samples by magnitude biases the mean in I (docs/estimation.md has the numbers).
-   Samples the caller marks unusable (``acc_ok=False``: saturated, free fall) are always kept out.
+   running gravity magnitude by more than ``acc_reject`` are kept out of the low-pass filter:
+   that cuts spikes (taps, bumps). It is off by default because selecting samples by magnitude
+   biases the mean in I (docs/estimation.md has the numbers). Samples the caller marks unusable
+   (``acc_ok=False``: not finite, beyond the sensor's range) are always kept out. A sample kept
+   out means pure gyro propagation for that sample: no low-pass input, no correction, no bias
+   update (never a repeated older sample, which would pull the mean towards it).
 5. **Gyro bias.** *At rest* (gyro and accelerometer both within ``rest_th_gyr`` / ``rest_th_acc``
    of their own 0.5 s low-passes, the gyro low-pass below ``bias_clip``, for ``rest_min_t``):
    the bias follows the low-passed gyro with time constant ``tau_rest_bias``. *In motion*: the
@@ -29,16 +31,19 @@ written from scratch and reduced to what a scalar Python loop affords at > 50 00
    rotated into the world frame; mapping it back through the (equally low-passed) body→world
    rotation gives a bias error signal that is integrated with time constant
    ``tau_motion_bias``; while the bias is unknown (never set, no rest seen) the time constant
-   starts at ``tau_motion_bias_min`` and grows by 0.25 s per second of motion up to it. The vertical (heading) component is unobservable without a magnetometer
-   and is only learned at rest. The bias stays within ±``bias_clip`` of the value given to
+   starts at ``tau_motion_bias_min`` and grows by 0.25 s per second of motion up to it. The
+   vertical (heading) component is unobservable without a magnetometer and is only learned at
+   rest. The bias stays within ±``bias_clip`` of the value given to
    :meth:`QuaternionFilter.set_bias` (0 by default, or the start-up calibration).
 
 Units: gyro rad/s, accelerometer m/s² (any consistent unit works for the direction, but the
-rejection and rest thresholds are in m/s²), dt s. ``update`` takes six floats, not arrays.
+rejection and rest thresholds are in m/s²), dt s. ``update`` takes six floats, not arrays; the
+state is the scalar attributes listed in ``__slots__`` (plus the six-float lists ``_s``, ``_r``).
 """
 
 import math
 
+from .period import PeriodTracker
 from .quaternion import from_gravity
 
 _KNOWN = math.inf  # value of the motion-learning clock once the bias is known
@@ -72,11 +77,11 @@ class QuaternionFilter:
     __slots__ = (
         'tau_acc', 'acc_reject', 'rest_th_gyr', 'rest_th_acc', 'rest_min_t', 'tau_rest_bias',
         'tau_motion_bias', 'bias_clip', 'tau_motion_bias_min', '_learn_t',
-        '_dt', '_b0', '_b1', '_b2', '_a1', '_a2', '_k_rest', '_k_rest_bias', '_k_motion',
+        '_dt', '_period', '_b0', '_b1', '_b2', '_a1', '_a2', '_k_rest', '_k_rest_bias', '_k_motion',
         '_k_mag', '_k_rlp',
         'gw', 'gx', 'gy', 'gz', 'aw', 'ax', 'ay', 'az',
         'bx', 'by', 'bz', 'cx', 'cy', 'cz',
-        '_s', '_last_in', '_start_in', '_g_norm',
+        '_s', '_start_in', '_g_norm', 'acc_used',
         '_glx', '_gly', '_glz', '_alx', '_aly', '_alz', 'rest_time',
         '_r', 'initialized', 'rejected', 'rest', 'reject_max_t', 'disturbed_time',
     )
@@ -95,7 +100,8 @@ class QuaternionFilter:
         self._learn_t = 0.0  # bias unknown: motion bias estimation starts fast
         self.bias_clip = float(bias_clip)
         self.reject_max_t = float(reject_max_t)
-        self._dt = 0.0
+        self._dt = 0.0  # the nominal period the coefficients are for
+        self._period = PeriodTracker()
         self.bx = self.by = self.bz = 0.0
         self.cx = self.cy = self.cz = 0.0
         self.reset()
@@ -111,7 +117,7 @@ class QuaternionFilter:
             self.cx = self.cy = self.cz = 0.0
             self._learn_t = 0.0
         self._s = None
-        self._last_in = (0.0, 0.0, 0.0)
+        self._start_in = (0.0, 0.0, 0.0)
         self._g_norm = 9.81
         self._glx = self._gly = self._glz = 0.0
         self._alx = self._aly = self._alz = 0.0
@@ -121,6 +127,7 @@ class QuaternionFilter:
         self.rejected = 0
         self.disturbed_time = 0.0
         self.rest = False
+        self.acc_used = False
 
     def set_bias(self, bx, by, bz):
         """Set the gyro bias (rad/s), e.g. from a start-up calibration.
@@ -147,6 +154,11 @@ class QuaternionFilter:
                 aw * gy - ax * gz + ay * gw + az * gx,
                 aw * gz + ax * gy - ay * gx + az * gw)
 
+    def retune(self):
+        """Recompute the coefficients after a change of the time constants (state kept)."""
+        if self._dt > 0.0:
+            self._coefficients(self._dt)
+
     def _coefficients(self, dt):
         self._dt = dt
         self._b0, self._b1, self._b2, self._a1, self._a2 = butterworth2(self.tau_acc, dt)
@@ -162,14 +174,14 @@ class QuaternionFilter:
 
         ``update`` calls this on its first sample; call it yourself to start from an averaged
         reading (e.g. after a start-up calibration). The low-pass filter starts settled on this
-        reading, with the coefficients of the first ``update``'s ``dt`` (``dt`` here is unused).
+        reading, with the coefficients of the nominal period (``dt`` here is unused).
         """
         q = from_gravity(ax, ay, az)
         # q_g stays the gyro's (identity at start); the initial inclination goes into q_a.
         self.gw, self.gx, self.gy, self.gz = 1.0, 0.0, 0.0, 0.0
         self.aw, self.ax, self.ay, self.az = q
         self._s = None
-        self._last_in = self._start_in = (ax, ay, az)
+        self._start_in = (ax, ay, az)
         self._alx, self._aly, self._alz = ax, ay, az
         self._r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
         self.initialized = True
@@ -179,11 +191,23 @@ class QuaternionFilter:
     def update(self, wx, wy, wz, fx, fy, fz, dt, acc_ok=True):
         """Fuse one sample: gyro ``w*`` (rad/s), accelerometer ``f*`` (m/s²), ``dt`` (s) > 0.
 
-        ``acc_ok=False`` marks the accelerometer sample as unusable (saturated, free fall): the
-        gyro is integrated, the low-pass filter repeats its last input, rest detection restarts.
+        ``acc_ok=False`` marks the accelerometer sample as unusable (not finite, beyond the
+        sensor's range): pure gyro propagation, rest detection restarts. :attr:`acc_used` tells
+        whether this sample's accelerometer reading corrected the attitude. A gyro whose norm
+        overflows (not a reading any sensor produces; the node's checks keep it out) is not
+        integrated.
+
+        The low-pass filter and the other gains run at the nominal period of the ``dt`` stream
+        (:class:`~.period.PeriodTracker`); a step over k periods (lost samples) integrates the
+        gyro over ``dt`` and feeds this sample to the low-pass filter k times (zero-order hold),
+        so that it weighs as long as it lasted.
         """
+        steps = 1
         if dt != self._dt:
-            self._coefficients(dt)
+            tracker = self._period
+            steps = tracker.step(dt)
+            if tracker.period != self._dt:
+                self._coefficients(tracker.period)
         if not self.initialized:
             self.start(fx, fy, fz)
         bx, by, bz = self.bx, self.by, self.bz
@@ -193,9 +217,11 @@ class QuaternionFilter:
         glx = self._glx + k * (wx - self._glx)
         gly = self._gly + k * (wy - self._gly)
         glz = self._glz + k * (wz - self._glz)
-        alx = self._alx + k * (fx - self._alx)
-        aly = self._aly + k * (fy - self._aly)
-        alz = self._alz + k * (fz - self._alz)
+        alx, aly, alz = self._alx, self._aly, self._alz
+        if acc_ok:
+            alx += k * (fx - alx)
+            aly += k * (fy - aly)
+            alz += k * (fz - alz)
         self._glx, self._gly, self._glz = glx, gly, glz
         self._alx, self._aly, self._alz = alx, aly, alz
         dx, dy, dz = wx - glx, wy - gly, wz - glz
@@ -224,7 +250,7 @@ class QuaternionFilter:
         ox, oy, oz = wx - bx, wy - by, wz - bz
         n = math.sqrt(ox * ox + oy * oy + oz * oz)
         gw, gx, gy, gz = self.gw, self.gx, self.gy, self.gz
-        if n > 1e-12:
+        if 1e-12 < n < math.inf:
             half = 0.5 * n * dt
             s = math.sin(half) / n
             c = math.cos(half)
@@ -251,17 +277,18 @@ class QuaternionFilter:
             self.disturbed_time = 0.0
         if not acc_ok or 0.0 < self.disturbed_time <= self.reject_max_t:
             self.rejected += 1
-            ix, iy, iz = self._last_in
-        else:
-            if rest:
-                self._g_norm += self._k_mag * (mag - self._g_norm)
-            tx = 2.0 * (gy * fz - gz * fy)
-            ty = 2.0 * (gz * fx - gx * fz)
-            tz = 2.0 * (gx * fy - gy * fx)
-            ix = fx + gw * tx + gy * tz - gz * ty
-            iy = fy + gw * ty + gz * tx - gx * tz
-            iz = fz + gw * tz + gx * ty - gy * tx
-            self._last_in = (ix, iy, iz)
+            self.acc_used = False
+            self.bx, self.by, self.bz = bx, by, bz
+            return  # pure gyro propagation
+        self.acc_used = True
+        if rest:
+            self._g_norm += self._k_mag * (mag - self._g_norm)
+        tx = 2.0 * (gy * fz - gz * fy)
+        ty = 2.0 * (gz * fx - gx * fz)
+        tz = 2.0 * (gx * fy - gy * fx)
+        ix = fx + gw * tx + gy * tz - gz * ty
+        iy = fy + gw * ty + gz * tx - gx * tz
+        iz = fz + gw * tz + gx * ty - gy * tx
 
         # -- second-order Butterworth in I (direct form II transposed) --------------------------
         b0, b1, b2, a1, a2 = self._b0, self._b1, self._b2, self._a1, self._a2
@@ -271,15 +298,16 @@ class QuaternionFilter:
             st = self._s = [(b1 - a1 + b2 - a2) * sx, (b1 - a1 + b2 - a2) * sy,
                             (b1 - a1 + b2 - a2) * sz, (b2 - a2) * sx, (b2 - a2) * sy,
                             (b2 - a2) * sz]
-        lx = b0 * ix + st[0]
-        ly = b0 * iy + st[1]
-        lz = b0 * iz + st[2]
-        st[0] = b1 * ix - a1 * lx + st[3]
-        st[1] = b1 * iy - a1 * ly + st[4]
-        st[2] = b1 * iz - a1 * lz + st[5]
-        st[3] = b2 * ix - a2 * lx
-        st[4] = b2 * iy - a2 * ly
-        st[5] = b2 * iz - a2 * lz
+        for _ in range(steps):
+            lx = b0 * ix + st[0]
+            ly = b0 * iy + st[1]
+            lz = b0 * iz + st[2]
+            st[0] = b1 * ix - a1 * lx + st[3]
+            st[1] = b1 * iy - a1 * ly + st[4]
+            st[2] = b1 * iz - a1 * lz + st[5]
+            st[3] = b2 * ix - a2 * lx
+            st[4] = b2 * iy - a2 * ly
+            st[5] = b2 * iz - a2 * lz
 
         # -- into E with q_a, normalise, shortest correction to +z --------------------------
         aw, ax, ay, az = self.aw, self.ax, self.ay, self.az

@@ -1,8 +1,9 @@
 """The ``vqf`` package (Laidig & Seel's VQF, 6-D) behind the common filter interface.
 
 VQF works at a fixed sample time: it is taken from ``sample_time`` or, when that is 0, from the
-``dt`` of the first update; later samples are fed as if they had that period (the estimator node
-passes the period it measured during start-up calibration).
+``dt`` of the first update (the estimator node passes the nominal period of its stamps). A later
+step over k ≥ 2 such periods (lost samples) is fed as k − 1 gyro-only updates and one full update
+with this sample, so the rotation over the gap is integrated; shorter steps count as one period.
 """
 
 import numpy as np
@@ -28,11 +29,14 @@ class VqfFilter:
         self._acc = np.zeros(3)
         self._offset = (0.0, 0.0, 0.0)
         self.filter = None
+        self._ts = 0.0
         self.initialized = False
+        self.acc_used = False
         self._start_q = (1.0, 0.0, 0.0, 0.0)
 
     def _make(self, dt):
         ts = self.sample_time if self.sample_time > 0.0 else dt
+        self._ts = ts
         self.filter = self._vqf_module.VQF(ts, tauAcc=self.tau_acc,
                                            motionBiasEstEnabled=self.motion_bias,
                                            restBiasEstEnabled=self.rest_bias)
@@ -79,6 +83,10 @@ class VqfFilter:
         g = self._gyr
         o = self._offset
         g[0], g[1], g[2] = wx - o[0], wy - o[1], wz - o[2]
+        self.acc_used = bool(acc_ok)
+        if dt > 1.5 * self._ts:
+            for _ in range(int(dt / self._ts + 0.5) - 1):
+                self.filter.updateGyr(g)
         if acc_ok:
             a = self._acc
             a[0], a[1], a[2] = fx, fy, fz

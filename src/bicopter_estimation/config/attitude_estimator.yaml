@@ -6,6 +6,7 @@ attitude_estimator:
     lockstep: false
     mounting_rpy: [0.0, 0.0, 0.0]   # imu_link in base_link (ZYX); the profile YAML overrides it
     frame_id: base_link
+    imu_frame_id: imu_link      # expected on imu/data_raw; others are counted (wrong_frame)
     calibration_time: 2.0
     calibration_gyro_tolerance: 0.0523599   # 3 °/s
     calibration_timeout: 10.0
@@ -25,15 +26,13 @@ attitude_estimator:
     reject_max_t: 0.05
     # vqf
     vqf_tau_acc: 3.0
-    # input checks
+    # input checks: limits from the sensor's full scale (docs/estimation.md)
     max_gap: 0.1
     recovery_time: 1.0
-    acc_min_g: 0.3
-    acc_max_g: 3.0
-    acc_range: 78.3747          # 0.999 x 8 g (MPU6050 at +-8 g)
-    gyro_range: 34.8717         # 0.999 x 2000 deg/s
-    # output covariance and reliability
+    acc_full_scale_g: 8.0       # MPU6050 at +-8 g
+    gyro_full_scale_dps: 2000.0 # MPU6050 at +-2000 deg/s
+    # output covariance and reliability (unreliable after orientation_stddev / tilt_drift_rate
+    # = 2 s of accumulated gyro-only propagation)
     orientation_stddev: 0.0174533   # 1 deg
     tilt_drift_rate: 0.00872665     # 0.5 deg/s
     yaw_drift_rate: 0.000872665     # 0.05 deg/s
-    unreliable_after: 1.0
