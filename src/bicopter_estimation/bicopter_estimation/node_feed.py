@@ -2,14 +2,16 @@
 
 Used by the node's accuracy test and by ``bench_estimation.py --node``. A :class:`Stream`
 publishes ``sensor_msgs/Imu`` on ``<namespace>/imu/data_raw`` (REP-145 raw, frame ``imu_link``,
-as CDR bytes, with the graph's real-time QoS) and collects ``<namespace>/imu/data`` by stamp.
-:func:`play` first waits until every subscription has matched and, with ``ready``, until the
-nodes spin (their first ``/diagnostics``): a sample published before that is lost without a
-trace, or overwritten in the node's 5-deep queue while it starts up. Then it publishes sample k
-of every stream at ``k · period`` of wall time: never faster than the data rate, and slipping instead of bursting when the machine is
-busy. The estimate depends on the stamps only, so the pacing decides nothing but whether the
-node keeps up. :func:`finish` re-sends each stream's last sample until its estimate is back (a
-re-sent stamp is re-published from the node's cache), so the end is a condition, not a delay.
+as CDR bytes; the graph's real-time QoS, or the lockstep one with ``reliable=True`` for a node
+started with ``lockstep:=true``) and collects ``<namespace>/imu/data`` by stamp. :func:`play`
+first waits until every subscription has matched and, with ``ready``, until the nodes spin
+(their first ``/diagnostics``): a sample published before that is lost without a trace, or
+overwritten in the node's 5-deep queue while it starts up. Then it publishes sample k of every
+stream at ``k · period`` of wall time: never faster than the data rate, and slipping instead of
+bursting when the machine is busy. The estimate depends on the stamps only, so the pacing decides
+nothing but whether the node keeps up. :func:`finish` re-sends each stream's last sample until
+its estimate is back (a re-sent stamp is re-published from the node's cache), so the end is a
+condition, not a delay.
 """
 
 import time
@@ -20,9 +22,9 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr
-from bicopter_common.qos import RELIABLE, SENSOR
+from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
 
-#: our end of ``imu/data``: best effort like the node's publisher, deep enough not to drop
+#: our end of ``imu/data``: best effort (matches either publisher), deep enough not to drop
 COLLECT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                          reliability=ReliabilityPolicy.BEST_EFFORT)
 SLIP = 0.02  # s behind schedule after which the schedule moves instead of bursting
@@ -31,14 +33,16 @@ SLIP = 0.02  # s behind schedule after which the schedule moves instead of burst
 class Stream:
     """One recording's way through one node: ``stamps_ns`` (n ints), ``gyro``, ``acc`` (n, 3)."""
 
-    def __init__(self, node, namespace, stamps_ns, gyro, acc, frame_id='imu_link'):
+    def __init__(self, node, namespace, stamps_ns, gyro, acc, frame_id='imu_link',
+                 reliable=False):
         self.stamps = [int(s) for s in stamps_ns]
         self.gyro = np.asarray(gyro, dtype=float).tolist()
         self.acc = np.asarray(acc, dtype=float).tolist()
         self.frame_id = frame_id
         self.out = {}  # stamp ns -> (w, x, y, z)
         ns = namespace.rstrip('/')
-        self.pub = node.create_publisher(Imu, f'{ns}/imu/data_raw', SENSOR)
+        self.pub = node.create_publisher(Imu, f'{ns}/imu/data_raw',
+                                         LOCKSTEP if reliable else SENSOR)
         self.sub = node.create_subscription(Imu, f'{ns}/imu/data', self._take, COLLECT_QOS,
                                             raw=True)
 

@@ -38,6 +38,21 @@ def run(stamps_ns, gyro, acc, config=None):
     return out, est
 
 
+def run_filter(filt, gyro, acc, dt):
+    """(n, 4) quaternions of a bare filter (no checks, no calibration) fed every sample at ``dt``.
+
+    This is how the benchmark measured our filters before the node's core was measured instead:
+    the reference for "never worse than no check".
+    """
+    out = np.empty((len(gyro), 4))
+    update = filt.update
+    for k, (w, a) in enumerate(zip(np.asarray(gyro, dtype=float).tolist(),
+                                   np.asarray(acc, dtype=float).tolist())):
+        update(w[0], w[1], w[2], a[0], a[1], a[2], dt)
+        out[k] = filt.quaternion
+    return out
+
+
 def gravity_directions(q):
     """(n, 3) world up in the sensor frame of (n, 4) ``w, x, y, z`` sensor→world quaternions."""
     w, x, y, z = np.asarray(q, dtype=float).T

@@ -208,6 +208,8 @@ class QuaternionFilter:
             steps = tracker.step(dt)
             if tracker.period != self._dt:
                 self._coefficients(tracker.period)
+        elif self._period.off:
+            self._period.off = 0  # a step of exactly the period ends a run of off-period steps
         if not self.initialized:
             self.start(fx, fy, fz)
         bx, by, bz = self.bx, self.by, self.bz

@@ -86,16 +86,88 @@ def test_quaternion_filter_goes_through_90_degrees_pitch():
     assert run(ComplementaryFilter(0.1), loop, 30.0) > 5 * err
 
 
-def test_unusable_accelerometer_samples_are_kept_out():
-    f = QuaternionFilter()
-    att = (0.2, 0.1, 0.0)
-    q = from_euler_zyx(*att)
+NO_BIAS = {  # bias estimation off, so that pure gyro propagation of a zero rate stands still
+    'complementary': lambda: ComplementaryFilter(cutoff_hz=0.1),
+    'quaternion': lambda: QuaternionFilter(tau_motion_bias=0.0, tau_rest_bias=0.0),
+    'vqf': lambda: VqfFilter(motion_bias=False, rest_bias=False),
+}
+
+
+@pytest.mark.parametrize('name', NO_BIAS)
+def test_an_unusable_accelerometer_sample_means_pure_gyro_propagation(name):
+    """Never a repeated older sample: with the correction half done, 500 flagged samples of a
+    still body must leave the estimate exactly where it was (an old reading fed again, or an HPF
+    that keeps decaying, would go on pulling it towards that reading)."""
+    f = NO_BIAS[name]()
+    f.start(0.0, 0.0, 9.81, DT)
+    q = from_euler_zyx(0.3, 0.0, 0.0)
     g = [9.81 * v for v in gravity(q)]
-    f.start(*g, DT)
+    for _ in range(300):  # level start, body tilted 0.3 rad: the correction is under way
+        f.update(0.0, 0.0, 0.0, *g, DT)
+    before = f.quaternion
     for _ in range(500):
         f.update(0.0, 0.0, 0.0, 0.0, 9.81, 0.0, DT, acc_ok=False)  # garbage, flagged
+    assert math.degrees(inclination_angle(before, f.quaternion)) < 1e-9
+    assert not f.acc_used
+
+
+def test_quaternion_filter_counts_its_rejections():
+    f = QuaternionFilter()
+    f.start(0.0, 0.0, 9.81, DT)
+    for _ in range(5):
+        f.update(0.0, 0.0, 0.0, 0.0, 9.81, 0.0, DT, acc_ok=False)
+    assert f.rejected == 5
+
+
+def test_lost_samples_do_not_disturb_the_quaternion_filters_low_pass():
+    """Bursts of lost samples (steps of 11 periods) while the low-pass filter is still moving:
+    with a constant reading, feeding the sample after a gap once per period it stands for is
+    exactly what the lost samples would have done, so the estimate must match the run without
+    losses (a low-pass filter whose coefficients switch for the long step gets a transient)."""
+    q = from_euler_zyx(0.3, -0.2, 0.0)
+    g = [9.81 * v for v in gravity(q)]
+    full, lossy = (QuaternionFilter(tau_motion_bias=0.0, tau_rest_bias=0.0) for _ in range(2))
+    full.start(0.0, 0.0, 9.81, DT)
+    lossy.start(0.0, 0.0, 9.81, DT)
+    worst = 0.0
+    pending = 0.0
+    for k in range(1, 2000):
+        full.update(0.0, 0.0, 0.0, *g, DT)
+        pending += DT
+        if k < 100 or k % 100 >= 10:  # samples 100·n … 100·n + 9 are lost
+            lossy.update(0.0, 0.0, 0.0, *g, pending)
+            pending = 0.0
+            worst = max(worst, inclination_angle(full.quaternion, lossy.quaternion))
+    assert math.degrees(worst) < 1e-6
+
+
+def test_jittered_steps_keep_a_still_estimate_where_it_is():
+    q = from_euler_zyx(0.2, -0.1, 0.0)
+    g = [9.81 * v for v in gravity(q)]
+    f = QuaternionFilter()
+    for k in range(8000):
+        f.update(0.0, 0.0, 0.0, *g, DT * (1.3 if k % 2 else 0.7) if k > 4000 else DT)
     assert math.degrees(inclination_angle(q, f.quaternion)) < 0.01
-    assert f.rejected == 500
+
+
+def test_a_lost_sample_is_integrated_over_its_whole_step():
+    """Rotation during a gap is the gyro's over the gap's duration."""
+    for name in ('quaternion', 'vqf'):
+        f = FILTERS[name]()
+        f.start(0.0, 0.0, 9.81, DT)
+        for _ in range(10):
+            f.update(0.0, 0.0, 0.0, 0.0, 0.0, 9.81, DT)
+        f.update(0.0, 0.0, 1.0, 0.0, 0.0, 9.81, 10 * DT)  # 1 rad/s about z over 10 periods
+        assert math.degrees(2 * math.atan2(f.quaternion[3], f.quaternion[0])) == \
+            pytest.approx(math.degrees(10 * DT), abs=1e-3), name
+
+
+def test_quaternion_filter_survives_an_overflowing_gyro():
+    f = QuaternionFilter()
+    f.start(0.0, 0.0, 9.81, DT)
+    f.update(1e200, 1e200, 0.0, 0.0, 0.0, 9.81, DT)  # |w|² overflows
+    q = f.quaternion
+    assert math.sqrt(sum(v * v for v in q)) == pytest.approx(1.0)
 
 
 def test_spike_rejection_cuts_taps():

@@ -1,8 +1,9 @@
-"""attitude_estimator as a process: stamps flow through, bad samples reach /diagnostics."""
+"""attitude_estimator as a process: stamps flow through, bad samples reach /diagnostics, and no
+finite input, outlier stamp or foreign frame silences or kills it."""
 
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import Imu
 
@@ -12,10 +13,10 @@ from bicopter_common.stamps import from_ns, to_ns
 P = 2_800_000
 
 
-def raw(k, acc=(0.0, 0.0, 9.81), gyro=(0.0, 0.0, 0.0)):
+def raw(k, acc=(0.0, 0.0, 9.81), gyro=(0.0, 0.0, 0.0), frame='imu_link', offset_ns=0):
     m = Imu()
-    m.header.stamp = from_ns(k * P)
-    m.header.frame_id = 'imu_link'
+    m.header.stamp = from_ns(k * P + offset_ns)
+    m.header.frame_id = frame
     m.orientation_covariance[0] = -1.0
     m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = gyro
     m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = acc
@@ -94,10 +95,60 @@ def test_bad_samples_are_counted_on_diagnostics(ros_graph):
     assert not results[0][0]
     results = probe.set_parameters('attitude_estimator', {'method': 'vqf'})
     assert not results[0][0]
-    results = probe.set_parameters('attitude_estimator', {'acc_min_g': 0.9, 'acc_max_g': 1.0})
-    assert all(r[0] for r in results)
-    results = probe.set_parameters('attitude_estimator', {'acc_max_g': 1.0, 'acc_min_g': 1.0})
-    assert not all(r[0] for r in results)
+    assert probe.set_parameters('attitude_estimator', {'acc_full_scale_g': 16.0})[0][0]
+    assert not probe.set_parameters('attitude_estimator', {'acc_full_scale_g': 0.5})[0][0]
     assert probe.set_parameters('attitude_estimator', {'tau_acc': 3.0})[0][0]
     assert probe.get_parameters('attitude_estimator', ['tau_acc'])['tau_acc'] == 3.0
+    assert proc.stop() == 0
+
+
+def test_absurd_samples_outlier_stamps_and_foreign_frames_are_survived_and_reported(ros_graph):
+    """A gyro of 1e200 rad/s used to end the node, one of 1e30 turned the attitude 132°, a stamp
+    10 s ahead silenced it for 10 s, and a foreign frame_id went unnoticed."""
+    proc, probe, pub = start(ros_graph)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    att = probe.collect(Vector3Stamped, 'attitude')
+    k = 0
+
+    def send(n, **kw):
+        nonlocal k
+        for _ in range(n):
+            k += 1
+            pub.publish(raw(k, **kw))
+            probe.spin(0.003)
+        return k
+
+    def estimate_after(stamp_k):
+        """Keep sending good samples until an estimate later than sample ``stamp_k`` is back."""
+        probe.wait_until(lambda: any(to_ns(m.header.stamp) > stamp_k * P for m in att)
+                         or send(1) and False, timeout=30.0,
+                         what=f'an estimate after sample {stamp_k}\n' + ros_graph.logs())
+        return att[-1]
+
+    estimate_after(send(60))
+    bad = send(1, gyro=(1e200, -1e200, 1e200))
+    send(1, gyro=(1e30, 0.0, 0.0))
+    send(1, offset_ns=10**10)        # 10 s in the future
+    send(5, frame='camera_link')
+    last = estimate_after(send(20))
+    assert proc.alive(), ros_graph.logs()
+    assert max(abs(last.vector.x), abs(last.vector.y)) < math.radians(0.5)
+    assert to_ns(last.header.stamp) > bad * P
+
+    def reported():
+        for arr in diags:
+            for st in arr.status:
+                if st.name == 'attitude_estimator: attitude':
+                    v = {kv.key: kv.value for kv in st.values}
+                    if int(v['wrong_frame']) >= 5 and int(v['stamp_jumps']) >= 1:
+                        return st, v
+        return None
+    st, values = probe.wait_until(lambda: reported() or send(1) and None, timeout=30.0,
+                                  what='the counts on /diagnostics\n' + ros_graph.logs())
+    assert values['gyro_implausible'] == '2' and values['wrong_frame_id'] == 'camera_link'
+    warned = [s.message for arr in diags for s in arr.status
+              if s.name == 'attitude_estimator: attitude' and s.level == DiagnosticStatus.WARN]
+    text = ' | '.join(warned)
+    assert "frame 'camera_link', expected 'imu_link'" in text, text
+    assert 'gyro beyond its range 2' in text and 'dropped for their stamps' in text, text
     assert proc.stop() == 0

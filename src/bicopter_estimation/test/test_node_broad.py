@@ -9,44 +9,17 @@ measured before the node's gates were fixed). An accuracy check, not a timed one
 decides whether samples are lost on the way, and the comparison uses the samples the node got.
 """
 
-from pathlib import Path
-
-import numpy as np
-
 from bicopter_estimation.estimator import EstimatorConfig
 from bicopter_estimation.node_feed import DiagnosticsWatch, Stream, finish, play
-from bicopter_estimation.offline import inclination_rmse, regular_stamps, run
+from bicopter_estimation.offline import inclination_rmse, run, run_filter
 from bicopter_estimation.quaternion_filter import QuaternionFilter
 
-DATA = Path(__file__).resolve().parent / 'data' / 'broad_segments.npz'
 TRIALS = ('02', '15')
 FULL_SCALE_G = 16.0  # BROAD's IMU reads up to 16 g (trial 24 reaches 15.8 g)
-FIRST_NS = 1_000_000_000
 
 
-def segment(trial):
-    d = np.load(DATA)
-    rate = float(d[f'{trial}_rate'])
-    period_ns = round(1e9 / rate)
-    gyro = d[f'{trial}_gyro'].astype(float)
-    return {'gyro': gyro, 'acc': d[f'{trial}_acc'].astype(float),
-            'quat': d[f'{trial}_quat'].astype(float), 'movement': d[f'{trial}_movement'],
-            'period_ns': period_ns, 'stamps': regular_stamps(len(gyro), period_ns, FIRST_NS)}
-
-
-def bare_filter(seg):
-    """The filter alone, every sample, no gate, no calibration (the benchmark's old way)."""
-    f = QuaternionFilter()
-    dt = seg['period_ns'] * 1e-9
-    out = np.empty((len(seg['gyro']), 4))
-    for k, (w, a) in enumerate(zip(seg['gyro'].tolist(), seg['acc'].tolist())):
-        f.update(w[0], w[1], w[2], a[0], a[1], a[2], dt)
-        out[k] = f.quaternion
-    return out
-
-
-def test_node_equals_its_core_on_broad_segments(ros_graph):
-    segs = {t: segment(t) for t in TRIALS}
+def test_node_equals_its_core_on_broad_segments(ros_graph, broad_segment):
+    segs = {t: broad_segment(t) for t in TRIALS}
     for t in TRIALS:
         ros_graph.start('bicopter_estimation', 'attitude_estimator', '--ros-args',
                         '-r', f'__ns:=/t{t}', '-r', f'__node:=est{t}',
@@ -75,7 +48,8 @@ def test_node_equals_its_core_on_broad_segments(ros_graph):
         same = inclination_rmse(s['quat'][got], q_same, s['movement'][got])
         q_all, _ = run(s['stamps'], s['gyro'], s['acc'], config)
         core = inclination_rmse(s['quat'], q_all, s['movement'])
-        bare = inclination_rmse(s['quat'], bare_filter(s), s['movement'])
+        bare = inclination_rmse(s['quat'], run_filter(QuaternionFilter(), s['gyro'], s['acc'],
+                                                      s['period_ns'] * 1e-9), s['movement'])
         lines.append(f'trial {t}: node {node:.4f}°, core on the same samples {same:.4f}°, core '
                      f'{core:.4f}°, bare filter {bare:.4f}°; {got.sum()}/{len(got)} back, '
                      f'node counts: lost {values["lost"]}, gated {values["gated"]}')
