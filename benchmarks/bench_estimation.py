@@ -1,23 +1,34 @@
-"""Attitude estimation benchmark: our filters beside VQF, Fusion, Madgwick and Mahony.
+"""Attitude estimation benchmark: the node's core beside VQF, Fusion, Madgwick and Mahony.
 
-    .venv/bin/python benchmarks/bench_estimation.py [BROAD_DIR] [--no-sim] [--json FILE]
+    .venv/bin/python benchmarks/bench_estimation.py BROAD_DIR [--no-sim] [--no-gates]
+        [--node] [--node-reliable] [--node-speed X] [--json FILE]
 
-BROAD_DIR holds BROAD trials (``NN_*.hdf5``; default ``../shared/data/broad`` next to the
-repository, or ``$BROAD_DIR``); the full public dataset is the authors' repository
-``dlaidig/broad`` on GitHub (39 trials, CC BY 4.0). Our filters were tuned on trials 02, 07 and 10
-only; 15, 24 and 27 are reported apart as held out.
+BROAD_DIR (or ``$BROAD_DIR``) holds BROAD trials (``NN_*.hdf5``); the full public dataset is the
+authors' repository ``dlaidig/broad`` on GitHub (39 trials, CC BY 4.0, directory ``data_hdf5``).
+Our filters were tuned on trials 02, 07 and 10 only; 15, 24 and 27 are reported apart as held out.
 
 Printed, per method and on the same samples in the same run: inclination RMSE per trial (deg,
 BROAD's definition, movement phases, NaN ground truth skipped), the mean over all trials, over the
 tuned and the held-out ones and their ratio, mean roll and pitch RMSE, and updates per second of
 the per-sample Python API (CPU time of this process, fastest chunk of 4000 samples, quaternion read
-included; see estimation_runners.py). Then the simulated bicopter (estimation_sim.py): test bed in
-10-knot wind and free flight, our methods through the node's core (with its start-up calibration),
-the anchors directly.
+included; see estimation_runners.py). Our methods run through the node's core
+(``AttitudeEstimator``: stamps, input checks, start-up calibration — what the node runs) with
+BROAD's sensor full scale (±16 g, ±2000 °/s); the anchors directly.
+
+Then, unless ``--no-gates``: the input gates compared on the same filter, BROAD as read and
+clipped as a smaller sensor would clip it (±2 g, ±1000 °/s): saturated samples used as read (the
+core) against the same samples left out, and the old magnitude window. With ``--node``: every
+trial through its own ``attitude_estimator`` process at the data rate (× ``--node-speed``), all
+side by side, topic contract only (bicopter_estimation.node_feed), printed beside the offline
+core; ``--node-reliable`` starts the nodes with ``lockstep:=true`` (reliable QoS both ways), so
+that a busy machine delays samples instead of losing them. Then the simulated bicopter
+(estimation_sim.py): test bed in 10-knot wind and free flight, our methods through the node's core
+(with its start-up calibration), the anchors directly.
 """
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import sys
@@ -28,23 +39,26 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from estimation_data import HELD_OUT, TUNED, errors, load_broad  # noqa: E402
-from estimation_runners import (run_imufusion, run_madgwick, run_mahony, run_node_core,  # noqa
-                                run_ours, run_vqf, run_vqf_batch)
+from estimation_runners import (run_gated, run_imufusion, run_madgwick, run_mahony,  # noqa
+                                run_node_core, run_node_processes, run_vqf, run_vqf_batch)
 
-from bicopter_estimation.complementary import ComplementaryFilter  # noqa: E402
-from bicopter_estimation.multiwii import MultiWiiFilter  # noqa: E402
-from bicopter_estimation.quaternion_filter import QuaternionFilter  # noqa: E402
+from bicopter_estimation.estimator import GRAVITY  # noqa: E402
+from bicopter_estimation.offline import inclination_rmse, run as run_core  # noqa: E402
+from bicopter_estimation.estimator import EstimatorConfig  # noqa: E402
 
-DEFAULT_BROAD = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'broad'
+#: BROAD's IMU (myon aktos-t): readings reach 15.8 g (trial 24) and 1446 °/s (trial 07)
+BROAD_SENSOR = dict(acc_full_scale_g=16.0, gyro_full_scale_dps=2000.0)
+NODE_BAR = 1.05  # node RMSE within 5 % of the offline core on every trial
 
 BROAD_METHODS = [
-    ('quaternion (ours)', 'ours', run_ours(QuaternionFilter)),
-    ('quaternion + spike reject 5 m/s²', 'ours', run_ours(
-        lambda: QuaternionFilter(acc_reject=5.0))),
-    ('multiwii 2.4 (SI adapter)', 'ours', run_ours(MultiWiiFilter)),
-    ('complementary (paper)', 'ours', run_ours(ComplementaryFilter)),
-    ('complementary + Euler rates', 'ours', run_ours(
-        lambda: ComplementaryFilter(euler_kinematics=True))),
+    ('quaternion (node core)', 'ours', run_node_core('quaternion', **BROAD_SENSOR)),
+    ('quaternion + spike reject 5 m/s²', 'ours', run_node_core(
+        'quaternion', acc_reject=5.0, **BROAD_SENSOR)),
+    ('multiwii 2.4 (node core)', 'ours', run_node_core('multiwii', **BROAD_SENSOR)),
+    ('complementary (node core)', 'ours', run_node_core('complementary', **BROAD_SENSOR)),
+    ('complementary + Euler rates', 'ours', run_node_core(
+        'complementary', euler_kinematics=True, **BROAD_SENSOR)),
+    ('vqf method (node core)', 'ours', run_node_core('vqf', **BROAD_SENSOR)),
     ('vqf 2.1', 'anchor', run_vqf),
     ('imufusion 1.3 (Fusion)', 'anchor', run_imufusion),
     ('ahrs Madgwick 0.033', 'anchor', run_madgwick),
@@ -61,6 +75,107 @@ SIM_METHODS = [
     ('ahrs Madgwick 0.033', 'anchor', run_madgwick),
     ('ahrs Mahony 1/0.3', 'anchor', run_mahony),
 ]
+
+
+def _clipped(rec, acc_g, gyro_dps):
+    """``rec`` as a sensor with this full scale would have read it."""
+    from dataclasses import replace
+    a, g = acc_g * GRAVITY, math.radians(gyro_dps)
+    return replace(rec, acc=np.clip(rec.acc, -a, a), gyro=np.clip(rec.gyro, -g, g))
+
+
+def _saturated(v, limit):
+    return (np.abs(v) >= 0.999 * limit).any(1)
+
+
+def gate_rows(recordings):
+    """``[(label, per-trial RMSE list)]`` of the gate comparison (module docstring)."""
+    clip = [_clipped(r, 2.0, 1000.0) for r in recordings]
+    acc_lim, gyro_lim = 2.0 * GRAVITY, math.radians(1000.0)
+    small = dict(acc_full_scale_g=2.0, gyro_full_scale_dps=1000.0)
+    def in_window(g, a):
+        n = np.linalg.norm(a, axis=1) / GRAVITY
+        return np.ones(len(g), bool), (n >= 0.3) & (n <= 3.0)
+    window = run_gated(in_window)
+    variants = [
+        ('as read: node core (±16 g, ±2000 °/s)', recordings,
+         run_node_core('quaternion', **BROAD_SENSOR)),
+        ('old window |a| in [0.3, 3] g left out', recordings, window),
+        ('clipped, as read: node core (±2 g, ±1000 °/s)', clip,
+         run_node_core('quaternion', **small)),
+        ('clipped, saturated acc sample left out', clip, run_gated(
+            lambda g, a: (np.ones(len(g), bool), ~_saturated(a, acc_lim)))),
+        ('clipped, saturated gyro sample left out', clip, run_gated(
+            lambda g, a: (~_saturated(g, gyro_lim), np.ones(len(g), bool)))),
+    ]
+    rows = []
+    for label, recs, runner in variants:
+        rows.append((label, [errors(r, runner(r)[0])['incl'] for r in recs]))
+        print(f'  … {label}', file=sys.stderr, flush=True)
+    counts = [(int(_saturated(c.acc, acc_lim).sum()), int(_saturated(c.gyro, gyro_lim).sum()))
+              for c in clip]
+    return rows, counts
+
+
+def print_gates(rows, counts, recordings):
+    names = [r.name[:2] for r in recordings]
+    head = f'{"gate (quaternion filter)":48s}' + ''.join(f'{n:>7s}' for n in names) + \
+        f'{"mean":>7s}'
+    print('\nInput gates on the same filter: inclination RMSE per trial (deg)')
+    print(head)
+    print('-' * len(head))
+    for label, per in rows:
+        print(f'{label:48s}' + ''.join(f'{v:7.2f}' for v in per) + f'{np.mean(per):7.3f}')
+    print('clipped samples (acc / gyro): ' + ', '.join(f'{n} {a}/{g}'
+                                                     for n, (a, g) in zip(names, counts)))
+
+
+def node_rows(recordings, reliable, speed):
+    """Per trial: offline core, node process, and the node's own counts."""
+    t0 = time.perf_counter()
+    params = [f'{k}:={v}' for k, v in BROAD_SENSOR.items()]
+    got = run_node_processes(recordings, params, reliable=reliable, speed=speed)
+    wall = time.perf_counter() - t0
+    config = EstimatorConfig(**BROAD_SENSOR)
+    rows = []
+    for rec in recordings:
+        r = got[rec.name]
+        stamps = [1_000_000_000 + (k + 1) * round(rec.dt * 1e9) for k in range(len(rec.gyro))]
+        q_all, _ = run_core(stamps, rec.gyro, rec.acc, config)
+        ok = r['received']
+        q_same, _ = run_core([s for s, k in zip(stamps, ok) if k], rec.gyro[ok], rec.acc[ok],
+                             config)
+        offline = inclination_rmse(rec.truth, q_all, rec.mask)
+        same = inclination_rmse(rec.truth[ok], q_same, rec.mask[ok])
+        node = inclination_rmse(rec.truth, r['quat'], rec.mask & ok)
+        rows.append(dict(trial=rec.name, offline=offline, node=node, same=same,
+                         sent=len(ok), back=int(ok.sum()), cpu_us=r['cpu_us'],
+                         **{k: r['diagnostics'][k] for k in
+                            ('lost', 'gated', 'gyro_only', 'acc_saturated', 'stamp_jumps')}))
+    return rows, wall
+
+
+def print_node(rows, wall, reliable, speed):
+    qos = 'reliable (lockstep:=true)' if reliable else 'real-time (sensor data)'
+    print(f'\nThe node process on BROAD: {qos} QoS, samples at {speed:g} × the data rate, all '
+          f'trials side by side ({wall:.0f} s wall)')
+    head = (f'{"trial":34s}{"offline":>9s}{"node":>9s}{"ratio":>7s}{"same":>9s}{"back":>13s}'
+            f'{"lost":>6s}{"gated":>7s}{"gyro-only":>10s}{"µs/sample":>10s}')
+    print(head)
+    print('-' * len(head))
+    for r in rows:
+        print(f'{r["trial"]:34s}{r["offline"]:9.3f}{r["node"]:9.3f}'
+              f'{r["node"] / r["offline"]:7.3f}{r["same"]:9.3f}'
+              f'{r["back"]:>7d}/{r["sent"]:<5d}{r["lost"]:>6s}{r["gated"]:>7s}'
+              f'{r["gyro_only"]:>10s}{r["cpu_us"]:10.0f}')
+    off = np.mean([r['offline'] for r in rows])
+    node = np.mean([r['node'] for r in rows])
+    worst = max(r['node'] / r['offline'] for r in rows)
+    print(f'{"mean":34s}{off:9.3f}{node:9.3f}{node / off:7.3f}')
+    verdict = 'met' if worst <= NODE_BAR else 'NOT met'
+    print(f'bar (node within 5 % of offline on every trial): {verdict}, worst ratio {worst:.3f}. '
+          '"same": the core offline on exactly the samples the node got back; "µs/sample": the '
+          'node process\'s CPU time per sample')
 
 
 def evaluate(methods, recordings):
@@ -120,12 +235,23 @@ def print_sim(results, recordings):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('broad_dir', nargs='?',
-                    default=os.environ.get('BROAD_DIR', str(DEFAULT_BROAD)),
-                    help='directory with BROAD trials NN_*.hdf5')
+    ap.add_argument('broad_dir', nargs='?', default=os.environ.get('BROAD_DIR'),
+                    help='directory with BROAD trials NN_*.hdf5 (default: $BROAD_DIR)')
     ap.add_argument('--no-sim', action='store_true', help='skip the simulated bicopter part')
+    ap.add_argument('--no-gates', action='store_true', help='skip the input gate comparison')
+    ap.add_argument('--node', action='store_true',
+                    help='also run every trial through the attitude_estimator process')
+    ap.add_argument('--node-reliable', action='store_true',
+                    help='with --node: nodes in lockstep:=true (reliable QoS), no samples lost')
+    ap.add_argument('--node-speed', type=float, default=1.0,
+                    help='with --node: samples per data period (default 1: the data rate)')
     ap.add_argument('--json', help='also write the numbers to this JSON file')
     args = ap.parse_args(argv)
+    if not args.broad_dir:
+        ap.error('give the BROAD directory (NN_*.hdf5 trials; the dataset is the authors\' '
+                 'repository dlaidig/broad on GitHub, directory data_hdf5) or set $BROAD_DIR')
+    if not args.node_speed > 0.0:
+        ap.error('--node-speed must be > 0')
 
     t0 = time.perf_counter()
     recordings = load_broad(args.broad_dir)
@@ -135,6 +261,15 @@ def main(argv=None):
     _, batch = run_vqf_batch(recordings[0])
     print(f'(vqf updateBatch, C++ loop over arrays: {batch:.0f} updates/s)')
     report = {'broad': broad}
+
+    if not args.no_gates:
+        rows, counts = gate_rows(recordings)
+        print_gates(rows, counts, recordings)
+        report['gates'] = {label: per for label, per in rows}
+    if args.node:
+        rows, wall = node_rows(recordings, args.node_reliable, args.node_speed)
+        print_node(rows, wall, args.node_reliable, args.node_speed)
+        report['node'] = rows
 
     if not args.no_sim:
         try:

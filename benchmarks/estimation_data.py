@@ -6,8 +6,9 @@ the sample period.
 
 Errors, as BROAD's authors define them (Laidig et al., Data 2021): the *inclination error* is the
 angle between the true and the estimated gravity direction in the sensor frame — heading-free,
-so no heading alignment is needed and none is done; RMSE over the samples that count with finite
-ground truth. Roll and pitch errors are differences of ZYX Euler angles (heading-free as well),
+so no heading alignment is needed and none is done (``bicopter_estimation.offline``, which the
+node's tests use as well); RMSE over the samples that count with finite ground truth and
+estimate. Roll and pitch errors are differences of ZYX Euler angles (heading-free as well),
 wrapped to ±180°.
 """
 
@@ -15,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from bicopter_estimation.offline import inclination_errors
 
 TUNED = ('02', '07', '10')
 HELD_OUT = ('15', '24', '27')
@@ -39,7 +42,8 @@ def load_broad(directory):
     import h5py
     d = Path(directory)
     if not d.is_dir():
-        raise SystemExit(f'error: BROAD directory {d} does not exist')
+        raise SystemExit(f'error: BROAD directory {d} does not exist (the dataset: the authors\' '
+                         'repository dlaidig/broad on GitHub, directory data_hdf5)')
     files = sorted(d.glob('[0-9][0-9]_*.hdf5'))
     if not files:
         raise SystemExit(f'error: no BROAD trials (NN_*.hdf5) in {d}')
@@ -61,12 +65,6 @@ def load_broad(directory):
     return out
 
 
-def gravity_dirs(q):
-    """(n, 3) world up in the sensor frame of (n, 4) sensor→world quaternions."""
-    w, x, y, z = q.T
-    return np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z], 1)
-
-
 def roll_pitch(q):
     """(n, 2) ZYX roll and pitch (rad)."""
     w, x, y, z = q.T
@@ -79,9 +77,7 @@ def errors(rec, estimate):
     """``{'incl': RMSE°, 'roll': RMSE°, 'pitch': RMSE°}`` of (n, 4) estimates against the truth."""
     ok = rec.mask & np.isfinite(rec.truth).all(1) & np.isfinite(estimate).all(1)
     t, e = rec.truth[ok], estimate[ok]
-    gt, ge = gravity_dirs(t), gravity_dirs(e)
-    c = (gt * ge).sum(1) / (np.linalg.norm(gt, axis=1) * np.linalg.norm(ge, axis=1))
-    incl = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    incl = inclination_errors(t, e)
     d = np.degrees(roll_pitch(e) - roll_pitch(t))
     d = (d + 180.0) % 360.0 - 180.0
     rms = lambda v: float(np.sqrt(np.mean(v ** 2)))  # noqa: E731

@@ -1,13 +1,19 @@
-"""Per-sample runners of every method in bench_estimation.py, timed the same way.
+"""Per-sample runners of every method in bench_estimation.py, timed the same way, and the runs
+through the node process.
 
 Each runner feeds a recording one sample at a time through the method's Python API (as a node
 would) and returns the (n, 4) body→world quaternions and the update rate. The rate is this
 process's CPU time (``time.process_time``) per sample, measured per chunk of samples, fastest
 chunk reported, so that other processes sharing the machine disturb the figure as little as
-possible; it includes reading the quaternion each sample.
+possible; it includes reading the quaternion each sample. Our methods run through the node's core
+(:class:`~bicopter_estimation.estimator.AttitudeEstimator`, what the node runs); :func:`run_gated`
+runs the bare quaternion filter behind alternative input gates, for the gate comparison;
+:func:`run_node_processes` feeds recordings through real ``attitude_estimator`` processes.
 """
 
 import math
+from pathlib import Path
+import tempfile
 import time
 
 import numpy as np
@@ -51,7 +57,11 @@ def run_ours(make):
 
 
 def run_node_core(method, **settings):
-    """Runner through the node's core (start-up calibration, input checks), stamps from dt."""
+    """Runner through the node's core (start-up calibration, input checks), stamps from dt.
+
+    ``settings`` are :class:`~bicopter_estimation.estimator.EstimatorConfig` fields (the node's
+    parameters), e.g. the sensor's full scale.
+    """
     def runner(rec):
         from bicopter_estimation.estimator import AttitudeEstimator, EstimatorConfig
         est = AttitudeEstimator(EstimatorConfig(method=method, **settings))
@@ -133,3 +143,83 @@ def mahony(freq):
 
 run_madgwick = _ahrs(madgwick)
 run_mahony = _ahrs(mahony)
+
+
+def run_gated(gate):
+    """Runner of the bare quaternion filter behind ``gate(gyro, acc) -> (gyro_ok, acc_ok)`` (bool
+    arrays over the samples): a rejected accelerometer means ``acc_ok=False`` (pure gyro
+    propagation); a rejected gyro that the sample is not fed and the next one is integrated over
+    both steps, as the node's core does with an unusable gyro. Not timed (rate 0)."""
+    def runner(rec):
+        from bicopter_estimation.quaternion_filter import QuaternionFilter
+        g_ok, a_ok = gate(rec.gyro, rec.acc)
+        f = QuaternionFilter()
+        out = np.empty((len(rec.gyro), 4))
+        dt = rec.dt
+        pending = 0.0
+        for k, (w, a) in enumerate(zip(rec.gyro.tolist(), rec.acc.tolist())):
+            pending += dt
+            if g_ok[k]:
+                f.update(w[0], w[1], w[2], a[0], a[1], a[2], pending, bool(a_ok[k]))
+                pending = 0.0
+            out[k] = f.quaternion
+        return out, 0.0
+    return runner
+
+
+def _cpu_seconds(pid):
+    """User + system CPU time (s) of a running process, from /proc (Linux)."""
+    import os
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def run_node_processes(recordings, params=(), reliable=False, speed=1.0):
+    """Each recording through its own ``attitude_estimator`` process, all side by side.
+
+    Topic contract only (:mod:`bicopter_estimation.node_feed`): samples at the data rate ×
+    ``speed`` on ``/bNN/imu/data_raw``, estimates back from ``/bNN/imu/data``. ``params``: extra
+    ``-p`` arguments; ``reliable``: the node in ``lockstep:=true`` (reliable QoS both ways).
+    Returns ``{name: dict(quat=(n, 4) NaN where none came back, received=(n,) bool,
+    diagnostics={key: value}, cpu_us=node CPU µs per sample)}``.
+    """
+    from bicopter_common.testing import Graph
+    from bicopter_estimation.node_feed import DiagnosticsWatch, Stream, finish, play
+    from bicopter_estimation.offline import regular_stamps
+
+    args = [a for p in params for a in ('-p', p)]
+    if reliable:
+        args += ['-p', 'lockstep:=true']
+    out = {}
+    with tempfile.TemporaryDirectory() as logs:
+        graph = Graph(logs)
+        try:
+            procs = {}
+            for rec in recordings:
+                n = rec.name[:2]
+                procs[rec.name] = graph.start(
+                    'bicopter_estimation', 'attitude_estimator', '--ros-args',
+                    '-r', f'__ns:=/b{n}', '-r', f'__node:=est{n}', *args)
+            probe = graph.probe
+            diags = DiagnosticsWatch(probe.node)
+            streams = {rec.name: Stream(probe.node, f'/b{rec.name[:2]}',
+                                        regular_stamps(len(rec.gyro), round(rec.dt * 1e9),
+                                                       1_000_000_000),
+                                        rec.gyro, rec.acc, reliable=reliable)
+                       for rec in recordings}
+            names = {rec.name: f'est{rec.name[:2]}: attitude' for rec in recordings}
+            cpu0 = {k: _cpu_seconds(p.pid) for k, p in procs.items()}
+            play(probe, list(streams.values()), recordings[0].dt, speed,
+                 ready=lambda: all(v in diags.latest for v in names.values()))
+            finish(probe, list(streams.values()))
+            for rec in recordings:
+                st = streams[rec.name]
+                got = st.received()
+                _, _, values = diags.wait(probe, names[rec.name],
+                                          lambda lv, m, v: int(v['published']) >= got.sum())
+                cpu = _cpu_seconds(procs[rec.name].pid) - cpu0[rec.name]
+                out[rec.name] = dict(quat=st.quaternions(), received=got, diagnostics=values,
+                                     cpu_us=1e6 * cpu / max(1, int(values['samples'])))
+        finally:
+            graph.close()
+    return out

@@ -14,9 +14,9 @@ stamp off the timeline (backwards, or more than ``max_gap`` ahead) is dropped, a
 
 Readings (:mod:`.input_checks`, limits from ``acc_full_scale_g`` / ``gyro_full_scale_dps``): a
 saturated axis is used as read and flagged; a reading that is not finite or beyond the sensor's
-range is not used — an unusable accelerometer means pure gyro propagation for that sample, an
-unusable gyro means the attitude is held (not integrated) and the estimate is unreliable for
-``recovery_time``.
+range is not used — an unusable accelerometer means pure gyro propagation for that sample; an
+unusable gyro sample is not integrated (the next usable one is integrated over both steps, as
+after a lost sample, up to ``max_gap``) and the estimate is unreliable for ``recovery_time``.
 
 Reliability: the accumulated gyro-only time ``t`` grows by dt on every sample propagated without
 an accelerometer correction (the checks above, or the filter's own gate: MultiWii's 0.92–1.07 g)
@@ -172,6 +172,7 @@ class AttitudeEstimator:
         self._calib = _Calibration()
         self._calib_total = 0.0
         self.gyro_only_time = 0.0   # accumulated, leaky (module docstring)
+        self._held = 0.0            # s of unusable gyro samples not integrated yet
         self._tau_c, self._k_c = 0.0, 0.0
         self._recovery = 0.0
         self._recovery_reason = ''
@@ -254,9 +255,16 @@ class AttitudeEstimator:
         used = False
         if self.filter is None:
             self._start_filter((fx, fy, fz) if acc_ok else (0.0, 0.0, GRAVITY))
-        elif gyro_ok and dt > 0.0:
+        elif not gyro_ok:
+            self._held += dt
+        elif dt > 0.0:
+            step = dt
+            if self._held > 0.0:  # bridge samples whose gyro was unusable, as after lost ones
+                if self._held + dt <= cfg.max_gap:
+                    step += self._held
+                self._held = 0.0
             filt = self.filter
-            filt.update(wx, wy, wz, fx, fy, fz, dt, acc_ok)
+            filt.update(wx, wy, wz, fx, fy, fz, step, acc_ok)
             used = filt.core.acc_used if self._k_c else filt.acc_used
         if dt > 0.0:
             self._recovery = max(0.0, self._recovery - dt)

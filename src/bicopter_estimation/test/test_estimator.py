@@ -97,7 +97,9 @@ def test_a_clipped_gyro_is_integrated_at_the_clip_an_impossible_one_not_at_all()
     assert math.degrees(abs(euler_zyx(before.quaternion)[0])) < 1e-9  # not turned (old: 132°)
     assert not before.reliable and 'beyond 2000' in before.reason
     est.process(12 * P, (1e200, -1e200, 1e200), (0.0, 0.0, 9.81))    # |w| overflows: no raise
-    est.process(13 * P, (math.radians(2000.0), 0.0, 0.0), (0.0, 0.0, 9.81))
+    est.process(13 * P, (0.0, 0.0, 0.0), (0.0, 0.0, 9.81))  # integrated over 13P − 10P
+    assert math.degrees(abs(euler_zyx(est.last.quaternion)[0])) < 1e-9
+    est.process(14 * P, (math.radians(2000.0), 0.0, 0.0), (0.0, 0.0, 9.81))
     roll = euler_zyx(est.last.quaternion)[0]
     assert roll == pytest.approx(math.radians(2000.0) * P * 1e-9, rel=1e-3)  # the clip's turn
     assert (est.counts['gyro_implausible'], est.counts['gyro_saturated']) == (2, 1)

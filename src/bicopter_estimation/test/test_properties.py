@@ -56,18 +56,25 @@ def test_the_core_never_raises_and_keeps_a_unit_quaternion(method, samples):
 @given(st.lists(reading, min_size=1, max_size=200))
 def test_absurd_gyro_readings_are_never_integrated(gyros):
     """A level sensor's attitude moves only with gyro samples that a ±2000 °/s sensor can
-    produce (at most 1.05 × 2000 °/s each); the accelerometer only pulls it back towards level.
-    So the estimate's rotation angle stays within twice what those samples turn."""
+    produce (at most 1.05 × 2000 °/s each; each integrated over its step and those of unusable
+    samples just before it); the accelerometer only pulls it back towards level. So the
+    estimate's rotation angle stays within twice what those samples turn."""
     est = AttitudeEstimator(EstimatorConfig(calibration_time=0.0, tau_rest_bias=0.0,
                                             tau_motion_bias=0.0))
     limit = math.radians(2000.0) * 1.05
     p = 2_800_000
     turned = 0.0
+    held = 0
     e = None
     for k, gyro in enumerate(gyros, start=1):
         _, e = est.process(k * p, gyro, (0.0, 0.0, 9.80665))
-        if k > 1 and all(math.isfinite(v) and abs(v) <= limit for v in gyro):
-            turned += math.sqrt(sum(v * v for v in gyro)) * p * 1e-9
+        if k == 1:
+            continue
+        if all(math.isfinite(v) and abs(v) <= limit for v in gyro):
+            turned += math.sqrt(sum(v * v for v in gyro)) * (held + 1) * p * 1e-9
+            held = 0
+        else:
+            held += 1
     angle = 2.0 * math.acos(min(1.0, abs(e.quaternion[0])))
     assert angle <= 2.0 * turned + 1e-9
 
