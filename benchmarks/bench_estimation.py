@@ -1,7 +1,7 @@
 """Attitude estimation benchmark: the node's core beside VQF, Fusion, Madgwick and Mahony.
 
     .venv/bin/python benchmarks/bench_estimation.py BROAD_DIR [--no-sim] [--no-gates]
-        [--node] [--node-reliable] [--node-speed X] [--json FILE]
+        [--node] [--node-window W] [--node-reliable] [--node-speed X] [--json FILE]
 
 BROAD_DIR (or ``$BROAD_DIR``) holds BROAD trials (``NN_*.hdf5``); the full public dataset is the
 authors' repository ``dlaidig/broad`` on GitHub (39 trials, CC BY 4.0, directory ``data_hdf5``).
@@ -20,8 +20,11 @@ clipped as a smaller sensor would clip it (±2 g, ±1000 °/s): saturated sample
 core) against the same samples left out, and the old magnitude window. With ``--node``: every
 trial through its own ``attitude_estimator`` process at the data rate (× ``--node-speed``), all
 side by side, topic contract only (bicopter_estimation.node_feed), printed beside the offline
-core; ``--node-reliable`` starts the nodes with ``lockstep:=true`` (reliable QoS both ways), so
-that a busy machine delays samples instead of losing them. Then the simulated bicopter
+core. By default a sample also waits until the node has answered the one ``--node-window`` (4)
+samples before it, so that a node stalled by a busy machine gets its samples late instead of
+losing them from its 5-deep real-time queue; ``--node-window 0`` paces by the clock alone (what
+a busy machine does to the real-time graph); ``--node-reliable`` starts the nodes with
+``lockstep:=true`` (reliable QoS both ways). Then the simulated bicopter
 (estimation_sim.py): test bed in 10-knot wind and free flight, our methods through the node's core
 (with its start-up calibration), the anchors directly.
 """
@@ -130,11 +133,11 @@ def print_gates(rows, counts, recordings):
                                                      for n, (a, g) in zip(names, counts)))
 
 
-def node_rows(recordings, reliable, speed):
+def node_rows(recordings, reliable, speed, window):
     """Per trial: offline core, node process, and the node's own counts."""
     t0 = time.perf_counter()
     params = [f'{k}:={v}' for k, v in BROAD_SENSOR.items()]
-    got = run_node_processes(recordings, params, reliable=reliable, speed=speed)
+    got = run_node_processes(recordings, params, reliable=reliable, speed=speed, window=window)
     wall = time.perf_counter() - t0
     config = EstimatorConfig(**BROAD_SENSOR)
     rows = []
@@ -151,31 +154,35 @@ def node_rows(recordings, reliable, speed):
         rows.append(dict(trial=rec.name, offline=offline, node=node, same=same,
                          sent=len(ok), back=int(ok.sum()), cpu_us=r['cpu_us'],
                          **{k: r['diagnostics'][k] for k in
-                            ('lost', 'gated', 'gyro_only', 'acc_saturated', 'stamp_jumps')}))
+                            ('published', 'lost', 'gated', 'gyro_only', 'acc_saturated',
+                             'stamp_jumps')}))
     return rows, wall
 
 
-def print_node(rows, wall, reliable, speed):
+def print_node(rows, wall, reliable, speed, window):
     qos = 'reliable (lockstep:=true)' if reliable else 'real-time (sensor data)'
-    print(f'\nThe node process on BROAD: {qos} QoS, samples at {speed:g} × the data rate, all '
-          f'trials side by side ({wall:.0f} s wall)')
-    head = (f'{"trial":34s}{"offline":>9s}{"node":>9s}{"ratio":>7s}{"same":>9s}{"back":>13s}'
-            f'{"lost":>6s}{"gated":>7s}{"gyro-only":>10s}{"µs/sample":>10s}')
+    ahead = f'at most {window} samples ahead of its answers' if window else 'clock pacing only'
+    print(f'\nThe node process on BROAD: {qos} QoS, samples at {speed:g} × the data rate, '
+          f'{ahead}, all trials side by side ({wall:.0f} s wall)')
+    head = (f'{"trial":34s}{"offline":>9s}{"node":>9s}{"ratio":>7s}{"same":>9s}'
+            f'{"estimated/sent":>16s}{"back":>7s}{"lost":>6s}{"gated":>7s}{"gyro-only":>10s}'
+            f'{"µs/sample":>10s}')
     print(head)
     print('-' * len(head))
     for r in rows:
         print(f'{r["trial"]:34s}{r["offline"]:9.3f}{r["node"]:9.3f}'
               f'{r["node"] / r["offline"]:7.3f}{r["same"]:9.3f}'
-              f'{r["back"]:>7d}/{r["sent"]:<5d}{r["lost"]:>6s}{r["gated"]:>7s}'
-              f'{r["gyro_only"]:>10s}{r["cpu_us"]:10.0f}')
+              f'{r["published"]:>10s}/{r["sent"]:<5d}{r["back"]:>7d}{r["lost"]:>6s}'
+              f'{r["gated"]:>7s}{r["gyro_only"]:>10s}{r["cpu_us"]:10.0f}')
     off = np.mean([r['offline'] for r in rows])
     node = np.mean([r['node'] for r in rows])
     worst = max(r['node'] / r['offline'] for r in rows)
     print(f'{"mean":34s}{off:9.3f}{node:9.3f}{node / off:7.3f}')
     verdict = 'met' if worst <= NODE_BAR else 'NOT met'
     print(f'bar (node within 5 % of offline on every trial): {verdict}, worst ratio {worst:.3f}. '
-          '"same": the core offline on exactly the samples the node got back; "µs/sample": the '
-          'node process\'s CPU time per sample')
+          '"same": the core offline on the samples whose estimates came back (the node\'s input '
+          'when "back" equals "estimated"); "lost": samples the node counted lost on the way in; '
+          '"µs/sample": the node process\'s CPU time per sample')
 
 
 def evaluate(methods, recordings):
@@ -245,6 +252,9 @@ def main(argv=None):
                     help='with --node: nodes in lockstep:=true (reliable QoS), no samples lost')
     ap.add_argument('--node-speed', type=float, default=1.0,
                     help='with --node: samples per data period (default 1: the data rate)')
+    ap.add_argument('--node-window', type=int, default=4,
+                    help='with --node: at most this many samples ahead of the node\'s answers '
+                    '(default 4, below its queue depth of 5; 0: clock pacing only)')
     ap.add_argument('--json', help='also write the numbers to this JSON file')
     args = ap.parse_args(argv)
     if not args.broad_dir:
@@ -252,6 +262,8 @@ def main(argv=None):
                  'repository dlaidig/broad on GitHub, directory data_hdf5) or set $BROAD_DIR')
     if not args.node_speed > 0.0:
         ap.error('--node-speed must be > 0')
+    if args.node_window < 0:
+        ap.error('--node-window must be >= 0')
 
     t0 = time.perf_counter()
     recordings = load_broad(args.broad_dir)
@@ -267,8 +279,8 @@ def main(argv=None):
         print_gates(rows, counts, recordings)
         report['gates'] = {label: per for label, per in rows}
     if args.node:
-        rows, wall = node_rows(recordings, args.node_reliable, args.node_speed)
-        print_node(rows, wall, args.node_reliable, args.node_speed)
+        rows, wall = node_rows(recordings, args.node_reliable, args.node_speed, args.node_window)
+        print_node(rows, wall, args.node_reliable, args.node_speed, args.node_window)
         report['node'] = rows
 
     if not args.no_sim:

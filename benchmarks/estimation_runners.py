@@ -174,12 +174,13 @@ def _cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def run_node_processes(recordings, params=(), reliable=False, speed=1.0):
+def run_node_processes(recordings, params=(), reliable=False, speed=1.0, window=0):
     """Each recording through its own ``attitude_estimator`` process, all side by side.
 
     Topic contract only (:mod:`bicopter_estimation.node_feed`): samples at the data rate ×
     ``speed`` on ``/bNN/imu/data_raw``, estimates back from ``/bNN/imu/data``. ``params``: extra
-    ``-p`` arguments; ``reliable``: the node in ``lockstep:=true`` (reliable QoS both ways).
+    ``-p`` arguments; ``reliable``: the node in ``lockstep:=true`` (reliable QoS both ways);
+    ``window``: at most this many samples per node without their estimate back (0: no limit).
     Returns ``{name: dict(quat=(n, 4) NaN where none came back, received=(n,) bool,
     diagnostics={key: value}, cpu_us=node CPU µs per sample)}``.
     """
@@ -210,7 +211,7 @@ def run_node_processes(recordings, params=(), reliable=False, speed=1.0):
             names = {rec.name: f'est{rec.name[:2]}: attitude' for rec in recordings}
             cpu0 = {k: _cpu_seconds(p.pid) for k, p in procs.items()}
             play(probe, list(streams.values()), recordings[0].dt, speed,
-                 ready=lambda: all(v in diags.latest for v in names.values()))
+                 ready=lambda: all(v in diags.latest for v in names.values()), window=window)
             finish(probe, list(streams.values()))
             for rec in recordings:
                 st = streams[rec.name]

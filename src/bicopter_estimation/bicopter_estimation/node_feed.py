@@ -8,12 +8,18 @@ first waits until every subscription has matched and, with ``ready``, until the 
 (their first ``/diagnostics``): a sample published before that is lost without a trace, or
 overwritten in the node's 5-deep queue while it starts up. Then it publishes sample k of every
 stream at ``k · period`` of wall time: never faster than the data rate, and slipping instead of
-bursting when the machine is busy. The estimate depends on the stamps only, so the pacing decides
-nothing but whether the node keeps up. :func:`finish` re-sends each stream's last sample until
-its estimate is back (a re-sent stamp is re-published from the node's cache), so the end is a
-condition, not a delay.
+bursting when the machine is busy, while a thread takes the estimates as they come (so that a
+busy publisher never drops them). With ``window`` W, sample k also waits (up to ``WINDOW_WAIT``)
+until the estimate of sample k − W is back, so that no more than W samples are ever queued at
+the node: a node stalled by a busy machine then delays samples instead of losing them from its
+5-deep real-time queue (without it, a loaded 2-core machine lost 0.5–2.5 % of the samples, in
+bursts that cost accuracy; docs/estimation.md). The estimate depends on the stamps only, so the
+pacing decides nothing but whether the node keeps up. :func:`finish` re-sends each stream's
+last sample until its estimate is back (a re-sent stamp is re-published from the node's cache),
+so the end is a condition, not a delay.
 """
 
+import threading
 import time
 
 import numpy as np
@@ -28,6 +34,7 @@ from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
 COLLECT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                          reliability=ReliabilityPolicy.BEST_EFFORT)
 SLIP = 0.02  # s behind schedule after which the schedule moves instead of bursting
+WINDOW_WAIT = 2.0  # s to wait for an estimate before sending on (that sample was lost)
 
 
 class Stream:
@@ -73,29 +80,41 @@ class Stream:
         return np.array([self.out.get(s, nan) for s in self.stamps], dtype=float)
 
 
-def play(probe, streams, period, speed=1.0, ready=None, match_timeout=60.0):
+def play(probe, streams, period, speed=1.0, ready=None, window=0, match_timeout=60.0):
     """Publish all ``streams`` side by side, one sample each per ``period / speed`` s of wall time.
 
-    ``ready()``: an extra condition to wait for before the first sample.
+    ``ready()``: an extra condition to wait for before the first sample; ``window``: at most this
+    many samples of a stream without their estimate back (0: no limit).
     """
     probe.wait_until(lambda: all(s.matched() for s in streams) and (ready is None or ready()),
                      match_timeout, what='the estimators to subscribe, publish and spin')
     step = period / speed
     n = max(len(s) for s in streams)
-    t0 = time.monotonic()
     executor = probe.executor
-    for k in range(n):
-        target = t0 + k * step
-        now = time.monotonic()
-        if now - target > SLIP:
-            t0 += now - target
-        while now < target:
-            executor.spin_once(timeout_sec=target - now)
+    stop = threading.Event()
+
+    def take():
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.005)
+    taker = threading.Thread(target=take, name='node_feed-take', daemon=True)
+    taker.start()
+    try:
+        t0 = time.monotonic()
+        for k in range(n):
+            target = t0 + k * step
             now = time.monotonic()
-        for s in streams:
-            if k < len(s):
-                s.publish(k)
-        executor.spin_once(timeout_sec=0.0)
+            if now - target > SLIP:
+                t0 += now - target
+            elif target > now:
+                time.sleep(target - now)
+            if window and k >= window:
+                _wait_for(streams, k - window)
+            for s in streams:
+                if k < len(s):
+                    s.publish(k)
+    finally:
+        stop.set()
+        taker.join()
 
 
 def finish(probe, streams, timeout=60.0):
@@ -125,3 +144,13 @@ class DiagnosticsWatch:
             got = self.latest.get(name)
             return got if got is not None and predicate(*got) else None
         return probe.wait_until(ok, timeout, what=f'diagnostics of {name}')
+
+
+def _wait_for(streams, j):
+    """Wait until each stream's estimate of sample ``j`` is back, or ``WINDOW_WAIT`` passed."""
+    deadline = time.monotonic() + WINDOW_WAIT
+    for s in streams:
+        if j < len(s):
+            stamp = s.stamps[j]
+            while stamp not in s.out and time.monotonic() < deadline:
+                time.sleep(0.0002)

@@ -2,11 +2,13 @@
 
 Two BROAD segments (test/data, README there: trial 15 fast translation, trial 02 slow rotation;
 35 s each) go sample by sample through two node processes at the data rate (286 Hz), topic
-contract only (sensor_msgs/Imu on imu/data_raw → imu/data, stamps preserved), side by side. The
-node's inclination RMSE must equal the core's offline RMSE on the same samples within 0.02°, and
-the core must be as good as the bare filter fed every sample with no gate (what the benchmark
-measured before the node's gates were fixed). An accuracy check, not a timed one: pacing only
-decides whether samples are lost on the way, and the comparison uses the samples the node got.
+contract only (sensor_msgs/Imu on imu/data_raw → imu/data, stamps preserved), side by side, never
+more than 4 samples ahead of the node's answers (so that a busy machine delays samples instead of
+losing them from the node's 5-deep queue). The node's inclination RMSE must equal the core's
+offline RMSE on the same samples within 0.02°, and the core must be as good as the bare filter
+fed every sample with no gate (what the benchmark measured before the node's gates were fixed).
+An accuracy check, not a timed one: pacing only decides whether samples are lost on the way, and
+the comparison uses the samples the node got.
 """
 
 from bicopter_estimation.estimator import EstimatorConfig
@@ -30,7 +32,7 @@ def test_node_equals_its_core_on_broad_segments(ros_graph, broad_segment):
                for t, s in segs.items()}
     names = [f'est{t}: attitude' for t in TRIALS]
     play(probe, list(streams.values()), segs['15']['period_ns'] * 1e-9,
-         ready=lambda: all(n in diags.latest for n in names))
+         ready=lambda: all(n in diags.latest for n in names), window=4)
     finish(probe, list(streams.values()))
 
     config = EstimatorConfig(acc_full_scale_g=FULL_SCALE_G)
@@ -51,8 +53,8 @@ def test_node_equals_its_core_on_broad_segments(ros_graph, broad_segment):
         bare = inclination_rmse(s['quat'], run_filter(QuaternionFilter(), s['gyro'], s['acc'],
                                                       s['period_ns'] * 1e-9), s['movement'])
         lines.append(f'trial {t}: node {node:.4f}°, core on the same samples {same:.4f}°, core '
-                     f'{core:.4f}°, bare filter {bare:.4f}°; {got.sum()}/{len(got)} back, '
-                     f'node counts: lost {values["lost"]}, gated {values["gated"]}')
+                     f'on all {core:.4f}°, bare filter {bare:.4f}°; {got.sum()}/{len(got)} '
+                     f'back, node counts: lost {values["lost"]}, gated {values["gated"]}')
         assert abs(node - same) <= 0.02, '\n'.join(lines)
         assert core <= bare + 0.02, '\n'.join(lines)
     print('\n'.join(lines))
