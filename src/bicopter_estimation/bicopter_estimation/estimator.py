@@ -34,7 +34,7 @@ from .input_checks import OK, SATURATED, NOT_FINITE, classify
 from .multiwii import MultiWiiFilter
 from .quaternion import from_euler_zyx, rotate
 from .quaternion_filter import QuaternionFilter
-from .stamp_clock import AHEAD, BACKWARDS, NEXT, REPEAT, RESYNC, StampClock
+from .stamp_clock import AHEAD, BACKWARDS, REPEAT, RESYNC, StampClock
 from .vqf_backend import VqfFilter
 
 METHODS = ('complementary', 'multiwii', 'quaternion', 'vqf')
@@ -228,7 +228,7 @@ class AttitudeEstimator:
             c['resyncs'] += 1
             self._mark_recovery(f'stamps resynchronised after a jump of '
                                 f'{clock.jump_ns * 1e-9:+.3f} s')
-        elif code == NEXT and clock.lost:
+        if clock.lost:
             c['lost'] += clock.lost
         dt = clock.dt
 

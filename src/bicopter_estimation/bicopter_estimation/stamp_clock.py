@@ -14,7 +14,7 @@ Stamps are integer nanoseconds. Each stamp is one of:
 - ``RESYNC``: the ``RESYNC_SAMPLES``-th consecutive off-timeline stamp that is consistent with
   the ones before it (each later by 0 … ``max_gap``; equal stamps count, so a lockstep resend of
   the same step resyncs too): the timeline moves there, the step is integrated over the nominal
-  period. A real pause of the stream, a restarted publisher or a replayed bag thus cost
+  period; after a forward jump the samples of the jump that did not arrive count as lost. A real pause of the stream, a restarted publisher or a replayed bag thus cost
   ``RESYNC_SAMPLES`` − 1 samples, and a single outlier can never blind the estimator.
 
 The nominal period is a :class:`~.period.PeriodTracker`'s (robust to lost samples and jitter).
@@ -84,8 +84,10 @@ class StampClock:
             self._cand_n = 0
             self.jump_ns = d
             self.last_ns = stamp_ns
-            self.dt = self.period.period * 1e-9
-            self.lost = 0
+            p = self.period.period
+            self.dt = p * 1e-9
+            # forward: the samples of the jump that never came (the candidates were dropped)
+            self.lost = max(0, int(d / p + 0.5) - RESYNC_SAMPLES) if d > 0 and p > 0.0 else 0
             return RESYNC
         self._cand_n = n
         return BACKWARDS if d < 0 else AHEAD

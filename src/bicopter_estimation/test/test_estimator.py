@@ -129,6 +129,8 @@ def test_a_moved_timeline_is_taken_after_three_consistent_samples(jump_s):
     got = [est.process(base + k * P, (0.0, 0.0, 0.0), (0.0, 0.0, 9.81)) for k in range(1, 6)]
     assert [g[0] for g in got] == ['dropped', 'dropped', 'ok', 'ok', 'ok']
     assert est.counts['resyncs'] == 1
+    # a pause: the samples that would have come in it are lost (the two dropped ones arrived)
+    assert est.counts['lost'] == (round(jump_s * 1e9 / P) if jump_s > 0 else 0)
     assert not got[2][1].reliable and 'resynchronised' in got[2][1].reason
 
 
