@@ -14,7 +14,8 @@ Stamps are integer nanoseconds. Each stamp is one of:
 - ``RESYNC``: the ``RESYNC_SAMPLES``-th consecutive off-timeline stamp that is consistent with
   the ones before it (each later by 0 … ``max_gap``; equal stamps count, so a lockstep resend of
   the same step resyncs too): the timeline moves there, the step is integrated over the nominal
-  period; after a forward jump the samples of the jump that did not arrive count as lost. A real pause of the stream, a restarted publisher or a replayed bag thus cost
+  period; after a forward jump the samples of the jump that did not arrive count as lost. A
+  real pause of the stream, a restarted publisher or a replayed bag thus cost
   ``RESYNC_SAMPLES`` − 1 samples, and a single outlier can never blind the estimator.
 
 The nominal period is a :class:`~.period.PeriodTracker`'s (robust to lost samples and jitter).
