@@ -96,6 +96,7 @@ def gate_rows(recordings):
     clip = [_clipped(r, 2.0, 1000.0) for r in recordings]
     acc_lim, gyro_lim = 2.0 * GRAVITY, math.radians(1000.0)
     small = dict(acc_full_scale_g=2.0, gyro_full_scale_dps=1000.0)
+
     def in_window(g, a):
         n = np.linalg.norm(a, axis=1) / GRAVITY
         return np.ones(len(g), bool), (n >= 0.3) & (n <= 3.0)
@@ -129,8 +130,8 @@ def print_gates(rows, counts, recordings):
     print('-' * len(head))
     for label, per in rows:
         print(f'{label:48s}' + ''.join(f'{v:7.2f}' for v in per) + f'{np.mean(per):7.3f}')
-    print('clipped samples (acc / gyro): ' + ', '.join(f'{n} {a}/{g}'
-                                                     for n, (a, g) in zip(names, counts)))
+    pairs = ', '.join(f'{n} {a}/{g}' for n, (a, g) in zip(names, counts))
+    print(f'clipped samples (acc / gyro): {pairs}')
 
 
 def node_rows(recordings, reliable, speed, window):

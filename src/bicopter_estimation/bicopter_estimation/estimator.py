@@ -28,9 +28,8 @@ term exceeds ``orientation_stddev`` (t > ``orientation_stddev / tilt_drift_rate`
 from dataclasses import dataclass, field, fields, replace
 import math
 
-from . import input_checks
 from .complementary import ComplementaryFilter
-from .input_checks import OK, SATURATED, NOT_FINITE, classify
+from .input_checks import IMPLAUSIBLE, NOT_FINITE, OK, SATURATED, classify
 from .multiwii import MultiWiiFilter
 from .quaternion import from_euler_zyx, rotate
 from .quaternion_filter import QuaternionFilter
@@ -39,7 +38,6 @@ from .vqf_backend import VqfFilter
 
 METHODS = ('complementary', 'multiwii', 'quaternion', 'vqf')
 GRAVITY = 9.80665
-_IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -77,6 +75,7 @@ class EstimatorConfig:
     orientation_stddev: float = math.radians(1.0)     # rad, roll/pitch when all is well
     tilt_drift_rate: float = math.radians(0.5)        # rad/s, gyro drift bound (no accelerometer)
     yaw_drift_rate: float = math.radians(0.05)        # rad/s growth of yaw stddev (no mag)
+
 
 def make_filter(cfg, sample_time=0.0):
     """The filter object of ``cfg.method`` (all share ``start``/``update``/``quaternion``)."""
@@ -295,11 +294,11 @@ class AttitudeEstimator:
         c['gated'] += 1
         if gyro_state == NOT_FINITE or acc_state == NOT_FINITE:
             c['non_finite'] += 1
-        if gyro_state == input_checks.IMPLAUSIBLE:
+        if gyro_state == IMPLAUSIBLE:
             c['gyro_implausible'] += 1
         elif gyro_state == SATURATED:
             c['gyro_saturated'] += 1
-        if acc_state == input_checks.IMPLAUSIBLE:
+        if acc_state == IMPLAUSIBLE:
             c['acc_implausible'] += 1
         elif acc_state == SATURATED:
             c['acc_saturated'] += 1
