@@ -16,8 +16,10 @@ Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
   were gated (with their share), dropped for their stamps, lost, or in a wrong frame.
 
 Samples published before this node's subscription matched are lost without a trace (there is no
-stamp gap before the first one): a publisher that must not lose its first samples waits for the
-subscription (``publisher.get_subscription_count() > 0``) before its first sample.
+stamp gap before the first one), and while the node starts up its 5-deep real-time queue
+overwrites early ones: a publisher that must not lose its first samples waits for the
+subscription (``publisher.get_subscription_count() > 0``) and, when it starts with the node, for
+the node's first ``/diagnostics`` (:mod:`.node_feed` does both).
 """
 
 import math
