@@ -233,7 +233,11 @@ class MultiWiiIMU:
         v[1] = int32(v[1] + d[1] * z + d[2] * x)
 
     def update(self, acc, gyro, dt_us):
-        """One loop of ``getEstimatedAttitude``; returns ``(roll 0.1°, pitch 0.1°, heading °)``."""
+        """One loop of ``getEstimatedAttitude``; returns ``(roll 0.1°, pitch 0.1°, heading °)``.
+
+        ``acc=None`` (not the firmware's: it always has a reading): no accelerometer this loop,
+        so its low-pass holds and the gravity estimate is only rotated by the gyro.
+        """
         scale = f32(float(int(dt_us) & 0xFFFF) * self._scale16)
         shift = self.acc_lpf_factor
         lpf = self.lpf_acc
@@ -241,16 +245,17 @@ class MultiWiiIMU:
         acc_mag = 0
         delta = [0, 0, 0]
         for axis in (0, 1, 2):
-            s = int16(lpf[axis] >> shift)
-            smooth[axis] = s
-            lpf[axis] = (lpf[axis] + int(acc[axis]) - s) & 0xFFFFFFFF
-            acc_mag += s * s
+            if acc is not None:
+                s = int16(lpf[axis] >> shift)
+                smooth[axis] = s
+                lpf[axis] = (lpf[axis] + int(acc[axis]) - s) & 0xFFFFFFFF
+                acc_mag += s * s
             delta[axis] = int16(trunc32(f32(float(int(gyro[axis])) * scale)))
         g = self.est_g
         self._rotate(g, delta)
         self._rotate(self.est_m, delta)
         mag = int16(int32(acc_mag) >> 8)
-        self.acc_used = self._mag_lo < mag < self._mag_hi
+        self.acc_used = acc is not None and self._mag_lo < mag < self._mag_hi
         if self.acc_used:
             k = 16 - self.gyr_cmpf_factor
             for axis in (0, 1, 2):
@@ -282,7 +287,8 @@ class MultiWiiFilter:
 
     ``update(wx, wy, wz, fx, fy, fz, dt, acc_ok=True)``: FLU gyro (rad/s, the bias set with
     ``set_bias`` is subtracted as MultiWii subtracts its gyro calibration), accelerometer (m/s²),
-    dt (s). ``acc_ok=False`` repeats the previous accelerometer reading. ``quaternion`` is the
+    dt (s). ``acc_ok=False``: no accelerometer for this sample (pure gyro propagation, the
+low-pass holds). ``quaternion`` is the
     body→ENU quaternion of (roll, pitch, −heading) — yaw starts at 0 and follows the gyro.
     ``firmware_start=True`` starts like the board (level, empty filter); otherwise the first
     sample (or :meth:`start`) seeds the filter with the accelerometer.
@@ -299,7 +305,6 @@ class MultiWiiFilter:
         if not keep_bias:
             self.bx = self.by = self.bz = 0.0
         self.core.reset()
-        self._acc = (0, 0, ACC_1G)
         self.initialized = self.firmware_start
 
     def set_bias(self, bx, by, bz):
@@ -313,7 +318,6 @@ class MultiWiiFilter:
         """Seed the firmware state with a resting accelerometer reading (m/s², FLU)."""
         acc, _ = si_to_driver(0.0, 0.0, 0.0, fx, fy, fz, self.gravity)
         self.core.reset(acc)
-        self._acc = acc
         self.initialized = True
 
     def update(self, wx, wy, wz, fx, fy, fz, dt, acc_ok=True):
@@ -321,9 +325,12 @@ class MultiWiiFilter:
             self.start(fx, fy, fz)
         acc, gyro = si_to_driver(wx - self.bx, wy - self.by, wz - self.bz, fx, fy, fz,
                                  self.gravity)
-        if acc_ok:
-            self._acc = acc
-        self.core.update(self._acc, gyro, round(dt * 1e6))
+        self.core.update(acc if acc_ok else None, gyro, round(dt * 1e6))
+
+    @property
+    def acc_used(self):
+        """The accelerometer entered the last update (the firmware's gate, and a reading)."""
+        return self.core.acc_used
 
     @property
     def roll_pitch_yaw(self):

@@ -90,6 +90,7 @@ NO_BIAS = {  # bias estimation off, so that pure gyro propagation of a zero rate
     'complementary': lambda: ComplementaryFilter(cutoff_hz=0.1),
     'quaternion': lambda: QuaternionFilter(tau_motion_bias=0.0, tau_rest_bias=0.0),
     'vqf': lambda: VqfFilter(motion_bias=False, rest_bias=False),
+    'multiwii': lambda: MultiWiiFilter(),
 }
 
 
