@@ -34,17 +34,15 @@ active); no barometer, magnetometer or GPS; no accelerometer calibration (zero o
 import json
 from pathlib import Path
 
+from bicopter_common.board_units import MAXCHECK, MIDRC, MINCHECK, MINCOMMAND
 from bicopter_control.mixer import MULTIWII_DIRECTIONS, mix_multiwii_int
 from bicopter_control.pid import MultiWiiAnglePid, MultiWiiGains
 from bicopter_estimation.multiwii import GyroInterleave, MultiWiiIMU, cdiv, int16
 
 from .msp.messages import PID_AXES, MULTIWII
-from .msp.rc import MAXCHECK, MINCHECK
 
 LOOP_TIME_US = 2800
 RC_PERIOD_US = 20000
-MINCOMMAND = 1000
-MIDRC = 1500
 GYRO_CALIBRATION_READS = 512
 
 #: MultiWii 2.4 ``LoadDefaults`` PID table (P8, I8, D8), rows as :data:`PID_AXES`.

@@ -30,6 +30,8 @@ which is the same reversal done on the sensor side.
 
 from dataclasses import dataclass, field
 
+from bicopter_common.board_units import MAXTHROTTLE, MIDRC, MINCHECK, MINCOMMAND, MINTHROTTLE
+
 MOTOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 
 #: (pitch_left, pitch_right, yaw_left, yaw_right) direction factors.
@@ -48,16 +50,16 @@ INT16_LIMIT = 32767
 class MixerConfig:
     """Limits, centres, trims and directions of the BI mixer (µs; directions ±1)."""
 
-    min_throttle: float = 1150.0
-    max_throttle: float = 1850.0
-    min_command: float = 1000.0
+    min_throttle: float = float(MINTHROTTLE)
+    max_throttle: float = float(MAXTHROTTLE)
+    min_command: float = float(MINCOMMAND)
     servo_min: float = 1020.0
     servo_max: float = 2000.0
-    servo_middle_left: float = 1500.0
-    servo_middle_right: float = 1500.0
+    servo_middle_left: float = float(MIDRC)
+    servo_middle_right: float = float(MIDRC)
     directions: tuple = field(default=FLU_DIRECTIONS)
     keep_authority_low: bool = True
-    min_check: float = 1100.0
+    min_check: float = float(MINCHECK)
     idle_below_min_check: bool = True
     mix_servos_disarmed: bool = False
     demand_limit: float = DEMAND_LIMIT
@@ -145,9 +147,9 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
 
 
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,
-                     min_throttle=1150, max_throttle=1850, min_command=1000,
-                     servo_min=1020, servo_max=2000, servo_middle=1500, stick_throttle=None,
-                     min_check=1100):
+                     min_throttle=MINTHROTTLE, max_throttle=MAXTHROTTLE, min_command=MINCOMMAND,
+                     servo_min=1020, servo_max=2000, servo_middle=MIDRC, stick_throttle=None,
+                     min_check=MINCHECK):
     """The firmware's ``mixTable()`` for BI exactly (integers) for the virtual board.
 
     ``throttle`` is ``rcCommand[THROTTLE]`` (after the throttle curve), ``stick_throttle``

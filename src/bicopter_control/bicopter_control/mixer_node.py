@@ -17,6 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from bicopter_common import cdr
+from bicopter_common.board_units import MINCHECK
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
@@ -64,8 +65,8 @@ def _specs():
         Param('idle_below_min_check', True, 'MultiWii\'s MINCHECK rule: armed with the throttle '
               'setpoint below min_check, both motors idle at min_throttle, no PID authority (a '
               'stick at idle must not rev a propeller)'),
-        _pwm('min_check', 1100.0, 'MINCHECK: throttle setpoint below which the motors idle '
-             '(with idle_below_min_check)', ESC_RANGE),
+        _pwm('min_check', float(MINCHECK), 'MINCHECK: throttle setpoint below which the motors '
+             'idle (with idle_below_min_check)', ESC_RANGE),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
         Param('failsafe_timeout', 0.75, 'failsafe when no complete PID set arrives for this long '
@@ -76,8 +77,8 @@ def _specs():
               's', min=0.01, max=10.0),
         Param('max_tilt', math.radians(25.0), 'arming needs a tilt below this', 'rad', min=0.0,
               max=math.pi),
-        _pwm('max_arm_throttle', 1300.0, 'arming needs the throttle setpoint below this',
-             THROTTLE_RANGE_WHY),
+        _pwm('max_arm_throttle', float(MINCHECK), 'arming needs the throttle setpoint at or below '
+             'this (MultiWii and the serial bridge: MINCHECK)', THROTTLE_RANGE_WHY),
         Param('max_attitude_stddev', math.radians(5.0), 'arming needs the roll/pitch standard '
               'deviation of imu/data (orientation_covariance) below this', 'rad', min=0.0,
               max=math.pi),

@@ -21,10 +21,8 @@ torque about that axis. Terms P, I, D are reported with the same sign and sum to
 from dataclasses import dataclass
 import math
 
-#: MultiWii's MPU6050 driver: ±2000 °/s full scale, raw >> 2 → 16.4 / 4 LSB per °/s.
-GYRO_UNITS_PER_DPS = 16.4 / 4.0
-#: MultiWii's attitude angles are in tenths of a degree.
-ANGLE_UNITS_PER_DEG = 10.0
+from bicopter_common.board_units import (MULTIWII_ANGLE_PER_DEG, MULTIWII_GYRO_PER_DPS, TERMS,
+                                         gain_to_board)
 
 
 def wrap_pi(angle):
@@ -174,15 +172,15 @@ PRESETS = {
 
 
 def gui_to_u8(kp, ki, kd):
-    """MultiWii GUI values (P, I, D as shown) → (P8, I8, D8); raises ValueError if not exact."""
+    """MultiWii GUI values (P, I, D as shown) → (P8, I8, D8); ValueError with the reason when
+    the board cannot hold one (:func:`bicopter_common.board_units.gain_to_board`, the same
+    conversion as the serial bridge's)."""
     out = []
-    for name, value, scale in (('kp', kp, 10), ('ki', ki, 1000), ('kd', kd, 1)):
-        raw = value * scale
-        n = round(raw)
-        if abs(raw - n) > 1e-6 or not 0 <= n <= 255:
-            raise ValueError(f'{name} = {value} is not a MultiWii u8 gain: {name}×{scale} must be '
-                             f'an integer 0…255')
-        out.append(int(n))
+    for term, value in zip(TERMS, (kp, ki, kd)):
+        n, reason = gain_to_board(value, term)
+        if reason:
+            raise ValueError(f'{term}: {reason}')
+        out.append(n)
     return tuple(out)
 
 
@@ -309,15 +307,15 @@ class MultiWiiSI:
     def update(self, measured, setpoint, rate, throttle=1000.0):
         """``measured``/``setpoint`` rad, ``rate`` rad/s, ``throttle`` µs → :class:`PidResult`."""
         deg = 180.0 / math.pi
-        gyro = int(round(rate * deg * GYRO_UNITS_PER_DPS))
+        gyro = int(round(rate * deg * MULTIWII_GYRO_PER_DPS))
         if self.core.axis == 'yaw':
             error = wrap_pi(measured - setpoint)
             out, p, i, d = self.core.update(0, gyro, 0, int(throttle),
                                             heading_error=int(round(error * deg)))
         else:
             error = measured - setpoint
-            angle = int(round(measured * deg * ANGLE_UNITS_PER_DEG))
-            stick = int(round(setpoint * deg * ANGLE_UNITS_PER_DEG / 2.0))
+            angle = int(round(measured * deg * MULTIWII_ANGLE_PER_DEG))
+            stick = int(round(setpoint * deg * MULTIWII_ANGLE_PER_DEG / 2.0))
             out, p, i, d = self.core.update(angle, gyro, stick, int(throttle))
         lim = self.out_limit
         saturated = abs(out) > lim

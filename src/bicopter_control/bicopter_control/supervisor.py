@@ -7,6 +7,8 @@ lockstep); they are passed in, never read here.
 from dataclasses import dataclass
 import math
 
+from bicopter_common.board_units import MINCHECK
+
 AXES = ('roll', 'pitch', 'yaw')
 GAP_MARKS = (0.1, 0.25, 0.5, 1.0)  # s: gaps between PID sets are counted above each
 
@@ -57,16 +59,17 @@ class StampCombiner:
 class ArmingConfig:
     """``max_tilt`` rad for the level check; ``input_timeout`` s for fresh inputs;
     ``failsafe_timeout`` s without a complete PID set while armed trips the failsafe;
-    ``max_arm_throttle`` µs: the throttle must be below it to arm; ``max_attitude_stddev`` rad:
-    the estimate's roll/pitch standard deviation must be below it (an estimator still
-    calibrating reports a large one); ``late_check`` s: a failsafe check that comes this long
-    after the previous one finds that the caller itself was not running (descheduled), so the
-    inputs may be waiting in its queue: it defers the verdict to the next check, once."""
+    ``max_arm_throttle`` µs: the throttle must be at or below it to arm (default MINCHECK, as
+    MultiWii's stick arming and the serial bridge); ``max_attitude_stddev`` rad: the estimate's
+    roll/pitch standard deviation must be below it (an estimator still calibrating reports a
+    large one); ``late_check`` s: a failsafe check that comes this long after the previous one
+    finds that the caller itself was not running (descheduled), so the inputs may be waiting in
+    its queue: it defers the verdict to the next check, once."""
 
     max_tilt: float = math.radians(25.0)
     input_timeout: float = 0.25
     failsafe_timeout: float = 0.75
-    max_arm_throttle: float = 1300.0
+    max_arm_throttle: float = float(MINCHECK)
     max_attitude_stddev: float = math.radians(5.0)
     late_check: float = 0.1
 

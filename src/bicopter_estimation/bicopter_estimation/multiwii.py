@@ -58,12 +58,11 @@ it feeds to each (the virtual board: the firmware's way; the golden outputs: one
 import math
 import struct
 
+from bicopter_common.board_units import (MULTIWII_ACC_1G as ACC_1G, MULTIWII_ACC_LIMIT,
+                                         MULTIWII_GYRO_LIMIT, MULTIWII_GYRO_PER_DPS)
+
 from .quaternion import from_euler_zyx
 
-ACC_1G = 512
-GYRO_LSB_PER_DPS = 16.4 / 4.0
-ACC_LIMIT = 4096      # ±8 g at 512 LSB/g
-GYRO_LIMIT = 8191     # ±2000 °/s: int16 raw >> 2
 STANDARD_GRAVITY = 9.80665
 
 _F = struct.Struct('<f')
@@ -271,14 +270,14 @@ def si_to_driver(wx, wy, wz, fx, fy, fz, gravity=STANDARD_GRAVITY):
     Rounded to the driver's LSB and clipped to its range (±8 g, ±2000 °/s) as the sensor would.
     """
     ka = ACC_1G / gravity
-    kg = GYRO_LSB_PER_DPS * 180.0 / math.pi
+    kg = MULTIWII_GYRO_PER_DPS * 180.0 / math.pi
 
     def clip(v, lim):
         return lim if v > lim else (-lim if v < -lim else v)
-    acc = (clip(round(fy * ka), ACC_LIMIT), clip(round(-fx * ka), ACC_LIMIT),
-           clip(round(fz * ka), ACC_LIMIT))
-    gyro = (clip(round(wx * kg), GYRO_LIMIT), clip(round(wy * kg), GYRO_LIMIT),
-            clip(round(-wz * kg), GYRO_LIMIT))
+    acc = (clip(round(fy * ka), MULTIWII_ACC_LIMIT), clip(round(-fx * ka), MULTIWII_ACC_LIMIT),
+           clip(round(fz * ka), MULTIWII_ACC_LIMIT))
+    gyro = (clip(round(wx * kg), MULTIWII_GYRO_LIMIT), clip(round(wy * kg), MULTIWII_GYRO_LIMIT),
+            clip(round(-wz * kg), MULTIWII_GYRO_LIMIT))
     return acc, gyro
 
 

@@ -5,8 +5,9 @@ import math
 
 import pytest
 
-from bicopter_estimation.multiwii import (ACC_1G, GYRO_LSB_PER_DPS, MultiWiiFilter, MultiWiiIMU,
-                                          inv_sqrt, mw_atan2, si_to_driver)
+from bicopter_common.board_units import MULTIWII_GYRO_PER_DPS
+from bicopter_estimation.multiwii import (ACC_1G, MultiWiiFilter, MultiWiiIMU, inv_sqrt, mw_atan2,
+                                          si_to_driver)
 
 LOOP_US = 2800
 
@@ -73,7 +74,7 @@ def test_axis_signs_follow_rep103_through_the_adapter(axis, index, sign):
     rpy = f.roll_pitch_yaw
     assert rpy[axis] > math.radians(5.0)  # positive FLU rate → positive REP-103 angle
     acc, gyro = si_to_driver(*w, 0.0, 0.0, 9.81)
-    assert gyro[index] == sign * round(30.0 * GYRO_LSB_PER_DPS)
+    assert gyro[index] == sign * round(30.0 * MULTIWII_GYRO_PER_DPS)
     assert acc == (0, 0, ACC_1G)
 
 

@@ -1,40 +1,17 @@
-"""Board PID gains: integer P8/I8/D8 ↔ the GUI's decimal units, with reasons for refusals.
+"""The bridge's gain parameters ``roll.kp`` … ``level.kd`` ↔ a board's PID table.
 
-MultiWii's GUI shows P8/10, I8/1000 and D8 (so the paper's roll 3.3 / 0.030 / 23 is 33 / 30 / 23);
-Betaflight's configurator shows the integers themselves. Values that fall between two board
-steps are refused rather than rounded, so what a user sets is what the board runs.
+The conversion of one gain between the GUI's units and the board's integer, with its reasons
+for refusal, is :func:`bicopter_common.board_units.gain_to_board` (the same one ``pid_roll``
+uses); this module applies it to the bridge's parameter names and MSP's PID rows.
 """
 
-from .messages import BETAFLIGHT, MULTIWII, PID_AXES
+from bicopter_common.board_units import (TERMS, gain_from_board as from_board,
+                                         gain_to_board as to_board)
 
-TERMS = ('kp', 'ki', 'kd')
-
-#: Board integer per GUI unit, per term.
-SCALE = {MULTIWII: {'kp': 10, 'ki': 1000, 'kd': 1},
-         BETAFLIGHT: {'kp': 1, 'ki': 1, 'kd': 1}}
+from .messages import PID_AXES
 
 #: Axes the bridge exposes as ``<axis>.kp`` … parameters.
 AXES = ('roll', 'pitch', 'yaw', 'level')
-
-
-def to_board(value, term, dialect):
-    """``(integer, None)`` for a GUI-unit gain, or ``(None, reason)`` if the board cannot hold
-    it."""
-    scale = SCALE[dialect][term]
-    x = float(value) * scale
-    n = round(x)
-    if abs(x - n) > 1e-6 * max(1.0, abs(x)):
-        return None, (f'{value} is not a step of the board ({term} steps of {1 / scale:g}; '
-                      f'nearest {n / scale:g})')
-    if not 0 <= n <= 255:
-        return None, f'{value} is outside the board range 0..{255 / scale:g}'
-    return int(n), None
-
-
-def from_board(n, term, dialect):
-    """GUI-unit value of a board integer gain."""
-    return n / SCALE[dialect][term]
-
 
 
 def names():

@@ -11,8 +11,7 @@ import struct
 
 from .codec import FROM_BOARD, TO_BOARD, encode_v1
 
-MULTIWII = 'multiwii'
-BETAFLIGHT = 'betaflight'
+from bicopter_common.board_units import BETAFLIGHT, MULTIWII  # noqa: F401 (dialect names)
 DIALECTS = (MULTIWII, BETAFLIGHT)
 
 API_VERSION = 1

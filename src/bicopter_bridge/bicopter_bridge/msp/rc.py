@@ -13,12 +13,10 @@ import math
 
 from .messages import BETAFLIGHT, MULTIWII
 
-MID = 1500
+from bicopter_common.board_units import MAXCHECK, MIDRC as MID, MINCHECK  # noqa: F401
+
 MIN_PULSE = 1000
 MAX_PULSE = 2000
-#: MultiWii's stick thresholds (``MINCHECK``/``MAXCHECK``).
-MINCHECK = 1100
-MAXCHECK = 1900
 
 #: Logical channels: roll, pitch, yaw, throttle, aux1..aux4 (``R``, ``P``, ``Y``, ``T``, 1-4).
 LOGICAL = ('roll', 'pitch', 'yaw', 'throttle', 'aux1', 'aux2', 'aux3', 'aux4')

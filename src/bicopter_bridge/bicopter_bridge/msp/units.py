@@ -31,24 +31,15 @@ positive), heading in ° clockwise from north, so yaw = −heading.
 from dataclasses import dataclass
 import math
 
-from .messages import BETAFLIGHT, MULTIWII
+from bicopter_common.board_units import (BETAFLIGHT, BETAFLIGHT_ACC_PER_G,
+                                         BETAFLIGHT_GYRO_PER_DPS, BETAFLIGHT_OLD_ACC_PER_G,
+                                         BETAFLIGHT_SITL_ACC_PER_G, MULTIWII, MULTIWII_ACC_1G,
+                                         MULTIWII_GYRO_PER_DPS)
 
 G = 9.80665
 DEG = math.pi / 180.0
 
-#: MultiWii MPU6050 driver: accelerometer at ±8 g, raw >> 3 → 512 per g.
-MULTIWII_ACC_PER_G = 512.0
-#: MultiWii MPU6050 driver: gyro at ±2000 °/s (16.4 LSB per °/s), raw >> 2 → 4.1 per °/s.
-MULTIWII_GYRO_PER_DPS = 16.4 / 4.0
-#: Betaflight: raw gyro counts, ``GYRO_SCALE_2000DPS`` = 2000/32768 °/s per count.
-BETAFLIGHT_GYRO_PER_DPS = 32768.0 / 2000.0
-#: Betaflight before 4.5 (API < 1.46): ``MSP_RAW_IMU``'s hack scale, ≈ 512 per g.
-BETAFLIGHT_OLD_ACC_PER_G = 512.0
-#: Betaflight 4.5 on (API ≥ 1.46): the sensor's native units; 2048 per g on the common ±16 g
-#: sensors (MPU6000/6500, ICM426xx, BMI270, LSM6DSO), assumed when the board does not say.
-BETAFLIGHT_ACC_PER_G = 2048.0
-#: Betaflight's simulator (BOARD_INFO identifier ``SITL``): virtual accelerometer, acc_1G 256.
-BETAFLIGHT_SITL_ACC_PER_G = 256.0
+MULTIWII_ACC_PER_G = float(MULTIWII_ACC_1G)
 #: Counts per g a Betaflight accelerometer may report (for the at-rest scale check).
 KNOWN_ACC_PER_G = (256.0, 512.0, 1024.0, 2048.0, 4096.0, 8192.0)
 
