@@ -77,6 +77,10 @@ SPECS = [
           'nodes whose numeric parameters (gains) the page shows and edits', read_only=True),
     Param('arm_services', ['mixer/arm', 'serial_bridge/arm'],
           'std_srvs/SetBool arm services, first one present is used', read_only=True),
+    Param('setpoint_rate', 10.0, 'once the page has sent a setpoint, it goes out again at this '
+          'rate while a page is open, as an RC transmitter sends its sticks: the serial bridge '
+          'and a board disarm on stale setpoints, so a closed page lets go (0: only on change)',
+          'Hz', min=0.0, max=50.0),
     Param('refresh_period', 0.5, 'how often the graph is looked at for nodes, topics, services '
           'and watchers', 's', min=0.05, max=10.0, read_only=True),
 ]
@@ -116,6 +120,8 @@ class GroundStation(Node):
         self.graph_services = {'arm': None, 'recorder': False}
         self._armed = None
         self._setpoint = [0.0, 0.0, 0.0]
+        self._sent = {}  # 'attitude' / 'throttle' -> the page's last value (held while open)
+        self._resent = 0
         self._arm_clients = {n: self.create_client(SetBool, n) for n in p['arm_services']}
         self._rec_clients = {a: self.create_client(Trigger, f'recorder/{a}')
                              for a in ('start', 'stop')}
@@ -156,6 +162,8 @@ class GroundStation(Node):
         self.diag = Diagnostics(self, hardware_id='ground_station')
         self.diag.add('web page', self._diag_web)
         self.create_timer(p['refresh_period'], self._refresh)
+        self._hold_timer = self.create_timer(0.02, self._hold_setpoints)
+        self._last_hold = 0.0
 
     def _on_change(self, changed):
         if 'default_rate' in changed and self.web is not None:
@@ -354,6 +362,9 @@ class GroundStation(Node):
                 values['types without definition'] = ', '.join(sorted(self.foxglove.unknown_types))
         if self.telemetry.bad_samples:
             return WARN, f'{self.telemetry.bad_samples} samples could not be decoded', values
+        values['setpoints held'] = (', '.join(sorted(self._sent)) if self._sent and
+                                    self.web.clients else 'no')
+        values['setpoints re-sent'] = self._resent
         return OK, f'{self.web.clients} page(s) open', values
 
     # -- backend of the web server (HTTP threads) -------------------------------------------------
@@ -468,10 +479,31 @@ class GroundStation(Node):
             msg.header.frame_id = 'base_link'
             msg.vector.x, msg.vector.y, msg.vector.z = self._setpoint
             self._pub_attitude.publish(msg)
+            self._sent['attitude'] = tuple(self._setpoint)
         if 'throttle' in fields:
             self._pub_throttle.publish(Float64(data=fields['throttle']))
+            self._sent['throttle'] = fields['throttle']
         self._bump()
         return True, ''
+
+    def _hold_setpoints(self):
+        """Re-send the page's last setpoints at ``setpoint_rate`` while a page is open."""
+        rate = self.params['setpoint_rate']
+        now = time.monotonic()
+        if not self._sent or rate <= 0.0 or not self.web.clients or now - self._last_hold < (
+                1.0 / rate):
+            return
+        self._last_hold = now
+        sent = dict(self._sent)
+        if 'attitude' in sent:
+            msg = Vector3Stamped()
+            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.frame_id = 'base_link'
+            msg.vector.x, msg.vector.y, msg.vector.z = sent['attitude']
+            self._pub_attitude.publish(msg)
+        if 'throttle' in sent:
+            self._pub_throttle.publish(Float64(data=sent['throttle']))
+        self._resent += 1
 
     def record(self, action):
         client = self._rec_clients[action]

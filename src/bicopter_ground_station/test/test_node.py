@@ -65,3 +65,47 @@ def test_port_in_use_is_one_line_and_exit_2(ros_graph):
     assert proc.proc.returncode == 2, out
     assert f'cannot serve the page on 127.0.0.1:{port}' in out
     assert 'Traceback' not in out
+
+
+def test_setpoints_are_held_while_a_page_is_open_and_let_go_when_it_closes(ros_graph):
+    """The serial bridge disarms on stale setpoints: the page's setpoints go out again at
+    setpoint_rate while a page is open (an RC transmitter), and stop once the last page closed."""
+    import json
+
+    from std_msgs.msg import Float64
+    probe = ros_graph.probe
+    throttle = probe.collect(Float64, 'setpoint/throttle', RELIABLE)
+    diagnostics = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    proc = start_station(ros_graph, 'port:=0', 'foxglove:=false', 'setpoint_rate:=20.0')
+    url = url_of(proc, probe)
+    host, port = url[len('http://'):-1].split(':')
+    tab = socket.create_connection((host, int(port)), timeout=10)
+    tab.sendall(f'GET /events?rate=10 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
+    assert tab.recv(4096).startswith(b'HTTP/1.1 200')
+    probe.wait_until(lambda: pub_matched(probe, 'setpoint/throttle'), 30, 'the station publisher')
+    body = json.dumps({'throttle': 1234.0}).encode()
+    req = urllib.request.Request(url + 'api/setpoint', data=body, method='POST',
+                                 headers={'Content-Type': 'application/json',
+                                          'Origin': url.rstrip('/')})
+    with urllib.request.urlopen(req, timeout=10) as r:
+        assert r.status == 200
+    probe.wait_until(lambda: len(throttle) >= 5, 30, 'the setpoint sent again while open')
+    assert {m.data for m in throttle} == {1234.0}
+    probe.wait_until(lambda: web_value(diagnostics, 'setpoints held') == 'throttle', 30,
+                     'the station to say it holds the throttle')
+    tab.close()
+    probe.wait_until(lambda: web_value(diagnostics, 'setpoints held') == 'no', 30,
+                     'the station to let go once the page closed')
+    assert proc.stop() == 0
+
+
+def pub_matched(probe, topic):
+    return probe.node.count_publishers(topic) > 0
+
+
+def web_value(diagnostics, key):
+    for array in reversed(diagnostics):
+        for status in array.status:
+            if status.name == 'ground_station: web page':
+                return {kv.key: kv.value for kv in status.values}.get(key)
+    return None
