@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Recorder benchmark: per topic, messages published against messages recorded, at full rates.
 
-A publisher process plays the graph's topics (DESIGN.md's interface table: types, rates, QoS) at
+A publisher process plays the graph's topics (docs/interfaces.md: types, rates, QoS) at
 the default rates — ``sim/imu_ideal`` at the physics rate (4 substeps of the 2.8 ms IMU period),
 every loop topic at 357 Hz, setpoints at 50 Hz — and counts exactly what it published. The
 ``recorder`` node (its own process, default parameters) records; the bag is then read back and

@@ -299,7 +299,7 @@ def main(argv=None):
     for v, r in bench_fleet().items():
         print(f'  {v:5d} vehicles: {r:9.0f} vehicle-periods/s = {r * PERIOD:7.0f} simulated '
               'vehicle-seconds per CPU second')
-    print('\nAnchors (ANCHORS.md): RotorPy sequential < 1 k steps/s (batched ~12 k/s); '
+    print('\nAnchors (docs/anchors.md): RotorPy sequential < 1 k steps/s (batched ~12 k/s); '
           'gym-pybullet-drones ~15× real time at 240 Hz; crazyswarm2 sim 0.7× real time for one '
           'drone, 0.07× through its ROS launch. None of them models tilting rotors.')
     if args.tuning:

@@ -1,4 +1,4 @@
-"""One sign chain, end to end (DESIGN.md): a tilt away from the setpoint makes the plant feel a
+"""One sign chain, end to end (docs/design.md): a tilt away from the setpoint makes the plant feel a
 restoring torque through estimator → PID → mixer → servo/motor → plant, on the real cores.
 
 Per axis and form: the vehicle starts on the test bed with the rotors at hover speed, tilted (or,

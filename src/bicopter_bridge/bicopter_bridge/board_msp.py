@@ -6,7 +6,7 @@ purposes that matter to a host (``$M<`` only, payload at most 64 bytes, a bad ch
 oversize frame dropped silently, no v2), and answers at most one frame per firmware loop — the
 firmware's ``serialCom`` handles one MSP frame per port per loop. Replies carry the firmware's
 state in its units. Commands it does not know get ``$M!`` with the command number, as MultiWii's
-``headSerialError`` does; ANCHORS.md's acknowledgements (empty replies) are sent for SET_PID,
+``headSerialError`` does; docs/anchors.md's acknowledgements (empty replies) are sent for SET_PID,
 SET_MOTOR (dynamic-balance build only) and EEPROM_WRITE; SET_RAW_RC gets no reply.
 
 :class:`BetaflightResponder` answers as Betaflight 4.5.2 does (``msp.c``, ``msp_serial.c``,
@@ -158,7 +158,7 @@ class MspResponder:
 class BetaflightResponder(MspResponder):
     """The simulated board answering as Betaflight 4.5.2 does, over MultiWii's firmware loop.
 
-    What follows Betaflight (``msp.c``, ``msp_serial.c``, ``runtime_config.c``; ANCHORS.md; the
+    What follows Betaflight (``msp.c``, ``msp_serial.c``, ``runtime_config.c``; docs/anchors.md; the
     4.5.2 simulator capture):
 
     - pace: the serial task runs every 10 ms of firmware time and handles at most one command

@@ -5,7 +5,7 @@ with the lockstep clock and a fixed seed, recorded to ``<out>/<run name>`` by th
 and then analysed from its bag (:mod:`bicopter_bringup.analysis`), so the numbers in the table
 are those anyone can recompute with ``bicopter analyze``.
 
-How the paper measured (DESIGN.md, "The paper, read carefully"): RMSE of roll and pitch of the
+How the paper measured (docs/design.md, "The paper, read carefully"): RMSE of roll and pitch of the
 board's own estimate against a zero setpoint over the run, "up to 28 seconds" (10 000 samples at
 2.8 ms). Ours is computed the same way — the ``attitude`` estimate against zero over a window of
 ``duration`` seconds of sim time that starts after the profile's ``rmse_skip`` (arming, spin-up,

@@ -14,7 +14,7 @@ torque about that axis. Terms P, I, D are reported with the same sign and sum to
   stored as a term in µs, so a new Ki changes only its future growth), angle wrap for yaw.
 * :class:`MultiWiiAnglePid` is MultiWii 2.4's ``PID_CONTROLLER 1`` in angle mode on the board's
   integer units (angles in 0.1°, gyro in MPU6050 driver units ≈ 4.1 per °/s, stick ±500 "µs",
-  u8 gains P8/I8/D8, the same shifts and windups, ANCHORS.md). :class:`MultiWiiSI` adapts it to
+  u8 gains P8/I8/D8, the same shifts and windups, docs/anchors.md). :class:`MultiWiiSI` adapts it to
   SI inputs for the node.
 """
 

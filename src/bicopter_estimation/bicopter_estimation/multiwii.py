@@ -1,7 +1,7 @@
 """MultiWii 2.4's attitude estimate (``IMU.cpp``: ``computeIMU``, ``getEstimatedAttitude``), in
 its integer units and its arithmetic.
 
-The paper's board runs MultiWii 2.4 (DESIGN.md); this is its gravity-vector complementary filter,
+The board of the paper runs MultiWii 2.4 (docs/design.md): this is its gravity-vector filter,
 ported line by line so that the virtual flight board runs the firmware's loop on the board's own
 numbers (``tests/test_multiwii_conformance.py`` holds it to the original code's outputs, cycle by
 cycle):

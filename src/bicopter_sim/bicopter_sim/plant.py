@@ -5,7 +5,7 @@ contact, wind. ROS-free; state, time step and random numbers are passed in expli
 implementation, compiled with numba): it packs :class:`PlantState` into the state array of
 :mod:`.layout`, calls the kernel and unpacks the result.
 
-Conventions (REP-103, DESIGN.md):
+Conventions (REP-103, docs/design.md):
 - body ``base_link`` FLU, origin at the CoG; world ENU, z up, gravity (0, 0, −g);
 - quaternion [w, x, y, z] body→world; ``omega`` body rates (rad/s); ``velocity`` world (m/s);
 - rotor hubs at (0, ±L, h) (left at +y), tilting about body +y; γ > 0 points the thrust toward

@@ -1,6 +1,6 @@
 """Vehicle parameters (SI) and the profiles in ``config/vehicle_<name>.yaml``.
 
-Frames and signs (REP-103, DESIGN.md): body ``base_link`` is FLU with its origin at the centre of
+Frames and signs (REP-103, docs/design.md): body ``base_link`` is FLU, its origin at the centre of
 gravity (CoG). The left rotor hub sits at (0, +L, h), the right one at (0, −L, h); both tilt about
 body +y, and a tilt γ > 0 points the thrust toward +x: F = T·(sin γ, 0, cos γ).
 

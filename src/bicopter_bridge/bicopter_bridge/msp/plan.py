@@ -7,7 +7,7 @@ handles at all, SET_RAW_RC keep-alives included.
 - MultiWii 2.4's ``serialCom()`` handles one MSP frame per control loop: 2.8 ms → 357 frames/s.
 - Betaflight's serial task runs at 100 Hz and processes one command per run (``msp_serial.c``:
   "process one command at a time"): 100 frames/s at best; the simulator answered 29–72 requests
-  per second one at a time and 47–95 pipelined, depending on the host's load (ANCHORS.md). Its
+  per second one at a time and 47–95 pipelined, depending on the host's load (docs/anchors.md). Its
   SET_RAW_RC is acknowledged, so the keep-alive also costs a reply.
 
 A plan is budgeted in bytes and in frames per second against the dialect's pace; each dialect has
