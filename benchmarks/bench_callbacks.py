@@ -65,6 +65,13 @@ def _serialized(make, samples):
     return [serialize_message(make(k)) for k in range(200 + samples)]
 
 
+def _callback(node, topic):
+    """The callback a subscription of ``node`` to ``topic`` runs on each message: the node's own
+    handler behind its decoder (``cdr.taking``), as the executor calls it."""
+    name = node.resolve_topic_name(topic)
+    return next(s.callback for s in node.subscriptions if s.topic_name == name)
+
+
 def _time_per_period(feed, samples):
     """Median and p99 (µs) of ``feed(k)`` over ``samples`` periods after a warm-up."""
     for k in range(1, 200):
@@ -108,9 +115,11 @@ def bench(samples):
             row.append(serialize_message(ideal))
         substeps.append(row)
 
+    on_ideal = _callback(imu, 'sim/imu_ideal')
+
     def imu_period(k):
         for raw in substeps[k]:
-            imu._on_ideal(raw)
+            on_ideal(raw)
     results[f'imu ({n} sim/imu_ideal)'] = _time_per_period(imu_period, samples)
     imu.destroy_node()
 
@@ -118,20 +127,24 @@ def bench(samples):
     control = {a: _serialized(lambda k: _control_msg(k, a), samples)
                for a in ('roll', 'pitch', 'yaw')}
     est = AttitudeEstimatorNode()
+    on_raw = _callback(est, 'imu/data_raw')
     results['attitude_estimator (1 imu/data_raw)'] = _time_per_period(
-        lambda k: est._on_imu(raw[k]), samples)
+        lambda k: on_raw(raw[k]), samples)
     est.destroy_node()
 
     pid = PidNode()
-    results['pid (1 imu/data)'] = _time_per_period(lambda k: pid._on_imu(data[k]), samples)
+    on_data = _callback(pid, 'imu/data')
+    results['pid (1 imu/data)'] = _time_per_period(lambda k: on_data(data[k]), samples)
     pid.destroy_node()
 
     mixer = MixerNode()
+    on_mixer_data = _callback(mixer, 'imu/data')
+    on_control = {a: _callback(mixer, f'control/{a}') for a in ('roll', 'pitch', 'yaw')}
 
     def mixer_period(k):
-        mixer._on_imu(data[k])
+        on_mixer_data(data[k])
         for axis in ('roll', 'pitch', 'yaw'):
-            mixer._on_pid(axis, control[axis][k])
+            on_control[axis](control[axis][k])
     results['mixer (imu/data + 3 control)'] = _time_per_period(mixer_period, samples)
     mixer.destroy_node()
     return results
