@@ -28,3 +28,21 @@ def test_ctrl_c_under_launch_ends_every_node_cleanly(tmp_path, clock, second_aft
                                              timeout=60.0, ready=loop_closed)
     assert clean, '\n'.join(problems[:20])
     assert set(codes.values()) == {0}, codes
+
+
+@pytest.mark.timeout(1200)
+def test_ctrl_c_ends_the_serial_bridge_and_the_virtual_board_cleanly(tmp_path):
+    """The bridge spins its own multi-threaded executor, the virtual board is a plain process:
+    both take the interrupt as every node does."""
+    from sensor_msgs.msg import Imu
+
+    from bicopter_common.qos import SENSOR
+    _, _, commands = plan('board', duration=1e6, cpus='all')
+
+    def board_up(probe):
+        probe.wait_messages(Imu, 'imu/data_raw', qos=SENSOR, timeout=900.0)
+
+    clean, codes, problems = interrupt_graph(commands, tmp_path, second_after=0.25,
+                                             timeout=60.0, ready=board_up)
+    assert clean, '\n'.join(problems[:20])
+    assert set(codes.values()) == {0}, codes

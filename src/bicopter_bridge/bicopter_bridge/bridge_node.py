@@ -21,13 +21,11 @@ before the set is accepted.
 from collections import deque
 from concurrent.futures import Future, TimeoutError as FutureTimeout
 import math
-import sys
 import time
 
 from geometry_msgs.msg import Vector3Stamped
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.time import Duration
@@ -35,10 +33,10 @@ from sensor_msgs.msg import BatteryState, Imu, JointState
 from std_msgs.msg import Float64, UInt8MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from bicopter_common.affinity import pin_from_env
+from bicopter_common.board_units import MINCHECK
 from bicopter_common.diagnostics import ERROR, OK, STALE, WARN, Diagnostics
-from bicopter_common.executors import spin
-from bicopter_common.params import ConfigError, Param, Parameters
+from bicopter_common.node_main import run_node
+from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR
 
 from .link import OPEN, SerialLink
@@ -118,7 +116,8 @@ def _specs():
         Param('setpoint_timeout', 1.0, 'setpoints older than this are replaced by level and '
               'failsafe_throttle, and an armed board is disarmed', 's', min=0.05, max=60.0),
         Param('failsafe_throttle', 1000.0, 'throttle sent when setpoints are stale', 'µs',
-              min=1000.0, max=2000.0),
+              min=1000.0, max=float(MINCHECK), why='a failsafe throttle stays at the stick\'s low '
+              'end (MINCHECK): the board idles its motors there, and a disarm follows'),
         Param('arm_method', 'auto', 'arming: sticks (MultiWii: throttle low + yaw right), aux '
               '(an AUX channel high), auto = sticks on MultiWii, aux on Betaflight',
               choices=('auto', 'sticks', 'aux')),
@@ -493,33 +492,9 @@ def _ms(seconds):
 
 def main(args=None):
     """Spin the node on a multi-threaded executor (the arm and save services and gain changes
-    wait for the board in their own threads); otherwise as ``bicopter_common.node_main``."""
-    try:
-        pin_from_env()
-    except ConfigError as exc:
-        _fail(exc)
-    rclpy.init(args=args)
-    node = None
-    try:
-        # before the node: a Ctrl-C while it starts then reaches the executor's guard condition
-        executor = MultiThreadedExecutor(num_threads=THREADS)
-        node = SerialBridge()
-        executor.add_node(node)
-        spin(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ConfigError as exc:
-        _fail(exc)
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _fail(exc):
-    print(f'error: {exc}', file=sys.stderr)
-    sys.exit(2)
+    wait for the board in their own threads); signals, shutdown and one-line errors as every
+    node's (``bicopter_common.node_main.run_node``)."""
+    run_node(SerialBridge, args, executor=lambda: MultiThreadedExecutor(num_threads=THREADS))
 
 
 if __name__ == '__main__':

@@ -295,6 +295,19 @@ def main(argv=None):
             print(f'virtual_board: error: {exc}', file=sys.stderr)
             return 2
     args = _parser().parse_args(argv)
+    board = {}
+
+    def stop(signum, frame):
+        # a second SIGINT (ros2 launch sends its own after the terminal's) is ignored, through
+        # the interpreter's exit too; a SIGTERM while stopping ends the process at once
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        board['stopped'] = True
+        if 'proc' in board:
+            board['proc'].running = False
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
     try:
         sim = SimulatedBicopter(profile=args.profile, mode=args.mode,
@@ -309,12 +322,10 @@ def main(argv=None):
         return 2
     proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz, dialect=args.dialect,
                         acc_1g=args.acc_1g, echo=True)
-
-    def stop(signum, frame):
-        proc.running = False
-
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    board['proc'] = proc
+    if board.get('stopped'):  # interrupted while starting
+        port.close()
+        return 0
     name = 'MultiWii 2.4 BI' + (', Betaflight dialect' if args.dialect == 'betaflight' else '')
     print(f'virtual_board: {name} ({args.mode}) on {port.describe()} at '
           f'{args.baud} baud, loop {args.loop_hz:.1f} Hz', flush=True)

@@ -12,12 +12,13 @@ from .params import ConfigError
 from .stop_signals import StopSignals
 
 
-def run_node(factory, args=None):
+def run_node(factory, args=None, executor=None):
     """Create the node with ``factory()`` and spin it until Ctrl-C, SIGTERM or ``rclpy`` shutdown.
 
     ``factory`` may return a list of nodes: they share one executor (a composed process). The
-    executor is :func:`bicopter_common.executors.make_executor`'s (the C++ EventsExecutor unless
-    ``BICOPTER_EXECUTOR=single``).
+    executor is ``executor()`` when given (a node whose callbacks must wait in parallel, e.g.
+    ``serial_bridge``'s multi-threaded one), else :func:`bicopter_common.executors.make_executor`'s
+    (the C++ EventsExecutor unless ``BICOPTER_EXECUTOR=single``).
 
     ``BICOPTER_CPUS`` (:mod:`bicopter_common.affinity`) pins the process before rclpy starts.
 
@@ -40,10 +41,10 @@ def run_node(factory, args=None):
         if stop.received is None:
             made = factory()
             nodes = list(made) if isinstance(made, (list, tuple)) else [made]
-            executor = make_executor()
+            spinner = (executor or make_executor)()
             for node in nodes:
-                executor.add_node(node)
-            spin(executor, until=stop.future)
+                spinner.add_node(node)
+            spin(spinner, until=stop.future)
     except ExternalShutdownException:
         pass
     except ConfigError as exc:
