@@ -89,7 +89,7 @@ def test_lockstep_wind_hold_arming_and_runtime_gain(ros_graph):  # noqa: F811
 
     # a bad gain is refused with a reason; a good one, set through the parameter service, acts
     [(ok, reason)] = probe.set_parameters('pid_pitch', {'kp': 3.35})
-    assert not ok and 'u8' in reason
+    assert not ok and 'not a step of the board' in reason, reason
     [(ok, _)] = probe.set_parameters('pid_pitch', {'level_ki': 0.1})
     assert ok
     assert probe.get_parameters('pid_pitch', ['level_ki']) == {'level_ki': 0.1}

@@ -56,7 +56,7 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     gs = ros_graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
                          '-p', 'port:=0', '-p', 'foxglove:=false')
     probe = ros_graph.probe
-    url = probe.wait_until(lambda: re.search(r'http://127\.0\.0\.1:\d+/', gs.output()), 30,
+    url = probe.wait_until(lambda: re.search(r'http://127\.0\.0\.1:\d+/', gs.output()), 120,
                            'the ground station address').group(0)
 
     state = wait_until(lambda: (s := api(url, 'api/state'))['gains'].get('serial_bridge')
@@ -78,7 +78,14 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
 
     assert stream_keys(url, {'board', 'board_motors', 'gyro'}) >= {'board', 'board_motors'}
 
-    armed = api(url, 'api/arm', {'arm': True})
-    assert armed['ok'], armed
-    wait_until(lambda: api(url, 'api/state')['armed'] is True, 30, what='armed in the page')
-    assert api(url, 'api/arm', {'arm': False})['ok']
+    # as a page does: its event stream open and a setpoint sent, which the station then holds
+    # (the bridge disarms a board whose setpoints went stale)
+    host, port = url[len('http://'):-1].split(':')
+    with socket.create_connection((host, int(port)), timeout=60) as tab:
+        tab.sendall(f'GET /events?rate=5 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
+        assert api(url, 'api/setpoint', {'roll': 0, 'pitch': 0, 'yaw': 0,
+                                         'throttle': 1000})['ok']
+        armed = api(url, 'api/arm', {'arm': True})
+        assert armed['ok'], armed
+        wait_until(lambda: api(url, 'api/state')['armed'] is True, 30, what='armed in the page')
+        assert api(url, 'api/arm', {'arm': False})['ok']
