@@ -18,6 +18,7 @@ mode (gains as MultiWii's GUI shows them: kp = P8/10, ki = I8/1000, kd = D8; LEV
 """
 
 import math
+import time
 
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
@@ -39,6 +40,9 @@ from .setpoints import Schedule
 MAX_ANGLE = math.radians(50.0)  # rad: the largest roll/pitch setpoint (MultiWii angle mode)
 THROTTLE_RANGE = (1000.0, 2000.0)  # µs: an RC throttle pulse
 MAX_RATE = math.radians(2000.0)  # rad/s: the MPU6050's largest full scale
+#: Lockstep: wall seconds a sample waits for the setpoint stream to reach its stamp before it
+#: goes on with the latest setpoint (a source that does not run ahead of the clock)
+SETPOINT_WAIT_S = 2.0
 
 #: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
 TEXTBOOK_DEFAULTS = {
@@ -117,7 +121,10 @@ class PidNode(Node):
         self.last_stamp = None
         self.cached = None
         self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'rewound': 0, 'bad': 0,
-                       'clamped_inputs': 0, 'saturated': 0, 'late_setpoints': 0}
+                       'clamped_inputs': 0, 'saturated': 0, 'late_setpoints': 0,
+                       'setpoint_waits': 0}
+        self._pending = None  # lockstep: (stamp, message, wall s) of a sample waiting
+        self._source_ahead = True  # lockstep: setpoints come stamped ahead of the samples
         self.last_result = None
 
         qos = loop_qos(self.lockstep)
@@ -187,8 +194,16 @@ class PidNode(Node):
             value = self._clamp(value, -MAX_ANGLE, MAX_ANGLE)
         if self.schedule is None:
             self.setpoint = value
-        elif self.schedule.add(to_ns(msg.header.stamp), value):
-            self.counts['late_setpoints'] += 1
+        else:
+            stamp = to_ns(msg.header.stamp)
+            if self.schedule.add(stamp, value):
+                self.counts['late_setpoints'] += 1
+            if self.last_stamp is None or stamp > self.last_stamp:
+                self._source_ahead = True
+            pending = self._pending
+            if pending is not None and self.schedule.covers(pending[0]):
+                self._pending = None
+                self._on_imu(pending[1])
 
     def _on_throttle(self, msg):
         if math.isfinite(msg.data):
@@ -212,6 +227,8 @@ class PidNode(Node):
                 self.counts['old'] += 1
                 return
         if self.schedule is not None:
+            if not self._setpoint_final(stamp, msg):
+                return  # its setpoint may still come: it goes when it does (_on_setpoint)
             self.setpoint = self.schedule.at(stamp)
             if self.setpoint is None or self.throttle is None:
                 return  # the plant re-sends this step until we have both: reproducible
@@ -252,6 +269,26 @@ class PidNode(Node):
         self.pub.publish(out)
         self.pub_terms.publish(terms)
 
+    def _setpoint_final(self, stamp, msg):
+        """Lockstep: whether the sample stamped ``stamp`` may go now. It goes once the setpoint
+        stream has reached its stamp (the value at the stamp is then final, whatever the load:
+        the run repeats), or after waiting :data:`SETPOINT_WAIT_S` of wall time for a source
+        that does not run ahead of the clock (counted; later samples then go on at once until
+        setpoints come stamped ahead again)."""
+        if self.schedule.covers(stamp) or not self._source_ahead:
+            self._pending = None
+            return True
+        now = time.monotonic()
+        if self._pending is None or self._pending[0] != stamp:
+            self._pending = (stamp, msg, now)
+            return False
+        if now - self._pending[2] < SETPOINT_WAIT_S:
+            return False
+        self.counts['setpoint_waits'] += 1
+        self._source_ahead = False
+        self._pending = None
+        return True
+
     def _status(self):
         c = self.counts
         level = OK
@@ -270,6 +307,11 @@ class PidNode(Node):
                                     'plant): this lockstep run may not repeat')
         if self.setpoint is None and c['samples']:
             level, message = WARN, 'no setpoint/attitude: holding 0'
+        if c['setpoint_waits']:
+            level, message = WARN, (f'{c["setpoint_waits"]} sample(s) went on after waiting '
+                                    f'{SETPOINT_WAIT_S:g} s for a setpoint stamped at or after '
+                                    'them (the setpoint source does not run ahead of the '
+                                    'clock): this lockstep run may not repeat')
         if c['late_setpoints']:
             level, message = WARN, (f'{c["late_setpoints"]} setpoint(s) came after the sample '
                                     'they were stamped for: this lockstep run may not repeat')

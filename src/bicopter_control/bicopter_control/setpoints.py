@@ -88,7 +88,10 @@ class Schedule:
     Stamps in ns of sim time. ``add`` returns whether the setpoint came late: stamped at or
     before a sample that already had a value (it then applies from the next sample: a delivery
     that did change the result, counted by the caller). A re-sent setpoint (same stamp and value
-    as one pending or recently applied) is not late and changes nothing.
+    as one pending or recently applied) is not late and changes nothing. :meth:`covers` says
+    whether the value for a stamp is final: one publisher delivers in stamp order, so once a
+    setpoint stamped at or after ``t`` has come, no later delivery changes the value at ``t``
+    (a sample that waits for that is never late).
     """
 
     RECENT = 32  # applied setpoints remembered to recognise re-sends
@@ -98,13 +101,20 @@ class Schedule:
         self._applied = deque(maxlen=self.RECENT)
         self.value = None   # the value in force at the last sample
         self._taken_ns = None
+        self.horizon_ns = None  # the latest stamp added
 
     def add(self, stamp_ns, value):
         entry = (stamp_ns, value)
+        if self.horizon_ns is None or stamp_ns > self.horizon_ns:
+            self.horizon_ns = stamp_ns
         if entry in self._applied or entry in self._pending:
             return False
         bisect.insort(self._pending, entry, key=lambda p: p[0])
         return self._taken_ns is not None and stamp_ns <= self._taken_ns
+
+    def covers(self, stamp_ns):
+        """Whether a setpoint stamped at or after ``stamp_ns`` has come (the value is final)."""
+        return self.horizon_ns is not None and self.horizon_ns >= stamp_ns
 
     def at(self, stamp_ns):
         """The value for a sample stamped ``stamp_ns`` (None before any applies)."""

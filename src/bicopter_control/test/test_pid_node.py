@@ -56,3 +56,48 @@ def test_setpoint_throttle_and_gyro_outside_their_range_are_clamped(ros_graph):
                      int(_values(diags, 'pid_roll: loop').get('clamped_inputs', 0)) >= 3, 30,
                      'the clamps counted')
     assert _values(diags, 'pid_roll: loop')['bad'] == '0'
+
+
+def test_lockstep_sample_waits_until_the_setpoint_stream_reaches_its_stamp(ros_graph):
+    """A lockstep run repeats only if each sample gets the setpoint of its stamp whatever the
+    load: a sample that comes before the setpoint stream has reached its stamp waits, and goes
+    with the setpoint stamped at or before it once a later one has come (it went on with an
+    older one before: seen as 1.148° vs 1.088° roll RMSE of two identical runs under load)."""
+    from bicopter_common.stamps import from_ns, to_ns
+    ros_graph.start('bicopter_control', 'pid', '--ros-args', '-r', '__node:=pid_roll',
+                    '-p', 'axis:=roll', '-p', 'lockstep:=true')
+    probe = ros_graph.probe
+    node = probe.node
+    out = probe.collect(JointState, 'control/roll', RELIABLE)
+    imu = node.create_publisher(Imu, 'imu/data', RELIABLE)
+    setpoint = node.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    throttle = node.create_publisher(Float64, 'setpoint/throttle', RELIABLE)
+    probe.wait_until(lambda: imu.get_subscription_count() and setpoint.get_subscription_count()
+                     and throttle.get_subscription_count(), 60, 'the PID to subscribe')
+
+    def send_setpoint(ms, roll):
+        sp = Vector3Stamped()
+        sp.header.stamp = from_ns(ms * 1_000_000)
+        sp.vector.x = roll
+        setpoint.publish(sp)
+
+    def sample(ms):
+        m = Imu()
+        m.header.stamp = from_ns(ms * 1_000_000)
+        m.orientation.w = 1.0
+        imu.publish(m)
+
+    def outputs_at(ms):
+        return [m.position[0] for m in out if to_ns(m.header.stamp) == ms * 1_000_000]
+
+    throttle.publish(Float64(data=1500.0))
+    send_setpoint(0, 0.0)
+    # re-sent until answered, as the lockstep plant does (topics are not ordered among each
+    # other: the sample may come before the throttle)
+    probe.wait_until(lambda: sample(0) or outputs_at(0), 60, 'the output of the sample at 0 ms')
+    assert outputs_at(0)[0] == 0.0  # error = measured 0 − setpoint 0
+    sample(100)  # the stream has only reached 0 ms: the setpoint for 100 ms may still come
+    send_setpoint(50, 0.2)  # applies from 50 ms on; the stream has still not reached 100 ms
+    send_setpoint(200, 0.5)  # now it has: the value at 100 ms is final, 0.2
+    probe.wait_until(lambda: outputs_at(100), 60, 'the output of the sample at 100 ms')
+    assert math.isclose(outputs_at(100)[0], -0.2), [m.position[0] for m in out]

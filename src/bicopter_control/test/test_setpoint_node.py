@@ -52,10 +52,14 @@ def test_rate_set_at_run_time_changes_the_publish_rate(ros_graph):
     probe.wait_until(lambda: len(box) >= 2, 60, 'setpoints at 50 Hz')
     [(ok, reason)] = probe.set_parameters('setpoint', {'rate': 0.5})
     assert ok, reason
-    n = len(box)
-    probe.wait_until(lambda: len(box) >= n + 3, 30, 'three setpoints at the new rate')
-    stamps = [to_ns(m.header.stamp) for m in box[n:]]
-    gaps = [(b - a) * 1e-9 for a, b in zip(stamps[1:], stamps[2:])]
+    # the old timer is gone once the change is answered: what is stamped later is the new one's
+    t_set = probe.node.get_clock().now().nanoseconds
+
+    def after():
+        return [to_ns(m.header.stamp) for m in box if to_ns(m.header.stamp) > t_set]
+    probe.wait_until(lambda: len(after()) >= 3, 30, 'three setpoints at the new rate')
+    stamps = after()
+    gaps = [(b - a) * 1e-9 for a, b in zip(stamps, stamps[1:])]
     assert min(gaps) > 1.0, gaps
     [(ok, reason)] = probe.set_parameters('setpoint', {'throttle': 2500.0})
     assert not ok and 'RC pulse' in reason, reason

@@ -90,3 +90,14 @@ def test_schedule_resent_setpoints_change_nothing():
     assert [s.add(st, v) for st, v in ((0, 'a'), (20, 'b'), (40, 'c'))] == [False] * 3
     assert s.at(39) == 'b' and s.at(40) == 'c'
     assert s.add(30, 'new') is True  # a different setpoint for a time already past is late
+
+
+def test_schedule_says_when_the_value_at_a_stamp_is_final():
+    s = Schedule()
+    assert not s.covers(0)
+    s.add(0, 1.0)
+    assert s.covers(0) and not s.covers(1)
+    s.add(20, 2.0)
+    assert s.covers(10) and s.at(10) == 1.0  # nothing stamped ≤ 10 can come any more
+    s.add(20, 2.0)  # a re-send moves nothing
+    assert s.horizon_ns == 20 and not s.covers(21)
