@@ -90,14 +90,17 @@ def measure(bag, skip, duration, origin=0.0):
 
 
 def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=None,
-              progress=None, launch_fn=None, plots=True, clock='lockstep', domain_id=None):
+              progress=None, launch_fn=None, plots=True, clock='lockstep', domain_id=None,
+              profile=None, overrides=None, launch_kwargs=None):
     """Run the paper's experiments; return ``[RunOutcome]``.
 
     ``duration``: measured window per run (s of sim time); ``skip``: seconds before it (default:
     the profile's ``rmse_skip``); ``only``: run names to run (default all); ``progress(done,
     total, text)`` is called before and after each run; ``launch_fn`` defaults to the launcher's
     :func:`launch` (tests inject a stand-in); ``domain_id`` goes to it (default: the
-    environment's ``ROS_DOMAIN_ID``).
+    environment's ``ROS_DOMAIN_ID``). ``profile`` replaces the profile of every selected run
+    (e.g. ``testbed_textbook``), ``overrides`` (``{'node.parameter': value}``, e.g. gains) go to
+    every run, ``launch_kwargs`` are further arguments of ``launch_fn`` (e.g. ``composed``).
     """
     from .profiles import load_profile
     if launch_fn is None:
@@ -112,16 +115,17 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
     outcomes = []
     say = progress or (lambda done, total, text: None)
     for i, run in enumerate(runs):
-        run_skip = load_profile(run.profile).rmse_skip if skip is None else float(skip)
+        run_profile = profile or run.profile
+        run_skip = load_profile(run_profile).rmse_skip if skip is None else float(skip)
         bag = out / run.name
         if bag.exists():
             raise ValueError(f'{bag} exists already; choose another --out directory')
         say(i, len(runs), f'{run.name}: running ({run_skip + duration:.1f} s sim)')
         t_wall = time.monotonic()
-        result = launch_fn(run.profile, wind_knots=run.wind_knots, duration=run_skip + duration,
+        result = launch_fn(run_profile, wind_knots=run.wind_knots, duration=run_skip + duration,
                            seed=seed, clock=clock, record=str(out),
-                           overrides={'recorder.bag_name': run.name}, domain_id=domain_id,
-                           rmse_skip=run_skip)
+                           overrides={**(overrides or {}), 'recorder.bag_name': run.name},
+                           domain_id=domain_id, rmse_skip=run_skip, **(launch_kwargs or {}))
         outcome = RunOutcome(run, str(bag), False, wall_s=time.monotonic() - t_wall)
         if getattr(result, 'failed_node', ''):
             outcome.message = f'node {result.failed_node} failed: {result.stopped_by}'
@@ -140,7 +144,7 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
                     from .analysis.plots import plot_attitude
                     outcome.plot = str(plot_attitude(
                         series, out / f'{run.name}_attitude.png',
-                        title=f'{run.name}: {run.profile}, wind {run.wind_knots:g} kn, '
+                        title=f'{run.name}: {run_profile}, wind {run.wind_knots:g} kn, '
                               f'seed {seed} (aircraft signs: pitch nose up +, yaw right +)'))
             except BagError as exc:
                 outcome.message = str(exc)

@@ -6,6 +6,10 @@ for the textbook form kp, ki, kd in µs per rad (log-uniform kp and kd). Each tr
 the candidate on every scenario (winds × seeds) through an executor; trials are asked and told
 in batches so a pool or a cluster stays busy. The study lives in an SQLite file: running the
 same command again resumes it (trials interrupted mid-way are marked failed).
+
+``shared_level``: MultiWii boards have one LEVEL PID for roll and pitch (``conf.pid[PIDLEVEL]``);
+with it the LEVEL gains are one pair of trial parameters, ``level.level_kp`` and
+``level.level_ki``, set on both axes, so the result can go on a board.
 """
 
 from dataclasses import dataclass
@@ -23,34 +27,63 @@ U8_SCALE = {'kp': 10, 'ki': 1000, 'kd': 1, 'level_kp': 10, 'level_ki': 1000}
 SAMPLERS = ('tpe', 'cmaes')
 
 
-def suggest(trial, base, axes):
+LEVELLED = ('roll', 'pitch')
+
+
+def _key(axis, name, shared_level):
+    """The trial parameter of ``axis``'s ``name`` (``level.level_kp`` when shared)."""
+    return f'level.{name}' if shared_level and name.startswith('level_') else f'{axis}.{name}'
+
+
+def _targets(key):
+    """The gain-set keys a trial parameter sets: ``level.level_kp`` → roll's and pitch's."""
+    axis, name = key.split('.', 1)
+    return [f'{a}.{name}' for a in LEVELLED] if axis == 'level' else [key]
+
+
+def _space(base, axes, shared_level):
+    """``[(key, name, lo, hi)]`` of the tuned trial parameters, each once."""
+    if shared_level and base.form != 'multiwii':
+        raise ValueError('--shared-level is for the MultiWii form (its LEVEL PID)')
+    out = {}
+    for axis in axes:
+        for name, lo, hi in SPACES[base.form]:
+            if name.startswith('level_') and axis not in LEVELLED:
+                continue
+            out.setdefault(_key(axis, name, shared_level), (name, lo, hi))
+    return [(k, *v) for k, v in out.items()]
+
+
+def suggest(trial, base, axes, shared_level=False):
     """The candidate :class:`GainSet` of an optuna ``trial``: ``base`` with the tuned
     parameters of ``axes`` replaced."""
     changes = {}
-    for axis in axes:
-        for name, lo, hi in SPACES[base.form]:
-            key = f'{axis}.{name}'
-            if base.form == 'multiwii':
-                changes[key] = trial.suggest_int(key, lo, hi) / U8_SCALE[name]
-            elif name in ('kp', 'kd'):
-                changes[key] = trial.suggest_float(key, lo, hi, log=True)
-            else:
-                changes[key] = trial.suggest_float(key, lo, hi)
+    for key, name, lo, hi in _space(base, axes, shared_level):
+        if base.form == 'multiwii':
+            value = trial.suggest_int(key, lo, hi) / U8_SCALE[name]
+        elif name in ('kp', 'kd'):
+            value = trial.suggest_float(key, lo, hi, log=True)
+        else:
+            value = trial.suggest_float(key, lo, hi)
+        changes.update({t: value for t in _targets(key)})
     return base.replace(label=f'trial {trial.number}', **changes)
 
 
-def start_values(base, axes):
+def start_values(base, axes, shared_level=False):
     """The base gains as trial parameters (enqueued as the first trial, so the study starts from
-    what is flown today and can only improve on it); None where they lie outside the space."""
+    what is flown today and can only improve on it); None where they lie outside the space
+    (or, shared, where roll's and pitch's LEVEL gains differ)."""
     params = {}
-    for axis in axes:
-        for name, lo, hi in SPACES[base.form]:
-            v = base.axes[axis][name]
-            if base.form == 'multiwii':
-                v = int(round(v * U8_SCALE[name]))
-            if not lo <= v <= hi:
-                return None
-            params[f'{axis}.{name}'] = v
+    for key, name, lo, hi in _space(base, axes, shared_level):
+        values = {base.axes[t.split('.')[0]][name] for t in _targets(key)}
+        if len(values) > 1:
+            return None
+        v = values.pop()
+        if base.form == 'multiwii':
+            v = int(round(v * U8_SCALE[name]))
+        if not lo <= v <= hi:
+            return None
+        params[key] = v
     return params
 
 
@@ -88,26 +121,27 @@ def open_study(storage, study_name, sampler):
 
 
 def tune(base, axes, scenarios, executor, trials, storage, study_name, sampler='tpe', seed=0,
-         objective=None, batch=None, progress=None):
+         objective=None, batch=None, progress=None, shared_level=False):
     """Run the study until it holds ``trials`` complete trials; the :class:`TuneResult`.
 
     ``base``: the :class:`GainSet` whose ``axes`` are tuned (the others kept); ``scenarios``:
     what each candidate is evaluated on; ``batch``: trials evaluated together (default: enough
-    to give every worker a run); ``progress(done, total, best)`` after each batch.
+    to give every worker a run); ``progress(done, total, best)`` after each batch;
+    ``shared_level``: one LEVEL pair for roll and pitch (module docstring).
     """
     from optuna.trial import TrialState
     objective = objective or Objective()
     study = open_study(storage, study_name, make_sampler(sampler, seed))
     complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
     if not study.get_trials(deepcopy=False):
-        start = start_values(base, axes)
+        start = start_values(base, axes, shared_level)
         if start is not None:
             study.enqueue_trial(start, user_attrs={'start': 'base gains'})
     batch = batch or max(1, math.ceil(executor.workers / len(scenarios)))
     done = len(complete)
     while done < trials:
         asked = [study.ask() for _ in range(min(batch, trials - done))]
-        candidates = [suggest(t, base, axes) for t in asked]
+        candidates = [suggest(t, base, axes, shared_level) for t in asked]
         pairs = [(g, s) for g in candidates for s in scenarios]
         results = executor.evaluate(pairs)
         for i, (trial, gains) in enumerate(zip(asked, candidates)):
@@ -119,17 +153,40 @@ def tune(base, axes, scenarios, executor, trials, storage, study_name, sampler='
         done += len(asked)
         if progress:
             progress(done, trials, study.best_value)
+    return best_of(study, base, storage)
+
+
+def best_of(study, base, storage):
+    """The :class:`TuneResult` of ``study``'s best trial on ``base`` (``storage``: its URL)."""
     best = study.best_trial
     gains = base.replace(label='autotuned', **_gain_changes(base, best.params))
-    return TuneResult(gains, best.value, dict(best.user_attrs), len(study.trials), study_name,
-                      storage)
+    return TuneResult(gains, best.value, dict(best.user_attrs), len(study.trials),
+                      study.study_name, storage)
+
+
+def load_result(base, storage, study_name):
+    """The best trial of an existing study, without running any (for ``--no-search``);
+    ValueError with one line when there is no such study or it has no complete trial."""
+    import optuna
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        study = optuna.load_study(study_name=study_name, storage=storage)
+    except KeyError:
+        names = optuna.get_all_study_names(storage)
+        raise ValueError(f'no study {study_name!r} in {storage}'
+                         + (f' (it holds {", ".join(names)})' if names else '')) from None
+    try:
+        return best_of(study, base, storage)
+    except ValueError:
+        raise ValueError(f'study {study_name!r} in {storage} has no complete trial') from None
 
 
 def _gain_changes(base, params):
     out = {}
     for key, value in params.items():
         name = key.split('.', 1)[1]
-        out[key] = value / U8_SCALE[name] if base.form == 'multiwii' else value
+        value = value / U8_SCALE[name] if base.form == 'multiwii' else value
+        out.update({t: value for t in _targets(key)})
     return out
 
 

@@ -103,6 +103,13 @@ class GainSet:
             out[f'pid_{axis}'] = {'ros__parameters': values}
         return out
 
+    def node_values(self, axis):
+        """The gain parameters of ``axis`` (:meth:`to_params`) typed as the node declares them
+        (a double stays a double when a file wrote ``23``)."""
+        defaults = node_defaults(axis, self.form)
+        values = self.to_params((axis,))[f'pid_{axis}']['ros__parameters']
+        return {k: type(defaults.get(k, v))(v) for k, v in values.items()}
+
     def dump(self, path, header='', axes=AXES):
         """Write :meth:`to_params` to ``path`` with a comment ``header``."""
         lines = ''.join(f'# {line}\n' for line in header.splitlines())
@@ -130,12 +137,14 @@ class GainSet:
     def load(cls, path, form=None, label=None):
         """Read a params file with ``pid_roll``/``pid_pitch``/``pid_yaw`` sections (the
         ``config/pid_*.yaml`` files of bicopter_control, a ``bicopter autotune`` result);
-        ``form`` from the file's ``form`` parameter unless given."""
+        ``form`` from the file's ``form`` parameter, else from the ``# form:`` line that
+        :meth:`dump` writes first, unless given."""
         from bicopter_common.params import ConfigError
         try:
             with open(path) as f:
-                data = yaml.safe_load(f)
-        except (OSError, yaml.YAMLError) as exc:
+                text = f.read()
+            data = yaml.safe_load(text)
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
             raise ConfigError(f'{path}: {exc}') from None
         if not isinstance(data, dict):
             raise ConfigError(f'{path}: expected a ros2 params file (a mapping)')
@@ -153,6 +162,10 @@ class GainSet:
             axes[axis] = values
         if not axes:
             raise ConfigError(f'{path}: no pid_roll / pid_pitch / pid_yaw section')
+        if form is None:  # a file of dump(): the form is in its first line
+            first = text.splitlines()[0] if text else ''
+            if first.startswith('# form: ') and first[len('# form: '):].strip() in FORMS:
+                form = first[len('# form: '):].strip()
         try:
             return cls(form or 'multiwii', axes, label or str(path))
         except (ValueError, KeyError) as exc:
