@@ -161,6 +161,12 @@ def test_sweep_writes_its_table_summary_and_plot(tmp_path, capsys):
     assert len(rows) == 3 and 'rmse_pitch' in rows[0] and 'servo_deadband_us' in rows[0]
     s = json.loads((out / 'summary.json').read_text())
     assert s['within']['share'] == 1.0 and s['within']['runs'] == 2
+    text = (out / 'summary.md').read_text()
+    # what was drawn, the distribution of the error the share counts, the worst runs
+    assert '| servo_deadband_us: servo dead band (µs) | 0 … 8 |' in text
+    assert '| mass: mass (kg) | nominal × (1 ± 0.2) |' in text
+    assert '| error (deg): estimate √(roll² + pitch²) |' in text
+    assert text.count('| run ') == 3  # header + 2 runs
     assert cli_main(['sweep', '--spread', 'nonsense=1', '--out', str(out)]) == 2
     assert 'nonsense' in capsys.readouterr().err
 
@@ -172,3 +178,41 @@ def test_sweep_summary_counts_the_share_within_the_bound():
     errors = sorted(Objective().run_error(m) for m in metrics)
     s = summary(metrics, within_deg=(errors[0] + errors[1]) / 2)
     assert s['within']['share'] == pytest.approx(1 / 3)
+
+
+def test_shared_level_tunes_one_level_pair_for_roll_and_pitch(tmp_path):
+    base = GainSet.preset('testbed')
+    storage = f'sqlite:///{tmp_path / "study.db"}'
+    result = autotune.tune(base, ['roll', 'pitch'], [Scenario(wind_knots=9.0, **SHORT)],
+                           SerialExecutor(), 3, storage, 'shared', seed=2, shared_level=True)
+    import optuna
+    trials = optuna.load_study(study_name='shared', storage=storage).trials
+    assert trials[0].params['level.level_kp'] == 90
+    assert all('roll.level_kp' not in t.params and 'level.level_ki' in t.params for t in trials)
+    g = result.gains.axes
+    assert (g['roll']['level_kp'], g['roll']['level_ki']) == (g['pitch']['level_kp'],
+                                                              g['pitch']['level_ki'])
+    with pytest.raises(ValueError, match='MultiWii'):
+        autotune.tune(GainSet.preset('textbook'), ['pitch'], [Scenario(**SHORT)],
+                      SerialExecutor(), 1, storage, 'tb', shared_level=True)
+
+
+def test_no_search_takes_the_best_of_a_finished_study_and_says_why_not(tmp_path, capsys):
+    db = tmp_path / 'a.db'
+    args = ['autotune', '--axes', 'pitch', '--winds', '9', '--seeds', '1', '--duration', '3',
+            '--wind-start', '1', '--measure-from', '1', '--workers', '1', '--no-progress',
+            '--study', str(db), '--out', str(tmp_path / 'a.yaml')]
+    assert cli_main(args + ['--trials', '2']) == 0
+    searched = capsys.readouterr().out
+    assert cli_main(args + ['--no-search']) == 0
+    again = capsys.readouterr().out
+    best = [line for line in searched.splitlines() if line.startswith('  pitch:')]
+    assert best and best == [line for line in again.splitlines() if line.startswith('  pitch:')]
+    assert 'of 2 trials' in again
+    assert cli_main(args + ['--no-search', '--study-name', 'other']) == 2
+    assert "no study 'other'" in capsys.readouterr().err
+    assert cli_main(args + ['--no-search', '--study', str(tmp_path / 'none.db')]) == 2
+    assert 'no study file' in capsys.readouterr().err
+    assert not (tmp_path / 'none.db').exists()
+    back = GainSet.load(tmp_path / 'a.pid_pitch.yaml')
+    assert back.form == 'multiwii' and back.axes['pitch']['kp'] > 0

@@ -71,13 +71,22 @@ def main(args):
         if bar is not None:
             bar.close()
         executor.close()
-    summary = sweep.summary(metrics, args.within, Objective(metric=args.metric))
+    objective = Objective(metric=args.metric)
+    summary = sweep.summary(metrics, args.within, objective)
     sweep.write_csv(metrics, out / 'sweep.csv')
     text = sweep.format_summary(summary)
-    (out / 'summary.md').write_text(f'# sweep of {gains.label}\n\n{text}\n')
+    (out / 'summary.md').write_text('\n'.join([
+        f'# sweep of {gains.label}', '',
+        f'{args.runs} runs of {args.duration:g} s ({args.profile}/{args.mode}, fan on at '
+        f'{args.wind_start:g} s, RMSE from {args.measure_from:g} s against the zero setpoint, '
+        f'attitude source {args.estimator}), sweep seed {args.seed}, backend {args.backend}. '
+        'Each run draws:', '', sweep.spread_table(spread), '',
+        '## Distribution', '', text, '', '## The worst runs', '',
+        sweep.worst_runs(metrics, objective), '', '![sweep](sweep.png)', '']))
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
     try:
-        sweep.plot(metrics, out / 'sweep.png', f'{gains.label}: {args.runs} runs')
+        sweep.plot(metrics, out / 'sweep.png', f'{gains.label}: {args.runs} runs', args.within,
+                   objective)
     except ImportError:
         print('(matplotlib missing: no plot)', file=sys.stderr)
     print(text)
