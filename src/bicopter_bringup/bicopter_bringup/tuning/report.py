@@ -17,6 +17,7 @@ from bicopter_common.conventions import AIRCRAFT_SIGNS
 from .gains import MULTIWII_SCALE
 
 BAR_BASELINE = 'MultiWii defaults'
+STOPS_DEG = 20.0  # true RMSE beyond this: the vehicle rests at the rig's end stops (±30°)
 
 
 def _paper():
@@ -154,6 +155,33 @@ def gains_table(sets):
                 cells.append(' '.join(f'{n} {p[n]:.4g}' for n in names))
         lines.append(f'| {s["label"]} | {s["form"]} | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
+
+
+def notes_lines(sets):
+    """What the tables alone do not say: sets the rig's end stops hold (true RMSE beyond
+    :data:`STOPS_DEG`), and sets whose true pitch RMSE is more than twice the estimate's (the
+    estimator's bias, invisible to the paper's metric)."""
+    out = []
+    for s in sets:
+        for axis in ('pitch', 'roll'):
+            stops = [w['wind_knots'] for w in s['winds']
+                     if (_rmse(w, 'truth', axis) or 0.0) > STOPS_DEG]
+            if stops:
+                out.append(f'- {s["label"]}: at {", ".join(f"{w:g}" for w in stops)} kn the '
+                           f'{axis} axis rests at the rig\'s end stop (true RMSE beyond '
+                           f'{STOPS_DEG:g}°): these gains do not hold it against the wind.')
+        ratios = [(_rmse(w, 'truth', 'pitch') or 0.0) / max(_rmse(w, 'estimate', 'pitch'), 1e-9)
+                  for w in s['winds'] if w.get('ok')]
+        if ratios and min(ratios) > 2.0:
+            w0 = next(w for w in s['winds'] if w.get('ok'))
+            vs = w0.get('rmse_estimate_vs_truth_deg') or {}
+            out.append(f'- {s["label"]}: the true pitch RMSE is {min(ratios):.1f}–'
+                       f'{max(ratios):.1f}× the estimate\'s: the loop holds the *estimate* at '
+                       'zero and the truth sits at the estimator\'s bias (estimate vs truth '
+                       f'{_f(vs.get("pitch"))}° pitch, {_f(vs.get("roll"))}° roll at '
+                       f'{w0["wind_knots"]:g} kn). The paper\'s metric cannot see this; '
+                       '`--metric truth` tunes against the true attitude.')
+    return out
 
 
 def limits_text(sets):
@@ -303,13 +331,18 @@ def write_report(sets, out, context=(), model=None, tuned_label=None):
         step = next(st for s in sets for st in s['steps'])
         parts += ['## Step response', '', f'Square wave of ±{step["amplitude_deg"]:g}° on the '
                   f'setpoint every {step["half_s"]:g} s in still air, steps after the vehicle '
-                  'has armed; true attitude; mean over the steps. Settling: within ±5 % of the '
-                  'step (at least ±0.5°) for good.', '', step_table(sets), '']
+                  'has armed, mean over the steps, of the estimate (what the loop holds to the '
+                  'setpoint; the true attitude sits beside it by the estimator\'s bias, no '
+                  'property of the gains). Settling: within ±5 % of the step (at least ±0.5°) '
+                  'for good.', '', step_table(sets), '']
     if model:
         parts += ['## The fast loop beside the graph', '', 'The tuning objective and the pitch '
                   'RMSE of the estimate per wind (mean over the seeds) in the fast loop, where '
                   'the fan comes on earlier and the window is all wind, and in the graph.', '',
                   model_table(sets, model), '']
+    notes = notes_lines(sets)
+    if notes:
+        parts += ['## Notes', '', *notes, '']
     parts += ['## What the model promises, and what it does not', '', limits_text(sets), '']
     if plots:
         parts += ['## Plots', ''] + [f'![{p.stem}]({p.name})' for p in plots] + ['']
