@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import math
 
 from .evaluation import Objective
+from .gains import MULTIWII_SCALE
 
 #: (name, low, high) per tuned parameter and form; MultiWii values are the u8 integers.
 SPACES = {
@@ -23,7 +24,6 @@ SPACES = {
                  ('level_ki', 0, 100)),
     'textbook': (('kp', 20.0, 3000.0), ('ki', 0.0, 1000.0), ('kd', 1.0, 300.0)),
 }
-U8_SCALE = {'kp': 10, 'ki': 1000, 'kd': 1, 'level_kp': 10, 'level_ki': 1000}
 SAMPLERS = ('tpe', 'cmaes')
 
 
@@ -60,7 +60,7 @@ def suggest(trial, base, axes, shared_level=False):
     changes = {}
     for key, name, lo, hi in _space(base, axes, shared_level):
         if base.form == 'multiwii':
-            value = trial.suggest_int(key, lo, hi) / U8_SCALE[name]
+            value = trial.suggest_int(key, lo, hi) / MULTIWII_SCALE[name]
         elif name in ('kp', 'kd'):
             value = trial.suggest_float(key, lo, hi, log=True)
         else:
@@ -80,7 +80,7 @@ def start_values(base, axes, shared_level=False):
             return None
         v = values.pop()
         if base.form == 'multiwii':
-            v = int(round(v * U8_SCALE[name]))
+            v = int(round(v * MULTIWII_SCALE[name]))
         if not lo <= v <= hi:
             return None
         params[key] = v
@@ -185,7 +185,7 @@ def _gain_changes(base, params):
     out = {}
     for key, value in params.items():
         name = key.split('.', 1)[1]
-        value = value / U8_SCALE[name] if base.form == 'multiwii' else value
+        value = value / MULTIWII_SCALE[name] if base.form == 'multiwii' else value
         out.update({t: value for t in _targets(key)})
     return out
 

@@ -12,6 +12,8 @@ import math
 
 import yaml
 
+from bicopter_common.board_units import GAIN_SCALE, MULTIWII
+
 AXES = ('roll', 'pitch', 'yaw')
 FORMS = ('multiwii', 'textbook')
 #: Parameters of the PID node that are gains (change at run time), per form.
@@ -19,9 +21,10 @@ GAIN_NAMES = {
     'multiwii': ('kp', 'ki', 'kd', 'level_kp', 'level_ki', 'level_kd', 'dyn_thr_pid', 'mag_kp'),
     'textbook': ('kp', 'ki', 'kd', 'i_limit', 'out_limit', 'd_source', 'd_lpf_hz'),
 }
-#: MultiWii's integer steps: GUI value × scale is the u8 the board stores.
-MULTIWII_SCALE = {'kp': 10, 'ki': 1000, 'kd': 1, 'level_kp': 10, 'level_ki': 1000,
-                  'level_kd': 1}
+#: MultiWii's integer steps per gain parameter of the PID node: GUI value × scale is the u8 the
+#: board stores (``board_units.GAIN_SCALE``; the LEVEL PID's terms step as the axes' do).
+MULTIWII_SCALE = {prefix + term: scale
+                  for term, scale in GAIN_SCALE[MULTIWII].items() for prefix in ('', 'level_')}
 
 
 def node_defaults(axis, form):
