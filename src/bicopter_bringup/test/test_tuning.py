@@ -145,7 +145,7 @@ def test_autotune_resumes_its_study_and_starts_from_the_base_gains(tmp_path):
                                 'pitch.level_kp': 90, 'pitch.level_ki': 10}
     assert again.value == min(t.value for t in trials)
     g = again.gains.axes['pitch']
-    assert all(abs(g[k] * s - round(g[k] * s)) < 1e-9 for k, s in autotune.U8_SCALE.items())
+    assert all(abs(g[k] * s - round(g[k] * s)) < 1e-9 for k, s in autotune.MULTIWII_SCALE.items())
     assert again.gains.axes['roll'] == base.axes['roll']
 
 
