@@ -208,6 +208,10 @@ class _BoundedServer(ThreadingHTTPServer):
     daemon_threads = True
 
     def __init__(self, address, handler, max_connections):
+        # the kernel's queue of connections not yet accepted (socketserver's default is 5): a
+        # burst up to the limit waits there while the accept loop is busy, instead of being
+        # reset (seen: 2 of 20 simultaneous requests reset on a loaded machine)
+        self.request_queue_size = max(64, 2 * max_connections)
         self._slots = threading.BoundedSemaphore(max_connections)
         self._count_lock = threading.Lock()
         self.active = 0  # connections being served
