@@ -7,7 +7,7 @@ Inputs are PWM pulse widths in µs, as the board drives them. Channel order ever
 
 import math
 
-from .jit import kernel
+from bicopter_common.jit import kernel
 
 CHANNELS = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 
@@ -82,9 +82,16 @@ def rotor_speed_target(pwm, pwm_min, pwm_max, max_speed):
 
 
 @kernel
-def motor_step(omega, target, dt, tau):
-    """Rotor speed after ``dt`` of first-order lag (time constant ``tau``) toward ``target``."""
-    return target + (omega - target) * math.exp(-dt / tau)
+def lag_decay(dt, tau):
+    """exp(−dt/τ): the share of a first-order lag's error left after ``dt``."""
+    return math.exp(-dt / tau)
+
+
+@kernel
+def motor_step(omega, target, decay):
+    """Rotor speed after one step of first-order lag toward ``target``; ``decay`` =
+    :func:`lag_decay` (dt, time constant)."""
+    return target + (omega - target) * decay
 
 
 @kernel
@@ -97,8 +104,9 @@ def servo_target(pwm, direction, center, us_per_rad, servo_range):
 
 
 @kernel
-def servo_step(angle, target, dt, deadband_us, us_per_rad, time_constant, rate_max):
-    """Tilt (rad) after ``dt``: first-order lag toward ``target``, rate-limited, dead band.
+def servo_step(angle, target, dt, deadband_us, us_per_rad, decay, rate_max):
+    """Tilt (rad) after ``dt``: first-order lag toward ``target`` (``decay`` = :func:`lag_decay`
+    of dt and the servo's time constant), rate-limited, dead band.
 
     The servo stands still while the error is within half the dead band (``deadband_us``
     converted to rad) — the MG90S's ~5 µs.
@@ -107,7 +115,7 @@ def servo_step(angle, target, dt, deadband_us, us_per_rad, time_constant, rate_m
     half_band = 0.5 * deadband_us / us_per_rad
     if -half_band <= err <= half_band:
         return angle
-    move = err * (1.0 - math.exp(-dt / time_constant))
+    move = err * (1.0 - decay)
     limit = rate_max * dt
     if move > limit:
         move = limit

@@ -83,7 +83,8 @@ P_WIND_INTENSITY = P_WIND_SPEED + 3
 P_WIND_LENGTH = P_WIND_SPEED + 4
 P_WIND_ONSET = P_WIND_SPEED + 5
 P_WIND_TURBULENT = P_WIND_SPEED + 6            # 1.0 when the Dryden filter runs
-NP = P_WIND_SPEED + 7
+P_RIG_NEAR_COS = P_WIND_SPEED + 7              # cos(min(roll, pitch limit, π)): stops near below
+NP = P_WIND_SPEED + 8
 
 # ------------------------------------------------------------------ MPU6050 state
 # DLPF states (12: accel pole 1, pole 2 per axis, then gyro), biases (imu_link, SI), the time

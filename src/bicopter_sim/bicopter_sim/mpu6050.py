@@ -27,12 +27,13 @@ import math
 
 import numpy as np
 
+from bicopter_common.rotations import rotate_t, rpy_to_matrix
+
 from . import mpu6050_kernel as K
 from .layout import (NQ, NS, Q_ACCEL_BANDWIDTH, Q_ACCEL_DENSITY, Q_ACCEL_LSB, Q_ACCEL_WALK,
                      Q_GYRO_BANDWIDTH, Q_GYRO_DENSITY, Q_GYRO_LSB, Q_GYRO_WALK, Q_MOUNT,
                      Q_QUANTIZE, S_ACCEL_BIAS, S_COEF_DT, S_GYRO_BIAS, S_STARTED)
 from .noise import NormalStream
-from .rigid_body import rotate_t, rpy_to_matrix
 
 G0 = 9.80665  # m/s² per g, the datasheet's unit
 DEG = math.pi / 180.0

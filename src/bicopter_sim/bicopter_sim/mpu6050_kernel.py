@@ -9,12 +9,13 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from bicopter_common.jit import kernel
+from bicopter_common.rotations import rotate_t
+
 from .layout import (Q_ACCEL_BANDWIDTH, Q_ACCEL_DENSITY, Q_ACCEL_LSB, Q_ACCEL_WALK,
                      Q_GYRO_BANDWIDTH, Q_GYRO_DENSITY, Q_GYRO_LSB, Q_GYRO_WALK, Q_MOUNT,
                      Q_QUANTIZE, S_ACCEL_BIAS, S_ACCEL_POLE, S_ACCEL_SIGMA, S_COEF_DT,
                      S_FILTER, S_GYRO_BIAS, S_GYRO_POLE, S_GYRO_SIGMA, S_SINCE_READ, S_STARTED)
-from .rigid_body import rotate_t
 
 POLE_FACTOR = 1.0 / math.sqrt(math.sqrt(2.0) - 1.0)  # two equal poles: −3 dB at f
 

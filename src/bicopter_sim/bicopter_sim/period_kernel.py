@@ -7,10 +7,11 @@ SimulatedBicopter` calls :func:`period`; :class:`~bicopter_sim.fleet.Fleet` call
 :func:`fleet_period` and :func:`fleet_run` on arrays with a leading vehicle axis.
 """
 
-from .jit import kernel
-from .layout import X_QUAT
+from bicopter_common.jit import kernel
+
+from .layout import X_QUAT, X_TILT
 from .mpu6050_kernel import read, update
-from .plant_kernel import ideal_imu, sanitize, step
+from .plant_kernel import advance, body, ideal_imu_given, rig_of, sanitize, tilt_trig
 
 
 @kernel
@@ -21,9 +22,13 @@ def period(x, p, s, q, c0, c1, c2, c3, dt, substeps, pnoise, pi, inoise, ii, tru
     Returns (plant noise index, sensor noise index, nonfinite count, clamped count)."""
     m0, m1, s0, s1, bad, clamped = sanitize(p, x, c0, c1, c2, c3)
     f0 = f1 = f2 = w0 = w1 = w2 = 0.0
+    # what one substep knows of the next one's start state: its tilts' sines and its rig torques
+    trig = tilt_trig(x[X_TILT], x[X_TILT + 1])
+    rig = rig_of(p, body(x))
     for _ in range(substeps):
-        pi = step(x, p, m0, m1, s0, s1, dt, pnoise, pi, x)
-        f0, f1, f2, w0, w1, w2 = ideal_imu(x, p)
+        pi, inp, trig = advance(x, p, m0, m1, s0, s1, dt, pnoise, pi, x, trig, rig)
+        rig = rig_of(p, body(x))
+        f0, f1, f2, w0, w1, w2 = ideal_imu_given(x, p, inp, rig)
         ii = update(s, q, f0, f1, f2, w0, w1, w2, dt, inoise, ii)
     ii = read(s, q, inoise, ii, reading)
     truth[0], truth[1], truth[2], truth[3], truth[4], truth[5] = f0, f1, f2, w0, w1, w2

@@ -34,12 +34,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bicopter_common.rotations import (quat_from_rpy, quat_normalize, quat_to_matrix, quat_to_rpy,
+                                       rotate)
+
 from . import plant_kernel as K
 from .actuators import InputCounts, as_floats, servo_tilt
 from .layout import (MAX_CONTACTS, NP, NX, P_CONTACTS, P_COP, P_DRAG_AREA, P_INERTIA,
                      P_INERTIA_INV, P_PIVOT, P_RIG_COULOMB, P_RIG_LIMITS, P_RIG_VISCOUS,
                      P_SERVO_DIR_L, P_SERVO_DIR_R, P_WIND_COS, P_WIND_INTENSITY, P_WIND_LENGTH,
-                     P_WIND_ONSET, P_WIND_SIN, P_WIND_SPEED, P_WIND_TURBULENT, X_GUST, X_HDOT,
+                     P_RIG_NEAR_COS, P_WIND_ONSET, P_WIND_SIN, P_WIND_SPEED, P_WIND_TURBULENT,
+                     X_GUST, X_HDOT,
                      X_OMEGA, X_POS, X_PWM, X_QUAT, X_ROTOR, X_T, X_TILT, X_VEL)
 from .layout import (P_ARM, P_ESC_MAX, P_ESC_MIN, P_FLAPPING, P_FLIGHT, P_GRAVITY, P_GROUND_C,
                      P_GROUND_K, P_GROUND_MU, P_HEIGHT, P_KQ, P_KT, P_MASS, P_MAX_SPEED,
@@ -48,8 +52,7 @@ from .layout import (P_ARM, P_ESC_MAX, P_ESC_MIN, P_FLAPPING, P_FLIGHT, P_GRAVIT
                      P_SERVO_MIN, P_SERVO_RANGE, P_SERVO_RATE, P_SERVO_TAU, P_SERVO_US_PER_RAD,
                      P_SPIN_L, P_SPIN_R)
 from .noise import NormalStream
-from .rigid_body import quat_from_rpy, quat_normalize, quat_to_matrix, quat_to_rpy, rotate
-from .testbed import inertia_matrix, invert3
+from .testbed import inertia_matrix, invert3, near_stop_cosine
 from .wind import Wind
 
 MODES = ('testbed', 'flight')
@@ -142,6 +145,7 @@ def plant_params(params, mode, wind):
         out[offset:offset + len(values)] = values
     for j, f in enumerate(contacts):
         out[P_CONTACTS + 3 * j:P_CONTACTS + 3 * j + 3] = f
+    out[P_RIG_NEAR_COS] = near_stop_cosine(p.rig_limits)
     set_wind(out, wind)
     return out
 

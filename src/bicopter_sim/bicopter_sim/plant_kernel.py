@@ -9,9 +9,9 @@ numpy ``Generator`` streams stay in Python and the results equal the interpreted
 
 import math
 
-from .actuators import (motor_step, rotor_speed_target, sanitize_channel, servo_step,
+from .actuators import (lag_decay, motor_step, rotor_speed_target, sanitize_channel, servo_step,
                         servo_target)
-from .jit import kernel
+from bicopter_common.jit import kernel
 from .layout import (P_ARM, P_COP, P_CONTACTS, P_DRAG_AREA, P_ESC_MAX, P_ESC_MIN, P_FLAPPING,
                      P_FLIGHT, P_GRAVITY, P_GROUND_C, P_GROUND_K, P_GROUND_MU, P_HEIGHT,
                      P_INERTIA, P_INERTIA_INV, P_KQ, P_KT, P_MASS, P_MAX_SPEED, P_N_CONTACTS,
@@ -21,8 +21,9 @@ from .layout import (P_ARM, P_COP, P_CONTACTS, P_DRAG_AREA, P_ESC_MAX, P_ESC_MIN
                      P_SPIN_L, P_SPIN_R, P_WIND_COS, P_WIND_INTENSITY, P_WIND_LENGTH,
                      P_WIND_ONSET, P_WIND_SIN, P_WIND_SPEED, P_WIND_TURBULENT, X_GUST, X_HDOT,
                      X_OMEGA, X_POS, X_PWM, X_QUAT, X_ROTOR, X_T, X_TILT, X_VEL)
-from .rigid_body import (cross, quat_derivative, quat_normalize, quat_to_matrix, rotate,
-                         rotate_t)
+from bicopter_common.rotations import quat_normalize, quat_to_matrix, rotate, rotate_t
+
+from .rigid_body import cross, quat_derivative
 from .testbed import rig_torque
 from .wind import air_velocity, dryden_step
 
@@ -43,22 +44,30 @@ def sanitize(p, x, c0, c1, c2, c3):
 
 
 @kernel
-def rotor_momentum(p, wl, wr, gl, gr):
-    """Angular momentum of both rotors (body, N·m·s)."""
-    J = p[P_ROTOR_J]
-    hl = J * p[P_SPIN_L] * wl
-    hr = J * p[P_SPIN_R] * wr
-    return (hl * math.sin(gl) + hr * math.sin(gr), 0.0, hl * math.cos(gl) + hr * math.cos(gr))
+def tilt_trig(gl, gr):
+    """(sin γ_L, cos γ_L, sin γ_R, cos γ_R) of the tilts (rad): computed once per tilt state."""
+    return math.sin(gl), math.cos(gl), math.sin(gr), math.cos(gr)
 
 
 @kernel
-def inputs(p, wl, wr, gl, gr, hd0, hd1, hd2):
+def rotor_momentum(p, wl, wr, trig):
+    """Angular momentum of both rotors (body, N·m·s) at speeds (rad/s) and :func:`tilt_trig`."""
+    sl, cl, sr, cr = trig
+    J = p[P_ROTOR_J]
+    hl = J * p[P_SPIN_L] * wl
+    hr = J * p[P_SPIN_R] * wr
+    return (hl * sl + hr * sr, 0.0, hl * cl + hr * cr)
+
+
+@kernel
+def inputs(p, wl, wr, trig, hd0, hd1, hd2):
     """Everything the rigid-body derivative holds constant over one step: rotor force (x, z),
-    moments, rotor momentum, rotor speeds and tilt sines/cosines (a 14-tuple)."""
+    moments, rotor momentum, rotor speeds and tilt sines/cosines (a 14-tuple); ``trig`` =
+    :func:`tilt_trig` of the tilts."""
     L, h = p[P_ARM], p[P_HEIGHT]
     kT, kQ = p[P_KT], p[P_KQ]
     spl, spr = p[P_SPIN_L], p[P_SPIN_R]
-    sl, cl, sr, cr = math.sin(gl), math.cos(gl), math.sin(gr), math.cos(gr)
+    sl, cl, sr, cr = trig
     TL, TR = kT * wl * wl, kT * wr * wr
     QL, QR = kQ * wl * wl, kQ * wr * wr
     fx = TL * sl + TR * sr
@@ -67,7 +76,7 @@ def inputs(p, wl, wr, gl, gr, hd0, hd1, hd2):
     mx = L * (TL * cl - TR * cr) - spl * QL * sl - spr * QR * sr - hd0
     my = h * (TL * sl + TR * sr) - hd1
     mz = L * (TR * sr - TL * sl) - spl * QL * cl - spr * QR * cr - hd2
-    hr0, hr1, hr2 = rotor_momentum(p, wl, wr, gl, gr)
+    hr0, hr1, hr2 = rotor_momentum(p, wl, wr, trig)
     return (fx, fz, mx, my, mz, hr0, hr1, hr2, wl, wr, sl, cl, sr, cr)
 
 
@@ -138,9 +147,24 @@ def contact(p, y, R):
 
 
 @kernel
+def rig_of(p, y):
+    """The rig's friction and end-stop torques (body N·m) at the 13-state ``y`` (zeros in
+    flight): they depend on the state alone, so a state's value serves every derivative there."""
+    if p[P_FLIGHT] != 0.0:
+        return (0.0, 0.0, 0.0)
+    return rig_torque(p, y[6], y[7], y[8], y[9], y[10], y[11], y[12])
+
+
+@kernel
 def deriv(p, y, inp, wind):
     """Time derivative of the 13-tuple y = [p(3), v(3), q(4), ω(3)] under the held ``inp``
     (:func:`inputs`) and air velocity ``wind`` (world m/s)."""
+    return deriv_rig(p, y, inp, wind, rig_of(p, y))
+
+
+@kernel
+def deriv_rig(p, y, inp, wind, rig):
+    """:func:`deriv` with the rig torques at ``y`` given (``rig`` = :func:`rig_of` (p, y))."""
     fx, fz, mx, my, mz, hr0, hr1, hr2, wl, wr, sl, cl, sr, cr = inp
     qw, qx, qy, qz = y[6], y[7], y[8], y[9]
     wx, wy, wz = y[10], y[11], y[12]
@@ -215,7 +239,7 @@ def deriv(p, y, inp, wind):
         # moments about the pivot: τ_cg − d × (F + m·g_body), plus the rig's own torques
         gbx, gby, gbz = rotate_t(R, 0.0, 0.0, -m * g)
         tx, ty, tz = cross(d0, d1, d2, Fx + gbx, Fy + gby, Fz + gbz)
-        r0, r1, r2 = rig_torque(p, qw, qx, qy, qz, wx, wy, wz)
+        r0, r1, r2 = rig
         Mx += r0 - tx
         My += r1 - ty
         Mz += r2 - tz
@@ -259,9 +283,10 @@ def _rk4_sum(y, h6, a, b, c, d):
 
 
 @kernel
-def rk4(p, y, inp, wind, h):
-    """One classical Runge–Kutta step of the 13-state ``y`` over ``h`` seconds."""
-    k1 = deriv(p, y, inp, wind)
+def rk4(p, y, inp, wind, h, rig):
+    """One classical Runge–Kutta step of the 13-state ``y`` over ``h`` seconds; ``rig`` =
+    :func:`rig_of` (p, y)."""
+    k1 = deriv_rig(p, y, inp, wind, rig)
     k2 = deriv(p, _axpy(y, 0.5 * h, k1), inp, wind)
     k3 = deriv(p, _axpy(y, 0.5 * h, k2), inp, wind)
     k4 = deriv(p, _axpy(y, h, k3), inp, wind)
@@ -269,7 +294,7 @@ def rk4(p, y, inp, wind, h):
 
 
 @kernel
-def _body(x):
+def body(x):
     """The rigid-body part of the state ``x`` as a 13-tuple [p, v, q, ω]."""
     return (x[X_POS], x[X_POS + 1], x[X_POS + 2], x[X_VEL], x[X_VEL + 1], x[X_VEL + 2],
             x[X_QUAT], x[X_QUAT + 1], x[X_QUAT + 2], x[X_QUAT + 3],
@@ -285,20 +310,33 @@ def step(x, p, m0, m1, s0, s1, dt, noise, i, out):
     Order: actuators (motor lag, servo) advance by dt, the turbulence advances by dt; then the
     rigid body takes one RK4 step with those actuator states and that wind held.
     """
+    trig = tilt_trig(x[X_TILT], x[X_TILT + 1])
+    i, _, _ = advance(x, p, m0, m1, s0, s1, dt, noise, i, out, trig, rig_of(p, body(x)))
+    return i
+
+
+@kernel
+def advance(x, p, m0, m1, s0, s1, dt, noise, i, out, trig0, rig0):
+    """:func:`step` given what is known of ``x`` already: ``trig0`` = :func:`tilt_trig` of its
+    tilts and ``rig0`` = :func:`rig_of` its rigid-body state (the period kernel carries both from
+    substep to substep instead of computing them again). Returns (next noise index, the
+    :func:`inputs` held over the step, :func:`tilt_trig` of the new tilts)."""
     wl0, wr0 = x[X_ROTOR], x[X_ROTOR + 1]
     gl0, gr0 = x[X_TILT], x[X_TILT + 1]
-    tau = p[P_ROTOR_TAU]
+    decay = lag_decay(dt, p[P_ROTOR_TAU])
     lo, hi, top = p[P_ESC_MIN], p[P_ESC_MAX], p[P_MAX_SPEED]
-    wl = motor_step(wl0, rotor_speed_target(m0, lo, hi, top), dt, tau)
-    wr = motor_step(wr0, rotor_speed_target(m1, lo, hi, top), dt, tau)
+    wl = motor_step(wl0, rotor_speed_target(m0, lo, hi, top), decay)
+    wr = motor_step(wr0, rotor_speed_target(m1, lo, hi, top), decay)
     cen, upr, rng = p[P_SERVO_CENTER], p[P_SERVO_US_PER_RAD], p[P_SERVO_RANGE]
-    band, stau, rate = p[P_SERVO_DEADBAND], p[P_SERVO_TAU], p[P_SERVO_RATE]
+    band, rate = p[P_SERVO_DEADBAND], p[P_SERVO_RATE]
+    sdecay = lag_decay(dt, p[P_SERVO_TAU])
     gl = servo_step(gl0, servo_target(s0, p[P_SERVO_DIR_L], cen, upr, rng), dt, band, upr,
-                    stau, rate)
+                    sdecay, rate)
     gr = servo_step(gr0, servo_target(s1, p[P_SERVO_DIR_R], cen, upr, rng), dt, band, upr,
-                    stau, rate)
-    h0 = rotor_momentum(p, wl0, wr0, gl0, gr0)
-    h1 = rotor_momentum(p, wl, wr, gl, gr)
+                    sdecay, rate)
+    trig = trig0 if (gl == gl0 and gr == gr0) else tilt_trig(gl, gr)
+    h0 = rotor_momentum(p, wl0, wr0, trig0)
+    h1 = rotor_momentum(p, wl, wr, trig)
     hd0, hd1, hd2 = (h1[0] - h0[0]) / dt, (h1[1] - h0[1]) / dt, (h1[2] - h0[2]) / dt
     u, av, bv, aw, bw = (x[X_GUST], x[X_GUST + 1], x[X_GUST + 2], x[X_GUST + 3],
                          x[X_GUST + 4])
@@ -308,8 +346,8 @@ def step(x, p, m0, m1, s0, s1, dt, noise, i, out):
                                         noise[i + 2])
         i += 3
     t = x[X_T]
-    inp = inputs(p, wl, wr, gl, gr, hd0, hd1, hd2)
-    y = rk4(p, _body(x), inp, wind_at(p, u, av, bv, aw, bw, t), dt)
+    inp = inputs(p, wl, wr, trig, hd0, hd1, hd2)
+    y = rk4(p, body(x), inp, wind_at(p, u, av, bv, aw, bw, t), dt, rig0)
     qw, qx, qy, qz = quat_normalize(y[6], y[7], y[8], y[9])
     out[X_T] = t + dt
     if p[P_FLIGHT] != 0.0:
@@ -329,7 +367,7 @@ def step(x, p, m0, m1, s0, s1, dt, noise, i, out):
     out[X_GUST], out[X_GUST + 1], out[X_GUST + 2] = u, av, bv
     out[X_GUST + 3], out[X_GUST + 4] = aw, bw
     out[X_HDOT], out[X_HDOT + 1], out[X_HDOT + 2] = hd0, hd1, hd2
-    return i
+    return i, inp, trig
 
 
 @kernel
@@ -342,13 +380,24 @@ def step_command(x, p, cmd, dt, noise, i, out):
 
 
 @kernel
+def held_inputs(x, p):
+    """The :func:`inputs` stored in the state ``x`` (its actuator states and ḣ_r)."""
+    return inputs(p, x[X_ROTOR], x[X_ROTOR + 1], tilt_trig(x[X_TILT], x[X_TILT + 1]), x[X_HDOT],
+                  x[X_HDOT + 1], x[X_HDOT + 2])
+
+
+@kernel
 def state_derivative(x, p):
     """The 13-state derivative at ``x`` with its actuator states, ḣ_r and wind held."""
-    inp = inputs(p, x[X_ROTOR], x[X_ROTOR + 1], x[X_TILT], x[X_TILT + 1], x[X_HDOT],
-                 x[X_HDOT + 1], x[X_HDOT + 2])
+    y = body(x)
+    return _derivative_at(x, p, y, held_inputs(x, p), rig_of(p, y))
+
+
+@kernel
+def _derivative_at(x, p, y, inp, rig):
     wind = wind_at(p, x[X_GUST], x[X_GUST + 1], x[X_GUST + 2], x[X_GUST + 3], x[X_GUST + 4],
                    x[X_T])
-    return deriv(p, _body(x), inp, wind)
+    return deriv_rig(p, y, inp, wind, rig)
 
 
 @kernel
@@ -357,7 +406,15 @@ def ideal_imu(x, p):
 
     Specific force = acceleration of the CoG minus gravity, in the body frame: +g on z at rest.
     """
-    dy = state_derivative(x, p)
+    y = body(x)
+    return ideal_imu_given(x, p, held_inputs(x, p), rig_of(p, y))
+
+
+@kernel
+def ideal_imu_given(x, p, inp, rig):
+    """:func:`ideal_imu` with ``inp`` = :func:`held_inputs` (x, p) and ``rig`` = :func:`rig_of`
+    known (right after :func:`advance`, which returns the first)."""
+    dy = _derivative_at(x, p, body(x), inp, rig)
     R = quat_to_matrix(x[X_QUAT], x[X_QUAT + 1], x[X_QUAT + 2], x[X_QUAT + 3])
     wx, wy, wz = x[X_OMEGA], x[X_OMEGA + 1], x[X_OMEGA + 2]
     g = p[P_GRAVITY]

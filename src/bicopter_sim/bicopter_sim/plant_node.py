@@ -28,11 +28,11 @@ from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.rotations import quat_to_matrix, rotate_t
 from bicopter_common.stamps import from_ns
 
 from .actuators import CHANNELS, InputCounts, sanitize
 from .plant import MODES, Plant
-from .rigid_body import quat_to_matrix, rotate_t
 from .vehicle import load_profile
 from .wind import TURBULENCE_MODELS, Wind
 

@@ -12,12 +12,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bicopter_common.rotations import quat_to_rpy
+
 from . import period_kernel
 from .actuators import as_floats
 from .layout import X_PWM
 from .mpu6050 import Mpu6050, Mpu6050Config
 from .plant import Plant, pack_state, unpack_state
-from .rigid_body import quat_to_rpy
 from .vehicle import load_profile
 from .wind import Wind
 

@@ -9,9 +9,16 @@ I_p the inertia about the pivot (parallel-axis theorem) and τ_p the moments of 
 
 import math
 
-from .jit import kernel
-from .layout import P_RIG_COULOMB, P_RIG_LIMITS, P_RIG_STOP_C, P_RIG_STOP_K, P_RIG_VISCOUS
-from .rigid_body import quat_to_rpy_k
+from bicopter_common.jit import kernel
+from bicopter_common.rotations import quat_to_rpy
+
+from .layout import (P_RIG_COULOMB, P_RIG_LIMITS, P_RIG_NEAR_COS, P_RIG_STOP_C, P_RIG_STOP_K,
+                     P_RIG_VISCOUS)
+
+
+def near_stop_cosine(rig_limits):
+    """cos(tilt) below which an end stop may touch: cos(min(roll limit, pitch limit, π))."""
+    return math.cos(min(rig_limits[0], rig_limits[1], math.pi))
 
 
 def inertia_matrix(params, pivot=(0.0, 0.0, 0.0)):
@@ -54,10 +61,10 @@ def rig_torque(p, qw, qx, qy, qz, wx, wy, wz):
     t2 = -p[cv + 2] * wz - p[cc + 2] * math.tanh(wz / COULOMB_SMOOTHING)
     # cos(tilt) = cos(roll)·cos(pitch): below the smaller roll/pitch limit no stop can touch
     cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
-    near = cos_tilt < math.cos(min(p[lim], p[lim + 1], math.pi))
+    near = cos_tilt < p[P_RIG_NEAR_COS]  # math.cos(min(p[lim], p[lim + 1], math.pi))
     if near or math.isfinite(p[lim + 2]):
         k, c = p[P_RIG_STOP_K], p[P_RIG_STOP_C]
-        a0, a1, a2 = quat_to_rpy_k(qw, qx, qy, qz)
+        a0, a1, a2 = quat_to_rpy(qw, qx, qy, qz)
         t0 -= _stop(a0, p[lim], wx, k, c)
         t1 -= _stop(a1, p[lim + 1], wy, k, c)
         t2 -= _stop(a2, p[lim + 2], wz, k, c)

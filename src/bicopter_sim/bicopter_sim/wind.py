@@ -16,7 +16,8 @@ spectrum. 8, 9 and 10 knots are the paper's fan settings (``tab:RMSE static nois
 from dataclasses import dataclass
 import math
 
-from .jit import kernel
+from bicopter_common.jit import kernel
+
 from .vehicle import KNOT
 
 SQRT3 = math.sqrt(3.0)

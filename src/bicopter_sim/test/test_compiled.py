@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from bicopter_sim import jit
+from bicopter_common import jit
 from bicopter_sim.fleet import Fleet
 from bicopter_sim.noise import NormalStream
 from bicopter_sim.simulated_bicopter import SimulatedBicopter
@@ -87,22 +87,28 @@ def test_each_vehicle_of_a_fleet_is_its_simulated_bicopter():
 
 
 def test_every_module_with_kernels_is_part_of_the_cache_stamp():
-    package = Path(jit.__file__).parent
-    listed = {m for p, m in jit.KERNEL_SOURCES if p == 'bicopter_sim'}
-    using = {f.stem for f in package.glob('*.py')
-             if '@kernel' in f.read_text() or '= kernel(' in f.read_text()}
+    src = Path(__file__).resolve().parents[2]
+    listed = set(jit.KERNEL_SOURCES)
+    using = set()
+    for f in src.glob('bicopter_*/bicopter_*/**/*.py'):
+        text = f.read_text()
+        if '@kernel' in text or '= kernel(' in text:
+            package = f.relative_to(src).parts[1]
+            module = f.relative_to(src / f.relative_to(src).parts[0] / package).with_suffix('')
+            using.add((package, '.'.join(module.parts)))
+    using.discard(('bicopter_common', 'jit'))  # defines the decorator (listed all the same)
     assert using <= listed, f'add {sorted(using - listed)} to jit.KERNEL_SOURCES'
 
 
 def test_the_stamp_changes_with_any_kernel_source(tmp_path, monkeypatch):
     before = jit.sources_stamp()
-    copy = tmp_path / 'rigid_body.py'
-    copy.write_text(Path(jit.__file__).with_name('rigid_body.py').read_text() + '\n# edit\n')
+    copy = tmp_path / 'rotations.py'
+    copy.write_text(Path(jit.__file__).with_name('rotations.py').read_text() + '\n# edit\n')
     real = jit.find_spec
 
     def fake(name):
         spec = real(name)
-        if name == 'bicopter_sim.rigid_body':
+        if name == 'bicopter_common.rotations':
             spec.origin = str(copy)
         return spec
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bicopter_sim.plant import Plant
-from bicopter_sim.rigid_body import quat_to_matrix, rotate
+from bicopter_common.rotations import quat_to_matrix, rotate
 from bicopter_sim.testbed import inertia_matrix
 from bicopter_sim.vehicle import load_profile
 from bicopter_sim.wind import Wind

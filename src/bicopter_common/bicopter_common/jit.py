@@ -30,8 +30,8 @@ from numba.core import caching
 
 #: Files whose content is part of every kernel's cache stamp, as (package, module).
 KERNEL_SOURCES = (
+    ('bicopter_common', 'jit'),
     ('bicopter_common', 'rotations'),
-    ('bicopter_sim', 'jit'),
     ('bicopter_sim', 'rigid_body'),
     ('bicopter_sim', 'actuators'),
     ('bicopter_sim', 'wind'),
@@ -40,6 +40,17 @@ KERNEL_SOURCES = (
     ('bicopter_sim', 'plant_kernel'),
     ('bicopter_sim', 'mpu6050_kernel'),
     ('bicopter_sim', 'period_kernel'),
+    ('bicopter_estimation', 'input_checks'),
+    ('bicopter_estimation', 'period'),
+    ('bicopter_estimation', 'stamp_clock'),
+    ('bicopter_estimation', 'quaternion_filter'),
+    ('bicopter_estimation', 'complementary'),
+    ('bicopter_estimation', 'multiwii'),
+    ('bicopter_estimation', 'estimator_kernel'),
+    ('bicopter_control', 'pid'),
+    ('bicopter_control', 'mixer'),
+    ('bicopter_control', 'altitude'),
+    ('bicopter_bringup', 'tuning.compiled'),
 )
 
 #: numba options of every kernel: no fast-math, so results equal the interpreted code's bit for
@@ -97,7 +108,7 @@ def kernel(fn):
         dispatcher._cache = _Cache(fn)
     except RuntimeError:  # no writable cache directory anywhere
         if not _uncached:
-            warnings.warn('bicopter_sim: no writable cache directory for the compiled kernels '
+            warnings.warn('bicopter: no writable cache directory for the compiled kernels '
                           '(set NUMBA_CACHE_DIR): they are compiled at every start', stacklevel=2)
         _uncached.append(fn.__qualname__)
     return dispatcher
