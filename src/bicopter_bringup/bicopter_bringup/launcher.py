@@ -37,7 +37,7 @@ from bicopter_common.params import ConfigError
 from bicopter_common.stamps import to_ns
 from bicopter_common.testing import node_command
 from bicopter_control.setpoints import Schedule
-from bicopter_estimation.quaternion import euler_zyx
+from bicopter_common.rotations import quat_to_rpy
 
 from .profiles import CLOCKS, load_profile, node_arguments
 
@@ -157,7 +157,7 @@ class _Monitor:
 
     def _on_state(self, msg):
         x, y, z, w = msg.orientation
-        roll, pitch, _ = euler_zyx((w, x, y, z))
+        roll, pitch, _ = quat_to_rpy(w, x, y, z)
         t = msg.stamp_ns * 1e-9
         self.truth.append((t, roll, pitch))
         self.latest_sim = max(self.latest_sim, t)

@@ -18,7 +18,7 @@ from bicopter_bringup.cli.main import main as cli_main
 from bicopter_common.conventions import aircraft_deg_to_flu, flu_to_aircraft_deg
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.stamps import from_sec
-from bicopter_estimation.quaternion import from_euler_zyx
+from bicopter_common.rotations import quat_from_rpy
 
 RATE = 100.0
 DURATION = 10.0
@@ -52,7 +52,7 @@ def write_synthetic_bag(path):
         roll = float(true_roll(np.array(t)))
         odo = Odometry()
         odo.header.stamp = stamp
-        q = from_euler_zyx(roll, 0.0, YAW)
+        q = quat_from_rpy(roll, 0.0, YAW)
         o = odo.pose.pose.orientation
         o.w, o.x, o.y, o.z = q
         w.write(state, ns, serialize_message(odo))

@@ -15,7 +15,7 @@ from bicopter_bringup.analysis.series import load_run
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.stamps import from_sec
-from bicopter_estimation.quaternion import conjugate, from_euler_zyx, rotate
+from bicopter_common.rotations import quat_conjugate, quat_from_rpy, quat_rotate
 
 PERIOD = 0.0028
 ROLL = math.radians(10.0)
@@ -30,8 +30,8 @@ def write_run_bag(path):
                       *message_definition('sensor_msgs/msg/Imu'))
     state = w.add_topic('/sim/state', 'nav_msgs/msg/Odometry',
                         *message_definition('nav_msgs/msg/Odometry'))
-    q = from_euler_zyx(ROLL, PITCH, 0.0)
-    ax, ay, az = rotate(conjugate(q), (0.0, 0.0, 9.80665))  # specific force in the body frame
+    q = quat_from_rpy(ROLL, PITCH, 0.0)
+    ax, ay, az = quat_rotate(quat_conjugate(q), (0.0, 0.0, 9.80665))  # specific force, body
     for k in range(1, int(SECONDS / PERIOD)):
         t = k * PERIOD
         imu = Imu()

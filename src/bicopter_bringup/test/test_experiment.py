@@ -12,7 +12,7 @@ from bicopter_bringup.experiments import (PAPER_RUNS, markdown_table, outcomes_j
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.stamps import from_sec
 from bicopter_common.testing import DomainLease
-from bicopter_estimation.quaternion import from_euler_zyx
+from bicopter_common.rotations import quat_from_rpy
 
 
 class FakeResult:
@@ -40,7 +40,7 @@ def fake_launch(calls):
             w.write(att, int(t * 1e9), serialize_message(est))
             odo = Odometry()
             odo.header.stamp = from_sec(t)
-            q = from_euler_zyx(0.0, math.radians(-2.0), 0.0)
+            q = quat_from_rpy(0.0, math.radians(-2.0), 0.0)
             o = odo.pose.pose.orientation
             o.w, o.x, o.y, o.z = q
             w.write(state, int(t * 1e9), serialize_message(odo))

@@ -40,6 +40,7 @@ KERNEL_SOURCES = (
     ('bicopter_sim', 'plant_kernel'),
     ('bicopter_sim', 'mpu6050_kernel'),
     ('bicopter_sim', 'period_kernel'),
+    ('bicopter_estimation', 'quaternion'),
     ('bicopter_estimation', 'input_checks'),
     ('bicopter_estimation', 'period'),
     ('bicopter_estimation', 'stamp_clock'),
@@ -118,3 +119,16 @@ def cache_directory(dispatcher):
     """Where ``dispatcher``'s machine code is cached, or None (in memory only)."""
     cache = getattr(dispatcher, '_cache', None)
     return getattr(cache, 'cache_path', None)
+
+
+def state_field(index, cast=float, array='state'):
+    """A property reading and writing ``self.<array>[index]`` (a kernel's state array) as
+    ``cast``: how the Python face of a kernel shows the array's entries as attributes."""
+
+    def get(self):
+        return cast(getattr(self, array)[index])
+
+    def set_(self, value):
+        getattr(self, array)[index] = value
+
+    return property(get, set_)

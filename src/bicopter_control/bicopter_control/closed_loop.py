@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from bicopter_common.rotations import quat_to_rpy
+
 from .mixer import MixerConfig, mix
 from .pid import PRESETS, MultiWiiSI, TextbookGains, TextbookPid
 
@@ -62,13 +64,11 @@ class EstimatorAttitude:
     """
 
     def __init__(self, dt, kind='multiwii', **kwargs):
-        from bicopter_estimation.quaternion import euler_zyx
         if kind == 'multiwii':
             from bicopter_estimation.multiwii import MultiWiiFilter as Filter
         else:
             from bicopter_estimation.complementary import ComplementaryFilter as Filter
         self._filter = Filter(**kwargs)
-        self._euler = euler_zyx
         self._dt = dt
         self._started = False
 
@@ -78,7 +78,7 @@ class EstimatorAttitude:
             self._filter.start(fx, fy, fz)
             self._started = True
         self._filter.update(wx, wy, wz, fx, fy, fz, self._dt)
-        return self._euler(self._filter.quaternion), (wx, wy, wz)
+        return quat_to_rpy(*self._filter.quaternion), (wx, wy, wz)
 
 
 class NodeEstimatorAttitude:
@@ -90,13 +90,11 @@ class NodeEstimatorAttitude:
 
     def __init__(self, config=None):
         from bicopter_estimation.estimator import AttitudeEstimator
-        from bicopter_estimation.quaternion import euler_zyx
         self._core = AttitudeEstimator(config)
-        self._euler = euler_zyx
 
     def __call__(self, sample):
         _, est = self._core.process(round(sample.time * 1e9), sample.gyro, sample.acc)
-        return self._euler(est.quaternion), est.angular_velocity
+        return quat_to_rpy(*est.quaternion), est.angular_velocity
 
 
 def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpoint=(0, 0, 0),

@@ -21,8 +21,8 @@ from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.rotations import quat_rotate
 from bicopter_common.stamps import to_ns
-from bicopter_estimation.quaternion import rotate
 
 from .altitude import AltitudeGains, AltitudeHold
 from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, mix
@@ -226,7 +226,7 @@ class MixerNode(Node):
             self.counts['bad'] += 1
             return
         quat = (q.w, q.x, q.y, q.z)
-        vz = rotate(quat, (v.x, v.y, v.z))[2]
+        vz = quat_rotate(quat, (v.x, v.y, v.z))[2]
         c = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)
         stamp = to_ns(msg.header.stamp)
         _keep_recent(self.states, stamp,

@@ -29,9 +29,8 @@ from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
+from bicopter_common.rotations import quat_to_rpy
 from bicopter_common.stamps import to_ns
-
-from bicopter_estimation.quaternion import euler_zyx
 
 from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8)
 from .setpoints import Schedule
@@ -225,7 +224,7 @@ class PidNode(Node):
             self.counts['bad'] += 1
             return
         x, y, z, w = (v / n for v in msg.orientation)
-        measured = euler_zyx((w, x, y, z))[self.index]
+        measured = quat_to_rpy(w, x, y, z)[self.index]
         rate = self._clamp(msg.angular_velocity[self.index], -MAX_RATE, MAX_RATE)
         dt = self.params['period']
         if self.last_stamp is not None:

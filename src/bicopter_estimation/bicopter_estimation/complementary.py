@@ -21,52 +21,154 @@ the Euler-angle form is the weakness this filter is kept for, as a baseline.
 
 import math
 
-from .quaternion import from_euler_zyx
+import numpy as np
+
+from bicopter_common.jit import kernel, state_field
+from bicopter_common.rotations import quat_from_rpy
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
+# the state array: settings, bias, LPF and HPF outputs, angles, flags
+(C_CUTOFF, C_EULER, C_BIAS, C_LOW, C_HIGH, C_ROLL, C_PITCH, C_YAW, C_INITIALIZED,
+ C_ACC_USED) = (0, 1, 2, 5, 7, 9, 10, 11, 12, 13)
+NCF = 14
 
 
+@kernel
 def _wrap_near(angle, reference):
     """``angle`` shifted by multiples of 2π to lie within π of ``reference``."""
     d = angle - reference
     if d > _PI or d < -_PI:
-        angle -= _TWO_PI * round(d / _TWO_PI)
+        angle -= _TWO_PI * np.rint(d / _TWO_PI)  # rounded half to even, as Python's round
     return angle
 
 
+@kernel
 def _wrap(angle):
     return (angle + _PI) % _TWO_PI - _PI
+
+
+@kernel
+def accelerometer_angles(fx, fy, fz):
+    """REP-103 ``(roll, pitch)`` (rad) of a resting accelerometer reading."""
+    return math.atan2(fy, fz), math.atan2(-fx, math.sqrt(fy * fy + fz * fz))
+
+
+@kernel
+def cf_reset(c, keep_bias):
+    """Forget the attitude; the next sample starts it from the accelerometer."""
+    if not keep_bias:
+        c[C_BIAS] = c[C_BIAS + 1] = c[C_BIAS + 2] = 0.0
+    c[C_LOW] = c[C_LOW + 1] = c[C_HIGH] = c[C_HIGH + 1] = 0.0
+    c[C_ROLL] = c[C_PITCH] = c[C_YAW] = 0.0
+    c[C_INITIALIZED] = 0.0
+    c[C_ACC_USED] = 0.0
+
+
+@kernel
+def cf_start(c, fx, fy, fz):
+    """Initial roll and pitch from the accelerometer, yaw 0."""
+    r, p = accelerometer_angles(fx, fy, fz)
+    c[C_LOW], c[C_LOW + 1] = r, p
+    c[C_HIGH] = c[C_HIGH + 1] = 0.0
+    c[C_ROLL], c[C_PITCH], c[C_YAW] = r, p, 0.0
+    c[C_INITIALIZED] = 1.0
+
+
+@kernel
+def cf_quaternion(c):
+    """Body→world ``(w, x, y, z)`` of the current roll, pitch and yaw."""
+    return quat_from_rpy(c[C_ROLL], c[C_PITCH], c[C_YAW])
+
+
+@kernel
+def cf_update(c, wx, wy, wz, fx, fy, fz, dt, acc_ok):
+    """One sample: gyro rad/s, accelerometer m/s², ΔT s.
+
+    ``acc_ok=False``: pure gyro propagation (α = 0 for this sample: the LPF holds and the HPF
+    passes the whole gyro increment), so the estimate is not pulled towards an older
+    accelerometer angle.
+    """
+    if c[C_INITIALIZED] == 0.0:
+        cf_start(c, fx, fy, fz)
+    rc = 1.0 / (_TWO_PI * c[C_CUTOFF])
+    alpha = dt / (rc + dt) if acc_ok else 0.0
+    c[C_ACC_USED] = 1.0 if acc_ok else 0.0
+    p, q, r = wx - c[C_BIAS], wy - c[C_BIAS + 1], wz - c[C_BIAS + 2]
+    if c[C_EULER] != 0.0:
+        sr, cr = math.sin(c[C_ROLL]), math.cos(c[C_ROLL])
+        cp = math.cos(c[C_PITCH])
+        cp = cp if abs(cp) > 1e-6 else math.copysign(1e-6, cp)
+        tp = math.sin(c[C_PITCH]) / cp
+        rates = (p + (q * sr + r * cr) * tp, q * cr - r * sr)
+        yaw_rate = (q * sr + r * cr) / cp
+    else:
+        rates = (p, q)
+        yaw_rate = r
+    acc = (0.0, 0.0)
+    if acc_ok:
+        acc = accelerometer_angles(fx, fy, fz)
+    for i in range(2):
+        # HPF on the integrated gyro angle: x_i − x_{i−1} = rate·ΔT.
+        c[C_HIGH + i] = (1.0 - alpha) * (c[C_HIGH + i] + rates[i] * dt)
+        if acc_ok:
+            x = _wrap_near(acc[i], c[C_LOW + i])
+            c[C_LOW + i] = alpha * x + (1.0 - alpha) * c[C_LOW + i]
+    c[C_LOW] = _wrap(c[C_LOW])
+    c[C_ROLL] = _wrap(c[C_LOW] + c[C_HIGH])
+    c[C_PITCH] = c[C_LOW + 1] + c[C_HIGH + 1]
+    c[C_YAW] = _wrap(c[C_YAW] + yaw_rate * dt)
 
 
 class ComplementaryFilter:
     """Roll/pitch LPF(accelerometer angle) + HPF(integrated gyro), yaw integrated gyro.
 
     ``cutoff_hz`` is the common cut-off of both filters (Hz); ``euler_kinematics`` chooses body
-    rates (paper) or Euler-angle rates for the gyro integration.
+    rates (paper) or Euler-angle rates for the gyro integration. The Python face of the kernels
+    above on the state array ``state`` (NCF,).
     """
 
-    def __init__(self, cutoff_hz=1.0, euler_kinematics=False):
+    def __init__(self, cutoff_hz=1.0, euler_kinematics=False, state=None):
         if not cutoff_hz > 0.0:
             raise ValueError('cutoff_hz must be > 0')
+        self.state = np.zeros(NCF) if state is None else state
+        self.state[:] = 0.0
         self.cutoff_hz = float(cutoff_hz)
         self.euler_kinematics = bool(euler_kinematics)
-        self.bx = self.by = self.bz = 0.0
-        self.reset()
+
+    @classmethod
+    def over(cls, state):
+        """The filter whose state is the array ``state`` as it is (e.g. the estimator's)."""
+        self = cls.__new__(cls)
+        self.state = state[:NCF]
+        return self
+
+    cutoff_hz = state_field(C_CUTOFF)
+    euler_kinematics = state_field(C_EULER, bool)
+    bx, by, bz = (state_field(C_BIAS + j) for j in range(3))
+    roll = state_field(C_ROLL)
+    pitch = state_field(C_PITCH)
+    yaw = state_field(C_YAW)
+    initialized = state_field(C_INITIALIZED, bool)
+    acc_used = state_field(C_ACC_USED, bool)
+
+    @property
+    def low(self):
+        """LPF outputs (roll, pitch) of the accelerometer angles (rad)."""
+        return self.state[C_LOW:C_LOW + 2].tolist()
+
+    @property
+    def high(self):
+        """HPF outputs (roll, pitch) of the integrated gyro angles (rad)."""
+        return self.state[C_HIGH:C_HIGH + 2].tolist()
 
     def reset(self, keep_bias=True):
         """Forget the attitude; the next sample starts it from the accelerometer."""
-        if not keep_bias:
-            self.bx = self.by = self.bz = 0.0
-        self.low = [0.0, 0.0]    # LPF outputs (roll, pitch) of the accelerometer angles
-        self.high = [0.0, 0.0]   # HPF outputs (roll, pitch) of the integrated gyro angles
-        self.roll = self.pitch = self.yaw = 0.0
-        self.initialized = False
-        self.acc_used = False
+        cf_reset(self.state, bool(keep_bias))
 
     def set_bias(self, bx, by, bz):
         """Gyro bias (rad/s) subtracted from every sample."""
-        self.bx, self.by, self.bz = float(bx), float(by), float(bz)
+        self.state[C_BIAS:C_BIAS + 3] = (float(bx), float(by), float(bz))
 
     @property
     def bias(self):
@@ -75,53 +177,18 @@ class ComplementaryFilter:
     @property
     def quaternion(self):
         """Body→world ``(w, x, y, z)`` of the current roll, pitch and yaw."""
-        return from_euler_zyx(self.roll, self.pitch, self.yaw)
+        return cf_quaternion(self.state)
 
     @staticmethod
     def accelerometer_angles(fx, fy, fz):
         """REP-103 ``(roll, pitch)`` (rad) of a resting accelerometer reading."""
-        return math.atan2(fy, fz), math.atan2(-fx, math.sqrt(fy * fy + fz * fz))
+        return accelerometer_angles(float(fx), float(fy), float(fz))
 
     def start(self, fx, fy, fz, dt=None):
         """Initial roll and pitch from the accelerometer, yaw 0."""
-        r, p = self.accelerometer_angles(fx, fy, fz)
-        self.low = [r, p]
-        self.high = [0.0, 0.0]
-        self.roll, self.pitch, self.yaw = r, p, 0.0
-        self.initialized = True
+        cf_start(self.state, float(fx), float(fy), float(fz))
 
     def update(self, wx, wy, wz, fx, fy, fz, dt, acc_ok=True):
-        """One sample: gyro rad/s, accelerometer m/s², ΔT s.
-
-        ``acc_ok=False``: pure gyro propagation (α = 0 for this sample: the LPF holds and the HPF
-        passes the whole gyro increment), so the estimate is not pulled towards an older
-        accelerometer angle.
-        """
-        if not self.initialized:
-            self.start(fx, fy, fz)
-        rc = 1.0 / (_TWO_PI * self.cutoff_hz)
-        alpha = dt / (rc + dt) if acc_ok else 0.0
-        self.acc_used = bool(acc_ok)
-        p, q, r = wx - self.bx, wy - self.by, wz - self.bz
-        if self.euler_kinematics:
-            sr, cr = math.sin(self.roll), math.cos(self.roll)
-            cp = math.cos(self.pitch)
-            cp = cp if abs(cp) > 1e-6 else math.copysign(1e-6, cp)
-            tp = math.sin(self.pitch) / cp
-            rates = (p + (q * sr + r * cr) * tp, q * cr - r * sr)
-            yaw_rate = (q * sr + r * cr) / cp
-        else:
-            rates = (p, q)
-            yaw_rate = r
-        if acc_ok:
-            acc = self.accelerometer_angles(fx, fy, fz)
-        for i in (0, 1):
-            # HPF on the integrated gyro angle: x_i − x_{i−1} = rate·ΔT.
-            self.high[i] = (1.0 - alpha) * (self.high[i] + rates[i] * dt)
-            if acc_ok:
-                x = _wrap_near(acc[i], self.low[i])
-                self.low[i] = alpha * x + (1.0 - alpha) * self.low[i]
-        self.low[0] = _wrap(self.low[0])
-        self.roll = _wrap(self.low[0] + self.high[0])
-        self.pitch = self.low[1] + self.high[1]
-        self.yaw = _wrap(self.yaw + yaw_rate * dt)
+        """One sample (:func:`cf_update`): gyro rad/s, accelerometer m/s², ΔT s."""
+        cf_update(self.state, float(wx), float(wy), float(wz), float(fx), float(fy), float(fz),
+                  float(dt), bool(acc_ok))

@@ -18,6 +18,9 @@ range is not used — an unusable accelerometer means pure gyro propagation for 
 unusable gyro sample is not integrated (the next usable one is integrated over both steps, as
 after a lost sample, up to ``max_gap``) and the estimate is unreliable for ``recovery_time``.
 
+The per-sample work is compiled (:mod:`.estimator_kernel`, on the state arrays ``ei`` and
+``ef``); this class is its Python face, and the whole-loop kernel calls the same kernels.
+
 Reliability: the accumulated gyro-only time ``t`` grows by dt on every sample propagated without
 an accelerometer correction (the checks above, or the filter's own gate: MultiWii's 0.92–1.07 g)
 and decays with the filter's correction time constant on corrected samples. The roll/pitch
@@ -25,18 +28,21 @@ stddev is ``orientation_stddev + tilt_drift_rate · t``; the estimate is unrelia
 term exceeds ``orientation_stddev`` (t > ``orientation_stddev / tilt_drift_rate``, 2 s by default).
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 import math
 
+import numpy as np
+
+from bicopter_common.rotations import quat_from_rpy
+
+from . import estimator_kernel as K
 from .complementary import ComplementaryFilter
-from .input_checks import IMPLAUSIBLE, NOT_FINITE, OK, SATURATED, classify
+from .estimator_kernel import COUNTERS, E_COUNTS, E_FILTER, NEF, NEI, METHODS
 from .multiwii import MultiWiiFilter
-from .quaternion import from_euler_zyx, rotate
 from .quaternion_filter import QuaternionFilter
-from .stamp_clock import AHEAD, BACKWARDS, REPEAT, RESYNC, StampClock
+from .stamp_clock import NCF, NCI, StampClock
 from .vqf_backend import VqfFilter
 
-METHODS = ('complementary', 'multiwii', 'quaternion', 'vqf')
 GRAVITY = 9.80665
 
 
@@ -123,69 +129,99 @@ class Estimate:
     reason: str                  # why not reliable ('' if reliable)
 
 
-COUNTERS = ('samples', 'published', 'repeated', 'backwards', 'stamp_jumps', 'resyncs', 'lost',
-            'gated', 'non_finite', 'gyro_implausible', 'acc_implausible', 'gyro_saturated',
-            'acc_saturated', 'gyro_only', 'calibration_restarts')
 # what the diagnostics' message itemises, in this order
 _FLAGS = (('non_finite', 'not finite'), ('gyro_implausible', 'gyro beyond its range'),
           ('acc_implausible', 'accelerometer beyond its range'),
           ('gyro_saturated', 'gyro saturated'), ('acc_saturated', 'accelerometer saturated'))
 
 
-def correction_time(cfg, filt):
-    """``(tau, k)``: the filter's accelerometer correction time constant (s), or, for MultiWii,
-    its fixed weight per sample (2^−GYR_CMPF_FACTOR); the other one is 0."""
-    if isinstance(filt, MultiWiiFilter):
-        return 0.0, 2.0 ** -filt.core.gyr_cmpf_factor
-    if isinstance(filt, ComplementaryFilter):
-        return 1.0 / (2.0 * math.pi * cfg.cutoff_hz), 0.0
-    if isinstance(filt, VqfFilter):
-        return cfg.vqf_tau_acc, 0.0
-    return cfg.tau_acc, 0.0
-
-
-@dataclass
-class _Calibration:
-    time: float = 0.0
-    n: int = 0
-    gyro: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    acc: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
+_FILTERS = {'complementary': ComplementaryFilter, 'multiwii': MultiWiiFilter,
+            'quaternion': QuaternionFilter}
+_QF_SETTINGS = ('tau_acc', 'acc_reject', 'rest_th_gyr', 'rest_th_acc', 'rest_min_t',
+                'tau_rest_bias', 'tau_motion_bias', 'bias_clip', 'reject_max_t',
+                'tau_motion_bias_min')
 
 
 class AttitudeEstimator:
-    """Checks, calibrates and filters IMU samples; see the module docstring."""
+    """Checks, calibrates and filters IMU samples; see the module docstring.
+
+    ``ei``, ``ef``: the kernels' state arrays (:mod:`.estimator_kernel`); ``filter`` the running
+    filter's Python face (over ``ef``; a ``VqfFilter`` for 'vqf'), None before the first sample.
+    """
 
     def __init__(self, config=None):
         self.config = config or EstimatorConfig()
         if self.config.method not in METHODS:
             raise ValueError(f'unknown method {self.config.method!r}; one of {", ".join(METHODS)}')
-        self._mount = from_euler_zyx(*self.config.mounting_rpy)
-        self._mounted = max(abs(v) for v in self._mount[1:]) > 0.0
-        self.counts = dict.fromkeys(COUNTERS, 0)
-        self.clock = StampClock(self.config.max_gap)
+        self.ei = np.zeros(NEI, dtype=np.int64)
+        self.ef = np.zeros(NEF)
+        self._method = METHODS.index(self.config.method)
+        self._mount = quat_from_rpy(*(float(v) for v in self.config.mounting_rpy))
+        self.ef[K.S_METHOD] = self._method
+        self.ef[K.S_MOUNT:K.S_MOUNT + 4] = self._mount
+        self.ef[K.S_MOUNTED] = max(abs(v) for v in self._mount[1:]) > 0.0
+        self.clock = StampClock(self.config.max_gap, self.ei[K.E_CLOCK:K.E_CLOCK + NCI],
+                                self.ef[K.E_CF:K.E_CF + NCF])
         self.filter = None
-        self.calibrated = False
-        self.calibration_failed = False
-        self.bias = (0.0, 0.0, 0.0)
         self.last = None
-        self._calib = _Calibration()
-        self._calib_total = 0.0
-        self.gyro_only_time = 0.0   # accumulated, leaky (module docstring)
-        self._held = 0.0            # s of unusable gyro samples not integrated yet
-        self._tau_c, self._k_c = 0.0, 0.0
-        self._recovery = 0.0
-        self._recovery_reason = ''
-        self._since_start = 0.0
-        self._reported = dict(self.counts)  # counts at the previous status()
         self._limits()
+        self._reported = self.counts  # counts at the previous status()
 
     def _limits(self):
         cfg = self.config
-        self._acc_fs = cfg.acc_full_scale_g * GRAVITY
-        self._gyro_fs = math.radians(cfg.gyro_full_scale_dps)
+        ef = self.ef
+        ef[K.S_ACC_FS] = cfg.acc_full_scale_g * GRAVITY
+        ef[K.S_GYRO_FS] = math.radians(cfg.gyro_full_scale_dps)
+        ef[K.S_CAL_TIME] = cfg.calibration_time
+        ef[K.S_CAL_TOL] = cfg.calibration_gyro_tolerance
+        ef[K.S_CAL_TIMEOUT] = cfg.calibration_timeout
+        ef[K.S_MAX_GAP] = cfg.max_gap
+        ef[K.S_RECOVERY] = cfg.recovery_time
+        ef[K.S_STDDEV] = cfg.orientation_stddev
+        ef[K.S_TILT_DRIFT] = cfg.tilt_drift_rate
+        ef[K.S_YAW_DRIFT] = cfg.yaw_drift_rate
+        s = K.S_FILTER
+        ef[s:s + 10] = [float(getattr(cfg, name)) for name in _QF_SETTINGS]
+        ef[s + 10] = cfg.cutoff_hz
+        ef[s + 11] = float(cfg.euler_kinematics)
         self.clock.set_max_gap(cfg.max_gap)
         if self.filter is not None:
-            self._tau_c, self._k_c = correction_time(cfg, self.filter)
+            self._correction_time()
+
+    def _correction_time(self):
+        if self._method == K.M_VQF:
+            self.ef[K.E_TAU_C], self.ef[K.E_K_C] = self.config.vqf_tau_acc, 0.0
+        else:
+            self.ef[K.E_TAU_C], self.ef[K.E_K_C] = K.correction_time(self.ef)
+
+    # -- state, as attributes ------------------------------------------------------------
+
+    @property
+    def counts(self):
+        """The counters (:data:`~.estimator_kernel.COUNTERS`) as a dict (a copy)."""
+        return dict(zip(COUNTERS, self.ei[E_COUNTS:E_COUNTS + len(COUNTERS)].tolist()))
+
+    @property
+    def calibrated(self):
+        return bool(self.ef[K.E_CALIBRATED])
+
+    @property
+    def calibration_failed(self):
+        return bool(self.ef[K.E_CAL_FAILED])
+
+    @property
+    def bias(self):
+        """The calibrated gyro bias (rad/s), zeros before the calibration."""
+        return tuple(self.ef[K.E_BIAS:K.E_BIAS + 3].tolist())
+
+    @property
+    def gyro_only_time(self):
+        """Accumulated, leaky gyro-only time (s) (module docstring)."""
+        return float(self.ef[K.E_GYRO_ONLY])
+
+    @gyro_only_time.setter
+    def gyro_only_time(self, value):
+        self.ef[K.E_GYRO_ONLY] = value
 
     # -- settings ------------------------------------------------------------------------
 
@@ -209,138 +245,45 @@ class AttitudeEstimator:
         'repeat' returns the cached estimate of the same stamp, 'dropped' returns None. Never
         raises on finite or non-finite floats.
         """
-        cfg = self.config
-        c = self.counts
-        c['samples'] += 1
-        clock = self.clock
-        code = clock.step(stamp_ns)
-        if code == REPEAT:
-            c['repeated'] += 1
+        args = (self.ei, self.ef, int(stamp_ns), float(gyro[0]), float(gyro[1]),
+                float(gyro[2]), float(acc[0]), float(acc[1]), float(acc[2]))
+        if self._method == K.M_VQF:
+            status = self._process_vqf(*args)
+        else:
+            status = K.process(*args)
+            if self.filter is None and status == K.ST_OK:
+                self.filter = _FILTERS[self.config.method].over(self.ef[E_FILTER:])
+        if status == K.ST_REPEAT:
             return 'repeat', self.last
-        if code == BACKWARDS:
-            c['backwards'] += 1
+        if status == K.ST_DROPPED:
             return 'dropped', None
-        if code == AHEAD:
-            c['stamp_jumps'] += 1
-            return 'dropped', None
-        if code == RESYNC:
-            c['resyncs'] += 1
-            self._mark_recovery(f'stamps resynchronised after a jump of '
-                                f'{clock.jump_ns * 1e-9:+.3f} s')
-        if clock.lost:
-            c['lost'] += clock.lost
-        dt = clock.dt
+        self.last = self._estimate(int(stamp_ns))
+        return 'ok', self.last
 
-        wx, wy, wz = gyro
-        fx, fy, fz = acc
-        gyro_state = classify(wx, wy, wz, self._gyro_fs)
-        acc_state = classify(fx, fy, fz, self._acc_fs)
-        gyro_ok = gyro_state <= SATURATED
-        acc_ok = acc_state <= SATURATED
-        if gyro_state != OK or acc_state != OK:
-            self._count_flags(gyro_state, acc_state)
-        if not gyro_ok:
-            wx = wy = wz = 0.0
-            self._mark_recovery('gyro sample not finite' if gyro_state == NOT_FINITE else
-                                f'gyro sample beyond {cfg.gyro_full_scale_dps:g} °/s')
-        elif gyro_state == SATURATED:
-            self._mark_recovery('gyro saturated')
-        if not acc_ok:
-            fx = fy = fz = 0.0
-        if self._mounted:
-            wx, wy, wz = rotate(self._mount, (wx, wy, wz))
-            fx, fy, fz = rotate(self._mount, (fx, fy, fz))
-
+    def _process_vqf(self, ei, ef, stamp_ns, *sample):
+        """:func:`~.estimator_kernel.process` with the VQF filter in Python between the steps."""
+        (status, action, dt, step, wx, wy, wz, fx, fy, fz, acc_ok, gyro_ok,
+         clean) = K.pre(ei, ef, stamp_ns, *sample)
+        if status != K.ST_OK:
+            return status
         used = False
-        if self.filter is None:
-            self._start_filter((fx, fy, fz) if acc_ok else (0.0, 0.0, GRAVITY))
-        elif not gyro_ok:
-            self._held += dt
-        elif dt > 0.0:
-            step = dt
-            if self._held > 0.0:  # bridge samples whose gyro was unusable, as after lost ones
-                if self._held + dt <= cfg.max_gap:
-                    step += self._held
-                self._held = 0.0
-            filt = self.filter
-            filt.update(wx, wy, wz, fx, fy, fz, step, acc_ok)
-            used = filt.core.acc_used if self._k_c else filt.acc_used
-        if dt > 0.0:
-            self._recovery = max(0.0, self._recovery - dt)
-            if used:
-                k = self._k_c or min(1.0, dt / self._tau_c)
-                self.gyro_only_time -= k * self.gyro_only_time
-            else:
-                self.gyro_only_time += dt
-                c['gyro_only'] += 1
-        self._since_start += dt
-        calibrating = (not self.calibrated and not self.calibration_failed
-                       and cfg.calibration_time > 0.0)
-        if calibrating:
-            self._calibrate(dt, (wx, wy, wz), (fx, fy, fz),
-                            gyro_state == OK and acc_state == OK)
-        est = self._estimate(stamp_ns, (wx, wy, wz) if gyro_ok else None, (fx, fy, fz))
-        if calibrating and not self.calibrated:
-            big = (0.1 ** 2, 0.0, 0.0, 0.0, 0.1 ** 2, 0.0, 0.0, 0.0, math.pi ** 2)
-            est.orientation_covariance = big
-            est.reliable = False
-            est.reason = 'calibrating gyro bias'
-        self.last = est
-        c['published'] += 1
-        return 'ok', est
+        if action == K.A_START:
+            self._start_vqf((fx, fy, fz) if acc_ok else (0.0, 0.0, GRAVITY))
+        elif action == K.A_UPDATE:
+            self.filter.update(wx, wy, wz, fx, fy, fz, step, acc_ok)
+            used = self.filter.acc_used
+        calibrating, restart = K.account(ei, ef, dt, used, wx, wy, wz, fx, fy, fz, clean)
+        if restart:
+            n = ef[K.E_CAL_N]
+            self._start_vqf(tuple(float(v) / n for v in ef[K.E_CAL_ACC:K.E_CAL_ACC + 3]))
+        K.estimate(ei, ef, tuple(float(v) for v in self.filter.quaternion),
+                   tuple(float(v) for v in self.filter.bias), gyro_ok, wx, wy, wz, fx, fy, fz,
+                   calibrating)
+        return status
 
-    def _count_flags(self, gyro_state, acc_state):
-        c = self.counts
-        c['gated'] += 1
-        if gyro_state == NOT_FINITE or acc_state == NOT_FINITE:
-            c['non_finite'] += 1
-        if gyro_state == IMPLAUSIBLE:
-            c['gyro_implausible'] += 1
-        elif gyro_state == SATURATED:
-            c['gyro_saturated'] += 1
-        if acc_state == IMPLAUSIBLE:
-            c['acc_implausible'] += 1
-        elif acc_state == SATURATED:
-            c['acc_saturated'] += 1
-
-    def _mark_recovery(self, reason):
-        self._recovery = self.config.recovery_time
-        self._recovery_reason = reason
-
-    def _calibrate(self, dt, w, f, clean):
-        """Average the gyro over ``calibration_time`` of rest; then restart the filter with it.
-
-        The filter runs meanwhile (bias 0, flagged unreliable), so a vehicle that moves during
-        start-up still gets an estimate; a rest period restarts the average (counted); after
-        ``calibration_timeout`` the filter simply continues and relies on its own bias estimate.
-        Only samples the input checks passed unflagged (``clean``) are averaged.
-        """
-        cfg = self.config
-        c = self._calib
-        self._calib_total += dt
-        if clean:
-            if c.n:
-                tol = cfg.calibration_gyro_tolerance
-                if (abs(w[0] - c.gyro[0] / c.n) > tol or abs(w[1] - c.gyro[1] / c.n) > tol
-                        or abs(w[2] - c.gyro[2] / c.n) > tol):
-                    self.counts['calibration_restarts'] += 1
-                    self._calib = c = _Calibration()
-            c.n += 1
-            c.time += dt
-            for i in range(3):
-                c.gyro[i] += w[i]
-                c.acc[i] += f[i]
-        if c.n and c.time >= cfg.calibration_time:
-            self.bias = tuple(v / c.n for v in c.gyro)
-            self.calibrated = True
-            self._start_filter(tuple(v / c.n for v in c.acc))
-        elif self._calib_total >= cfg.calibration_timeout:
-            self.calibration_failed = True
-
-    def _start_filter(self, acc):
-        """A new filter with the current bias, its attitude from ``acc`` (base_link)."""
+    def _start_vqf(self, acc):
         period = self.clock.period_ns * 1e-9
-        self.filter = make_filter(self.config, sample_time=period)
+        self.filter = VqfFilter(sample_time=period, tau_acc=self.config.vqf_tau_acc)
         if self.calibrated:
             self.filter.set_bias(*self.bias)
         dt = period if period > 0.0 else None
@@ -348,32 +291,39 @@ class AttitudeEstimator:
             self.filter.start(acc[0], acc[1], acc[2], dt)
         except ValueError:
             self.filter.start(0.0, 0.0, GRAVITY, dt)
-        self._tau_c, self._k_c = correction_time(self.config, self.filter)
-        self._since_start = 0.0
+        K.started(self.ef)
+        self._correction_time()
+
+    def _reason(self, code):
+        cfg = self.config
+        ef = self.ef
+        if code == K.R_NONE:
+            return ''
+        if code == K.R_CALIBRATING:
+            return 'calibrating gyro bias'
+        if code == K.R_DRIFT:
+            return (f'{ef[K.O_GYRO_ONLY]:.1f} s of gyro-only propagation: drift bound '
+                    f'{math.degrees(ef[K.O_DRIFT]):.1f}° above the stated '
+                    f'{math.degrees(cfg.orientation_stddev):.1f}°')
+        if code == K.R_RESYNC:
+            return (f'stamps resynchronised after a jump of '
+                    f'{int(self.ei[K.E_RECOVERY_JUMP]) * 1e-9:+.3f} s')
+        if code == K.R_GYRO_NOT_FINITE:
+            return 'gyro sample not finite'
+        if code == K.R_GYRO_BEYOND:
+            return f'gyro sample beyond {cfg.gyro_full_scale_dps:g} °/s'
+        return 'gyro saturated'
+
+    def _estimate(self, stamp_ns):
+        out = self.ef[K.O_Q:K.O_REASON + 1].tolist()
+        reason = self._reason(int(out[-1]))
+        return Estimate(stamp_ns, tuple(out[0:4]), tuple(out[4:7]), tuple(out[7:10]),
+                        tuple(out[10:19]), not reason, reason)
 
     def tilt_stddev(self):
         """Roll/pitch standard deviation (rad) now: ``orientation_stddev`` + the drift bound."""
         cfg = self.config
         return cfg.orientation_stddev + cfg.tilt_drift_rate * self.gyro_only_time
-
-    def _estimate(self, stamp_ns, w, f):
-        cfg = self.config
-        filt = self.filter
-        q = filt.quaternion
-        b = filt.bias
-        rates = (w[0] - b[0], w[1] - b[1], w[2] - b[2]) if w is not None else (0.0, 0.0, 0.0)
-        drift = cfg.tilt_drift_rate * self.gyro_only_time
-        tilt = cfg.orientation_stddev + drift
-        yaw = min(math.pi, cfg.orientation_stddev + cfg.yaw_drift_rate * self._since_start)
-        cov = (tilt * tilt, 0.0, 0.0, 0.0, tilt * tilt, 0.0, 0.0, 0.0, yaw * yaw)
-        reason = ''
-        if self._recovery > 0.0:
-            reason = self._recovery_reason
-        elif drift > cfg.orientation_stddev:
-            reason = (f'{self.gyro_only_time:.1f} s of gyro-only propagation: drift bound '
-                      f'{math.degrees(drift):.1f}° above the stated '
-                      f'{math.degrees(cfg.orientation_stddev):.1f}°')
-        return Estimate(stamp_ns, q, rates, f, cov, not reason, reason)
 
     # -- for the shell -------------------------------------------------------------------
 
@@ -394,7 +344,7 @@ class AttitudeEstimator:
         """
         c = self.counts
         d = {k: c[k] - self._reported[k] for k in c}
-        self._reported = dict(c)
+        self._reported = c
         if self.last is None:
             return 2, 'no IMU sample received yet'
         parts = []

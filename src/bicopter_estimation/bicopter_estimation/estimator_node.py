@@ -33,9 +33,9 @@ from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import loop_qos
+from bicopter_common.rotations import quat_to_rpy
 
 from .estimator import METHODS, AttitudeEstimator, EstimatorConfig, rotate_covariance
-from .quaternion import euler_zyx
 
 _D = EstimatorConfig()
 _DEG = math.pi / 180.0
@@ -172,7 +172,7 @@ class AttitudeEstimatorNode(Node):
                              self._rotated(msg.angular_velocity_covariance),
                              est.linear_acceleration,
                              self._rotated(msg.linear_acceleration_covariance))
-        att = cdr.encode_vector3_stamped(msg.stamp_ns, self.frame_id, *euler_zyx(est.quaternion))
+        att = cdr.encode_vector3_stamped(msg.stamp_ns, self.frame_id, *quat_to_rpy(*est.quaternion))
         self.pub_imu.publish(out)
         self.pub_att.publish(att)
         self.cached = (out, att)

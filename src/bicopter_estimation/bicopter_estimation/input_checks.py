@@ -20,11 +20,14 @@ in the sensor's own axes (before the mounting rotation, because the sensor clips
 
 import math
 
+from bicopter_common.jit import kernel
+
 OK, SATURATED, IMPLAUSIBLE, NOT_FINITE = 0, 1, 2, 3
 SATURATION = 0.999  # a reading at or above this fraction of the full scale is clipped
 PLAUSIBLE = 1.05    # readings above this multiple of the full scale cannot come from the sensor
 
 
+@kernel
 def classify(x, y, z, full_scale):
     """State (``OK`` … ``NOT_FINITE``) of one reading against ``full_scale`` (same unit, > 0)."""
     ax = abs(x)

@@ -1,14 +1,11 @@
-"""Scalar quaternion helpers and attitude conversions (the correct forms of ``eq2w20``–``eq2w22``).
+"""Attitude from gravity: the correct forms of ``eq2w20``–``eq2w22`` and the DMP library's angles.
 
 Quaternions are tuples ``(w, x, y, z)``, Hamilton convention, rotating body-frame vectors into the
-world frame (REP-103: body ``base_link`` FLU, world ENU). Plain ``math`` on floats: these run once
-per IMU sample, where numpy's per-call overhead on 3-vectors costs more than the arithmetic.
+world frame (REP-103: body ``base_link`` FLU, world ENU). The general rotation maths — products,
+conjugates, vector rotation, ZYX Euler angles (``eq2w22`` corrected: REP-103 ``(roll, pitch,
+yaw)``, what the ``attitude`` topic carries) — is :mod:`bicopter_common.rotations`'. These are
+kernels (:mod:`bicopter_common.jit`), callable from Python and from the filters' kernels.
 
-Sign conventions of the angle outputs:
-
-- :func:`euler_zyx` returns REP-103 ``(roll, pitch, yaw)``: R = Rz(yaw)·Ry(pitch)·Rx(roll);
-  positive roll lowers the right side, positive pitch lowers the nose, positive yaw turns the
-  nose left. This is what the ``attitude`` topic carries.
 - :func:`yaw_pitch_roll` is the MPU6050 DMP library's ``dmpGetYawPitchRoll`` (yaw sign made
   consistent): aircraft signs (yaw right positive, pitch nose up positive, roll right side down
   positive), pitch from the gravity vector so it stays defined through ±90°.
@@ -16,24 +13,10 @@ Sign conventions of the angle outputs:
 
 import math
 
-from bicopter_common.rotations import quat_from_rpy, quat_to_rpy
+from bicopter_common.jit import kernel
 
 
-def multiply(a, b):
-    """Hamilton product ``a ⊗ b`` of two ``(w, x, y, z)`` tuples."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
-
-
-def conjugate(q):
-    """Inverse of a unit quaternion."""
-    return (q[0], -q[1], -q[2], -q[3])
-
-
+@kernel
 def normalize(q):
     """``q / |q|``; the identity for a zero or non-finite quaternion."""
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -42,18 +25,7 @@ def normalize(q):
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
-def rotate(q, v):
-    """Rotate the 3-vector ``v`` by the unit quaternion ``q`` (``q v q*``)."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    return (vx + w * tx + y * tz - z * ty,
-            vy + w * ty + z * tx - x * tz,
-            vz + w * tz + x * ty - y * tx)
-
-
+@kernel
 def gravity(q):
     """World up (+z) expressed in the body frame, unit length: what a resting accelerometer reads.
 
@@ -66,6 +38,7 @@ def gravity(q):
             w * w - x * x - y * y + z * z)
 
 
+@kernel
 def yaw_pitch_roll(q):
     """``(yaw, pitch, roll)`` in rad with aircraft signs: the DMP library's ``dmpGetYawPitchRoll``.
 
@@ -74,7 +47,8 @@ def yaw_pitch_roll(q):
     as the library does. Yaw: the library's ``atan2(2q_xq_y − 2q_wq_z, 2q_w² + 2q_x² − 1)`` is the
     yaw of the *conjugate* quaternion, inconsistent with its own gravity formula (it agrees only
     when q_x q_y = 0); with one convention throughout the numerator is ``−2(q_xq_y + q_wq_z)``.
-    For an upright body this gives exactly ``(−yaw, −pitch, roll)`` of :func:`euler_zyx`.
+    For an upright body this gives exactly ``(−yaw, −pitch, roll)`` of
+    :func:`bicopter_common.rotations.quat_to_rpy`.
     """
     w, x, y, z = q
     gx, gy, gz = gravity(q)
@@ -86,20 +60,7 @@ def yaw_pitch_roll(q):
     return yaw, pitch, roll
 
 
-def euler_zyx(q):
-    """REP-103 ``(roll, pitch, yaw)`` in rad of a body→world quaternion (R = Rz·Ry·Rx).
-
-    This is the correct form of ``eq2w22`` for a body→world quaternion. At ±90° pitch roll and yaw
-    are not separable; the split there follows the formula (pitch is clamped into [−π/2, π/2]).
-    """
-    return quat_to_rpy(*q)
-
-
-def from_euler_zyx(roll, pitch, yaw):
-    """Body→world quaternion of REP-103 ZYX angles (rad)."""
-    return quat_from_rpy(roll, pitch, yaw)
-
-
+@kernel
 def from_gravity(ax, ay, az):
     """The heading-free body→world quaternion whose :func:`gravity` is the direction of ``a``.
 
@@ -118,6 +79,7 @@ def from_gravity(ax, ay, az):
     return (0.0, 1.0, 0.0, 0.0)
 
 
+@kernel
 def inclination_angle(q_a, q_b):
     """Angle (rad) between the body-frame gravity directions of two body→world quaternions.
 

@@ -21,10 +21,58 @@ Stamps are integer nanoseconds. Each stamp is one of:
 The nominal period is a :class:`~.period.PeriodTracker`'s (robust to lost samples and jitter).
 """
 
-from .period import PeriodTracker
+import numpy as np
+
+from bicopter_common.jit import kernel, state_field
+
+from .period import NT, PeriodTracker, period_step
 
 FIRST, NEXT, REPEAT, BACKWARDS, AHEAD, RESYNC = range(6)
 RESYNC_SAMPLES = 3
+# integer state (int64): started, last stamp, max_gap (ns), lost, jump (ns), candidate stamp and
+# count; float state: the period tracker's (ns), then dt (s)
+C_STARTED, C_LAST, C_MAX_GAP, C_LOST, C_JUMP, C_CAND, C_CAND_N = range(7)
+NCI = 7
+C_DT = NT
+NCF = NT + 1
+
+
+@kernel
+def clock_step(ci, cf, stamp_ns):
+    """Classify ``stamp_ns`` (int) against the clock state ``ci`` (NCI int64) and ``cf`` (NCF
+    float64) and update it; see the module docstring for the codes."""
+    if ci[C_STARTED] == 0:
+        ci[C_STARTED] = 1
+        ci[C_LAST] = stamp_ns
+        cf[C_DT] = 0.0
+        ci[C_LOST] = 0
+        return FIRST
+    d = stamp_ns - ci[C_LAST]
+    if d == 0:
+        return REPEAT
+    if 0 < d <= ci[C_MAX_GAP]:
+        ci[C_CAND_N] = 0
+        ci[C_LAST] = stamp_ns
+        ci[C_LOST] = period_step(cf[:NT], float(d)) - 1
+        cf[C_DT] = d * 1e-9
+        return NEXT
+    n = ci[C_CAND_N]
+    if n and 0 <= stamp_ns - ci[C_CAND] <= ci[C_MAX_GAP]:
+        n += 1
+    else:
+        n = 1
+    ci[C_CAND] = stamp_ns
+    if n >= RESYNC_SAMPLES:
+        ci[C_CAND_N] = 0
+        ci[C_JUMP] = d
+        ci[C_LAST] = stamp_ns
+        p = cf[0]
+        cf[C_DT] = p * 1e-9
+        # forward: the samples of the jump that never came (the candidates were dropped)
+        ci[C_LOST] = max(0, int(d / p + 0.5) - RESYNC_SAMPLES) if d > 0 and p > 0.0 else 0
+        return RESYNC
+    ci[C_CAND_N] = n
+    return BACKWARDS if d < 0 else AHEAD
 
 
 class StampClock:
@@ -32,22 +80,24 @@ class StampClock:
 
     After ``NEXT``/``RESYNC``/``FIRST``: :attr:`dt` is the integration step (s) and :attr:`lost`
     the samples missing before this one. After ``RESYNC``: :attr:`jump_ns` is how far the timeline
-    moved (ns, negative backwards).
+    moved (ns, negative backwards). ``ci``, ``cf``: the kernel's arrays (views into a larger
+    state when given).
     """
 
-    __slots__ = ('max_gap_ns', 'started', 'last_ns', 'period', 'dt', 'lost', 'jump_ns',
-                 '_cand_ns', '_cand_n')
+    __slots__ = ('ci', 'cf', 'period')
 
-    def __init__(self, max_gap):
-        self.max_gap_ns = round(max_gap * 1e9)
-        self.started = False
-        self.last_ns = 0
-        self.period = PeriodTracker()  # in ns
-        self.dt = 0.0
-        self.lost = 0
-        self.jump_ns = 0
-        self._cand_ns = 0
-        self._cand_n = 0
+    def __init__(self, max_gap, ci=None, cf=None):
+        self.ci = np.zeros(NCI, dtype=np.int64) if ci is None else ci
+        self.cf = np.zeros(NCF) if cf is None else cf
+        self.period = PeriodTracker(self.cf[:NT])  # in ns
+        self.set_max_gap(max_gap)
+
+    started = state_field(C_STARTED, bool, 'ci')
+    last_ns = state_field(C_LAST, int, 'ci')
+    max_gap_ns = state_field(C_MAX_GAP, int, 'ci')
+    lost = state_field(C_LOST, int, 'ci')
+    jump_ns = state_field(C_JUMP, int, 'ci')
+    dt = state_field(C_DT, float, 'cf')
 
     @property
     def period_ns(self):
@@ -56,39 +106,8 @@ class StampClock:
 
     def set_max_gap(self, max_gap):
         """Largest step (s) that continues the timeline."""
-        self.max_gap_ns = round(max_gap * 1e9)
+        self.ci[C_MAX_GAP] = round(max_gap * 1e9)
 
     def step(self, stamp_ns):
         """Classify ``stamp_ns``; see the module docstring for the codes."""
-        if not self.started:
-            self.started = True
-            self.last_ns = stamp_ns
-            self.dt = 0.0
-            self.lost = 0
-            return FIRST
-        d = stamp_ns - self.last_ns
-        if d == 0:
-            return REPEAT
-        if 0 < d <= self.max_gap_ns:
-            self._cand_n = 0
-            self.last_ns = stamp_ns
-            self.lost = self.period.step(d) - 1
-            self.dt = d * 1e-9
-            return NEXT
-        n = self._cand_n
-        if n and 0 <= stamp_ns - self._cand_ns <= self.max_gap_ns:
-            n += 1
-        else:
-            n = 1
-        self._cand_ns = stamp_ns
-        if n >= RESYNC_SAMPLES:
-            self._cand_n = 0
-            self.jump_ns = d
-            self.last_ns = stamp_ns
-            p = self.period.period
-            self.dt = p * 1e-9
-            # forward: the samples of the jump that never came (the candidates were dropped)
-            self.lost = max(0, int(d / p + 0.5) - RESYNC_SAMPLES) if d > 0 and p > 0.0 else 0
-            return RESYNC
-        self._cand_n = n
-        return BACKWARDS if d < 0 else AHEAD
+        return clock_step(self.ci, self.cf, int(stamp_ns))

@@ -8,12 +8,14 @@ q(t) exactly, and the specific force of a body that only rotates (gravity reacti
 
 import math
 
-from .quaternion import conjugate, from_euler_zyx, gravity as gravity_dir, multiply
+from bicopter_common.rotations import quat_conjugate, quat_from_rpy, quat_multiply
+
+from .quaternion import gravity as gravity_dir
 
 
 def body_rate(q0, q1, dt):
     """Constant body rate (rad/s) turning ``q0`` into ``q1`` in ``dt`` (q1 = q0 ⊗ exp(ω dt/2))."""
-    d = multiply(conjugate(q0), q1)
+    d = quat_multiply(quat_conjugate(q0), q1)
     if d[0] < 0.0:
         d = (-d[0], -d[1], -d[2], -d[3])
     s = math.sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
@@ -26,11 +28,11 @@ def body_rate(q0, q1, dt):
 
 def imu_samples(attitude, seconds, dt, gyro_bias=(0.0, 0.0, 0.0), gravity=9.81):
     """Yield ``(t, q, gyro, acc)`` every ``dt`` from ``dt`` to ``seconds`` (module docstring)."""
-    q_prev = from_euler_zyx(*attitude(0.0))
+    q_prev = quat_from_rpy(*attitude(0.0))
     n = int(round(seconds / dt))
     for i in range(1, n + 1):
         t = i * dt
-        q = from_euler_zyx(*attitude(t))
+        q = quat_from_rpy(*attitude(t))
         w = body_rate(q_prev, q, dt)
         gyro = (w[0] + gyro_bias[0], w[1] + gyro_bias[1], w[2] + gyro_bias[2])
         gx, gy, gz = gravity_dir(q)

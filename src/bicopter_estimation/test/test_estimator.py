@@ -5,7 +5,8 @@ import math
 import pytest
 
 from bicopter_estimation.estimator import AttitudeEstimator, EstimatorConfig, rotate_covariance
-from bicopter_estimation.quaternion import euler_zyx, from_euler_zyx, gravity
+from bicopter_common.rotations import quat_from_rpy, quat_to_rpy
+from bicopter_estimation.quaternion import gravity
 from bicopter_estimation.quaternion_filter import QuaternionFilter
 
 P = 2_800_000  # ns
@@ -27,7 +28,7 @@ def test_calibration_removes_the_bias_then_the_estimate_is_reliable(method):
     status, e = feed(est, 1000, gyro=bias, start=100)
     assert est.calibrated and e.reliable
     assert e.angular_velocity == pytest.approx((0, 0, 0), abs=2e-3)
-    assert abs(euler_zyx(e.quaternion)[2]) < math.radians(0.5)  # yaw does not drift
+    assert abs(quat_to_rpy(*e.quaternion)[2]) < math.radians(0.5)  # yaw does not drift
     assert est.status()[0] == 0
 
 
@@ -94,13 +95,13 @@ def test_a_clipped_gyro_is_integrated_at_the_clip_an_impossible_one_not_at_all()
     est = AttitudeEstimator(cfg)
     feed(est, 10)
     _, before = est.process(11 * P, (1e30, 0.0, 0.0), (0.0, 0.0, 9.81))
-    assert math.degrees(abs(euler_zyx(before.quaternion)[0])) < 1e-9  # not turned (old: 132°)
+    assert math.degrees(abs(quat_to_rpy(*before.quaternion)[0])) < 1e-9  # not turned (old: 132°)
     assert not before.reliable and 'beyond 2000' in before.reason
     est.process(12 * P, (1e200, -1e200, 1e200), (0.0, 0.0, 9.81))    # |w| overflows: no raise
     est.process(13 * P, (0.0, 0.0, 0.0), (0.0, 0.0, 9.81))  # integrated over 13P − 10P
-    assert math.degrees(abs(euler_zyx(est.last.quaternion)[0])) < 1e-9
+    assert math.degrees(abs(quat_to_rpy(*est.last.quaternion)[0])) < 1e-9
     est.process(14 * P, (math.radians(2000.0), 0.0, 0.0), (0.0, 0.0, 9.81))
-    roll = euler_zyx(est.last.quaternion)[0]
+    roll = quat_to_rpy(*est.last.quaternion)[0]
     assert roll == pytest.approx(math.radians(2000.0) * P * 1e-9, rel=1e-3)  # the clip's turn
     assert (est.counts['gyro_implausible'], est.counts['gyro_saturated']) == (2, 1)
 
@@ -208,14 +209,14 @@ def test_diagnostics_give_the_share_of_gated_samples():
 
 def test_mounting_rotation_is_undone():
     mount = (0.0, 0.0, math.pi / 2)  # imu_link yawed 90° on base_link
-    true = from_euler_zyx(0.1, -0.2, 0.0)
+    true = quat_from_rpy(0.1, -0.2, 0.0)
     g = [9.81 * v for v in gravity(true)]
     # what the mounted IMU reads: v_imu = Rmᵀ v_base (imu x = base y, imu y = −base x)
     acc_imu = (g[1], -g[0], g[2])
     est = AttitudeEstimator(EstimatorConfig(method='quaternion', mounting_rpy=mount,
                                             calibration_time=0.5))
     _, e = feed(est, 400, gyro=(0.0, 0.3, 0.0), acc=acc_imu)
-    roll, pitch, _ = euler_zyx(e.quaternion)
+    roll, pitch, _ = quat_to_rpy(*e.quaternion)
     assert (roll, pitch) == pytest.approx((0.1, -0.2), abs=1e-3)
     assert e.linear_acceleration == pytest.approx(g, abs=1e-9)
     cov = rotate_covariance(est.mounting_quaternion(), (1.0, 0, 0, 0, 2.0, 0, 0, 0, 3.0))

@@ -6,7 +6,8 @@ import pytest
 
 from bicopter_estimation.complementary import ComplementaryFilter
 from bicopter_estimation.multiwii import MultiWiiFilter
-from bicopter_estimation.quaternion import from_euler_zyx, gravity, inclination_angle
+from bicopter_common.rotations import quat_from_rpy
+from bicopter_estimation.quaternion import gravity, inclination_angle
 from bicopter_estimation.quaternion_filter import QuaternionFilter
 from bicopter_estimation.synthetic import imu_samples
 from bicopter_estimation.vqf_backend import VqfFilter
@@ -101,7 +102,7 @@ def test_an_unusable_accelerometer_sample_means_pure_gyro_propagation(name):
     that keeps decaying, would go on pulling it towards that reading)."""
     f = NO_BIAS[name]()
     f.start(0.0, 0.0, 9.81, DT)
-    q = from_euler_zyx(0.3, 0.0, 0.0)
+    q = quat_from_rpy(0.3, 0.0, 0.0)
     g = [9.81 * v for v in gravity(q)]
     for _ in range(300):  # level start, body tilted 0.3 rad: the correction is under way
         f.update(0.0, 0.0, 0.0, *g, DT)
@@ -125,7 +126,7 @@ def test_lost_samples_do_not_disturb_the_quaternion_filters_low_pass():
     with a constant reading, feeding the sample after a gap once per period it stands for is
     exactly what the lost samples would have done, so the estimate must match the run without
     losses (a low-pass filter whose coefficients switch for the long step gets a transient)."""
-    q = from_euler_zyx(0.3, -0.2, 0.0)
+    q = quat_from_rpy(0.3, -0.2, 0.0)
     g = [9.81 * v for v in gravity(q)]
     full, lossy = (QuaternionFilter(tau_motion_bias=0.0, tau_rest_bias=0.0) for _ in range(2))
     full.start(0.0, 0.0, 9.81, DT)
@@ -143,7 +144,7 @@ def test_lost_samples_do_not_disturb_the_quaternion_filters_low_pass():
 
 
 def test_jittered_steps_keep_a_still_estimate_where_it_is():
-    q = from_euler_zyx(0.2, -0.1, 0.0)
+    q = quat_from_rpy(0.2, -0.1, 0.0)
     g = [9.81 * v for v in gravity(q)]
     f = QuaternionFilter()
     for k in range(8000):
@@ -173,7 +174,7 @@ def test_quaternion_filter_survives_an_overflowing_gyro():
 
 def test_spike_rejection_cuts_taps():
     att = (0.2, 0.1, 0.0)
-    q = from_euler_zyx(*att)
+    q = quat_from_rpy(*att)
     g = [9.81 * v for v in gravity(q)]
     errors = {}
     for reject in (0.0, 5.0):

@@ -18,7 +18,7 @@ import threading
 import time
 
 from bicopter_common.conventions import AIRCRAFT_SIGNS
-from bicopter_estimation.quaternion import euler_zyx
+from bicopter_common.rotations import quat_to_rpy
 
 SIGNS = ('rep103', 'aircraft')
 """Sign conventions a page may ask for: REP-103 (FLU, as on the topics) or the paper's aircraft
@@ -93,7 +93,7 @@ def vector3_points(msg):
 def odometry_points(msg):
     """Ground truth ``Odometry`` → ``[t, roll°, pitch°, yaw°]`` of its orientation."""
     q = msg.pose.pose.orientation
-    return [stamp_sec(msg.header), *_deg(*euler_zyx((q.w, q.x, q.y, q.z)))]
+    return [stamp_sec(msg.header), *_deg(*quat_to_rpy(q.w, q.x, q.y, q.z))]
 
 
 def gyro_points(msg):

@@ -11,7 +11,7 @@ import numpy as np
 
 from bicopter_bags.errors import BagError
 from bicopter_bags.reader import check_topics, deserializer, iter_messages, open_bag
-from bicopter_estimation.quaternion import euler_zyx
+from bicopter_common.rotations import quat_to_rpy
 
 AXES = ('roll', 'pitch', 'yaw')
 TOPICS = {
@@ -98,7 +98,7 @@ def load_run(path, attitude_topic='attitude', truth_topic='sim/state',
             elif topic == names['truth']:
                 q = msg.pose.pose.orientation
                 raw['truth'][0].append(_stamp(msg, bag_ns))
-                raw['truth'][1].append(euler_zyx((q.w, q.x, q.y, q.z)))
+                raw['truth'][1].append(quat_to_rpy(q.w, q.x, q.y, q.z))
             elif topic in terms_topics:
                 box = terms[terms_topics[topic]]
                 box[0].append(_stamp(msg, bag_ns))
