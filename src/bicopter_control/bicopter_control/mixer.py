@@ -26,9 +26,17 @@ servos mirror-mounted (PWM above centre tilts the left rotor forward and the rig
 a positive FLU yaw torque needs the left rotor back and the right one forward, so the FLU graph
 uses the yaw bits reversed (:data:`FLU_DIRECTIONS`); MultiWii's yaw gyro is clockwise-positive,
 which is the same reversal done on the sensor side.
+
+The mix itself is the kernel :func:`mix_kernel` (:mod:`bicopter_common.jit`) on the limits packed
+by :func:`mixer_params`; :func:`mix` and :func:`mix_multiwii_int` are its Python faces, and the
+whole-loop kernel calls it directly.
 """
 
 from dataclasses import dataclass, field
+
+import numpy as np
+
+from bicopter_common.jit import kernel
 
 MOTOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
 
@@ -92,8 +100,81 @@ class MixResult:
         return (self.motor_left, self.motor_right, self.servo_left, self.servo_right)
 
 
+# the limits array of mix_kernel
+(X_MIN_THROTTLE, X_MAX_THROTTLE, X_MIN_COMMAND, X_SERVO_MIN, X_SERVO_MAX, X_MIDDLE_LEFT,
+ X_MIDDLE_RIGHT, X_PITCH_LEFT, X_PITCH_RIGHT, X_YAW_LEFT, X_YAW_RIGHT, X_KEEP_AUTHORITY_LOW,
+ X_MIN_CHECK, X_IDLE_BELOW_MIN_CHECK, X_MIX_SERVOS_DISARMED, X_DEMAND_LIMIT) = range(16)
+NX = 16
+
+
+def mixer_params(config):
+    """The limits array (NX,) of a :class:`MixerConfig`."""
+    c = config
+    pl, pr, yl, yr = c.directions
+    return np.array([c.min_throttle, c.max_throttle, c.min_command, c.servo_min, c.servo_max,
+                     c.servo_middle_left, c.servo_middle_right, pl, pr, yl, yr,
+                     float(c.keep_authority_low), c.min_check, float(c.idle_below_min_check),
+                     float(c.mix_servos_disarmed), c.demand_limit], dtype=float)
+
+
+@kernel
 def _clamp(v, lo, hi):
     return lo if v < lo else hi if v > hi else v
+
+
+@kernel
+def _changed(a, b):
+    """``a`` and ``b`` differ (a NaN clamped stays itself: unchanged, as Python compares the
+    very same object)."""
+    return a != b and (a == a or b == b)
+
+
+@kernel
+def mix_kernel(c, throttle, roll, pitch, yaw, armed, has_stick, stick_throttle):
+    """The BI mix on the limits ``c`` (:func:`mixer_params`): (motor_left, motor_right,
+    servo_left, servo_right µs, motor_saturated, servo_saturated, input_clamped)."""
+    lim = c[X_DEMAND_LIMIT]
+    t = _clamp(throttle, THROTTLE_RANGE[0], THROTTLE_RANGE[1])
+    r = _clamp(roll, -lim, lim)
+    p = _clamp(pitch, -lim, lim)
+    y = _clamp(yaw, -lim, lim)
+    clamped = (_changed(throttle, t) or _changed(roll, r) or _changed(pitch, p)
+               or _changed(yaw, y))
+    if not armed and c[X_MIX_SERVOS_DISARMED] == 0.0:
+        return (c[X_MIN_COMMAND], c[X_MIN_COMMAND], c[X_MIDDLE_LEFT], c[X_MIDDLE_RIGHT], False,
+                False, clamped)
+    lo_s, hi_s = c[X_SERVO_MIN], c[X_SERVO_MAX]
+    sl = c[X_MIDDLE_LEFT] + c[X_YAW_LEFT] * y + c[X_PITCH_LEFT] * p
+    sr = c[X_MIDDLE_RIGHT] + c[X_YAW_RIGHT] * y + c[X_PITCH_RIGHT] * p
+    servo_sat = not (lo_s <= sl <= hi_s and lo_s <= sr <= hi_s)
+    sl = _clamp(sl, lo_s, hi_s)
+    sr = _clamp(sr, lo_s, hi_s)
+    if not armed:
+        return c[X_MIN_COMMAND], c[X_MIN_COMMAND], sl, sr, False, servo_sat, clamped
+
+    lo_m, hi_m = c[X_MIN_THROTTLE], c[X_MAX_THROTTLE]
+    ml = t + r
+    mr = t - r
+    motor_sat = False
+    hi = max(ml, mr)
+    if hi > hi_m:
+        ml -= hi - hi_m
+        mr -= hi - hi_m
+        motor_sat = True
+    lo = min(ml, mr)
+    if c[X_KEEP_AUTHORITY_LOW] != 0.0 and lo < lo_m:
+        lift = min(lo_m - lo, max(0.0, hi_m - max(ml, mr)))
+        ml += lift
+        mr += lift
+        motor_sat = True
+    if not (lo_m <= ml <= hi_m and lo_m <= mr <= hi_m):
+        motor_sat = True
+    ml = _clamp(ml, lo_m, hi_m)
+    mr = _clamp(mr, lo_m, hi_m)
+    stick = stick_throttle if has_stick else t
+    if c[X_IDLE_BELOW_MIN_CHECK] != 0.0 and stick < c[X_MIN_CHECK]:
+        ml = mr = lo_m
+    return ml, mr, sl, sr, motor_sat, servo_sat, clamped
 
 
 def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
@@ -103,45 +184,10 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
     ``throttle`` has been through a throttle curve (the firmware's ``rcData`` against its
     ``rcCommand``); None: ``throttle`` itself.
     """
-    c = config
-    inputs = (throttle, roll, pitch, yaw)
-    throttle = _clamp(throttle, *THROTTLE_RANGE)
-    roll, pitch, yaw = (_clamp(v, -c.demand_limit, c.demand_limit) for v in (roll, pitch, yaw))
-    clamped = inputs != (throttle, roll, pitch, yaw)
-    if not armed and not c.mix_servos_disarmed:
-        return MixResult(c.min_command, c.min_command, c.servo_middle_left, c.servo_middle_right,
-                         input_clamped=clamped)
-    pl, pr, yl, yr = c.directions
-    sl = c.servo_middle_left + yl * yaw + pl * pitch
-    sr = c.servo_middle_right + yr * yaw + pr * pitch
-    servo_sat = not (c.servo_min <= sl <= c.servo_max and c.servo_min <= sr <= c.servo_max)
-    sl = _clamp(sl, c.servo_min, c.servo_max)
-    sr = _clamp(sr, c.servo_min, c.servo_max)
-    if not armed:
-        return MixResult(c.min_command, c.min_command, sl, sr, False, servo_sat, clamped)
-
-    ml = throttle + roll
-    mr = throttle - roll
-    motor_sat = False
-    hi = max(ml, mr)
-    if hi > c.max_throttle:
-        ml -= hi - c.max_throttle
-        mr -= hi - c.max_throttle
-        motor_sat = True
-    lo = min(ml, mr)
-    if c.keep_authority_low and lo < c.min_throttle:
-        lift = min(c.min_throttle - lo, max(0.0, c.max_throttle - max(ml, mr)))
-        ml += lift
-        mr += lift
-        motor_sat = True
-    if not (c.min_throttle <= ml <= c.max_throttle and c.min_throttle <= mr <= c.max_throttle):
-        motor_sat = True
-    ml = _clamp(ml, c.min_throttle, c.max_throttle)
-    mr = _clamp(mr, c.min_throttle, c.max_throttle)
-    stick = throttle if stick_throttle is None else stick_throttle
-    if c.idle_below_min_check and stick < c.min_check:
-        ml = mr = c.min_throttle
-    return MixResult(ml, mr, sl, sr, motor_sat, servo_sat, clamped)
+    return MixResult(*mix_kernel(mixer_params(config), float(throttle), float(roll),
+                                 float(pitch), float(yaw), bool(armed),
+                                 stick_throttle is not None,
+                                 0.0 if stick_throttle is None else float(stick_throttle)))
 
 
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,

@@ -16,10 +16,19 @@ torque about that axis. Terms P, I, D are reported with the same sign and sum to
   integer units (angles in 0.1°, gyro in MPU6050 driver units ≈ 4.1 per °/s, stick ±500 "µs",
   u8 gains P8/I8/D8, the same shifts and windups, ANCHORS.md). :class:`MultiWiiSI` adapts it to
   SI inputs for the node.
+
+The arithmetic of one update is a kernel (:mod:`bicopter_common.jit`) on explicit arrays —
+:func:`textbook_update`, :func:`multiwii_update`, :func:`multiwii_si_update` — and the classes are
+their Python faces (state and gains packed in small arrays), so the nodes, the virtual board and
+the whole-loop kernel run the same code.
 """
 
 from dataclasses import dataclass
 import math
+
+import numpy as np
+
+from bicopter_common.jit import kernel, state_field
 
 #: MultiWii's MPU6050 driver: ±2000 °/s full scale, raw >> 2 → 16.4 / 4 LSB per °/s.
 GYRO_UNITS_PER_DPS = 16.4 / 4.0
@@ -27,6 +36,7 @@ GYRO_UNITS_PER_DPS = 16.4 / 4.0
 ANGLE_UNITS_PER_DEG = 10.0
 
 
+@kernel
 def wrap_pi(angle):
     """Wrap an angle in radians to [−π, π)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
@@ -58,21 +68,96 @@ class TextbookGains:
     wrap: bool = False  # wrap the error to ±π (yaw)
 
 
-class TextbookPid:
-    """The paper's discrete PID (``pid_diskrit``), corrected, with anti-windup and a D filter."""
+D_SOURCES = ('error', 'measurement', 'gyro')
+# textbook state: the I term (µs), previous error and measurement, filtered derivative, flags
+T_I, T_PREV_ERROR, T_PREV_MEASURED, T_D_FILTERED, T_HAS_PREV, T_HAS_FILTERED = range(6)
+NT = 6
+# textbook gains array
+(TG_KP, TG_KI, TG_KD, TG_I_LIMIT, TG_OUT_LIMIT, TG_D_SOURCE, TG_D_LPF_HZ, TG_WRAP) = range(8)
+NTG = 8
 
-    D_SOURCES = ('error', 'measurement', 'gyro')
+
+def textbook_params(gains):
+    """The gains array (NTG,) of :class:`TextbookGains`."""
+    g = gains
+    return np.array([g.kp, g.ki, g.kd, g.i_limit, g.out_limit, D_SOURCES.index(g.d_source),
+                     g.d_lpf_hz, 1.0 if g.wrap else 0.0], dtype=float)
+
+
+@kernel
+def textbook_update(st, g, measured, setpoint, dt, has_rate, rate):
+    """One sample of :class:`TextbookPid` on its state ``st`` (NT,) with gains ``g`` (NTG,):
+    (output, P, I, D, error, saturated); µs and rad."""
+    error = measured - setpoint
+    wrap = g[TG_WRAP] != 0.0
+    if wrap:
+        error = wrap_pi(error)
+    source = g[TG_D_SOURCE]
+    # Derivative of the error e = measured − setpoint, in rad/s.
+    if source == 2 and has_rate:
+        de = rate
+    elif st[T_HAS_PREV] == 0.0:
+        de = 0.0
+    elif source == 1:
+        dm = measured - st[T_PREV_MEASURED]
+        de = (wrap_pi(dm) if wrap else dm) / dt
+    else:
+        dd = error - st[T_PREV_ERROR]
+        de = (wrap_pi(dd) if wrap else dd) / dt
+    hz = g[TG_D_LPF_HZ]
+    if hz > 0.0:
+        alpha = dt / (dt + 1.0 / (2.0 * math.pi * hz))
+        if st[T_HAS_FILTERED] == 0.0:
+            st[T_D_FILTERED] = de
+            st[T_HAS_FILTERED] = 1.0
+        else:
+            st[T_D_FILTERED] = st[T_D_FILTERED] + alpha * (de - st[T_D_FILTERED])
+        de = st[T_D_FILTERED]
+    st[T_PREV_ERROR] = error
+    st[T_PREV_MEASURED] = measured
+    st[T_HAS_PREV] = 1.0
+
+    p = -g[TG_KP] * error
+    d = -g[TG_KD] * de
+    i_lim = g[TG_I_LIMIT]
+    candidate = st[T_I] - g[TG_KI] * error * dt
+    candidate = min(max(candidate, -i_lim), i_lim)
+    unclamped = p + candidate + d
+    lim = g[TG_OUT_LIMIT]
+    # Conditional integration: while the output saturates, the integral may only shrink.
+    if abs(unclamped) <= lim or abs(candidate) < abs(st[T_I]) or (
+            math.copysign(1.0, candidate - st[T_I]) != math.copysign(1.0, unclamped)):
+        st[T_I] = candidate
+    out = p + st[T_I] + d
+    saturated = abs(out) > lim
+    out = min(max(out, -lim), lim)
+    return out, p, st[T_I], d, error, saturated
+
+
+class TextbookPid:
+    """The paper's discrete PID (``pid_diskrit``), corrected, with anti-windup and a D filter:
+    the Python face of :func:`textbook_update` (``state`` (NT,), ``params`` the gains array)."""
+
+    D_SOURCES = D_SOURCES
 
     def __init__(self, gains=None):
+        self.state = np.zeros(NT)
         self.gains = gains or TextbookGains()
-        self.reset()
+
+    i_term = state_field(T_I)
+
+    @property
+    def gains(self):
+        return self._gains
+
+    @gains.setter
+    def gains(self, gains):
+        self._gains = gains
+        self.params = textbook_params(gains)
 
     def reset(self):
         """Forget the integral, the previous error and the derivative filter (on disarm)."""
-        self.i_term = 0.0
-        self._prev_error = None
-        self._prev_measured = None
-        self._d_filtered = None
+        self.state[:] = 0.0
 
     def set_gains(self, gains):
         """Take new gains on the next update without a jump: the stored I term is kept, clamped."""
@@ -86,53 +171,22 @@ class TextbookPid:
         ``rate`` (the gyro) is used by ``d_source='gyro'``; it falls back to the error difference
         when absent.
         """
-        g = self.gains
-        error = measured - setpoint
-        if g.wrap:
-            error = wrap_pi(error)
-        # Derivative of the error e = measured − setpoint, in rad/s.
-        if g.d_source == 'gyro' and rate is not None:
-            de = rate
-        elif self._prev_error is None:
-            de = 0.0
-        elif g.d_source == 'measurement':
-            dm = measured - self._prev_measured
-            de = (wrap_pi(dm) if g.wrap else dm) / dt
-        else:
-            dd = error - self._prev_error
-            de = (wrap_pi(dd) if g.wrap else dd) / dt
-        if g.d_lpf_hz > 0.0:
-            alpha = dt / (dt + 1.0 / (2.0 * math.pi * g.d_lpf_hz))
-            self._d_filtered = de if self._d_filtered is None else (
-                self._d_filtered + alpha * (de - self._d_filtered))
-            de = self._d_filtered
-        self._prev_error = error
-        self._prev_measured = measured
-
-        p = -g.kp * error
-        d = -g.kd * de
-        candidate = self.i_term - g.ki * error * dt
-        candidate = min(max(candidate, -g.i_limit), g.i_limit)
-        unclamped = p + candidate + d
-        lim = g.out_limit
-        # Conditional integration: while the output saturates, the integral may only shrink.
-        if abs(unclamped) <= lim or abs(candidate) < abs(self.i_term) or (
-                math.copysign(1.0, candidate - self.i_term) != math.copysign(1.0, unclamped)):
-            self.i_term = candidate
-        out = p + self.i_term + d
-        saturated = abs(out) > lim
-        out = min(max(out, -lim), lim)
-        return PidResult(out, p, self.i_term, d, error, saturated)
+        out, p, i, d, error, saturated = textbook_update(
+            self.state, self.params, float(measured), float(setpoint), float(dt),
+            rate is not None, 0.0 if rate is None else float(rate))
+        return PidResult(out, p, i, d, error, saturated)
 
 
 # ----------------------------------------------------------------------------------------------
 # MultiWii 2.4 angle mode, integer units
 
 
+@kernel
 def _clamp(v, lo, hi):
     return lo if v < lo else hi if v > hi else v
 
 
+@kernel
 def _int16(v):
     """Two's-complement wrap to int16: the firmware's int16 variables (``>>`` on negative ints is
     arithmetic, as avr-gcc does it)."""
@@ -186,36 +240,129 @@ def gui_to_u8(kp, ki, kd):
     return tuple(out)
 
 
+AXES = ('roll', 'pitch', 'yaw')
+# MultiWii state (int64): errorGyroI, errorAngleI, errorGyroI_YAW, lastGyro, delta1, delta2
+W_GYRO_I, W_ANGLE_I, W_GYRO_I_YAW, W_LAST_GYRO, W_DELTA1, W_DELTA2 = range(6)
+NW = 6
+# MultiWii gains array (int64): the u8 gains, then the axis (0 roll, 1 pitch, 2 yaw), heading hold
+(WG_P8, WG_I8, WG_D8, WG_LEVEL_P8, WG_LEVEL_I8, WG_LEVEL_D8, WG_DYN_THR_PID, WG_MAG_P8, WG_AXIS,
+ WG_HEADING_HOLD) = range(10)
+NWG = 10
+
+
+def multiwii_params(axis, gains, heading_hold):
+    """The gains array (NWG,) of one axis."""
+    g = gains
+    return np.array([g.p8, g.i8, g.d8, g.level_p8, g.level_i8, g.level_d8, g.dyn_thr_pid,
+                     g.mag_p8, AXES.index(axis), int(bool(heading_hold))], dtype=np.int64)
+
+
+@kernel
+def _dyn(g, value, throttle):
+    prop2 = 128
+    if throttle > 1500:
+        if throttle < 2000:
+            prop2 -= (g[WG_DYN_THR_PID] * (throttle - 1500)) >> 9
+        else:
+            prop2 -= g[WG_DYN_THR_PID]
+    return (value * prop2) >> 7
+
+
+@kernel
+def multiwii_update(st, g, angle, gyro, stick, throttle, trim, heading_error):
+    """One loop of :class:`MultiWiiAnglePid` on its state ``st`` (NW, int64) with gains ``g``
+    (NWG, int64), all ints: returns (output, PTerm, ITerm, −DTerm)."""
+    if g[WG_AXIS] == 2:
+        if g[WG_HEADING_HOLD]:
+            dif = heading_error
+            dif = (dif + 180) % 360 - 180
+            stick -= (dif * g[WG_MAG_P8]) >> 5
+        rc = _int16((stick * (2 * 0 + 30)) >> 5)  # conf.yawRate = 0
+        error = _int16(rc - gyro)
+        st[W_GYRO_I_YAW] = _clamp(st[W_GYRO_I_YAW] + error * g[WG_I8], 2 - (1 << 28),
+                                  -2 + (1 << 28))
+        if abs(rc) > 50:
+            st[W_GYRO_I_YAW] = 0
+        p_term = _int16((error * g[WG_P8]) >> 6)  # COPTER_WITH_SERVO: no GYRO_P_MAX on a BI
+        i_term = _clamp(_int16(st[W_GYRO_I_YAW] >> 13), -250, 250)
+        return _int16(p_term + i_term), p_term, i_term, 0
+
+    rc = _int16(stick << 1)
+    error = _int16(rc - gyro)
+    st[W_GYRO_I] = _clamp(st[W_GYRO_I] + error, -16000, 16000)
+    if abs(gyro) > 640:
+        st[W_GYRO_I] = 0
+    error_angle = _int16(_clamp(rc, -500, 500) - angle + trim)
+    st[W_ANGLE_I] = _clamp(st[W_ANGLE_I] + error_angle, -10000, 10000)
+    p_term = _int16((error_angle * g[WG_LEVEL_P8]) >> 7)
+    limit = g[WG_LEVEL_D8] * 5
+    p_term = _clamp(p_term, -limit, limit)
+    i_term = _int16((st[W_ANGLE_I] * g[WG_LEVEL_I8]) >> 12)
+    p_term = _int16(p_term - ((gyro * _dyn(g, g[WG_P8], throttle)) >> 6))
+    delta = _int16(gyro - st[W_LAST_GYRO])
+    st[W_LAST_GYRO] = gyro
+    d_sum = _int16(st[W_DELTA1] + st[W_DELTA2] + delta)  # int16: wraps on three big steps
+    st[W_DELTA2] = st[W_DELTA1]
+    st[W_DELTA1] = delta
+    d_term = _int16((d_sum * _dyn(g, g[WG_D8], throttle)) >> 5)
+    return _int16(p_term + i_term - d_term), p_term, i_term, -d_term
+
+
 class MultiWiiAnglePid:
     """One axis of MultiWii 2.4 ``PID_CONTROLLER 1`` in angle mode, in the board's integer units.
 
     ``axis`` is 'roll', 'pitch' (angle mode: LEVEL P/I on the angle error, minus the axis P on the
     gyro, minus D on three gyro differences) or 'yaw' (rate loop; with ``heading_hold`` the
     MultiWii MAG mode turns a heading error into a rate command). Call :meth:`update` once per loop
-    (2.8 ms on the board; MultiWii ignores dt).
+    (2.8 ms on the board; MultiWii ignores dt). The Python face of :func:`multiwii_update`
+    (``state`` (NW,), ``params`` the gains array).
     """
 
     def __init__(self, axis, gains=None, heading_hold=False):
-        if axis not in ('roll', 'pitch', 'yaw'):
+        if axis not in AXES:
             raise ValueError(f'axis must be roll, pitch or yaw, not {axis!r}')
         self.axis = axis
-        self.gains = gains or MultiWiiGains()
-        self.heading_hold = heading_hold
-        self.reset()
+        self.state = np.zeros(NW, dtype=np.int64)
+        self._gains = gains or MultiWiiGains()
+        self._heading_hold = bool(heading_hold)
+        self._pack()
+
+    def _pack(self):
+        self.params = multiwii_params(self.axis, self._gains, self._heading_hold)
+
+    error_gyro_i = state_field(W_GYRO_I, int)
+    error_angle_i = state_field(W_ANGLE_I, int)
+    error_gyro_i_yaw = state_field(W_GYRO_I_YAW, int)
+    last_gyro = state_field(W_LAST_GYRO, int)
+    delta1 = state_field(W_DELTA1, int)
+    delta2 = state_field(W_DELTA2, int)
+
+    @property
+    def gains(self):
+        return self._gains
+
+    @gains.setter
+    def gains(self, gains):
+        self._gains = gains
+        self._pack()
+
+    @property
+    def heading_hold(self):
+        return self._heading_hold
+
+    @heading_hold.setter
+    def heading_hold(self, on):
+        self._heading_hold = bool(on)
+        self._pack()
 
     def reset(self):
         """Zero the integrators and the gyro history (a fresh start)."""
-        self.reset_integrators()
-        self.last_gyro = 0
-        self.delta1 = 0
-        self.delta2 = 0
+        self.state[:] = 0
 
     def reset_integrators(self):
         """Zero the I terms only, as the firmware's RC block does while the throttle stick is at
         or below MINCHECK (``errorGyroI``, ``errorGyroI_YAW``, ``errorAngleI``)."""
-        self.error_gyro_i = 0
-        self.error_angle_i = 0
-        self.error_gyro_i_yaw = 0
+        self.state[W_GYRO_I] = self.state[W_ANGLE_I] = self.state[W_GYRO_I_YAW] = 0
 
     def set_gains(self, gains):
         """New gains; integrators are rescaled so the I term does not jump (bumpless)."""
@@ -227,15 +374,6 @@ class MultiWiiAnglePid:
             self.error_gyro_i_yaw = self.error_gyro_i_yaw * old.i8 // gains.i8
         self.gains = gains
 
-    def _dyn(self, value, throttle):
-        prop2 = 128
-        if throttle > 1500:
-            if throttle < 2000:
-                prop2 -= (self.gains.dyn_thr_pid * (throttle - 1500)) >> 9
-            else:
-                prop2 -= self.gains.dyn_thr_pid
-        return (value * prop2) >> 7
-
     def update(self, angle, gyro, stick=0, throttle=1000, trim=0, heading_error=0):
         """One loop; returns (output, PTerm, ITerm, −DTerm) as ints (µs).
 
@@ -244,42 +382,28 @@ class MultiWiiAnglePid:
         ``throttle``: rcData[THROTTLE] µs for the TPA; ``trim``: angle trim in 0.1°;
         ``heading_error``: heading − hold heading in degrees (yaw with heading hold).
         """
-        g = self.gains
-        angle, gyro, stick = int(angle), int(gyro), int(stick)
-        if self.axis == 'yaw':
-            if self.heading_hold:
-                dif = int(heading_error)
-                dif = (dif + 180) % 360 - 180
-                stick -= (dif * g.mag_p8) >> 5
-            rc = _int16((stick * (2 * 0 + 30)) >> 5)  # conf.yawRate = 0
-            error = _int16(rc - gyro)
-            self.error_gyro_i_yaw += error * g.i8
-            self.error_gyro_i_yaw = _clamp(self.error_gyro_i_yaw, 2 - (1 << 28), -2 + (1 << 28))
-            if abs(rc) > 50:
-                self.error_gyro_i_yaw = 0
-            p_term = _int16((error * g.p8) >> 6)  # COPTER_WITH_SERVO: no GYRO_P_MAX on a BI
-            i_term = _clamp(_int16(self.error_gyro_i_yaw >> 13), -250, 250)
-            return _int16(p_term + i_term), p_term, i_term, 0
+        return multiwii_update(self.state, self.params, int(angle), int(gyro), int(stick),
+                               int(throttle), int(trim), int(heading_error))
 
-        rc = _int16(stick << 1)
-        error = _int16(rc - gyro)
-        self.error_gyro_i = _clamp(self.error_gyro_i + error, -16000, 16000)
-        if abs(gyro) > 640:
-            self.error_gyro_i = 0
-        error_angle = _int16(_clamp(rc, -500, 500) - angle + trim)
-        self.error_angle_i = _clamp(self.error_angle_i + error_angle, -10000, 10000)
-        p_term = _int16((error_angle * g.level_p8) >> 7)
-        limit = g.level_d8 * 5
-        p_term = _clamp(p_term, -limit, limit)
-        i_term = _int16((self.error_angle_i * g.level_i8) >> 12)
-        p_term = _int16(p_term - ((gyro * self._dyn(g.p8, throttle)) >> 6))
-        delta = _int16(gyro - self.last_gyro)
-        self.last_gyro = gyro
-        d_sum = _int16(self.delta1 + self.delta2 + delta)  # int16: wraps on three big steps
-        self.delta2 = self.delta1
-        self.delta1 = delta
-        d_term = _int16((d_sum * self._dyn(g.d8, throttle)) >> 5)
-        return _int16(p_term + i_term - d_term), p_term, i_term, -d_term
+
+@kernel
+def multiwii_si_update(st, g, out_limit, measured, setpoint, rate, throttle):
+    """:class:`MultiWiiSI`'s update on the core's arrays: SI in (rad, rad/s, µs), (output µs,
+    P, I, D, error rad, saturated) out."""
+    deg = 180.0 / math.pi
+    gyro = round(rate * deg * GYRO_UNITS_PER_DPS)
+    if g[WG_AXIS] == 2:
+        error = wrap_pi(measured - setpoint)
+        out, p, i, d = multiwii_update(st, g, 0, gyro, 0, int(throttle), 0,
+                                       round(error * deg))
+    else:
+        error = measured - setpoint
+        angle = round(measured * deg * ANGLE_UNITS_PER_DEG)
+        stick = round(setpoint * deg * ANGLE_UNITS_PER_DEG / 2.0)
+        out, p, i, d = multiwii_update(st, g, angle, gyro, stick, int(throttle), 0, 0)
+    saturated = abs(out) > out_limit
+    o = min(max(float(out), -out_limit), out_limit)
+    return o, float(p), float(i), float(d), error, saturated
 
 
 class MultiWiiSI:
@@ -307,19 +431,9 @@ class MultiWiiSI:
         self.core.reset()
 
     def update(self, measured, setpoint, rate, throttle=1000.0):
-        """``measured``/``setpoint`` rad, ``rate`` rad/s, ``throttle`` µs → :class:`PidResult`."""
-        deg = 180.0 / math.pi
-        gyro = int(round(rate * deg * GYRO_UNITS_PER_DPS))
-        if self.core.axis == 'yaw':
-            error = wrap_pi(measured - setpoint)
-            out, p, i, d = self.core.update(0, gyro, 0, int(throttle),
-                                            heading_error=int(round(error * deg)))
-        else:
-            error = measured - setpoint
-            angle = int(round(measured * deg * ANGLE_UNITS_PER_DEG))
-            stick = int(round(setpoint * deg * ANGLE_UNITS_PER_DEG / 2.0))
-            out, p, i, d = self.core.update(angle, gyro, stick, int(throttle))
-        lim = self.out_limit
-        saturated = abs(out) > lim
-        out = min(max(float(out), -lim), lim)
-        return PidResult(out, float(p), float(i), float(d), error, saturated)
+        """``measured``/``setpoint`` rad, ``rate`` rad/s, ``throttle`` µs → :class:`PidResult`
+        (:func:`multiwii_si_update`)."""
+        c = self.core
+        return PidResult(*multiwii_si_update(c.state, c.params, float(self.out_limit),
+                                             float(measured), float(setpoint), float(rate),
+                                             float(throttle)))
