@@ -105,7 +105,8 @@ class Fleet:
         """Simulated time (s) of the last sample."""
         return self.k * self.imu_period
 
-    def _reserve(self, periods):
+    def reserve(self, periods):
+        """Make sure every vehicle has the random numbers of ``periods`` more periods drawn."""
         n = self.substeps
         self._plant_noise.reserve(3 * n * periods)
         self._imu_noise.reserve((6 * n + 6) * periods)
@@ -114,7 +115,7 @@ class Fleet:
         """One period for every vehicle under ``pwm`` (V, 4) µs (or one 4-vector for all);
         the :class:`FleetSample` at its end."""
         cmd = np.broadcast_to(np.asarray(pwm, dtype=float), (len(self), 4))
-        self._reserve(1)
+        self.reserve(1)
         pn, sn = self._plant_noise, self._imu_noise
         period_kernel.fleet_period(self.X, self.P, self.S, self.Q, np.ascontiguousarray(cmd),
                                    self.dt, self.substeps, pn.buffer, pn.index, sn.buffer,
@@ -131,7 +132,7 @@ class Fleet:
         cmd = np.ascontiguousarray(np.broadcast_to(np.asarray(pwm, dtype=float), (len(self), 4)))
         readings = np.zeros((len(self), periods, 6))
         attitude = np.zeros((len(self), periods, 4))
-        self._reserve(periods)
+        self.reserve(periods)
         pn, sn = self._plant_noise, self._imu_noise
         period_kernel.fleet_run(self.X, self.P, self.S, self.Q, cmd, self.dt, self.substeps,
                                 periods, pn.buffer, pn.index, sn.buffer, sn.index, readings,

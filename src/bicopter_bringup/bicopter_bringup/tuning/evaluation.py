@@ -19,8 +19,9 @@ import time
 import numpy as np
 
 #: Backends by name: ``module:class`` with a no-argument constructor.
-BACKENDS = {'python': 'bicopter_bringup.tuning.evaluation:InProcessLoop'}
-DEFAULT_BACKEND = 'python'
+BACKENDS = {'python': 'bicopter_bringup.tuning.evaluation:InProcessLoop',
+            'compiled': 'bicopter_bringup.tuning.compiled:CompiledLoop'}
+DEFAULT_BACKEND = 'compiled'
 DIVERGED_DEG = 25.0  # |true roll or pitch| beyond this (the rig stops at 30°): diverged
 OSCILLATION_WINDOW_S = 0.5
 
