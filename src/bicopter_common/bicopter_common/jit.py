@@ -55,8 +55,12 @@ KERNEL_SOURCES = (
 )
 
 #: numba options of every kernel: no fast-math, so results equal the interpreted code's bit for
-#: bit (no reassociation, no fused multiply-add).
-OPTIONS = {'nogil': True, 'error_model': 'numpy'}
+#: bit (no reassociation, no fused multiply-add); no reference counting (numba's ``_nrt=False``):
+#: a kernel never allocates an array (scratch arrays come from Python, which owns every array
+#: for the whole call), so the atomic increments and decrements numba puts around each array
+#: passed to a call are pure cost — in the plant's substep they were a fifth of the time. A
+#: kernel that allocates fails to compile ("NRT required but not enabled").
+OPTIONS = {'nogil': True, 'error_model': 'numpy', '_nrt': False}
 
 
 @functools.lru_cache(maxsize=None)

@@ -136,6 +136,6 @@ class Fleet:
         pn, sn = self._plant_noise, self._imu_noise
         period_kernel.fleet_run(self.X, self.P, self.S, self.Q, cmd, self.dt, self.substeps,
                                 periods, pn.buffer, pn.index, sn.buffer, sn.index, readings,
-                                attitude, self.counts)
+                                attitude, self.counts, self._truth[0])
         self.k += periods
         return readings, attitude

@@ -52,14 +52,14 @@ def fleet_period(X, P, S, Q, cmd, dt, substeps, PN, PI, SN, SI, truth, reading, 
 
 @kernel
 def fleet_run(X, P, S, Q, cmd, dt, substeps, periods, PN, PI, SN, SI, readings, attitude,
-              counts):
+              counts, truth):
     """``periods`` periods of every vehicle under the constant commands ``cmd`` (V, 4):
     ``readings`` (V, periods, 6) gets each period's MPU6050 reading, ``attitude`` (V, periods, 4)
-    the true quaternion at its end. Vehicle-major: each vehicle runs all its periods in turn."""
+    the true quaternion at its end; ``truth`` (6,) is scratch. Vehicle-major: each vehicle runs
+    all its periods in turn."""
     for v in range(X.shape[0]):
         x, p, s, q = X[v], P[v], S[v], Q[v]
         pi, si = PI[v], SI[v]
-        truth = readings[v, 0].copy()
         for k in range(periods):
             pi, si, bad, clamped = period(x, p, s, q, cmd[v, 0], cmd[v, 1], cmd[v, 2],
                                           cmd[v, 3], dt, substeps, PN[v], pi, SN[v], si, truth,

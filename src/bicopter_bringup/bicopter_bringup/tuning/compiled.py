@@ -152,11 +152,10 @@ def loop_period(x, p, s, q, ei, ef, ws, wg, ts, tg, mx, c, lo, window, imu_perio
 
 @kernel
 def fleet_loop(X, P, S, Q, EI, EF, WS, WG, TS, TG, MX, C, LO, WIN, imu_period, substeps,
-               periods, PN, PI, SN, SI):
+               periods, PN, PI, SN, SI, truth, reading):
     """``periods`` periods of every vehicle v of a batch (the arrays of :func:`loop_period` with a
-    leading vehicle axis; noise rows PN/SN with read indices PI/SI), vehicle after vehicle."""
-    truth = np.zeros(6)
-    reading = np.zeros(6)
+    leading vehicle axis; noise rows PN/SN with read indices PI/SI; scratch ``truth`` and
+    ``reading`` (6,)), vehicle after vehicle."""
     for v in range(X.shape[0]):
         pi, si = PI[v], SI[v]
         for _ in range(periods):
@@ -311,7 +310,8 @@ class Batch:
             pn, sn = f._plant_noise, f._imu_noise
             fleet_loop(f.X, f.P, f.S, f.Q, self.EI, self.EF, self.WS, self.WG, self.TS,
                        self.TG, self.MX, self.C, self.LO, self.WIN, self.imu_period,
-                       self.substeps, n, pn.buffer, pn.index, sn.buffer, sn.index)
+                       self.substeps, n, pn.buffer, pn.index, sn.buffer, sn.index, np.zeros(6),
+                       np.zeros(6))
             done += n
         f.k += total
 
