@@ -30,8 +30,9 @@ from numba.core import caching
 
 #: Files whose content is part of every kernel's cache stamp, as (package, module).
 KERNEL_SOURCES = (
+    ('bicopter_common', 'jit'),
     ('bicopter_common', 'rotations'),
-    ('bicopter_sim', 'jit'),
+    ('bicopter_common', 'board_units'),
     ('bicopter_sim', 'rigid_body'),
     ('bicopter_sim', 'actuators'),
     ('bicopter_sim', 'wind'),
@@ -40,11 +41,27 @@ KERNEL_SOURCES = (
     ('bicopter_sim', 'plant_kernel'),
     ('bicopter_sim', 'mpu6050_kernel'),
     ('bicopter_sim', 'period_kernel'),
+    ('bicopter_estimation', 'quaternion'),
+    ('bicopter_estimation', 'input_checks'),
+    ('bicopter_estimation', 'period'),
+    ('bicopter_estimation', 'stamp_clock'),
+    ('bicopter_estimation', 'quaternion_filter'),
+    ('bicopter_estimation', 'complementary'),
+    ('bicopter_estimation', 'multiwii'),
+    ('bicopter_estimation', 'estimator_kernel'),
+    ('bicopter_control', 'pid'),
+    ('bicopter_control', 'mixer'),
+    ('bicopter_control', 'altitude'),
+    ('bicopter_bringup', 'tuning.compiled'),
 )
 
 #: numba options of every kernel: no fast-math, so results equal the interpreted code's bit for
-#: bit (no reassociation, no fused multiply-add).
-OPTIONS = {'nogil': True, 'error_model': 'numpy'}
+#: bit (no reassociation, no fused multiply-add); no reference counting (numba's ``_nrt=False``):
+#: a kernel never allocates an array (scratch arrays come from Python, which owns every array
+#: for the whole call), so the atomic increments and decrements numba puts around each array
+#: passed to a call are pure cost — in the plant's substep they were a fifth of the time. A
+#: kernel that allocates fails to compile ("NRT required but not enabled").
+OPTIONS = {'nogil': True, 'error_model': 'numpy', '_nrt': False}
 
 
 @functools.lru_cache(maxsize=None)
@@ -97,7 +114,7 @@ def kernel(fn):
         dispatcher._cache = _Cache(fn)
     except RuntimeError:  # no writable cache directory anywhere
         if not _uncached:
-            warnings.warn('bicopter_sim: no writable cache directory for the compiled kernels '
+            warnings.warn('bicopter: no writable cache directory for the compiled kernels '
                           '(set NUMBA_CACHE_DIR): they are compiled at every start', stacklevel=2)
         _uncached.append(fn.__qualname__)
     return dispatcher
@@ -107,3 +124,16 @@ def cache_directory(dispatcher):
     """Where ``dispatcher``'s machine code is cached, or None (in memory only)."""
     cache = getattr(dispatcher, '_cache', None)
     return getattr(cache, 'cache_path', None)
+
+
+def state_field(index, cast=float, array='state'):
+    """A property reading and writing ``self.<array>[index]`` (a kernel's state array) as
+    ``cast``: how the Python face of a kernel shows the array's entries as attributes."""
+
+    def get(self):
+        return cast(getattr(self, array)[index])
+
+    def set_(self, value):
+        getattr(self, array)[index] = value
+
+    return property(get, set_)
