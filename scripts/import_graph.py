@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """The package import graph of ``src/``, drawn from the code, and the layering rules it must obey.
 
-    .venv/bin/python scripts/import_graph.py            # check the rules, rewrite the picture
-    .venv/bin/python scripts/import_graph.py --check    # check the rules and that the doc is current
+    .venv/bin/python scripts/import_graph.py          # check the rules, rewrite the picture
+    .venv/bin/python scripts/import_graph.py --check  # check the rules and the doc only
 
 Reads every Python file of every package under ``src/`` (its module directory and its ``test/``)
 with :mod:`ast`, keeps the imports of our own packages, and writes the package graph as a Mermaid
