@@ -123,6 +123,9 @@ class MixerNode(Node):
         self.config = _config(self.params.values)
         self.supervisor = Supervisor(self._arming_config())
         self.altitude = AltitudeHold(self._altitude_gains())
+        # the compiled mixer and altitude kernels load now (JIT cache), not on the first sample
+        mix(self.config, self.config.min_command, 0.0, 0.0, 0.0, False)
+        AltitudeHold(self._altitude_gains()).update(1.0, 0.0, 0.0, 0.0, 0.01)
         self.combiner = StampCombiner(monotonic=not self.lockstep)
         self.throttle = None
         self.states = {}  # stamp ns → (z, vz, tilt), altitude source

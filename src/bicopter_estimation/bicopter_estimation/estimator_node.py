@@ -137,6 +137,9 @@ class AttitudeEstimatorNode(Node):
             self.core = AttitudeEstimator(EstimatorConfig(**values))
         except (ImportError, ValueError) as exc:
             raise ConfigError(f'attitude_estimator: {exc}') from None
+        # the compiled filter kernels load now (JIT cache), not on the first sample
+        AttitudeEstimator(EstimatorConfig(**values)).process(
+            1, (0.0, 0.0, 0.0), (0.0, 0.0, 9.80665))
         self.cached = None
         self._cov_memo = {}
         self.shell_counts = {'undecodable': 0, 'wrong_frame': 0}

@@ -86,6 +86,13 @@ class ImuNode(Node):
         if reason:
             raise ConfigError(reason)
         self.model = Mpu6050(cfg, np.random.default_rng(prm['seed']))
+        # the compiled sensor kernels load now (JIT cache), not on the first sample: a
+        # throwaway chip with its own generator, so the run's random numbers are untouched
+        warm = Mpu6050(cfg, np.random.default_rng(0))
+        for _ in range(2):
+            warm.update((0.0, 0.0, 9.81), (0.0, 0.0, 0.0), 0.0007)
+        warm.read()
+        warm.covariances(0.0028)
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.frame_id = prm['frame_id']
         self._last_in = None

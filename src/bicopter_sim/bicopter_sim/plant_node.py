@@ -109,6 +109,10 @@ class PlantNode(Node):
         self.vehicle = vehicle
         self.plant = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(prm['seed']))
         self.state = self.plant.initial_state()
+        # the compiled plant kernels load now (JIT cache), not on the first step: a throwaway
+        # plant with its own generator, so the run's random numbers are untouched
+        warm = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(0))
+        warm.ideal_imu(warm.step(warm.initial_state(), self.state.pwm, 0.0007))
         self.lockstep = prm['lockstep']
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.substeps = prm['substeps']
