@@ -11,7 +11,8 @@ from bicopter_common.jit import kernel
 
 from .layout import X_QUAT, X_TILT
 from .mpu6050_kernel import read, update
-from .plant_kernel import advance, body, ideal_imu_given, rig_of, sanitize, tilt_trig
+from .plant_kernel import (advance, body, ideal_imu_given, rig_of, sanitize, step_coefficients,
+                           tilt_trig)
 
 
 @kernel
@@ -25,8 +26,9 @@ def period(x, p, s, q, c0, c1, c2, c3, dt, substeps, pnoise, pi, inoise, ii, tru
     # what one substep knows of the next one's start state: its tilts' sines and its rig torques
     trig = tilt_trig(x[X_TILT], x[X_TILT + 1])
     rig = rig_of(p, body(x))
+    coefficients = step_coefficients(p, dt)
     for _ in range(substeps):
-        pi, inp, trig = advance(x, p, m0, m1, s0, s1, dt, pnoise, pi, x, trig, rig)
+        pi, inp, trig = advance(x, p, m0, m1, s0, s1, dt, coefficients, pnoise, pi, x, trig, rig)
         rig = rig_of(p, body(x))
         f0, f1, f2, w0, w1, w2 = ideal_imu_given(x, p, inp, rig)
         ii = update(s, q, f0, f1, f2, w0, w1, w2, dt, inoise, ii)

@@ -25,7 +25,7 @@ from bicopter_common.rotations import quat_normalize, quat_to_matrix, rotate, ro
 
 from .rigid_body import cross, quat_derivative
 from .testbed import rig_torque
-from .wind import air_velocity, dryden_step
+from .wind import air_velocity, dryden_advance, dryden_coefficients
 
 
 @kernel
@@ -311,25 +311,38 @@ def step(x, p, m0, m1, s0, s1, dt, noise, i, out):
     rigid body takes one RK4 step with those actuator states and that wind held.
     """
     trig = tilt_trig(x[X_TILT], x[X_TILT + 1])
-    i, _, _ = advance(x, p, m0, m1, s0, s1, dt, noise, i, out, trig, rig_of(p, body(x)))
+    i, _, _ = advance(x, p, m0, m1, s0, s1, dt, step_coefficients(p, dt), noise, i, out, trig,
+                      rig_of(p, body(x)))
     return i
 
 
 @kernel
-def advance(x, p, m0, m1, s0, s1, dt, noise, i, out, trig0, rig0):
-    """:func:`step` given what is known of ``x`` already: ``trig0`` = :func:`tilt_trig` of its
-    tilts and ``rig0`` = :func:`rig_of` its rigid-body state (the period kernel carries both from
-    substep to substep instead of computing them again). Returns (next noise index, the
-    :func:`inputs` held over the step, :func:`tilt_trig` of the new tilts)."""
+def step_coefficients(p, dt):
+    """What a :func:`step` of ``dt`` seconds needs of the parameters alone: the rotor and servo
+    :func:`lag_decay` and the :func:`~bicopter_sim.wind.dryden_coefficients` (the same for every
+    step of that dt, none for the wind in still air: the period kernel computes them once per
+    period)."""
+    gust = (0.0, 0.0, 1.0, 0.0)
+    if p[P_WIND_TURBULENT] != 0.0:
+        gust = dryden_coefficients(p[P_WIND_SPEED], p[P_WIND_INTENSITY], p[P_WIND_LENGTH], dt)
+    return lag_decay(dt, p[P_ROTOR_TAU]), lag_decay(dt, p[P_SERVO_TAU]), gust
+
+
+@kernel
+def advance(x, p, m0, m1, s0, s1, dt, coefficients, noise, i, out, trig0, rig0):
+    """:func:`step` given what is known already: ``coefficients`` = :func:`step_coefficients`
+    (p, dt), ``trig0`` = :func:`tilt_trig` of the tilts of ``x`` and ``rig0`` = :func:`rig_of`
+    its rigid-body state (the period kernel carries both from substep to substep instead of
+    computing them again). Returns (next noise index, the :func:`inputs` held over the step,
+    :func:`tilt_trig` of the new tilts)."""
     wl0, wr0 = x[X_ROTOR], x[X_ROTOR + 1]
     gl0, gr0 = x[X_TILT], x[X_TILT + 1]
-    decay = lag_decay(dt, p[P_ROTOR_TAU])
+    decay, sdecay, gust = coefficients
     lo, hi, top = p[P_ESC_MIN], p[P_ESC_MAX], p[P_MAX_SPEED]
     wl = motor_step(wl0, rotor_speed_target(m0, lo, hi, top), decay)
     wr = motor_step(wr0, rotor_speed_target(m1, lo, hi, top), decay)
     cen, upr, rng = p[P_SERVO_CENTER], p[P_SERVO_US_PER_RAD], p[P_SERVO_RANGE]
     band, rate = p[P_SERVO_DEADBAND], p[P_SERVO_RATE]
-    sdecay = lag_decay(dt, p[P_SERVO_TAU])
     gl = servo_step(gl0, servo_target(s0, p[P_SERVO_DIR_L], cen, upr, rng), dt, band, upr,
                     sdecay, rate)
     gr = servo_step(gr0, servo_target(s1, p[P_SERVO_DIR_R], cen, upr, rng), dt, band, upr,
@@ -341,9 +354,8 @@ def advance(x, p, m0, m1, s0, s1, dt, noise, i, out, trig0, rig0):
     u, av, bv, aw, bw = (x[X_GUST], x[X_GUST + 1], x[X_GUST + 2], x[X_GUST + 3],
                          x[X_GUST + 4])
     if p[P_WIND_TURBULENT] != 0.0:
-        u, av, bv, aw, bw = dryden_step(u, av, bv, aw, bw, p[P_WIND_SPEED], p[P_WIND_INTENSITY],
-                                        p[P_WIND_LENGTH], dt, noise[i], noise[i + 1],
-                                        noise[i + 2])
+        u, av, bv, aw, bw = dryden_advance(u, av, bv, aw, bw, gust, noise[i], noise[i + 1],
+                                           noise[i + 2])
         i += 3
     t = x[X_T]
     inp = inputs(p, wl, wr, trig, hd0, hd1, hd2)

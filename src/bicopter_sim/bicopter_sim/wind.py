@@ -93,11 +93,24 @@ class Wind:
 def dryden_step(u, av, bv, aw, bw, V, intensity, length_scale, dt, n0, n1, n2):
     """Turbulence state (u, a_v, b_v, a_w, b_w) after ``dt`` (s) with three standard normals,
     for mean speed ``V`` (m/s), ``intensity`` σ/V and ``length_scale`` L (m)."""
+    return dryden_advance(u, av, bv, aw, bw, dryden_coefficients(V, intensity, length_scale, dt),
+                          n0, n1, n2)
+
+
+@kernel
+def dryden_coefficients(V, intensity, length_scale, dt):
+    """What one :func:`dryden_step` of ``dt`` (s) needs of the settings: (σ, σ/√2, φ = e^(−dt/T),
+    √(1 − φ²)); the same for every step of that ``dt``."""
     s = intensity * V
     T = length_scale / V
     phi = math.exp(-dt / T)
-    kick = math.sqrt(1.0 - phi * phi)
-    a_sd = s / math.sqrt(2.0)
+    return s, s / math.sqrt(2.0), phi, math.sqrt(1.0 - phi * phi)
+
+
+@kernel
+def dryden_advance(u, av, bv, aw, bw, coefficients, n0, n1, n2):
+    """:func:`dryden_step` given its :func:`dryden_coefficients`."""
+    s, a_sd, phi, kick = coefficients
     u = phi * u + s * kick * n0
     bv = phi * bv + (1.0 - phi) * av
     bw = phi * bw + (1.0 - phi) * aw
