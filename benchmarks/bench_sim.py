@@ -13,9 +13,13 @@ may be shared: CPU time is what the code costs, wall time also counts other proc
 - the nodes ``plant`` + ``imu`` as processes (unless ``--no-nodes``);
 - ``--tuning``: objective evaluations (one gain set on winds 8/9/10 kn × 2 seeds) per second on
   1 and 2 cores and the wall time a 200-evaluation tune would take;
-- last line: the in-process closed loop (``bicopter_control.closed_loop``: compiled plant and
-  MPU6050, the attitude_estimator node's core, MultiWii PIDs, BI mixer) as ``closed loop: <N>x
-  real time on one core``.
+- the whole loop compiled (``bicopter_bringup.tuning.compiled``: 4 plant substeps + MPU6050 +
+  the attitude_estimator node's core + 3 MultiWii PIDs + BI mixer per period, one kernel call per
+  chunk of periods) for batches of 1, 64 and 1024 vehicles, vehicle-seconds per second;
+- last lines: the closed loop of one vehicle (test bed, 9 kn, MultiWii test-bed gains, the
+  node's estimator) as ``closed_loop.run`` of ``--baseline`` (all Python), ``closed_loop.run``
+  now (compiled plant and MPU6050, the rest called from Python one sample at a time) and the
+  whole-loop kernel, the last as ``closed loop: <N>x real time on one core``.
 """
 
 import argparse
@@ -52,18 +56,25 @@ hp = sim.hover_pwm()
 sim.step((hp, hp, 1500, 1500))
 sim.plant.ideal_imu(sim.plant.step(sim.state, (hp, hp, 1500, 1500), 0.0007))
 Fleet([SimulatedBicopter(sim.params, seed=2)]).run((hp, hp, 1500, 1500), 2)
-print(time.process_time() - t)
+plant = time.process_time() - t
+from bicopter_bringup.tuning.compiled import CompiledLoop
+from bicopter_bringup.tuning.gains import GainSet
+from bicopter_bringup.tuning.scenarios import Scenario
+CompiledLoop().evaluate([(GainSet.preset('testbed'), Scenario(duration=0.1, measure_from=0.0))])
+print(plant, time.process_time() - t)
 '''
 
 
 def bench_compile():
-    """(cold s, warm s, cache size MB): CPU time from import to the first results, compiling
-    into an empty cache and then loading from it."""
+    """((plant s, whole loop s) cold, (plant s, whole loop s) warm, cache size MB): CPU time
+    from import to the first plant results and to the first whole-loop result, compiling into
+    an empty cache and then loading from it."""
     with tempfile.TemporaryDirectory(prefix='bench_numba_') as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         env.pop('PYTHONDONTWRITEBYTECODE', None)
-        runs = [float(subprocess.run([sys.executable, '-c', COMPILE], env=env, check=True,
-                                     capture_output=True, text=True).stdout)
+        runs = [tuple(float(v) for v in subprocess.run(
+                    [sys.executable, '-c', COMPILE], env=env, check=True, capture_output=True,
+                    text=True).stdout.split())
                 for _ in range(2)]
         size = sum(f.stat().st_size for f in Path(cache).rglob('*') if f.is_file()) / 1e6
     return runs[0], runs[1], size
@@ -151,6 +162,44 @@ def bench_fleet(sizes=(1, 64, 1024), periods=357, vehicle_periods=100_000):
 
 
 # --------------------------------------------------------------------------- closed loop
+def loop_batch(v, seconds):
+    """A :class:`~bicopter_bringup.tuning.compiled.Batch` of ``v`` vehicles (seeds 1…v) of the
+    closed loop of :func:`closed_loop_rate` for ``seconds`` of sim time."""
+    from bicopter_bringup.tuning.compiled import Batch, CompiledLoop
+    from bicopter_bringup.tuning.gains import GainSet
+    from bicopter_bringup.tuning.scenarios import Scenario
+    gains, backend = GainSet.preset('testbed'), CompiledLoop()
+    pairs = [(gains, Scenario(wind_knots=9.0, seed=1 + i, duration=seconds, wind_start=2.0,
+                              measure_from=2.0, arm_after=1.0)) for i in range(v)]
+    return Batch([backend.simulator(s) for _, s in pairs], pairs)
+
+
+def bench_loop_batches(sizes=(1, 64, 1024), vehicle_seconds=300.0):
+    """{V: simulated vehicle-seconds per CPU second} of the whole-loop kernel on batches of V
+    vehicles (each its own seed) running ``vehicle_seconds / V`` s each (at least 3 s)."""
+    loop_batch(1, 3.0).run()  # load the kernels
+    out = {}
+    for v in sizes:
+        seconds = max(3.0, vehicle_seconds / v)
+        batch = loop_batch(v, seconds)
+        t0 = time.process_time()
+        batch.run()
+        out[v] = v * seconds / (time.process_time() - t0)
+    return out
+
+
+def compiled_loop_rate(seconds=100.0, repeats=3):
+    """Real-time factor per CPU second of the whole-loop kernel on the closed loop of
+    :func:`closed_loop_rate` (one vehicle; the best of ``repeats`` runs)."""
+    best = 0.0
+    for _ in range(repeats):
+        batch = loop_batch(1, seconds)
+        t0 = time.process_time()
+        batch.run()
+        best = max(best, seconds / (time.process_time() - t0))
+    return best
+
+
 def closed_loop_rate(sim_mod, loop_mod, seconds=10.0):
     """Real-time factor per CPU second of one closed-loop run: test bed, 9 kn, MultiWii test-bed
     gains, the attitude_estimator node's core."""
@@ -270,8 +319,9 @@ def main(argv=None):
     print('load average %.1f %.1f %.1f on %d CPUs; rates are per second of CPU time'
           % (*os.getloadavg(), os.cpu_count()))
     cold, warm, size = bench_compile()
-    print(f'first compile of the kernels: {cold:.1f} s CPU (import to first results, empty '
-          f'cache); from the cache: {warm:.2f} s; cache {size:.1f} MB')
+    print(f'first compile of the kernels (CPU s from import, empty cache): plant + MPU6050 '
+          f'{cold[0]:.1f} s, whole loop {cold[1]:.1f} s; from the cache: {warm[0]:.2f} s / '
+          f'{warm[1]:.2f} s; cache {size:.1f} MB')
     from bicopter_control import closed_loop
     from bicopter_sim import plant, simulated_bicopter, wind
     base = None if args.baseline == 'none' else load_baseline(args.baseline)
@@ -309,15 +359,21 @@ def main(argv=None):
         for workers, v in r.items():
             print(f'  {workers} worker(s): {v:.3f} evaluations/s → a 200-evaluation tune '
                   f'takes {200 / v / 60:.0f} min')
+    print('\nWhole loop compiled (plant + MPU6050 + estimator + 3 PIDs + mixer, 9 kn, each vehicle '
+          'its own seed):')
+    for v, r in bench_loop_batches().items():
+        print(f'  {v:5d} vehicles: {r:7.0f} simulated vehicle-seconds per CPU second')
     if not args.no_nodes:
         print_nodes(args.seconds)
-    loop = closed_loop_rate(simulated_bicopter, closed_loop)
+    print('\nClosed loop of one vehicle (test bed, 9 kn, MultiWii test-bed gains, the '
+          'attitude_estimator node\'s core):')
     if base:
         old = closed_loop_rate(base[1], base[3])
-        print(f'\nclosed loop before compilation (scalar-Python plant): {old:.1f}× real time; '
-              'now the plant and MPU6050 are compiled, the estimator, PIDs and mixer are still '
-              'Python')
-    print(f'closed loop: {loop:.1f}x real time on one core')
+        print(f'  closed_loop.run at {args.baseline} (all scalar Python): {old:.1f}× real time')
+    phase_a = closed_loop_rate(simulated_bicopter, closed_loop)
+    print(f'  closed_loop.run now (compiled plant + MPU6050; estimator, PIDs, mixer called from '
+          f'Python each sample): {phase_a:.1f}× real time')
+    print(f'closed loop: {compiled_loop_rate():.0f}x real time on one core')
     return 0
 
 
