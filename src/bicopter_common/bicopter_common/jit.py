@@ -68,7 +68,10 @@ def sources_stamp():
     """SHA-256 (hex) of the files of :data:`KERNEL_SOURCES`, in order."""
     h = hashlib.sha256()
     for package, module in KERNEL_SOURCES:
-        spec = find_spec(f'{package}.{module}')
+        try:
+            spec = find_spec(f'{package}.{module}')
+        except ModuleNotFoundError:  # the package is not installed: none of its kernels run
+            spec = None
         h.update(f'{package}.{module}\0'.encode())
         if spec is not None and spec.origin and os.path.exists(spec.origin):
             with open(spec.origin, 'rb') as f:
