@@ -71,7 +71,7 @@ def sources_stamp():
     for package, module in KERNEL_SOURCES:
         try:
             spec = find_spec(f'{package}.{module}')
-        except ModuleNotFoundError:  # a package this install does not have (colcon up-to)
+        except ModuleNotFoundError:  # the package is not installed: none of its kernels run
             spec = None
         h.update(f'{package}.{module}\0'.encode())
         if spec is not None and spec.origin and os.path.exists(spec.origin):
