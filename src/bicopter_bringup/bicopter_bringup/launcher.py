@@ -39,6 +39,7 @@ from bicopter_common.testing import node_command
 from bicopter_control.setpoints import Schedule
 from bicopter_common.rotations import quat_to_rpy
 
+from .kernels import ensure_compiled
 from .profiles import CLOCKS, load_profile, node_arguments
 
 
@@ -438,6 +439,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             env = ros_environment(domain_id=lease.domain_id)
     result = RunResult(prof.name, settings['clock'], settings['wind'], settings['seed'],
                        settings['duration'], log_dir=str(log_path), cpus=settings['cpus'] or '')
+    ensure_compiled(say)
     procs, logs = {}, []
     monitor = None
     first_wall = first_sim = None

@@ -23,6 +23,7 @@ import functools
 import hashlib
 from importlib.util import find_spec
 import os
+from pathlib import Path
 import warnings
 
 import numba
@@ -127,6 +128,15 @@ def cache_directory(dispatcher):
     """Where ``dispatcher``'s machine code is cached, or None (in memory only)."""
     cache = getattr(dispatcher, '_cache', None)
     return getattr(cache, 'cache_path', None)
+
+
+def compiled_marker(dispatcher):
+    """A file in ``dispatcher``'s cache directory whose presence says that the kernels of the
+    present sources (:func:`sources_stamp`) were compiled there; None without a disk cache."""
+    directory = cache_directory(dispatcher)
+    if directory is None:
+        return None
+    return Path(directory) / f'bicopter-compiled-{sources_stamp()[:16]}'
 
 
 def state_field(index, cast=float, array='state'):

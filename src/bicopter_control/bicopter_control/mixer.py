@@ -210,3 +210,12 @@ def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII
     r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed,
             None if stick_throttle is None else int(stick_throttle))
     return tuple(int(v) for v in r.as_tuple())
+
+
+def load_kernels():
+    """One mix of a throwaway configuration and one altitude-hold step: their compiled kernels
+    load now (from the JIT cache, or compile on a first run), not on a first sample."""
+    from .altitude import AltitudeHold
+    config = MixerConfig()
+    mix(config, config.min_command, 0.0, 0.0, 0.0, False)
+    AltitudeHold().update(1.0, 0.0, 0.0, 0.0, 0.01)

@@ -26,7 +26,7 @@ from bicopter_common.rotations import quat_rotate
 from bicopter_common.stamps import to_ns
 
 from .altitude import AltitudeGains, AltitudeHold
-from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, mix
+from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, load_kernels, mix
 from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
 
 
@@ -123,9 +123,7 @@ class MixerNode(Node):
         self.config = _config(self.params.values)
         self.supervisor = Supervisor(self._arming_config())
         self.altitude = AltitudeHold(self._altitude_gains())
-        # the compiled mixer and altitude kernels load now (JIT cache), not on the first sample
-        mix(self.config, self.config.min_command, 0.0, 0.0, 0.0, False)
-        AltitudeHold(self._altitude_gains()).update(1.0, 0.0, 0.0, 0.0, 0.01)
+        load_kernels()
         self.combiner = StampCombiner(monotonic=not self.lockstep)
         self.throttle = None
         self.states = {}  # stamp ns → (z, vz, tilt), altitude source

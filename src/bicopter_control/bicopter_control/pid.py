@@ -434,3 +434,12 @@ class MultiWiiSI:
         return PidResult(*multiwii_si_update(c.state, c.params, float(self.out_limit),
                                              float(measured), float(setpoint), float(rate),
                                              float(throttle)))
+
+
+def load_kernels(form):
+    """One update of a throwaway controller of ``form`` ('multiwii' or 'textbook'): its compiled
+    kernels load now (from the JIT cache, or compile on a first run), not on a first sample."""
+    if form == 'multiwii':
+        MultiWiiSI('roll').update(0.0, 0.0, 0.0, 1000.0)
+    else:
+        TextbookPid().update(0.0, 0.0, 0.01, 0.0)

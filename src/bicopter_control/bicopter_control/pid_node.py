@@ -33,7 +33,8 @@ from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_rpy
 from bicopter_common.stamps import to_ns
 
-from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8)
+from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8,
+                  load_kernels)
 from .setpoints import Schedule
 
 MAX_ANGLE = math.radians(50.0)  # rad: the largest roll/pitch setpoint (MultiWii angle mode)
@@ -114,7 +115,7 @@ class PidNode(Node):
                                  self._cross_check)
         self.index = {'roll': 0, 'pitch': 1, 'yaw': 2}[self.axis]
         self.controller = self._make_controller()
-        self._load_kernels()
+        load_kernels(self.form)
         self.setpoint = None
         self.schedule = Schedule() if self.lockstep else None  # lockstep: setpoints by stamp
         self.throttle = None
@@ -159,15 +160,6 @@ class PidNode(Node):
         p = self.params
         return TextbookGains(p['kp'], p['ki'], p['kd'], p['i_limit'], p['out_limit'],
                              p['d_source'], p['d_lpf_hz'], wrap=self.axis == 'yaw')
-
-    def _load_kernels(self):
-        """One update of a throwaway controller: the compiled kernels load now (from the JIT
-        cache, or compile on a first run) instead of delaying the first sample."""
-        c = self._make_controller()
-        if self.form == 'multiwii':
-            c.update(0.0, 0.0, 0.0, 1000.0)
-        else:
-            c.update(0.0, 0.0, 0.01, 0.0)
 
     def _make_controller(self):
         if self.form == 'multiwii':

@@ -381,3 +381,9 @@ def rotate_covariance(q, cov):
     c = (cov[0:3], cov[3:6], cov[6:9])
     rc = [[sum(r[i][k] * c[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
     return tuple(sum(rc[i][k] * r[j][k] for k in range(3)) for i in range(3) for j in range(3))
+
+
+def load_kernels(config=None):
+    """One sample through a throwaway estimator: its compiled kernels load now (from the JIT
+    cache, or compile on a first run), not on a first sample."""
+    AttitudeEstimator(config).process(1, (0.0, 0.0, 0.0), (0.0, 0.0, 9.80665))

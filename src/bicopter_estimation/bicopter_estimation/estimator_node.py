@@ -35,7 +35,8 @@ from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import loop_qos
 from bicopter_common.rotations import quat_to_rpy
 
-from .estimator import METHODS, AttitudeEstimator, EstimatorConfig, rotate_covariance
+from .estimator import (METHODS, AttitudeEstimator, EstimatorConfig, load_kernels,
+                        rotate_covariance)
 
 _D = EstimatorConfig()
 _DEG = math.pi / 180.0
@@ -137,9 +138,7 @@ class AttitudeEstimatorNode(Node):
             self.core = AttitudeEstimator(EstimatorConfig(**values))
         except (ImportError, ValueError) as exc:
             raise ConfigError(f'attitude_estimator: {exc}') from None
-        # the compiled filter kernels load now (JIT cache), not on the first sample
-        AttitudeEstimator(EstimatorConfig(**values)).process(
-            1, (0.0, 0.0, 0.0), (0.0, 0.0, 9.80665))
+        load_kernels(self.core.config)
         self.cached = None
         self._cov_memo = {}
         self.shell_counts = {'undecodable': 0, 'wrong_frame': 0}

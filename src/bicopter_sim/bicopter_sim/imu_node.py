@@ -24,7 +24,7 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
 
-from .mpu6050 import Mpu6050, Mpu6050Config
+from .mpu6050 import Mpu6050, Mpu6050Config, load_kernels
 
 TOLERANCE_NS = 1000  # stamps within 1 µs of a period boundary count as on it
 SENSOR_DEEP = QoSProfile(history=SENSOR.history, depth=100, reliability=SENSOR.reliability,
@@ -86,13 +86,7 @@ class ImuNode(Node):
         if reason:
             raise ConfigError(reason)
         self.model = Mpu6050(cfg, np.random.default_rng(prm['seed']))
-        # the compiled sensor kernels load now (JIT cache), not on the first sample: a
-        # throwaway chip with its own generator, so the run's random numbers are untouched
-        warm = Mpu6050(cfg, np.random.default_rng(0))
-        for _ in range(2):
-            warm.update((0.0, 0.0, 9.81), (0.0, 0.0, 0.0), 0.0007)
-        warm.read()
-        warm.covariances(0.0028)
+        load_kernels(cfg)
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.frame_id = prm['frame_id']
         self._last_in = None

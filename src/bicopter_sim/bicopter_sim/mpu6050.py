@@ -224,3 +224,13 @@ def _cascade_gain(a):
     # H(z) = (1−a)²/(1 − a z⁻¹)²: Σ h_k² = (1−a)⁴·(1 + a²)/(1 − a²)³
     return math.sqrt((1 - a) ** 4 * (1 + a * a) / (1 - a * a) ** 3)
 
+
+def load_kernels(config=None):
+    """A throwaway chip fed and read once: its compiled kernels load now (from the JIT cache, or
+    compile on a first run), not on a first sample; its own generator leaves a run's random
+    numbers untouched."""
+    chip = Mpu6050(config, np.random.default_rng(0))
+    for _ in range(2):
+        chip.update((0.0, 0.0, 9.80665), (0.0, 0.0, 0.0), 0.0007)
+    chip.read()
+    chip.covariances(0.0028)

@@ -308,3 +308,15 @@ class Plant:
 
 
 _NO_NOISE = np.zeros(0)
+
+
+def load_kernels(vehicle=None, mode='testbed', wind=None):
+    """One step of a throwaway plant: its compiled kernels load now (from the JIT cache, or
+    compile on a first run), not on the first step of a run; its own generator leaves a run's
+    random numbers untouched. ``vehicle`` defaults to the default profile."""
+    if vehicle is None:
+        from .vehicle import load_profile
+        vehicle = load_profile('default')
+    plant = Plant(vehicle, mode, wind, np.random.default_rng(0))
+    state = plant.initial_state()
+    plant.ideal_imu(plant.step(state, state.pwm, 0.0007))

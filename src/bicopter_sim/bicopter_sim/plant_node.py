@@ -32,7 +32,7 @@ from bicopter_common.rotations import quat_to_matrix, rotate_t
 from bicopter_common.stamps import from_ns
 
 from .actuators import CHANNELS, InputCounts, sanitize
-from .plant import MODES, Plant
+from .plant import MODES, Plant, load_kernels
 from .vehicle import load_profile
 from .wind import TURBULENCE_MODELS, Wind
 
@@ -109,10 +109,7 @@ class PlantNode(Node):
         self.vehicle = vehicle
         self.plant = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(prm['seed']))
         self.state = self.plant.initial_state()
-        # the compiled plant kernels load now (JIT cache), not on the first step: a throwaway
-        # plant with its own generator, so the run's random numbers are untouched
-        warm = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(0))
-        warm.ideal_imu(warm.step(warm.initial_state(), self.state.pwm, 0.0007))
+        load_kernels(vehicle, prm['mode'], self._wind())
         self.lockstep = prm['lockstep']
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.substeps = prm['substeps']
