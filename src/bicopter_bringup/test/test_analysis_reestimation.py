@@ -58,12 +58,9 @@ def test_replayed_imu_into_a_differently_tuned_estimator(ros_graph, tmp_path):  
     ros_graph.start('bicopter_bags', 'recorder', '--ros-args', '-p', f'output_dir:={tmp_path}',
                     '-p', 'bag_name:=reestimated', '-p', 'topics:=[/attitude,/sim/state]')
     probe = ros_graph.probe
-    probe.wait_until(lambda: ('attitude_estimator', '/') in
-                     probe.node.get_node_names_and_namespaces(), timeout=30,
-                     what='the estimator')
     replay = ros_graph.start('bicopter_bags', 'replay', '--ros-args', '-p', f'bag:={run}',
                              '-p', 'topics:=[/imu/data_raw,/sim/state]', '-p', 'rate:=1.0',
-                             '-p', 'delay:=2.0')
+                             '-p', 'delay:=2.0', '-p', 'wait_for_subscribers:=1')
     probe.wait_until(lambda: not replay.alive(), timeout=60, what='the replay to finish')
     assert replay.proc.returncode == 0, ros_graph.logs()
     resp = probe.call(Trigger, 'recorder/stop', Trigger.Request())

@@ -6,19 +6,24 @@ from std_msgs.msg import String
 
 from bicopter_common.qos import RELIABLE
 
+# a talker as every node of the project runs: through run_node, whose signal handling ends it
+# with 0 on SIGINT at any moment (a plain rclpy.spin script exits 1 when the SIGINT comes while
+# rclpy is shutting down, seen once at load 13)
 TALKER = '''
-import rclpy, signal
 from rclpy.node import Node
 from std_msgs.msg import String
+from bicopter_common.node_main import run_node
 from bicopter_common.qos import RELIABLE
-rclpy.init()
-n = Node("talker")
-pub = n.create_publisher(String, "chatter", RELIABLE)
-n.create_timer(0.05, lambda: pub.publish(String(data="hi")))
-try:
-    rclpy.spin(n)
-except KeyboardInterrupt:
-    pass
+
+
+def talker():
+    n = Node("talker")
+    pub = n.create_publisher(String, "chatter", RELIABLE)
+    n.create_timer(0.05, lambda: pub.publish(String(data="hi")))
+    return n
+
+
+run_node(talker)
 '''
 
 
