@@ -3,7 +3,9 @@ params-file parser), scenarios, the loop-evaluation interface, the executors (a 
 local Ray instance give the same numbers), ``bicopter autotune`` resuming its study and
 ``bicopter sweep``'s outputs."""
 
+from importlib.util import find_spec
 import json
+import os
 
 import numpy as np
 import pytest
@@ -114,7 +116,8 @@ def test_a_diverged_run_costs_the_penalty():
 
 
 def test_a_ray_sweep_equals_the_pool_sweep(tmp_path):
-    pytest.importorskip('ray')
+    if find_spec('ray') is None:  # not importorskip: the executor sets Ray's address first
+        pytest.skip('ray is not installed (scripts/setup --with-ray)')
     gains = GainSet.preset('testbed')
     scenarios = sample_scenarios(4, Spread(), seed=11, **SHORT)
     pool = PoolExecutor(2)
@@ -124,6 +127,9 @@ def test_a_ray_sweep_equals_the_pool_sweep(tmp_path):
         pool.close()
     ray = RayExecutor('local', cpus=2)
     try:
+        assert {n['NodeManagerAddress'] for n in ray._ray.nodes()} == {'127.0.0.1'}
+        niceness = ray._ray.remote(lambda: os.nice(0)).remote()
+        assert ray._ray.get(niceness) == os.nice(0)  # not Ray's nice 15
         by_ray = run_sweep(gains, scenarios, ray)
     finally:
         ray.close()

@@ -83,6 +83,10 @@ class RayExecutor:
     Every node of the cluster needs this workspace installed (docs/tuning.md)."""
 
     def __init__(self, address, cpus=None, backend=DEFAULT_BACKEND, chunks_per_worker=4):
+        if address == 'local':
+            # Ray's processes otherwise listen on and talk to this machine's network address;
+            # read when ray is first imported
+            os.environ.setdefault('RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER', '0')
         try:
             import ray
         except ImportError:
@@ -93,6 +97,11 @@ class RayExecutor:
                   'configure_logging': False}
         if address == 'local':
             kwargs['num_cpus'] = cpus or len(os.sched_getaffinity(0))
+            kwargs['_node_ip_address'] = '127.0.0.1'
+            # Ray runs its workers at nice 15, below everything else here: beside two busy
+            # processes a 3-s sweep took 92 s instead of 6 s. A private instance's workers do
+            # this command's work, as the pool's processes do, at its priority.
+            kwargs['_system_config'] = {'worker_niceness': 0}
         else:
             kwargs['address'] = address
         # a private instance on a loaded machine may miss Ray's fixed 30 s for its raylet to
