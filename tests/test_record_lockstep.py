@@ -1,6 +1,7 @@
 """``bicopter launch --record`` in lockstep: the plant waits for the recorder, so the bag holds
-every loop topic from sim time 0 and nothing the recorder missed (issue 13: under load the
-launcher started anyway after 20 s and the loop topics began at 0.22–0.48 s)."""
+every loop topic and the ground truth from sim time 0 and nothing the recorder missed (issue 13:
+under load the launcher started anyway after 20 s and the loop topics began at 0.22–0.48 s; the
+ground truth, best effort then, lost 8 of 181 at load ≈ 8)."""
 
 from bicopter_bags.info import bag_info
 from bicopter_bags.reader import deserializer, iter_messages, open_bag

@@ -111,8 +111,8 @@ class _Monitor:
         self.node = Node('launch_monitor', context=self.context)
         self.executor = make_executor(context=self.context)
         self.executor.add_node(self.node)
-        # attitude: reliable with a deep queue in lockstep (every sample, reproducible), best
-        # effort in real time (matches both kinds of publisher); sim/state is always best effort.
+        # attitude and sim/state: reliable with a deep queue in lockstep (every sample,
+        # reproducible), best effort in real time (matches both kinds of publisher)
         if clock == 'lockstep':
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -134,10 +134,10 @@ class _Monitor:
         self.node.create_subscription(
             Vector3Stamped, 'attitude', cdr.taking(cdr.decode_vector3_stamped, self._on_attitude),
             qos, raw=True)
-        best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                                 reliability=ReliabilityPolicy.BEST_EFFORT)
+        truth_qos = qos if clock == 'lockstep' else QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(
-            Odometry, 'sim/state', cdr.taking(cdr.decode_odometry, self._on_state), best_effort,
+            Odometry, 'sim/state', cdr.taking(cdr.decode_odometry, self._on_state), truth_qos,
             raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)

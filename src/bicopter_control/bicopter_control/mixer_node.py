@@ -21,7 +21,7 @@ from bicopter_common.board_units import MINCHECK
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
-from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_rotate
 from bicopter_common.stamps import to_ns
 
@@ -148,8 +148,8 @@ class MixerNode(Node):
                                                              self.counts, 'bad'), qos, raw=True)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
-            # the plant publishes sim/state best effort in both clock modes
-            self.create_subscription(Odometry, 'sim/state', self._on_state, SENSOR)
+            # as the plant publishes it: best effort in real time, reliable in lockstep
+            self.create_subscription(Odometry, 'sim/state', self._on_state, qos)
         self.create_service(SetBool, 'mixer/arm', self._on_arm)
         self.create_timer(CHECK_PERIOD, self._check)
         self.diagnostics = Diagnostics(self, 'mixer')

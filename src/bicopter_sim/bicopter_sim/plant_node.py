@@ -27,7 +27,7 @@ from sensor_msgs.msg import Imu, JointState
 from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
-from bicopter_common.qos import RELIABLE, SENSOR, loop_qos
+from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_matrix, rotate_t
 from bicopter_common.stamps import from_ns
 
@@ -127,8 +127,9 @@ class PlantNode(Node):
 
         qos = loop_qos(self.lockstep)
         self.pub_imu = self.create_publisher(Imu, 'sim/imu_ideal', qos)
-        self.pub_state = self.create_publisher(Odometry, 'sim/state', SENSOR)
-        self.pub_act = self.create_publisher(JointState, 'sim/actuators', SENSOR)
+        # the ground truth as the loop: a lockstep bag holds every step of it
+        self.pub_state = self.create_publisher(Odometry, 'sim/state', qos)
+        self.pub_act = self.create_publisher(JointState, 'sim/actuators', qos)
         self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
                           if self.lockstep else None)
         self.create_subscription(JointState, 'actuators/command', cdr.taking(
