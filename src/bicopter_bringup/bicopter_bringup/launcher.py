@@ -105,20 +105,21 @@ class _Monitor:
         from nav_msgs.msg import Odometry
 
         from bicopter_common.executors import make_executor
-        from bicopter_common.qos import RELIABLE
+        from bicopter_common.qos import LOCKSTEP, RELIABLE
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('launch_monitor', context=self.context)
         self.executor = make_executor(context=self.context)
         self.executor.add_node(self.node)
-        # attitude and sim/state: reliable with a deep queue in lockstep (every sample,
+        # attitude and sim/state: as the loop's publishers in lockstep (every sample,
         # reproducible), best effort in real time (matches both kinds of publisher)
         if clock == 'lockstep':
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                             reliability=ReliabilityPolicy.RELIABLE)
+            qos = truth_qos = LOCKSTEP
         else:
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                              reliability=ReliabilityPolicy.BEST_EFFORT)
+            truth_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                                   reliability=ReliabilityPolicy.BEST_EFFORT)
         self._release_client = self._release_future = None
         self.attitude = []  # (stamp s, roll, pitch)
         self.truth = []
@@ -134,8 +135,6 @@ class _Monitor:
         self.node.create_subscription(
             Vector3Stamped, 'attitude', cdr.taking(cdr.decode_vector3_stamped, self._on_attitude),
             qos, raw=True)
-        truth_qos = qos if clock == 'lockstep' else QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(
             Odometry, 'sim/state', cdr.taking(cdr.decode_odometry, self._on_state), truth_qos,
             raw=True)
