@@ -1,5 +1,8 @@
-"""Keep every ROS participant the tests create on loopback, before anything imports rclpy."""
+"""Keep every ROS participant the tests create on loopback, before anything imports rclpy; end the
+run with every thread's stack should a test hang where pytest-timeout cannot reach it."""
 
 from bicopter_common.env import apply_ros_environment
 
 apply_ros_environment()
+
+pytest_plugins = ['bicopter_common.pytest_watchdog']

@@ -164,6 +164,8 @@ def test_package_runs_with_only_what_packages_up_to_builds(install_space, packag
             probe.wait_until(lambda: not proc.alive() or set(probe.node.get_node_names())
                              - {'colcon_probe'}, 120, f'{exe} to join the graph')
             assert proc.alive(), proc.output()[-3000:]
+            probe.close()  # before its peer goes (bicopter_common.testing.Graph.close)
+            probe = None
             # a first start compiles the kernels (tens of seconds on a loaded machine): a node
             # interrupted meanwhile ends once the running callback has returned
             assert proc.stop(timeout=180.0) == 0, proc.output()[-3000:]

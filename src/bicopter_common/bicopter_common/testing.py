@@ -225,10 +225,14 @@ class Graph:
         return proc
 
     def close(self):
-        for proc in reversed(self.processes):
-            proc.stop()
+        # The probe's participant goes first, while its peers are alive: once they are stopped
+        # (or killed, their leases left to expire) its own threads remove them, and a removal
+        # racing our teardown is what Fast DDS 2.14's teardown deadlock waits on
+        # (eProsima/Fast-DDS#6502, docs/launch.md).
         if self._probe is not None:
             self._probe.close()
+        for proc in reversed(self.processes):
+            proc.stop()
         self.lease.release()
 
     def logs(self):
@@ -288,6 +292,8 @@ def interrupt_graph(commands, log_dir, second_after=None, timeout=60.0, ready=No
         if ready is not None:
             probe = GraphProbe(domain, name='interrupt_probe')
             ready(probe)
+            probe.close()  # before its peers go: see Graph.close
+            probe = None
         interrupt(procs, second_after)
         deadline = time.monotonic() + timeout
         for proc in procs.values():
