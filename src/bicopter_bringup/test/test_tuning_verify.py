@@ -147,7 +147,10 @@ def test_apply_writes_a_board_through_serial_bridge_and_reads_it_back(
     path = tmp_path / 'board'
     board = ros_graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
     ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 30.0, 'the pty')
-    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}')
+    # a start-up gain unlike the board's: its mirror (3.3) says the board's table has been read
+    # (the preset's own 3.3 would match before the bridge has even connected)
+    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}',
+                    '-p', 'roll.kp:=5.0')
     monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_graph.domain_id))
     probe = ros_graph.probe
     probe.get_parameters('serial_bridge', ['roll.kp'], timeout=60)  # waits for the services
