@@ -52,7 +52,10 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     path = tmp_path / 'board'
     board = ros_graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
     ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 30.0, 'the pty')
-    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}')
+    # the board's 2 s to confirm an arm or a disarm is a real-time deadline (its own tests are the
+    # bridge's); a quiet suite run once saw the disarm confirmed after 2.5 s
+    ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}',
+                    '-p', 'arm_timeout:=10.0')
     gs = ros_graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
                          '-p', 'port:=0', '-p', 'foxglove:=false')
     probe = ros_graph.probe
@@ -88,4 +91,5 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
         armed = api(url, 'api/arm', {'arm': True})
         assert armed['ok'], armed
         wait_until(lambda: api(url, 'api/state')['armed'] is True, 30, what='armed in the page')
-        assert api(url, 'api/arm', {'arm': False})['ok']
+        disarmed = api(url, 'api/arm', {'arm': False})
+        assert disarmed['ok'], disarmed
