@@ -2,11 +2,12 @@
 
 pytest-timeout (``timeout`` in pyproject.toml) interrupts a test with SIGALRM, which Python only
 handles between bytecodes of the main thread. A thread blocked inside C never gets there; Fast DDS
-2.14's teardown deadlock (eProsima/Fast-DDS#6502, docs/launch.md) blocked the suite's own process
-that way until CI's limit. This plugin arms :func:`faulthandler.dump_traceback_later`, whose
-watchdog is a C thread: when one test (set-up, call and teardown together) takes longer than
-``BICOPTER_TEST_HANG_LIMIT_S`` seconds (default :data:`DEFAULT_LIMIT_S`), it prints every
-thread's Python stack to the terminal and exits the process with status 1.
+2.14's teardown deadlock (eProsima/Fast-DDS#6502, docs/launch.md) once blocked the suite's own
+process that way, a hang only CI's limit would have ended. This plugin arms
+:func:`faulthandler.dump_traceback_later`, whose watchdog is a C thread: when one test (set-up,
+call and teardown together) takes longer than ``BICOPTER_TEST_HANG_LIMIT_S`` seconds (default
+:data:`DEFAULT_LIMIT_S`), it prints every thread's Python stack to the terminal and exits the
+process with status 1.
 """
 
 import faulthandler
