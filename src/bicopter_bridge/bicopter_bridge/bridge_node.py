@@ -365,7 +365,9 @@ class SerialBridge(Node):
                    if abs(values[n] - self.params[n]) > 1e-12}
         if not changed:
             return None
-        if not snap['ready']:
+        if self.link.state != OPEN:
+            # the session answers for an open port (it may be identifying the board); the
+            # snapshot is up to SNAPSHOT_PERIOD old, too old to refuse a board just connected
             return 'board not connected: gains are read from the board on connect'
         reason = gains_mod.reasons(values, dialect)
         if reason:

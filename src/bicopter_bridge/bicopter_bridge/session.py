@@ -24,7 +24,7 @@ from .msp import gains as gains_mod
 from .msp import messages as m
 from .msp import units
 from .msp.arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
-from .msp.client import READY, BoardClient, MspRefused
+from .msp.client import DISCONNECTED, READY, BoardClient, MspRefused
 from .msp.flags import RXLOSS, names as flag_names
 from .msp.gain_write import GainWrite
 from .msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, budget, plan_items,
@@ -42,6 +42,9 @@ AUTO_ARM_RETRY = 0.5
 AUTO_ARM_WINDOW = 30.0
 #: Longest wait for a gain write or an EEPROM write, whatever the round trips say (s).
 MAX_WAIT = 5.0
+#: How long a gain change made while the board is being identified, or its PID table read,
+#: waits for that table (s).
+TABLE_WAIT = 1.5
 
 INFO = 'info'
 WARNING = 'warning'
@@ -303,7 +306,7 @@ class BridgeSession:
         self.arming.request(arm, now, future, refusal)
 
     def _cmd_gains(self, now, values, future):
-        self._gain_queue.append((values, future))
+        self._gain_queue.append((values, future, now + TABLE_WAIT))
 
     def _cmd_save(self, now, future):
         if self.client.state != READY:
@@ -457,7 +460,7 @@ class BridgeSession:
         if self.cfg.push_gains_on_connect:
             if not self._pushed and self.cfg.gains:
                 self._pushed = True  # once per connection, after this board's table
-                self._gain_queue.append((dict(self.cfg.gains), 'push'))
+                self._gain_queue.append((dict(self.cfg.gains), 'push', self._now))
             return
         self._gains_version += 1
         self.board_gains = (self._gains_version, gains_mod.values_of(pid, self.client.dialect))
@@ -471,13 +474,16 @@ class BridgeSession:
             return
         if not self._gain_queue or self._eeprom is not None:
             return
-        values, token = self._gain_queue.pop(0)
         c = self.client
+        if c.state != DISCONNECTED and c.pid is None and now < self._gain_queue[0][2]:
+            return  # the port is open: the board's identification and table are on their way
+        values, token, _ = self._gain_queue.pop(0)
         if c.state != READY:
             return self._gain_answer(token, False, 'board not connected: gains are read from '
                                                    'the board on connect')
         if c.pid is None:
-            return self._gain_answer(token, False, 'board PID table not read yet')
+            return self._gain_answer(token, False, f'board PID table not read within '
+                                                   f'{TABLE_WAIT:.1f} s of the change')
         table, reason = gains_mod.table_with(c.pid, {**self.cfg.gains, **values}, c.dialect)
         if reason:
             return self._gain_answer(token, False, reason)
@@ -560,7 +566,7 @@ class BridgeSession:
         if g is not None and g.done:
             self._end_gain(g)
         while self._gain_queue:
-            _, token = self._gain_queue.pop(0)
+            _, token, _ = self._gain_queue.pop(0)
             self._gain_answer(token, False, 'link lost')
 
     # --- actuators ----------------------------------------------------------------------------

@@ -152,6 +152,7 @@ class BoardProcess:
         self.tx = bytearray()
         self._allow = 0.0
         self.overruns = 0
+        self.wall_s = 0.0  # how long run() ran (s), against fw.loops of firmware time
         self.running = True
 
     def run(self, duration=None):
@@ -181,6 +182,7 @@ class BoardProcess:
             if now - nxt > 0.1:
                 self.overruns += 1
                 nxt = now
+        self.wall_s = time.perf_counter() - t0
 
     def _write(self, dt):
         """Send queued bytes at the baud on average, a whole reply at a time.
@@ -336,7 +338,8 @@ def main(argv=None):
     n = proc.msp.n
     extra = (f', RX losses {n["rx_losses"]}, largest RC gap {n["rc_gap_max_ms"]:.0f} ms'
              if 'rx_losses' in n else '')
-    print(f'virtual_board: stopped after {fw.loops} loops, {n["handled"]} MSP frames, '
+    print(f'virtual_board: stopped after {fw.loops} loops ({fw.loops * LOOP_TIME_US * 1e-6:.1f} s '
+          f'of firmware time in {proc.wall_s:.1f} s), {n["handled"]} MSP frames, '
           f'{n["rc_frames"]} RC frames, {proc.overruns} overruns{extra}', flush=True)
     return 0
 

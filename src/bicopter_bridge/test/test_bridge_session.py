@@ -5,8 +5,9 @@ from concurrent.futures import Future
 
 import pytest
 
-from bicopter_bridge.board_firmware import MultiWiiFirmware
+from bicopter_bridge.board_firmware import DEFAULT_PID, MultiWiiFirmware
 from bicopter_bridge.board_msp import responder
+from bicopter_bridge.msp import gains as gains_mod
 from bicopter_bridge.msp import messages as m
 from bicopter_bridge.msp.arming import ARMED, DISARMED
 from bicopter_bridge.msp.parser import StreamParser
@@ -122,6 +123,16 @@ def test_board_restarts_never_bring_arming_back(dialect, method, aux):
     assert ok and msg == 'board disarmed' and not b.fw.armed
 
 
+def test_one_arm_request_arms_a_multiwii_board_that_was_still_calibrating():
+    b = Bench(m.MULTIWII, setpoint_timeout=60.0)
+    b.run(until=lambda: b.session.snapshot['ready'] and b.session.status is not None)
+    assert b.fw.calibrating  # its first 0.72 s: the first gesture ends while it calibrates
+    ok, msg = b.ask('arm', True)
+    assert ok and msg == 'board armed (sticks)', msg
+    assert b.fw.armed and b.fw.arm_refusals == 1  # the first gesture was refused, the second not
+    assert b.session.arming.n['arm_gestures'] == 2
+
+
 def test_arm_refused_names_betaflights_flags():
     b = Bench(m.BETAFLIGHT, arm_aux=1)
     b.run(until=lambda: b.session.snapshot['ready'] and b.session.status is not None)
@@ -153,6 +164,15 @@ def test_gain_write_holds_the_polls_and_reports_the_board(capsys):
     b.run(until=fut.done)
     assert fut.result() == (False, 'roll.kp: 3.3 is not a step of the board (kp steps of 1; '
                                    'nearest 3)')
+
+
+def test_a_gain_change_made_as_the_port_opens_waits_for_the_boards_table():
+    b = Bench(m.MULTIWII)
+    assert not b.session.snapshot['ready']
+    values = dict(gains_mod.values_of(m.Pid(DEFAULT_PID), m.MULTIWII), **{'roll.kp': 4.0})
+    ok, msg = b.ask('gains', values)  # submitted before the board is identified
+    assert ok and 'board holds the new gains' in msg, msg
+    assert b.fw.pid[0][0] == 40
 
 
 def test_push_gains_uses_the_new_boards_table():

@@ -5,7 +5,8 @@ The rule under test: arming never comes back by itself."""
 import pytest
 
 from bicopter_bridge.msp.arming import (ARM_GESTURE, ARMED, ARMING, AUX, DISARM_FAILED,
-                                        DISARM_GESTURE, DISARMED, DISARMING, STICKS, Arming)
+                                        DISARM_GESTURE, DISARMED, DISARMING, GESTURE_HOLD,
+                                        GESTURE_REST, STICKS, Arming)
 
 
 def ready(method=AUX, now=0.0, **kw):
@@ -81,6 +82,37 @@ def test_arm_timeout_without_flags_gives_the_multiwii_reason_and_lets_go():
     o = outcome(a)
     assert not o.ok and 'calibrates its gyro' in o.message
     assert a.state == DISARMED and a.rc_intent(2.1).gesture is None
+
+
+def test_arm_gesture_is_given_again_after_a_rest_until_the_timeout():
+    a = ready(STICKS)
+    a.timeout = 10.0
+    a.request(True, 0.0, 'req')
+    a.on_status(False, None, 0.01)
+    changes, t, gesture = [], 0.01, ARM_GESTURE
+    assert a.rc_intent(t).gesture == ARM_GESTURE
+    while t < 9.9:
+        t += 0.04  # the RC keep-alive's 25 Hz
+        g = a.rc_intent(t).gesture
+        if g != gesture:
+            changes.append((t, g))
+            gesture = g
+    want, at = [], 0.01
+    for hold in (GESTURE_HOLD, 2 * GESTURE_HOLD, 4 * GESTURE_HOLD):  # each hold twice as long
+        at += hold
+        want.append((at, None))
+        at += GESTURE_REST
+        want.append((at, ARM_GESTURE))
+    assert [g for _, g in changes] == [g for _, g in want]
+    for (t_seen, _), (t_want, _) in zip(changes, want):
+        assert abs(t_seen - t_want) < 0.045, changes  # within one RC frame
+    a.tick(10.1)
+    o = outcome(a)
+    assert not o.ok and 'the gesture given 4 times' in o.message, o.message
+    a.request(True, 11.0, 'again')  # a new request starts again from the first, short hold
+    a.on_status(False, None, 11.01)
+    assert a.rc_intent(11.01).gesture == ARM_GESTURE
+    assert a.rc_intent(11.02 + GESTURE_HOLD).gesture is None
 
 
 def test_disarm_confirmed():

@@ -5,8 +5,8 @@ nothing of a previous board kept."""
 import pytest
 
 from bicopter_bridge.msp import messages as m
-from bicopter_bridge.msp.client import (DISCONNECTED, IDENTIFYING, READY, BoardClient,
-                                        MspRefused, MspTimeout)
+from bicopter_bridge.msp.client import (DISCONNECTED, IDENTIFYING, PID_RETRY, READY,
+                                        BoardClient, MspRefused, MspTimeout)
 from bicopter_bridge.msp.codec import ERROR, FROM_BOARD, encode_v1
 from bicopter_bridge.msp.parser import StreamParser
 from bicopter_bridge.msp import units
@@ -44,6 +44,32 @@ def test_multiwii_identification_then_pid_read():
     assert c.n['error_replies'] == 0  # the refused BF requests of the handshake are expected
     feed(c, m.reply(m.Pid(((33, 30, 23),) * 10)))
     assert c.pid.axis('roll') == (33, 30, 23)
+
+
+def test_a_lost_pid_reply_is_asked_again_until_the_table_is_read():
+    wire = Wire()
+    c = BoardClient(wire)
+    c.on_connect(0.0)
+    c.tick(0.0)
+    wire.frames()
+    feed(c, m.reply(m.Ident()), encode_v1(m.API_VERSION, b'', ERROR),
+         encode_v1(m.FC_VARIANT, b'', ERROR))
+    c.tick(0.01)
+    assert [f.cmd for f in wire.frames()] == [m.PID]  # its reply is lost on the line
+    asked = []
+    t = 0.01
+    while t < 0.01 + 2.5 * PID_RETRY:
+        t += 0.02
+        c.tick(t)
+        if m.PID in [f.cmd for f in wire.frames()]:
+            asked.append(t)
+    assert len(asked) == 2 and asked[0] >= 0.01 + PID_RETRY, asked
+    feed(c, m.reply(m.Pid(((33, 30, 23),) * 10)), now=t)
+    assert c.pid.axis('roll') == (33, 30, 23) and c.n['pid_reads'] == 3
+    for _ in range(100):
+        t += 0.02
+        c.tick(t)
+        assert m.PID not in [f.cmd for f in wire.frames()]  # the table is known: never again
 
 
 def test_betaflight_identification_asks_board_info_and_scales_by_it():

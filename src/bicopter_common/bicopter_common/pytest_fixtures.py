@@ -6,10 +6,19 @@ from .testing import Graph
 
 
 @pytest.fixture
-def ros_graph(tmp_path):
-    """A :class:`~bicopter_common.testing.Graph` on a private domain, torn down after the test."""
+def ros_graph(request, tmp_path):
+    """A :class:`~bicopter_common.testing.Graph` on a private domain, torn down after the test.
+
+    When the test failed, the end of every process's output is printed once they are stopped
+    (pytest shows it as the test's "Captured stdout teardown"): the log files are in
+    ``tmp_path``, which a CI run does not keep.
+    """
+    failed_before = request.session.testsfailed
     graph = Graph(tmp_path)
     try:
         yield graph
     finally:
         graph.close()
+        if request.session.testsfailed > failed_before and graph.processes:
+            print(f'output of the processes the test started (logs in {tmp_path}):\n'
+                  f'{graph.logs()}')

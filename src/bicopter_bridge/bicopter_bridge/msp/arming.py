@@ -18,9 +18,17 @@ would latch ARMSWITCH until the switch is cycled. MultiWii reports none and give
 
 What the RC carries (:meth:`Arming.rc_intent`): with AUX arming the channel is high exactly while
 the state is ``ARMING`` (after that check) or ``ARMED``. With stick arming the arm gesture
-(throttle low, yaw right) is held while ``ARMING`` (after the check), the disarm gesture
+(throttle low, yaw right) is given while ``ARMING`` (after the check), the disarm gesture
 (throttle low, yaw left) while ``DISARMING``, ``DISARM_FAILED`` or whenever the board reports
 armed against the bridge's wish; otherwise the sticks follow the setpoints.
+
+The arm gesture is given again within the request's timeout: the board acts once per steady
+stick position (MultiWii when ``rcDelayCommand`` reaches 20 RC cycles, 0.45 s; Betaflight after
+``ARM_DELAY_MS``, 0.5 s), so a gesture that ended while MultiWii calibrated its gyro after
+power-up would never arm it however long it is held, as a pilot who keeps the stick in the
+corner learns. The bridge holds it :data:`GESTURE_HOLD` s (doubled at each new try, for a board
+slower than its nominal loop), lets the sticks follow the setpoints for :data:`GESTURE_REST` s
+(a new stick position for the board), and gives it again.
 """
 
 from dataclasses import dataclass
@@ -39,6 +47,11 @@ DISARM_GESTURE = 'disarm'
 
 #: An RC frame with the arm request reaches the board within this (s) of being sent.
 RC_REACHES_BOARD = 0.1
+
+#: Stick arming: the first hold of the arm gesture (s; doubled at each new try), and the rest
+#: between two tries (s: several RC frames, more than one RC cycle of either firmware).
+GESTURE_HOLD = 0.8
+GESTURE_REST = 0.2
 
 MULTIWII_REASON = ('MultiWii gives no reason: it refuses while it calibrates its gyro after '
                    'power-up or is tilted more than 25°')
@@ -85,6 +98,9 @@ class Arming:
         self._deadline = None
         self._started = None
         self._checked = None
+        self._gesture_end = None  # when the current hold of the arm gesture ends
+        self._hold = GESTURE_HOLD
+        self._tries = 0  # arm_gestures before the current request
         self._armed_since = None
         self._last_setpoint = None
         self._last_rc = None
@@ -93,7 +109,7 @@ class Arming:
         self.events = []  # (number, time, text) of the last automatic transitions
         self._event_seq = 0
         self.n = {'arms': 0, 'disarms': 0, 'refusals': 0, 'auto_disarms': 0,
-                  'disarm_failures': 0, 'rc_lapses': 0}
+                  'disarm_failures': 0, 'rc_lapses': 0, 'arm_gestures': 0}
         self._done = []
 
     # --- what the RC carries, what the shell shows ----------------------------------------
@@ -127,11 +143,21 @@ class Arming:
         if self.method == AUX:
             return Intent(aux_high=self.asking)
         if self.state == ARMING:
-            return Intent(gesture=ARM_GESTURE if self.asking else None)
+            return Intent(gesture=self._arm_gesture(now) if self.asking else None)
         if self.state in (DISARMING, DISARM_FAILED) or (self.state == DISARMED and
                                                          self.board_armed):
             return Intent(gesture=DISARM_GESTURE)
         return Intent()
+
+    def _arm_gesture(self, now):
+        """The arm gesture, or None during the rest between two tries of it."""
+        if self._gesture_end is None or now >= self._gesture_end + GESTURE_REST:
+            self._hold = GESTURE_HOLD if self._gesture_end is None else 2.0 * self._hold
+            self._gesture_end = now + self._hold
+            self.n['arm_gestures'] += 1
+        elif now >= self._gesture_end:
+            return None
+        return ARM_GESTURE
 
     def take_outcomes(self):
         """Requests answered since the last call (list of :class:`Outcome`)."""
@@ -159,6 +185,8 @@ class Arming:
             self._waiting = [token]
             self._started = now
             self._checked = None  # the time a STATUS taken after the request allowed it
+            self._gesture_end = None
+            self._tries = self.n['arm_gestures']
             self._deadline = now + self.timeout
             return
         if not self.ready:
@@ -266,8 +294,12 @@ class Arming:
             self.n['refusals'] += 1
             why = (f'arming-disable flags {", ".join(self.board_flags)}' if self.board_flags
                    else self._silent_reason)
+            how = self.method
+            if self.method == STICKS:
+                tries = self.n['arm_gestures'] - self._tries
+                how += f', the gesture given {tries} time{"s" if tries != 1 else ""}'
             self._finish(False, f'board did not report armed within {self.timeout:.1f} s '
-                                f'({self.method}); {why}')
+                                f'({how}); {why}')
         elif self.state == DISARMING and now > self._deadline:
             self._fail_disarm(now, f'board still reports armed {self.timeout:.1f} s after the '
                                    f'disarm')

@@ -10,8 +10,10 @@ once (``transact`` a ``concurrent.futures.Future``).
 Identification: IDENT (MultiWii) and API_VERSION + FC_VARIANT (Betaflight) are all asked; the one
 the board answers (the other gets ``$M!``) fixes the dialect unless it was given. A Betaflight
 board is also asked BOARD_INFO (its identifier tells the simulator, whose accelerometer has its
-own scale). Then the PID table is read and polling starts. A new connection forgets everything
-about the previous board (PID table, identity, round trips) before anything can use it.
+own scale). Then the PID table is read (asked again every :data:`PID_RETRY` s until it
+arrives: a lost reply must not leave the session without a table) and polling starts. A new
+connection forgets everything about the previous board (PID table, identity, round trips) before
+anything can use it.
 
 Each pass sends, in this order: the SET_RAW_RC keep-alive when due (on its own cadence, never
 behind polls), queued transactions, then polls up to ``max_in_flight`` outstanding. The gaps
@@ -26,6 +28,9 @@ from . import messages as m
 from .codec import TO_BOARD, encode_v1
 from .plan import MAX_IN_FLIGHT, REPLY_TIMEOUT, Poller, reply_limit
 from .timing import ReplyTiming
+
+#: Seconds between reads of the PID table while the board's table is not known.
+PID_RETRY = 1.0
 
 DISCONNECTED = 'disconnected'
 IDENTIFYING = 'identifying'
@@ -116,10 +121,11 @@ class BoardClient:
         self.rc_gap_window = 0.0  # largest since :meth:`take_rc_gap_window`
         self._hs_deadline = 0.0
         self._hs_answers = {}
+        self._pid_next = 0.0
         self.last_frame_time = None
         self.n = {'replies': 0, 'error_replies': 0, 'decode_errors': 0, 'unsolicited': 0,
                   'acks': 0, 'handshakes': 0, 'txn_timeouts': 0, 'rc_sent': 0,
-                  'requests_sent': 0}
+                  'requests_sent': 0, 'pid_reads': 0}
         self.last_decode_error = ''
 
     @property
@@ -196,6 +202,8 @@ class BoardClient:
         self._expire(now)
         if self.state == IDENTIFYING and now >= self._hs_deadline:
             self._handshake(now)
+        if self.state == READY and self.pid is None and now >= self._pid_next:
+            self._read_pid(now)
         with self._lock:
             queue, self._queue = self._queue, []
             rc = self._rc
@@ -358,4 +366,9 @@ class BoardClient:
         self.poller.max_in_flight = self.max_in_flight or MAX_IN_FLIGHT[self.dialect]
         self.poller.reply_timeout = self.reply_timeout or REPLY_TIMEOUT[self.dialect]
         self._set_state(READY)
+        self._read_pid(now)
+
+    def _read_pid(self, now):
+        self.n['pid_reads'] += 1
+        self._pid_next = now + PID_RETRY
         self.transact(m.PID, timeout=0.5)
