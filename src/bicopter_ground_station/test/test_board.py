@@ -53,8 +53,8 @@ def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     board = ros_graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
     ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 30.0, 'the pty')
     # the board's 2 s to confirm an arm or a disarm is a real-time deadline (its own tests are the
-    # bridge's): the virtual board runs behind real time on a starved machine (its last line says
-    # by how much), so a gesture it needs 0.45 s of its own time for took 2.5 s once
+    # bridge's); a quiet suite run once saw the disarm confirmed after 2.5 s (cause not found; the
+    # board's last line says whether it ran behind real time, and a failure prints it)
     ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}',
                     '-p', 'arm_timeout:=10.0')
     gs = ros_graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
