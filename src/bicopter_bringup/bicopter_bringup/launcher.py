@@ -140,6 +140,10 @@ class _Monitor:
             raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
+        # the truth callback's compiled kernel loads now: its first call loads the machine code
+        # (seconds under load), which in the first sim/state callback stalled the monitor while
+        # the released lockstep loop ran on, and its readers (keep last 1000) dropped the start
+        quat_to_rpy(1.0, 0.0, 0.0, 0.0)
 
     def _on_attitude(self, msg):
         roll, pitch, _ = msg.vector

@@ -139,6 +139,7 @@ class AttitudeEstimatorNode(Node):
         except (ImportError, ValueError) as exc:
             raise ConfigError(f'attitude_estimator: {exc}') from None
         load_kernels(self.core.config)
+        quat_to_rpy(1.0, 0.0, 0.0, 0.0)  # the shell's own kernel, loaded now too
         self.cached = None
         self._cov_memo = {}
         self.shell_counts = {'undecodable': 0, 'wrong_frame': 0}
