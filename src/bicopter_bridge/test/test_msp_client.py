@@ -29,6 +29,24 @@ def feed(client, *frames, now=0.0):
     client.on_frames(StreamParser().feed(b''.join(frames), now), now)
 
 
+def identified(wire, **kw):
+    """A MultiWii client through identification: its PID read is sent, not yet answered."""
+    c = BoardClient(wire, dialect=m.MULTIWII, **kw)
+    c.on_connect(0.0)
+    c.tick(0.0)
+    feed(c, m.reply(m.Ident()))
+    c.tick(0.0)
+    return c
+
+
+def ready(wire, **kw):
+    """A MultiWii client identified and holding the board's PID table; the wire emptied."""
+    c = identified(wire, **kw)
+    feed(c, m.reply(m.Pid(((33, 30, 23),) * 10)))
+    wire.frames()
+    return c
+
+
 def test_multiwii_identification_then_pid_read():
     wire = Wire()
     c = BoardClient(wire, rates={m.RAW_IMU: 10})
@@ -48,22 +66,16 @@ def test_multiwii_identification_then_pid_read():
 
 def test_a_lost_pid_reply_is_asked_again_until_the_table_is_read():
     wire = Wire()
-    c = BoardClient(wire)
-    c.on_connect(0.0)
-    c.tick(0.0)
-    wire.frames()
-    feed(c, m.reply(m.Ident()), encode_v1(m.API_VERSION, b'', ERROR),
-         encode_v1(m.FC_VARIANT, b'', ERROR))
-    c.tick(0.01)
-    assert [f.cmd for f in wire.frames()] == [m.PID]  # its reply is lost on the line
+    c = identified(wire)
+    assert [f.cmd for f in wire.frames()] == [m.IDENT, m.PID]  # the PID reply is lost on the line
     asked = []
-    t = 0.01
-    while t < 0.01 + 2.5 * PID_RETRY:
+    t = 0.0
+    while t < 2.5 * PID_RETRY:
         t += 0.02
         c.tick(t)
         if m.PID in [f.cmd for f in wire.frames()]:
             asked.append(t)
-    assert len(asked) == 2 and asked[0] >= 0.01 + PID_RETRY, asked
+    assert len(asked) == 2 and asked[0] >= PID_RETRY, asked
     feed(c, m.reply(m.Pid(((33, 30, 23),) * 10)), now=t)
     assert c.pid.axis('roll') == (33, 30, 23) and c.n['pid_reads'] == 3
     for _ in range(100):
@@ -111,17 +123,6 @@ def test_handshake_is_retried_while_the_board_boots():
     c.tick(0.3)
     c.tick(0.6)
     assert [f.cmd for f in wire.frames()].count(m.IDENT) == 2
-
-
-def ready(wire, **kw):
-    c = BoardClient(wire, dialect=m.MULTIWII, **kw)
-    c.on_connect(0.0)
-    c.tick(0.0)
-    feed(c, m.reply(m.Ident()))
-    c.tick(0.0)
-    feed(c, m.reply(m.Pid(((33, 30, 23),) * 10)))
-    wire.frames()
-    return c
 
 
 def test_refusal_timeout_and_disconnect():

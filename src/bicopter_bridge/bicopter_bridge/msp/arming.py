@@ -99,8 +99,7 @@ class Arming:
         self._started = None
         self._checked = None
         self._gesture_end = None  # when the current hold of the arm gesture ends
-        self._hold = GESTURE_HOLD
-        self._tries = 0  # arm_gestures before the current request
+        self._gestures = 0  # arm gestures given for the current request
         self._armed_since = None
         self._last_setpoint = None
         self._last_rc = None
@@ -152,8 +151,8 @@ class Arming:
     def _arm_gesture(self, now):
         """The arm gesture, or None during the rest between two tries of it."""
         if self._gesture_end is None or now >= self._gesture_end + GESTURE_REST:
-            self._hold = GESTURE_HOLD if self._gesture_end is None else 2.0 * self._hold
-            self._gesture_end = now + self._hold
+            self._gesture_end = now + GESTURE_HOLD * 2 ** self._gestures
+            self._gestures += 1
             self.n['arm_gestures'] += 1
         elif now >= self._gesture_end:
             return None
@@ -186,7 +185,7 @@ class Arming:
             self._started = now
             self._checked = None  # the time a STATUS taken after the request allowed it
             self._gesture_end = None
-            self._tries = self.n['arm_gestures']
+            self._gestures = 0
             self._deadline = now + self.timeout
             return
         if not self.ready:
@@ -296,8 +295,8 @@ class Arming:
                    else self._silent_reason)
             how = self.method
             if self.method == STICKS:
-                tries = self.n['arm_gestures'] - self._tries
-                how += f', the gesture given {tries} time{"s" if tries != 1 else ""}'
+                k = self._gestures
+                how += f', the gesture given {k} time{"s" if k != 1 else ""}'
             self._finish(False, f'board did not report armed within {self.timeout:.1f} s '
                                 f'({how}); {why}')
         elif self.state == DISARMING and now > self._deadline:
