@@ -155,7 +155,7 @@ def recorder_status(box):
     """The latest ``recorder: recording`` status in the collected ``/diagnostics`` arrays."""
     for array in reversed(box):
         for status in array.status:
-            if status.name.startswith('recorder'):
+            if status.name == 'recorder: recording':
                 return status
     return None
 

@@ -104,8 +104,10 @@ class _Monitor:
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
 
+        from bicopter_common.diagnostics import PUBLISHERS_TASK
         from bicopter_common.executors import make_executor
         from bicopter_common.qos import LOCKSTEP, RELIABLE
+        self._publishers_task = PUBLISHERS_TASK
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('launch_monitor', context=self.context)
@@ -129,6 +131,7 @@ class _Monitor:
         self.latest_sim = 0.0
         self.last_attitude_wall = None  # time.monotonic() of the last attitude sample
         self.errors = {}  # diagnostic status name → message, of statuses at ERROR
+        self.matched = {}  # node name → {topic: subscriptions its publishers matched}
         self._error_level = DiagnosticStatus.ERROR
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                       RELIABLE)
@@ -154,6 +157,9 @@ class _Monitor:
 
     def _on_diagnostics(self, msg):
         for s in msg.status:
+            node, _, task = s.name.partition(': ')
+            if task == self._publishers_task:
+                self.matched[node] = {kv.key: int(kv.value) for kv in s.values}
             if s.level == self._error_level:
                 self.errors[s.name] = s.message
             else:
@@ -193,6 +199,35 @@ class _Monitor:
                     unrecorded.append(topic)
             if unrecorded:
                 return 'the recorder has not subscribed to ' + ', '.join(sorted(unrecorded))
+        return self.unmatched(node_names)
+
+    def unmatched(self, node_names):
+        """'' once every publisher of the nodes ``node_names`` has matched every subscription
+        this monitor sees on its topic (that it can match: compatible QoS), by the nodes' own
+        ``publishers`` reports on ``/diagnostics``; else what is still waited for.
+
+        A subscription in this monitor's graph may not be matched by the writer yet (each
+        participant discovers it on its own), and a message published before that never
+        reaches it: under load the recorder missed the first ``/imu/data_raw`` sample."""
+        from rclpy.qos import QoSCompatibility, qos_check_compatible
+        n = self.node
+        silent = sorted(node_names - set(self.matched))
+        if silent:
+            return 'no publishers report on /diagnostics yet from ' + ', '.join(silent)
+        waiting = []
+        for node in sorted(node_names):
+            for topic, count in self.matched[node].items():
+                offered = [p.qos_profile for p in n.get_publishers_info_by_topic(topic)
+                           if p.node_name == node]
+                if not offered:
+                    continue  # not in this monitor's graph yet: its readers cannot be either
+                readers = sum(
+                    qos_check_compatible(offered[0], s.qos_profile)[0] != QoSCompatibility.ERROR
+                    for s in n.get_subscriptions_info_by_topic(topic))
+                if count < readers:
+                    waiting.append(f'{node} {topic} ({count} of {readers})')
+        if waiting:
+            return 'publishers not matched to every subscription yet: ' + ', '.join(waiting)
         return ''
 
     def release(self, plant):

@@ -10,6 +10,9 @@ from .affinity import pin_from_env
 from .executors import make_executor, spin
 from .params import ConfigError
 from .stop_signals import StopSignals
+from .teardown import bound_teardown
+
+TEARDOWN_LIMIT = 3.0  # s from the nodes' close() to the end of rclpy's teardown, at most
 
 
 def run_node(factory, args=None, executor=None):
@@ -26,6 +29,9 @@ def run_node(factory, args=None, executor=None):
     installed): the first SIGINT or SIGTERM ends the spin after the callback that runs then; the
     nodes' ``close()`` (if they have one) and ``destroy_node()`` run next, with the context still
     valid, then the context shuts down, and the process exits 0. A second SIGINT changes nothing.
+    Should the middleware's part of that (destroying the nodes, the context) not end within
+    ``TEARDOWN_LIMIT`` s, one line on stderr says so and the process ends with the status it
+    would have had (:mod:`bicopter_common.teardown`: Fast DDS 2.14 can deadlock there).
 
     A :class:`ConfigError` (bad parameter file, out-of-range start-up value, bad
     ``BICOPTER_CPUS``) prints one line on stderr and exits with status 2 instead of a traceback.
@@ -37,6 +43,7 @@ def run_node(factory, args=None, executor=None):
         _fail(exc)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
+    status = 1  # what a teardown cut short exits with: 0 once the node stopped as asked
     try:
         if stop.received is None:
             made = factory()
@@ -45,18 +52,28 @@ def run_node(factory, args=None, executor=None):
             for node in nodes:
                 spinner.add_node(node)
             spin(spinner, until=stop.future)
+        status = 0
     except ExternalShutdownException:
-        pass
+        status = 0
     except ConfigError as exc:
-        _fail(exc)
+        print(f'error: {exc}', file=sys.stderr)
+        status = 2
     finally:
         stop.stopping()
         for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
+        names = ', '.join(n.get_name() for n in nodes) or 'node'
+        bound_teardown(TEARDOWN_LIMIT, (
+            f'[WARN] [{names}]: rclpy teardown not done {TEARDOWN_LIMIT:g} s after the node '
+            f"stopped (Fast DDS 2.14's teardown deadlock, eProsima/Fast-DDS#6502): exiting "
+            f'with status {status} without it'), status)
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
+    if status == 2:
+        sys.exit(2)
 
 
 def _fail(exc):
