@@ -11,7 +11,9 @@ arrives), then sends SIGINT to the group and, in every run but the first of each
 SIGINT to each node 0–500 ms later (uniformly drawn). A run is clean when every node exits with 0
 within the timeout and prints no FATAL/ERROR line, traceback or ``terminate called``.
 
-Prints one line per run and the count of clean runs (bar: all of them).
+Prints one line per run and the count of clean runs (bar: all of them), and names the nodes whose
+rclpy teardown was cut short by ``run_node``'s bound (``bicopter_common.teardown``: Fast DDS
+2.14's deadlock, or a teardown slower than the bound) — clean by the bar's rule, counted apart.
 """
 
 import argparse
@@ -26,6 +28,7 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 
 from bicopter_bringup.launcher import plan
+from bicopter_common.node_main import TEARDOWN_CUT, TEARDOWN_LIMIT
 from bicopter_common.testing import interrupt_graph
 
 
@@ -61,7 +64,7 @@ def main(argv=None):
     parser.add_argument('--seed', type=int, default=1, help='seed of the second-SIGINT delays')
     args = parser.parse_args(argv)
     rng = random.Random(args.seed)
-    clean = 0
+    clean = cut = 0
     log_root = Path(tempfile.mkdtemp(prefix='bicopter_shutdown_'))
     started = time.monotonic()
     for run in range(args.runs):
@@ -72,11 +75,16 @@ def main(argv=None):
         clean += ok
         how = 'one SIGINT' if second is None else f'second SIGINT after {second * 1000:3.0f} ms'
         bad = {n: c for n, c in codes.items() if c != 0}
+        bounded = sorted(p.stem for p in log_dir.glob('*.log')
+                         if TEARDOWN_CUT in p.read_text(errors='replace'))
+        cut += bool(bounded)
         print(f'run {run + 1:2d}: {how:31s} {"clean" if ok else "NOT CLEAN"}'
               + (f'  exit codes {bad}' if bad else '')
+              + (f'  teardown cut short: {", ".join(bounded)}' if bounded else '')
               + ''.join(f'\n    {line}' for line in problems[:6]), flush=True)
     print(f'{clean} of {args.runs} interrupts ended every node with exit 0 and no error line '
-          f'({args.profile}, {args.clock}; {time.monotonic() - started:.0f} s; logs in {log_root})')
+          f'({args.profile}, {args.clock}; {time.monotonic() - started:.0f} s; logs in '
+          f'{log_root}); in {cut} of them a teardown was cut short after {TEARDOWN_LIMIT:g} s')
     return 0 if clean == args.runs else 1
 
 

@@ -13,6 +13,7 @@ from .stop_signals import StopSignals
 from .teardown import bound_teardown
 
 TEARDOWN_LIMIT = 3.0  # s from the nodes' close() to the end of rclpy's teardown, at most
+TEARDOWN_CUT = 'rclpy teardown not done'  # how the line of a teardown cut short begins
 
 
 def run_node(factory, args=None, executor=None):
@@ -66,7 +67,7 @@ def run_node(factory, args=None, executor=None):
                 close()
         names = ', '.join(n.get_name() for n in nodes) or 'node'
         bound_teardown(TEARDOWN_LIMIT, (
-            f'[WARN] [{names}]: rclpy teardown not done {TEARDOWN_LIMIT:g} s after the node '
+            f'[WARN] [{names}]: {TEARDOWN_CUT} {TEARDOWN_LIMIT:g} s after the node '
             f"stopped (Fast DDS 2.14's teardown deadlock, eProsima/Fast-DDS#6502): exiting "
             f'with status {status} without it'), status)
         for node in nodes:

@@ -61,13 +61,18 @@ def _arm(rt, seconds, function, value):
 def bound_teardown(seconds, message, status=0):
     """After ``seconds`` (s) from now, print ``message`` on stderr and end the process with
     ``status``, whatever its threads are doing (even holding the GIL). Call once the node's own
-    shutdown steps are done, just before the middleware's teardown."""
-    libc = ctypes.CDLL(None)  # the process's own: system, _exit
-    rt = ctypes.CDLL('librt.so.1', use_errno=True)  # timer_* (in libc itself since glibc 2.34)
+    shutdown steps are done, just before the middleware's teardown. Returns False, and bounds
+    nothing, where the timers cannot be had (a libc other than glibc)."""
     command = ctypes.create_string_buffer(
         f'printf "%s\\n" {shlex.quote(message)} >&2'.encode())
     _armed.append(command)
     sys.stdout.flush()
     sys.stderr.flush()
-    _arm(rt, seconds, libc.system, ctypes.addressof(command))
-    _arm(rt, seconds + EXIT_AFTER, libc._exit, status)
+    try:
+        libc = ctypes.CDLL(None)  # the process's own: system, _exit
+        rt = ctypes.CDLL('librt.so.1', use_errno=True)  # timer_* (in libc since glibc 2.34)
+        _arm(rt, seconds, libc.system, ctypes.addressof(command))
+        _arm(rt, seconds + EXIT_AFTER, libc._exit, status)
+    except (OSError, AttributeError):
+        return False
+    return True
