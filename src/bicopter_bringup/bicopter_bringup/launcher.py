@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 from bicopter_common import affinity, cdr
+from bicopter_common.diagnostics import PUBLISHERS_TASK
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
 from bicopter_common.stamps import to_ns
@@ -104,10 +105,8 @@ class _Monitor:
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
 
-        from bicopter_common.diagnostics import PUBLISHERS_TASK
         from bicopter_common.executors import make_executor
         from bicopter_common.qos import LOCKSTEP, RELIABLE
-        self._publishers_task = PUBLISHERS_TASK
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('launch_monitor', context=self.context)
@@ -158,7 +157,7 @@ class _Monitor:
     def _on_diagnostics(self, msg):
         for s in msg.status:
             node, _, task = s.name.partition(': ')
-            if task == self._publishers_task:
+            if task == PUBLISHERS_TASK:
                 self.matched[node] = {kv.key: int(kv.value) for kv in s.values}
             if s.level == self._error_level:
                 self.errors[s.name] = s.message
