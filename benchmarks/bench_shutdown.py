@@ -1,4 +1,5 @@
-"""Ctrl-C under ``ros2 launch``, emulated: how many interrupts end every node cleanly.
+"""Ctrl-C under ``ros2 launch``, emulated: how many interrupts end every node cleanly; with
+``--startup``, Ctrl-C to one node at a random moment of its start, and how long it takes to end.
 
     .venv/bin/python benchmarks/bench_shutdown.py [--runs 20] [--profile testbed]
         [--clock lockstep|realtime] [--record DIR]
@@ -17,6 +18,7 @@ rclpy teardown was cut short by ``run_node``'s bound (``bicopter_common.teardown
 """
 
 import argparse
+import os
 from pathlib import Path
 import random
 import shutil
@@ -28,8 +30,9 @@ import time
 from geometry_msgs.msg import Vector3Stamped
 
 from bicopter_bringup.launcher import plan
-from bicopter_common.node_main import TEARDOWN_CUT, TEARDOWN_LIMIT
-from bicopter_common.testing import interrupt_graph
+from bicopter_common.node_main import TEARDOWN_CUT
+from bicopter_common.testing import (STARTUP_NODES, STARTUP_SEED, DomainLease, interrupt_at,
+                                     interrupt_graph, node_command)
 
 
 def one_run(profile, clock, second_after, log_dir, record=None, timeout=60.0):
@@ -55,6 +58,31 @@ def loop_closed(probe, timeout=120.0):
     probe.wait_messages(Vector3Stamped, 'attitude', timeout=timeout)
 
 
+def startup_runs(runs):
+    """SIGINT at a random moment of a node's first 5 s: the time from the signal to its exit."""
+    rng = random.Random(STARTUP_SEED)
+    lease = DomainLease()
+    log_root = Path(tempfile.mkdtemp(prefix='bicopter_shutdown_startup_'))
+    took, clean = [], 0
+    try:
+        for run in range(runs):
+            package, exe = STARTUP_NODES[run % len(STARTUP_NODES)]
+            at = rng.uniform(0.0, 5.0)
+            code, seconds, out = interrupt_at(node_command(package, exe), at, lease.domain_id,
+                                              log_root / f'{run:02d}_{exe}.log')
+            ok = code == 0 and 'Traceback' not in out
+            clean += ok
+            took.append(seconds)
+            print(f'run {run + 1:2d}: {exe:18s} SIGINT {at:4.2f} s after the start: exit {code} '
+                  f'{seconds:5.2f} s later{"" if ok else "  NOT CLEAN"}', flush=True)
+    finally:
+        lease.release()
+    print(f'{clean} of {runs} ended with exit 0; SIGINT to exit: median '
+          f'{sorted(took)[len(took) // 2]:.2f} s, max {max(took):.2f} s (bar ≤ 1 s quiet; '
+          f'load {os.getloadavg()[0]:.1f}; logs in {log_root})')
+    return 0 if clean == runs else 1
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--runs', type=int, default=20)
@@ -62,7 +90,12 @@ def main(argv=None):
     parser.add_argument('--clock', default='lockstep', choices=('lockstep', 'realtime'))
     parser.add_argument('--record', help='add the recorder, writing into this directory')
     parser.add_argument('--seed', type=int, default=1, help='seed of the second-SIGINT delays')
+    parser.add_argument('--startup', action='store_true',
+                        help='instead: SIGINT to one node at a random moment 0–5 s after its '
+                             'start, --runs times (the moments of tests/test_startup.py)')
     args = parser.parse_args(argv)
+    if args.startup:
+        return startup_runs(args.runs)
     rng = random.Random(args.seed)
     clean = cut = 0
     log_root = Path(tempfile.mkdtemp(prefix='bicopter_shutdown_'))
@@ -84,7 +117,7 @@ def main(argv=None):
               + ''.join(f'\n    {line}' for line in problems[:6]), flush=True)
     print(f'{clean} of {args.runs} interrupts ended every node with exit 0 and no error line '
           f'({args.profile}, {args.clock}; {time.monotonic() - started:.0f} s; logs in '
-          f'{log_root}); in {cut} of them a teardown was cut short after {TEARDOWN_LIMIT:g} s')
+          f'{log_root}); in {cut} of them a teardown step was cut short')
     return 0 if clean == args.runs else 1
 
 

@@ -22,8 +22,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = bicopter_bags.recorder_node:main',
-            'replay = bicopter_bags.replay_node:main',
+            'recorder = bicopter_bags.executables:recorder',
+            'replay = bicopter_bags.executables:replay',
         ],
     },
 )

@@ -24,8 +24,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'serial_bridge = bicopter_bridge.bridge_node:main',
-            'virtual_board = bicopter_bridge.virtual_board:main',
+            'serial_bridge = bicopter_bridge.executables:serial_bridge',
+            'virtual_board = bicopter_bridge.executables:virtual_board',
         ],
     },
 )

@@ -23,7 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'container = bicopter_common.container:main',
+            'container = bicopter_common.executables:container',
         ],
     },
 )

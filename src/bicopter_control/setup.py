@@ -25,9 +25,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'pid = bicopter_control.pid_node:main',
-            'mixer = bicopter_control.mixer_node:main',
-            'setpoint = bicopter_control.setpoint_node:main',
+            'pid = bicopter_control.executables:pid',
+            'mixer = bicopter_control.executables:mixer',
+            'setpoint = bicopter_control.executables:setpoint',
         ],
         # node classes for bicopter_common's container (composed processes)
         'bicopter_nodes': [

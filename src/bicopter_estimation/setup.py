@@ -23,7 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'attitude_estimator = bicopter_estimation.estimator_node:main',
+            'attitude_estimator = bicopter_estimation.executables:attitude_estimator',
         ],
         # node classes for bicopter_common's container (composed processes)
         'bicopter_nodes': [

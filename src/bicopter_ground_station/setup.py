@@ -23,7 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'ground_station = bicopter_ground_station.ground_station_node:main',
+            'ground_station = bicopter_ground_station.executables:ground_station',
         ],
     },
 )

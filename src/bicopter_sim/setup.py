@@ -24,8 +24,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'plant = bicopter_sim.plant_node:main',
-            'imu = bicopter_sim.imu_node:main',
+            'plant = bicopter_sim.executables:plant',
+            'imu = bicopter_sim.executables:imu',
         ],
         # node classes for bicopter_common's container (composed processes)
         'bicopter_nodes': [

@@ -33,6 +33,7 @@ import numpy as np
 
 from bicopter_common import affinity, cdr
 from bicopter_common.diagnostics import PUBLISHERS_TASK
+from bicopter_common.entry import spawn_blocked
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
 from bicopter_common.stamps import to_ns
@@ -142,10 +143,6 @@ class _Monitor:
             raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
-        # the truth callback's compiled kernel loads now: its first call loads the machine code
-        # (seconds under load), which in the first sim/state callback stalled the monitor while
-        # the released lockstep loop ran on, and its readers (keep last 1000) dropped the start
-        quat_to_rpy(1.0, 0.0, 0.0, 0.0)
 
     def _on_attitude(self, msg):
         roll, pitch, _ = msg.vector
@@ -166,7 +163,9 @@ class _Monitor:
 
     def _on_state(self, msg):
         x, y, z, w = msg.orientation
-        roll, pitch, _ = quat_to_rpy(w, x, y, z)
+        # the kernel's Python: a few µs per sample; its machine code would cost the launcher
+        # numba's import and a cache load (seconds of CPU) and stall the first callback
+        roll, pitch, _ = quat_to_rpy.py_func(w, x, y, z)
         t = msg.stamp_ns * 1e-9
         self.truth.append((t, roll, pitch))
         self.latest_sim = max(self.latest_sim, t)
@@ -490,9 +489,10 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                 node_env = env
                 if name in settings['pinned']:
                     node_env = {**env, affinity.ENV: settings['cpus']}
-                procs[name] = subprocess.Popen(argv, env=node_env, stdout=log,
-                                               stderr=subprocess.STDOUT,
-                                               stdin=subprocess.DEVNULL, start_new_session=True)
+                # SIGINT held until the node's entry point takes it (bicopter_common.entry)
+                procs[name] = spawn_blocked(subprocess.Popen, argv, env=node_env, stdout=log,
+                                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                            start_new_session=True)
             placed = (f'; loop processes on CPU {settings["cpus"]}' if settings['pinned']
                       else '')
             say(f'started {len(procs)} nodes ({", ".join(procs)}) on ROS_DOMAIN_ID '

@@ -1,49 +1,53 @@
-"""The launcher compiles the nodes' kernels once, before a graph starts, and then only checks; its
-monitor loads the one it calls before the plant is released."""
+"""The launcher compiles the nodes' kernels once, before a graph starts, and then only checks a
+marker, which needs neither numba nor the kernels; the launch monitor runs without numba."""
 
 import subprocess
 import sys
 import textwrap
 
 from bicopter_bringup import kernels
-from bicopter_common import jit
-from bicopter_sim.plant_kernel import step_command
 
 
 def test_kernels_are_compiled_once_per_source_stamp(tmp_path, monkeypatch):
-    marker = tmp_path / 'bicopter-compiled-0123'
-    monkeypatch.setattr(jit, 'compiled_marker', lambda dispatcher: marker)
-    calls = []
-    monkeypatch.setattr(kernels, 'load_all', lambda: calls.append(1))
-    lines = []
-    assert kernels.ensure_compiled(lines.append) is True
-    assert calls == [1] and marker.exists() and lines[0].startswith('compiling the kernels')
-    assert kernels.ensure_compiled(lines.append) is False
+    monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path))
+    calls, lines = [], []
+    assert kernels.ensure_compiled(lines.append, compile_=lambda: calls.append(1)) is True
+    assert calls == [1] and kernels.marker().exists() and lines[0].startswith('compiling the')
+    assert str(kernels.marker()).startswith(str(tmp_path / 'bicopter'))
+    assert kernels.ensure_compiled(lines.append, compile_=lambda: calls.append(1)) is False
     assert calls == [1] and len(lines) == 2
 
 
-def test_the_marker_names_the_present_sources_and_lives_beside_the_cache():
-    marker = jit.compiled_marker(step_command)
-    assert marker.name == f'bicopter-compiled-{jit.sources_stamp()[:16]}'
-    assert str(marker.parent) == jit.cache_directory(step_command)
+def _fresh(code):
+    run = subprocess.run([sys.executable, '-c', textwrap.dedent(code)], capture_output=True,
+                         text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    return run.stdout.strip()
 
 
-def test_the_launch_monitor_loads_its_kernel_before_the_plant_is_released():
-    # a process of its own: in this one an earlier test may have called the kernel already
-    code = textwrap.dedent('''
+def test_checking_the_marker_imports_no_numba():
+    assert _fresh('''
+        import sys
+        from bicopter_bringup import kernels
+        kernels.marker().exists()
+        print('numba' in sys.modules)
+    ''') == 'False'
+
+
+def test_the_launch_monitor_converts_attitudes_without_numba():
+    assert _fresh('''
+        import sys
         from bicopter_common.env import apply_ros_environment
         apply_ros_environment()
-        from bicopter_common.rotations import quat_to_rpy
+        from bicopter_common.cdr import OdometryData
         from bicopter_common.testing import DomainLease
         from bicopter_bringup.launcher import _Monitor
-        assert not quat_to_rpy.signatures
         lease = DomainLease()
         monitor = _Monitor(lease.domain_id, 'lockstep')
-        print('loaded' if quat_to_rpy.signatures else 'not loaded')
+        z3, z36 = (0.0,) * 3, (0.0,) * 36
+        monitor._on_state(OdometryData(10**9, 'world', 'base_link', z3, (0.0, 0.0, 0.0, 1.0),
+                                       z36, z3, z3, z36))
+        print(monitor.truth, 'numba' in sys.modules)
         monitor.close()
         lease.release()
-    ''')
-    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         timeout=300)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.strip() == 'loaded'
+    ''') == '[(1.0, 0.0, 0.0)] False'

@@ -12,8 +12,12 @@ classic executor, also the fallback when this rclpy has no EventsExecutor).
 
 A quirk worked around here: in rclpy 7.1.6 ``EventsExecutor.spin()`` and
 ``spin_until_future_complete(f)`` without a timeout busy-wait at 100 % CPU and ignore SIGINT;
-with a finite timeout they sleep properly, so :func:`spin` loops on one-second waits until the
-context shuts down or its ``until`` future is done (how ``run_node`` stops on a signal).
+with a finite timeout they sleep properly, so :func:`spin` loops on waits of
+:data:`SPIN_SLICE_S` until the context shuts down or its ``until`` future is done (how
+``run_node`` stops on a signal). A future completed from another thread ends a wait of the
+EventsExecutor only once the callbacks queued before it have run: with one-second waits, a
+plant busy with its periods took seconds to notice Ctrl-C on a busy machine
+(``benchmarks/bench_shutdown.py --startup``).
 """
 
 import os
@@ -25,6 +29,9 @@ from rclpy.task import Future
 from .params import ConfigError
 
 ENV = 'BICOPTER_EXECUTOR'
+#: s of one spin_until_future_complete in :func:`spin`: the EventsExecutor notices a future done
+#: from another thread only between slices when callbacks keep it busy
+SPIN_SLICE_S = 0.1
 CHOICES = ('events', 'single')
 
 
@@ -54,7 +61,8 @@ def spin(executor, context=None, until=None):
     """Spin ``executor`` until ``context`` shuts down or the future ``until`` is done.
 
     ``until`` (an ``rclpy.task.Future``, e.g. :class:`bicopter_common.stop_signals.StopSignals`'
-    future) may be completed from any thread: the spin ends after the callback running then.
+    future) may be completed from any thread: the spin ends after the callback running then, at
+    most :data:`SPIN_SLICE_S` later.
 
     A signal that lands while the EventsExecutor hands a message to Python can surface as
     pybind11's ``RuntimeError: Unable to convert call argument '0' to Python object`` (seen in
@@ -64,7 +72,7 @@ def spin(executor, context=None, until=None):
     target = Future() if until is None else until
     while rclpy.ok(context=context) and not target.done():
         try:
-            executor.spin_until_future_complete(target, timeout_sec=1.0)
+            executor.spin_until_future_complete(target, timeout_sec=SPIN_SLICE_S)
         except RuntimeError:
             if rclpy.ok(context=context):
                 raise

@@ -1,60 +1,47 @@
-"""Compiled kernels: numba's ``njit`` with an on-disk cache that is safe to edit around.
+"""Compiled kernels: plain-Python functions that numba compiles when, and only when, it pays.
 
-``@kernel`` compiles a plain-Python function (floats, tuples, float64 arrays; ``math`` only) with
-numba on its first call and caches the machine code on disk, so a later process loads it instead
-of compiling again (docs/tuning.md gives the times). The function stays an ordinary Python
-function in its source: it is the one implementation, compiled.
+``@kernel`` marks a function (floats, tuples, float64 arrays; ``math`` only) as a kernel and
+returns a :class:`Kernel`, a callable that runs the function either as the Python it is written
+in or as numba's machine code for it. The source is the one implementation; the two give the same
+numbers bit for bit (numba runs without fast-math: ``src/bicopter_sim/test/test_compiled.py``).
 
-The cache differs from numba's ``cache=True`` in two ways:
+How a process runs its kernels is its **mode**, set once before the first kernel call
+(:func:`set_mode`; ``NUMBA_DISABLE_JIT=1`` forces ``interpreted``):
+
+- ``eager`` (the default: tools, tuning, tests): the first call compiles the kernel, or loads it
+  from the disk cache, and every call after runs the machine code;
+- ``interpreted``: always the Python; numba is never imported (a node whose work per message is
+  a few microseconds of Python: ``pid``, ``mixer``; importing numba alone costs ≈ 1.5 s of CPU);
+- ``deferred``: the Python until :func:`load_in_background` has loaded the machine code in a
+  thread of its own, then the machine code (``plant``, ``imu``, ``attitude_estimator``: they
+  answer from their first message and get faster seconds later). A call whose argument types
+  were not loaded then runs the Python instead of compiling in the caller's thread.
+
+The disk cache differs from numba's ``cache=True`` in two ways:
 
 - **what makes it stale**: numba checks only the file that defines a function, so a kernel would
-  keep stale machine code after an edit of a helper it calls from another file. Here the stamp is
-  the hash of every file in :data:`KERNEL_SOURCES` (the files that hold kernels and the helpers
-  they call): an edit of any of them recompiles everything once.
+  keep stale machine code after an edit of a helper it calls from another file, or of a constant
+  it reads (numba freezes globals into the code). Here each package that holds kernels declares
+  the modules they live in and read (``KERNEL_MODULES`` in its ``__init__``) and the packages
+  whose kernels they call (``KERNEL_DEPENDS``); a package's stamp hashes those files and its
+  dependencies' stamps, so an edit recompiles that package and the ones above it, not the rest.
 - **where it lives**: numba's own order — ``$NUMBA_CACHE_DIR`` if set, else ``__pycache__`` next
   to the source (an editable or colcon install), else the user's cache directory
   (``~/.cache/numba``, a read-only install) — and when none of them is writable the kernels are
   compiled in memory at every start (a warning says so) instead of failing.
-
-``NUMBA_DISABLE_JIT=1`` runs every kernel as plain Python (slow; for debugging).
 """
 
 import functools
 import hashlib
+from importlib import import_module
 from importlib.util import find_spec
 import os
 from pathlib import Path
+import sys
+import threading
 import warnings
 
-import numba
-from numba.core import caching
-
-#: Files whose content is part of every kernel's cache stamp, as (package, module).
-KERNEL_SOURCES = (
-    ('bicopter_common', 'jit'),
-    ('bicopter_common', 'rotations'),
-    ('bicopter_common', 'board_units'),
-    ('bicopter_sim', 'rigid_body'),
-    ('bicopter_sim', 'actuators'),
-    ('bicopter_sim', 'wind'),
-    ('bicopter_sim', 'testbed'),
-    ('bicopter_sim', 'layout'),
-    ('bicopter_sim', 'plant_kernel'),
-    ('bicopter_sim', 'mpu6050_kernel'),
-    ('bicopter_sim', 'period_kernel'),
-    ('bicopter_estimation', 'quaternion'),
-    ('bicopter_estimation', 'input_checks'),
-    ('bicopter_estimation', 'period'),
-    ('bicopter_estimation', 'stamp_clock'),
-    ('bicopter_estimation', 'quaternion_filter'),
-    ('bicopter_estimation', 'complementary'),
-    ('bicopter_estimation', 'multiwii'),
-    ('bicopter_estimation', 'estimator_kernel'),
-    ('bicopter_control', 'pid'),
-    ('bicopter_control', 'mixer'),
-    ('bicopter_control', 'altitude'),
-    ('bicopter_bringup', 'tuning.compiled'),
-)
+MODES = ('eager', 'interpreted', 'deferred')
 
 #: numba options of every kernel: no fast-math, so results equal the interpreted code's bit for
 #: bit (no reassociation, no fused multiply-add); no reference counting (numba's ``_nrt=False``):
@@ -64,16 +51,183 @@ KERNEL_SOURCES = (
 #: kernel that allocates fails to compile ("NRT required but not enabled").
 OPTIONS = {'nogil': True, 'error_model': 'numpy', '_nrt': False}
 
+LOADER_NICE = 10  # the background load's niceness (its own thread)
+LOADER_SWITCH_S = 0.001  # Python's GIL switch interval while it runs (default 0.005)
+
+_mode = 'interpreted' if os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0') else 'eager'
+_kernels = []  # every Kernel made in this process
+_lock = threading.RLock()  # dispatcher creation (numba's typing may ask from any thread)
+_loading = threading.local()  # .active: this thread is load_in_background's
+_uncached = []
+
+
+def set_mode(mode):
+    """Choose how this process runs its kernels (one of :data:`MODES`); call before the first
+    kernel call. ``NUMBA_DISABLE_JIT=1`` keeps ``interpreted`` whatever is asked."""
+    global _mode
+    if mode not in MODES:
+        raise ValueError(f'kernel mode {mode!r}: one of {", ".join(MODES)}')
+    if _mode != 'interpreted' or mode == 'interpreted' or not _jit_disabled():
+        _mode = mode
+
+
+def mode():
+    """This process's kernel mode (:data:`MODES`)."""
+    return _mode
+
+
+def _jit_disabled():
+    return os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0')
+
+
+class Kernel:
+    """A kernel: call it like the function it wraps (:attr:`py_func`).
+
+    In numba-compiled code a Kernel is typed as its dispatcher, so kernels call kernels as
+    machine code; from Python the call goes to the Python or the machine code by the mode.
+    """
+
+    def __init__(self, fn):
+        self.py_func = fn
+        self.dispatcher = None
+        self._impl = self._first_call
+        functools.update_wrapper(self, fn)
+
+    def __call__(self, *args):
+        return self._impl(*args)
+
+    def __repr__(self):
+        return f'<kernel {self.__module__}.{self.__qualname__}>'
+
+    @property
+    def signatures(self):
+        """The argument types loaded as machine code so far (numba's), or ``[]``."""
+        return [] if self.dispatcher is None else list(self.dispatcher.signatures)
+
+    @property
+    def uses_machine_code(self):
+        """Whether a call from Python runs the machine code now (False before the first call)."""
+        return self._impl == self._loaded or (self.dispatcher is not None
+                                              and self._impl is self.dispatcher)
+
+    def _first_call(self, *args):
+        if _mode == 'eager':
+            impl = self.compiled()
+        else:
+            impl = self.py_func if _mode == 'interpreted' else self._deferred
+        with _lock:
+            if self._impl == self._first_call:  # not switched by load_in_background meanwhile
+                self._impl = impl
+        return self._impl(*args)
+
+    def _deferred(self, *args):
+        if getattr(_loading, 'active', False):
+            return self.compiled()(*args)
+        return self.py_func(*args)
+
+    def _loaded(self, *args):
+        try:
+            return self.dispatcher(*args)
+        except TypeError:  # types never loaded (compiling is disabled), or a genuine error
+            return self.py_func(*args)
+
+    def compiled(self):
+        """numba's dispatcher for this kernel (made on the first call; imports numba)."""
+        if self.dispatcher is None:
+            with _lock:
+                if self.dispatcher is None:
+                    self.dispatcher = _make_dispatcher(self.py_func)
+        return self.dispatcher
+
+    def _activate(self):
+        """Deferred mode, after the load: the loaded machine code from now on, never a compile."""
+        if self.dispatcher is not None and self.dispatcher.signatures:
+            self.dispatcher.disable_compile()
+            self._impl = self._loaded
+
+
+def kernel(fn):
+    """``fn`` as a :class:`Kernel` (nothing is compiled or imported until it runs)."""
+    k = Kernel(fn)
+    _kernels.append(k)
+    return k
+
+
+def load_in_background(warm, name='kernels', done=None):
+    """Deferred mode: run ``warm()`` (calls that load every kernel a node needs, e.g. one step
+    of a throwaway plant) as machine code in a daemon thread, then switch every loaded kernel
+    to it; ``done(error_or_None)`` is called last in that thread. Returns the thread, or None
+    outside deferred mode (eager loads on the first call, interpreted never)."""
+    if _mode != 'deferred':
+        return None
+
+    def run():
+        _loading.active = True
+        # the node's callbacks first: the loader gets the CPU when they leave it (nice 10, this
+        # thread only, Linux) and hands the GIL back within 1 ms instead of Python's 5
+        try:
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), LOADER_NICE)
+        except (AttributeError, OSError):
+            pass
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(interval, LOADER_SWITCH_S))
+        error = None
+        try:
+            warm()
+        except Exception as exc:  # noqa: BLE001 - the node keeps its Python kernels
+            error = exc
+        finally:
+            _loading.active = False
+            sys.setswitchinterval(interval)
+        if error is None:
+            with _lock:
+                for k in list(_kernels):
+                    k._activate()
+        if done is not None:
+            done(error)
+
+    thread = threading.Thread(target=run, name=name, daemon=True)
+    thread.start()
+    return thread
+
+
+def _make_dispatcher(fn):
+    numba = _numba()
+    dispatcher = numba.njit(**OPTIONS)(fn)
+    try:
+        dispatcher._cache = _cache_class()(fn)
+    except RuntimeError:  # no writable cache directory anywhere
+        if not _uncached:
+            warnings.warn('bicopter: no writable cache directory for the compiled kernels '
+                          '(set NUMBA_CACHE_DIR): they are compiled at every start', stacklevel=3)
+        _uncached.append(fn.__qualname__)
+    return dispatcher
+
 
 @functools.lru_cache(maxsize=None)
-def sources_stamp():
-    """SHA-256 (hex) of the files of :data:`KERNEL_SOURCES`, in order."""
+def _numba():
+    """numba, imported once, with Kernel typed as its dispatcher inside compiled code."""
+    import numba
+    from numba.core import types
+    from numba.extending import typeof_impl
+
+    @typeof_impl.register(Kernel)
+    def _typeof_kernel(val, _context):
+        return types.Dispatcher(val.compiled())
+
+    return numba
+
+
+@functools.lru_cache(maxsize=None)
+def package_stamp(package):
+    """SHA-256 (hex) of ``package``'s kernel sources (``KERNEL_MODULES``, in order) and of the
+    stamps of its ``KERNEL_DEPENDS``: what makes a compiled kernel of ``package`` stale."""
+    pkg = import_module(package)
     h = hashlib.sha256()
-    for package, module in KERNEL_SOURCES:
-        try:
-            spec = find_spec(f'{package}.{module}')
-        except ModuleNotFoundError:  # the package is not installed: none of its kernels run
-            spec = None
+    for dep in getattr(pkg, 'KERNEL_DEPENDS', ()):
+        h.update(f'{dep}\0{package_stamp(dep)}\0'.encode())
+    for module in getattr(pkg, 'KERNEL_MODULES', ()):
+        spec = find_spec(f'{package}.{module}')
         h.update(f'{package}.{module}\0'.encode())
         if spec is not None and spec.origin and os.path.exists(spec.origin):
             with open(spec.origin, 'rb') as f:
@@ -81,62 +235,58 @@ def sources_stamp():
     return h.hexdigest()
 
 
-class _StampMixin:
-    def get_source_stamp(self):
-        return sources_stamp()
+def package_of(k):
+    """The top-level package a kernel (or function) is defined in."""
+    return getattr(k, 'py_func', k).__module__.partition('.')[0]
 
 
-class _UserProvided(_StampMixin, caching.UserProvidedCacheLocator):
-    pass
+@functools.lru_cache(maxsize=None)
+def _cache_class():
+    from numba.core import caching
+
+    class StampMixin:
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._stamp = package_stamp(package_of(py_func))
+
+        def get_source_stamp(self):
+            return self._stamp
+
+    class UserProvided(StampMixin, caching.UserProvidedCacheLocator):
+        pass
+
+    class InTree(StampMixin, caching.InTreeCacheLocator):
+        pass
+
+    class UserWide(StampMixin, caching.UserWideCacheLocator):
+        pass
+
+    class Impl(caching.CompileResultCacheImpl):
+        _locator_classes = [UserProvided, InTree, UserWide]
+
+    class Cache(caching.FunctionCache):
+        _impl_class = Impl
+
+    return Cache
 
 
-class _InTree(_StampMixin, caching.InTreeCacheLocator):
-    pass
-
-
-class _UserWide(_StampMixin, caching.UserWideCacheLocator):
-    pass
-
-
-class _Impl(caching.CompileResultCacheImpl):
-    _locator_classes = [_UserProvided, _InTree, _UserWide]
-
-
-class _Cache(caching.FunctionCache):
-    _impl_class = _Impl
-
-
-_uncached = []
-
-
-def kernel(fn):
-    """``fn`` compiled with numba (lazily, on its first call), cached as described above."""
-    dispatcher = numba.njit(**OPTIONS)(fn)
-    if not hasattr(dispatcher, 'py_func'):  # NUMBA_DISABLE_JIT: the plain function
-        return dispatcher
-    try:
-        dispatcher._cache = _Cache(fn)
-    except RuntimeError:  # no writable cache directory anywhere
-        if not _uncached:
-            warnings.warn('bicopter: no writable cache directory for the compiled kernels '
-                          '(set NUMBA_CACHE_DIR): they are compiled at every start', stacklevel=2)
-        _uncached.append(fn.__qualname__)
-    return dispatcher
-
-
-def cache_directory(dispatcher):
-    """Where ``dispatcher``'s machine code is cached, or None (in memory only)."""
-    cache = getattr(dispatcher, '_cache', None)
+def cache_directory(k):
+    """Where kernel ``k``'s machine code is cached, or None (in memory only)."""
+    cache = getattr(k.compiled(), '_cache', None)
     return getattr(cache, 'cache_path', None)
 
 
-def compiled_marker(dispatcher):
-    """A file in ``dispatcher``'s cache directory whose presence says that the kernels of the
-    present sources (:func:`sources_stamp`) were compiled there; None without a disk cache."""
-    directory = cache_directory(dispatcher)
-    if directory is None:
-        return None
-    return Path(directory) / f'bicopter-compiled-{sources_stamp()[:16]}'
+def compiled_marker(packages):
+    """A file whose presence says that every kernel of ``packages`` was compiled into this
+    install's cache for their present sources (:func:`package_stamp`). It lives in the user's
+    cache directory (``$XDG_CACHE_HOME/bicopter``, else ``~/.cache/bicopter``) and its name
+    hashes the stamps, where the packages are installed and ``$NUMBA_CACHE_DIR``, so checking it
+    needs neither numba nor the kernels."""
+    h = hashlib.sha256(os.environ.get('NUMBA_CACHE_DIR', '').encode())
+    for p in sorted(packages):
+        h.update(f'\0{p}:{package_stamp(p)}:{find_spec(p).origin}'.encode())
+    base = Path(os.environ.get('XDG_CACHE_HOME') or Path.home() / '.cache') / 'bicopter'
+    return base / f'kernels-compiled-{h.hexdigest()[:16]}'
 
 
 def state_field(index, cast=float, array='state'):

@@ -1,29 +1,46 @@
-"""A bound on the middleware's teardown, which Fast DDS 2.14 can deadlock.
+"""A bound on each step of the middleware's teardown, which can hang with the GIL held.
 
 When a node has stopped (its spin ended, its own ``close()`` ran: bags flushed, the board told to
-disarm), what is left is rclpy destroying its publishers, subscriptions and services and the
-context's participant. Fast DDS 2.14 can deadlock there: a reader's or writer's destruction waits
-on the participant's event thread while that thread, removing a peer that left at the same
-moment (every node of a graph takes Ctrl-C at once), waits on a lock the destroying thread holds
-(eProsima/Fast-DDS#6502, open; seen in 1 of 20 launches interrupted under load, and once in a
-quiet test-suite run). The process then never ends.
+disarm), what is left is rclpy destroying its timers, subscriptions, publishers, services and
+clients, the node, and the context's DDS participant, whose goodbye tells the peers at once that
+the node has left. Fast DDS 2.14 can deadlock there: a reader's or writer's destruction waits on
+the participant's event thread while that thread, removing a peer that left at the same moment
+(every node of a graph takes Ctrl-C at once), waits on a lock the destroying thread holds
+(eProsima/Fast-DDS#6502). On a busy machine the same steps can also be merely slow.
 
-rclpy's destroy calls hold the GIL (a Python thread does not run while one is blocked: measured
-with gdb holding ``rcl_service_fini`` for 2 s), so no Python timer can notice. A POSIX timer
-whose expiry starts a native thread can: :func:`bound_teardown` arms two, ``seconds`` later one
-prints a line on stderr (``system(3)`` of a ``printf``) and the next ends the process with
-``_exit``, with the status the process would have had (0 after a stop as asked: the node's own
-shutdown was complete); the line says what was cut short. If the teardown returns first, the
-process exits on its own and the timers go with it.
+rclpy's destroy calls hold the GIL (a Python thread does not run while one is blocked: seen with
+gdb holding ``rcl_service_fini``), so no Python timer can notice. A POSIX timer whose expiry
+calls a C function in a native thread can, and :class:`StepBound` arms two per step: if the step
+has not returned ``seconds`` later, one ``puts(3)`` a line that was written at arming time into
+memory that is never freed (``malloc``: neither the interpreter nor its finalisation touches it),
+and ``EXIT_AFTER`` later the other calls ``_exit(2)`` with the status the process would have had.
+Neither runs a command or reads memory the interpreter owns. Each step re-arms both, so a
+teardown that is slow but moving is never cut: only a step that does not end is.
+
+The line says what is known: which step did not end in how long, and that the middleware is
+either stuck or starved of CPU — the bound cannot tell the two apart.
 """
 
 import ctypes
-import shlex
+import os
 import sys
 
 SIGEV_THREAD = 2  # <signal.h>: the expiry calls a function in a new thread
 CLOCK_MONOTONIC = 1
-EXIT_AFTER = 0.5  # s from the line to _exit, for the shell to print it
+IONBF = 2  # <stdio.h> _IONBF: unbuffered
+EXIT_AFTER = 0.3  # s from the line to _exit, for the line to reach its reader
+STEP_LIMIT = 3.0  # s a step may take on an idle machine
+MAX_LIMIT = 30.0  # s, the most a step may take however busy the machine is
+
+
+def step_limit(base=STEP_LIMIT):
+    """``base`` (s) scaled by how busy the machine is: × the 1-minute load average per CPU this
+    process may use, when that is above 1; at most :data:`MAX_LIMIT`."""
+    try:
+        per_cpu = os.getloadavg()[0] / max(1, len(os.sched_getaffinity(0)))
+    except (OSError, AttributeError):
+        per_cpu = 1.0
+    return min(MAX_LIMIT, base * max(1.0, per_cpu))
 
 
 class _SigEvent(ctypes.Structure):
@@ -42,37 +59,79 @@ class _ITimerSpec(ctypes.Structure):
     _fields_ = [('interval', _TimeSpec), ('value', _TimeSpec)]
 
 
-_armed = []  # the command buffers the timers point to, alive until the process ends
+class StepBound:
+    """Bound each step of a teardown: :meth:`step` before each, :meth:`done` after the last.
 
+    Make it when the process starts, before any C code writes to ``stdout`` (it makes C's
+    ``stdout`` unbuffered, so that a line written by a timer is out before ``_exit``); set
+    :attr:`label` (heads the line: ``[WARN] [mixer]``) and :attr:`status` (what the process exits
+    with when a step is cut) before the first step. Where the timers cannot be had (a libc other
+    than glibc), :attr:`armed` is False and nothing is bounded.
+    """
 
-def _arm(rt, seconds, function, value):
-    """Call the C ``function(value)`` in a new native thread ``seconds`` (s) from now."""
-    event = _SigEvent(value=value, notify=SIGEV_THREAD,
-                      function=ctypes.cast(function, ctypes.c_void_p).value)
-    timer = ctypes.c_void_p()
-    if rt.timer_create(CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
-        raise OSError(ctypes.get_errno(), 'timer_create failed')
-    whole = int(seconds)
-    spec = _ITimerSpec(value=_TimeSpec(whole, int((seconds - whole) * 1e9)))
-    if rt.timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
-        raise OSError(ctypes.get_errno(), 'timer_settime failed')
+    def __init__(self, label='[WARN] [node]', status=0):
+        self.label = label
+        self.status = status
+        self._say = self._exit = None
+        try:
+            self._libc = ctypes.CDLL(None, use_errno=True)  # the process's own: puts, _exit
+            self._rt = ctypes.CDLL('librt.so.1', use_errno=True)  # timer_* (libc since 2.34)
+            self._libc.malloc.restype = ctypes.c_void_p
+            self._libc.malloc.argtypes = [ctypes.c_size_t]
+            self._libc.setvbuf(ctypes.c_void_p.in_dll(self._libc, 'stdout'), None, IONBF, 0)
+        except (OSError, AttributeError, ValueError):
+            self.armed = False
+        else:
+            self.armed = True
 
+    def step(self, what, seconds):
+        """The step ``what`` (words: 'destroy the subscription of /imu/data_raw') starts now and
+        gets ``seconds`` (s) to end."""
+        if not self.armed:
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        line = (f'{self.label}: teardown step "{what}" not done after {seconds:.1f} s (the '
+                f'middleware is stuck, e.g. in Fast DDS 2.14\'s teardown deadlock '
+                f'eProsima/Fast-DDS#6502, or starved of CPU): exiting with status {self.status} '
+                f'without the rest; peers drop this node when its lease runs out').encode()
+        text = self._libc.malloc(len(line) + 1)  # never freed
+        if not text:
+            return
+        ctypes.memmove(text, line + b'\0', len(line) + 1)
+        try:
+            if self._exit is None:
+                self._exit = self._timer(self._libc._exit, self.status)
+            self._drop_say()
+            self._say = self._timer(self._libc.puts, text)
+            self._set(self._say, seconds)
+            self._set(self._exit, seconds + EXIT_AFTER)
+        except OSError:
+            self.armed = False
 
-def bound_teardown(seconds, message, status=0):
-    """After ``seconds`` (s) from now, print ``message`` on stderr and end the process with
-    ``status``, whatever its threads are doing (even holding the GIL). Call once the node's own
-    shutdown steps are done, just before the middleware's teardown. Returns False, and bounds
-    nothing, where the timers cannot be had (a libc other than glibc)."""
-    command = ctypes.create_string_buffer(
-        f'printf "%s\\n" {shlex.quote(message)} >&2'.encode())
-    _armed.append(command)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        libc = ctypes.CDLL(None)  # the process's own: system, _exit
-        rt = ctypes.CDLL('librt.so.1', use_errno=True)  # timer_* (in libc since glibc 2.34)
-        _arm(rt, seconds, libc.system, ctypes.addressof(command))
-        _arm(rt, seconds + EXIT_AFTER, libc._exit, status)
-    except (OSError, AttributeError):
-        return False
-    return True
+    def done(self):
+        """The teardown ended: disarm the timers."""
+        if self.armed and self._exit is not None:
+            self._drop_say()
+            self._set(self._exit, 0.0)
+
+    def _drop_say(self):
+        if self._say is not None:
+            self._rt.timer_delete(self._say)
+            self._say = None
+
+    def _timer(self, function, value):
+        """A timer that calls the C ``function(value)`` in a new native thread when it expires."""
+        event = _SigEvent(value=value, notify=SIGEV_THREAD,
+                          function=ctypes.cast(function, ctypes.c_void_p).value)
+        timer = ctypes.c_void_p()
+        if self._rt.timer_create(CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
+            raise OSError(ctypes.get_errno(), 'timer_create failed')
+        return timer
+
+    def _set(self, timer, seconds):
+        """Expire ``timer`` ``seconds`` (s) from now; 0 disarms it."""
+        whole = int(seconds)
+        spec = _ITimerSpec(value=_TimeSpec(whole, int((seconds - whole) * 1e9)))
+        if self._rt.timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
+            raise OSError(ctypes.get_errno(), 'timer_settime failed')

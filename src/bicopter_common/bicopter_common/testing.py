@@ -19,9 +19,12 @@ import tempfile
 import time
 
 from . import services
+from .entry import spawn_blocked
 from .env import ros_environment
 
-DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / 'bicopter-ros-domains'
+# machine-wide whatever TMPDIR says (the suite sets its own): every test run on the host leases here
+DOMAIN_LOCK_DIR = Path('/tmp' if os.path.isdir('/tmp') else tempfile.gettempdir(),
+                       'bicopter-ros-domains')
 DOMAIN_RANGE = range(110, 231)
 
 
@@ -49,6 +52,10 @@ class DomainLease:
         self._file.close()
 
 
+def _spawn(popen, *args, **kwargs):
+    return popen(*args, **kwargs)
+
+
 def node_command(package, executable, *args):
     """The argv that starts ``executable`` of ``package`` as ``ros2 run`` would."""
     return [sys.executable, '-m', 'bicopter_common.run', package, executable, *args]
@@ -69,8 +76,11 @@ class RosProcess:
         self._log = open(self.log_path, 'wb')
         group = ({'start_new_session': True} if process_group is None
                  else {'process_group': process_group})
-        self.proc = subprocess.Popen(self.argv, env=env, stdout=self._log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, **group)
+        # a node executable gets SIGINT blocked until its entry point takes it, as the
+        # launcher starts them (bicopter_common.entry): a test's Ctrl-C is never lost nor fatal
+        spawn = spawn_blocked if self.argv[1:3] == ['-m', 'bicopter_common.run'] else _spawn
+        self.proc = spawn(subprocess.Popen, self.argv, env=env, stdout=self._log,
+                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, **group)
         self.pid = self.proc.pid
         self.pgid = self.pid if process_group in (None, 0) else process_group
 
@@ -317,3 +327,33 @@ def interrupt_graph(commands, log_dir, second_after=None, timeout=60.0, ready=No
         problems += [f'{label}: {line.strip()}' for line in proc.output().splitlines()
                      if SHUTDOWN_PROBLEM.search(line)]
     return not problems, codes, problems
+
+
+#: What a Ctrl-C at a random moment of the start-up is tried on, in turn, and the seed of the
+#: moments (tests/test_startup.py, benchmarks/bench_shutdown.py --startup)
+STARTUP_NODES = (('bicopter_sim', 'plant'), ('bicopter_sim', 'imu'),
+                 ('bicopter_estimation', 'attitude_estimator'), ('bicopter_control', 'pid'),
+                 ('bicopter_control', 'mixer'))
+STARTUP_SEED = 20261225
+
+
+def interrupt_at(argv, at, domain_id, log_path, timeout=120.0):
+    """Start ``argv`` (a :func:`node_command`), send it SIGINT ``at`` s after the start (a
+    scripted moment, not a wait on the node) and wait up to ``timeout`` s for it to end.
+
+    Returns ``(exit code or None if it had to be killed, s from the SIGINT to the exit, output)``.
+    """
+    proc = RosProcess(argv, domain_id, log_path)
+    try:
+        proc.proc.wait(at)
+    except subprocess.TimeoutExpired:
+        pass
+    t0 = time.monotonic()
+    proc.signal(signal.SIGINT)
+    try:
+        code = proc.proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        code = None
+    took = time.monotonic() - t0
+    proc.stop(timeout=1.0)
+    return code, took, proc.output()

@@ -19,7 +19,7 @@ from std_srvs.srv import SetBool
 from bicopter_common import cdr
 from bicopter_common.board_units import MINCHECK
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
-from bicopter_common.node_main import run_node
+from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_rotate
@@ -123,7 +123,7 @@ class MixerNode(Node):
         self.config = _config(self.params.values)
         self.supervisor = Supervisor(self._arming_config())
         self.altitude = AltitudeHold(self._altitude_gains())
-        load_kernels()
+        load_kernels_later(self, load_kernels)
         self.combiner = StampCombiner(monotonic=not self.lockstep)
         self.throttle = None
         self.states = {}  # stamp ns → (z, vz, tilt), altitude source

@@ -27,7 +27,7 @@ from std_msgs.msg import Float64
 
 from bicopter_common import cdr
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
-from bicopter_common.node_main import run_node
+from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_rpy
@@ -115,7 +115,7 @@ class PidNode(Node):
                                  self._cross_check)
         self.index = {'roll': 0, 'pitch': 1, 'yaw': 2}[self.axis]
         self.controller = self._make_controller()
-        load_kernels(self.form)
+        load_kernels_later(self, lambda: load_kernels(self.form))
         self.setpoint = None
         self.schedule = Schedule() if self.lockstep else None  # lockstep: setpoints by stamp
         self.throttle = None

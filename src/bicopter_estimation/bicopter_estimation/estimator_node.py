@@ -30,7 +30,7 @@ from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
-from bicopter_common.node_main import run_node
+from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import loop_qos
 from bicopter_common.rotations import quat_to_rpy
@@ -138,8 +138,7 @@ class AttitudeEstimatorNode(Node):
             self.core = AttitudeEstimator(EstimatorConfig(**values))
         except (ImportError, ValueError) as exc:
             raise ConfigError(f'attitude_estimator: {exc}') from None
-        load_kernels(self.core.config)
-        quat_to_rpy(1.0, 0.0, 0.0, 0.0)  # the shell's own kernel, loaded now too
+        load_kernels_later(self, self._warm_kernels)
         self.cached = None
         self._cov_memo = {}
         self.shell_counts = {'undecodable': 0, 'wrong_frame': 0}
@@ -152,6 +151,10 @@ class AttitudeEstimatorNode(Node):
                                                                  self.shell_counts), qos, raw=True)
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
+
+    def _warm_kernels(self):
+        load_kernels(self.core.config)
+        quat_to_rpy(1.0, 0.0, 0.0, 0.0)  # the shell's own kernel
 
     def _on_change(self, changed):
         self.core.reconfigure(**changed)

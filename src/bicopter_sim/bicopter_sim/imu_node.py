@@ -20,7 +20,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr, diagnostics as diag
-from bicopter_common.node_main import run_node
+from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
 
@@ -86,7 +86,7 @@ class ImuNode(Node):
         if reason:
             raise ConfigError(reason)
         self.model = Mpu6050(cfg, np.random.default_rng(prm['seed']))
-        load_kernels(cfg)
+        load_kernels_later(self, lambda: load_kernels(cfg))
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.frame_id = prm['frame_id']
         self._last_in = None

@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 
 from bicopter_common import cdr, diagnostics as diag
-from bicopter_common.node_main import run_node
+from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_matrix, rotate_t
@@ -109,7 +109,7 @@ class PlantNode(Node):
         self.vehicle = vehicle
         self.plant = Plant(vehicle, prm['mode'], self._wind(), np.random.default_rng(prm['seed']))
         self.state = self.plant.initial_state()
-        load_kernels(vehicle, prm['mode'], self._wind())
+        load_kernels_later(self, lambda: load_kernels(vehicle, prm['mode'], self._wind()))
         self.lockstep = prm['lockstep']
         self.period_ns = round(prm['imu_period'] * 1e9)
         self.substeps = prm['substeps']

@@ -1,7 +1,9 @@
 """The compiled kernels: the same numbers as their source run as plain Python, one stream of
 random numbers however it is consumed, a batch equal to its single vehicles, the cache stamp."""
 
+import ast
 from dataclasses import replace
+from importlib import import_module
 import json
 import os
 from pathlib import Path
@@ -86,38 +88,64 @@ def test_each_vehicle_of_a_fleet_is_its_simulated_bicopter():
     assert fleet.counts[1, 0] == 130 and fleet.counts[0, 0] == 0
 
 
-def test_every_module_with_kernels_is_part_of_the_cache_stamp():
+def test_every_module_with_kernels_is_part_of_its_package_stamp():
     src = Path(__file__).resolve().parents[2]
-    listed = set(jit.KERNEL_SOURCES)
-    using = set()
+    missing = []
     for f in src.glob('bicopter_*/bicopter_*/**/*.py'):
         text = f.read_text()
-        if '@kernel' in text or '= kernel(' in text:
+        if ('@kernel' in text or '= kernel(' in text) and f.name != 'jit.py':
             package = f.relative_to(src).parts[1]
-            module = f.relative_to(src / f.relative_to(src).parts[0] / package).with_suffix('')
-            using.add((package, '.'.join(module.parts)))
-    using.discard(('bicopter_common', 'jit'))  # defines the decorator (listed all the same)
-    assert using <= listed, f'add {sorted(using - listed)} to jit.KERNEL_SOURCES'
+            module = '.'.join(f.relative_to(src / package / package).with_suffix('').parts)
+            if module not in import_module(package).KERNEL_MODULES:
+                missing.append(f'{package}.{module}')
+    assert not missing, f'add them to their package\'s KERNEL_MODULES: {missing}'
 
 
-def test_the_stamp_changes_with_any_kernel_source(tmp_path, monkeypatch):
-    before = jit.sources_stamp()
+def test_kernels_call_only_the_kernels_of_the_packages_they_depend_on():
+    src = Path(__file__).resolve().parents[2]
+    wrong = []
+    for init in src.glob('bicopter_*/bicopter_*/__init__.py'):
+        package = init.parent.name
+        pkg = import_module(package)
+        allowed = {package, *getattr(pkg, 'KERNEL_DEPENDS', ())}
+        for module in getattr(pkg, 'KERNEL_MODULES', ()):
+            tree = ast.parse((init.parent / (module.replace('.', '/') + '.py')).read_text())
+            for node in ast.walk(tree):
+                if isinstance(node, ast.ImportFrom) and node.module:
+                    top = node.module.partition('.')[0]
+                    if top.startswith('bicopter_') and top not in allowed:
+                        wrong.append(f'{package}.{module} imports {node.module}')
+    assert not wrong, wrong
+
+
+def test_a_package_stamp_changes_with_its_sources_and_its_dependencies_only(tmp_path,
+                                                                            monkeypatch):
+    before = {p: jit.package_stamp(p) for p in ('bicopter_common', 'bicopter_sim',
+                                                'bicopter_control')}
     copy = tmp_path / 'rotations.py'
     copy.write_text(Path(jit.__file__).with_name('rotations.py').read_text() + '\n# edit\n')
     real = jit.find_spec
 
     def fake(name):
-        spec = real(name)
         if name == 'bicopter_common.rotations':
-            spec.origin = str(copy)
-        return spec
+            return type('Spec', (), {'origin': str(copy)})()
+        return real(name)
 
     monkeypatch.setattr(jit, 'find_spec', fake)
-    jit.sources_stamp.cache_clear()
+    jit.package_stamp.cache_clear()
     try:
-        assert jit.sources_stamp() != before
+        after = {p: jit.package_stamp(p) for p in before}
+        assert all(after[p] != before[p] for p in before)  # all three depend on common
+        copy_sim = tmp_path / 'wind.py'
+        copy_sim.write_text('# edit\n')
+        monkeypatch.setattr(jit, 'find_spec', lambda name: (
+            type('Spec', (), {'origin': str(copy_sim)})() if name == 'bicopter_sim.wind'
+            else real(name)))
+        jit.package_stamp.cache_clear()
+        assert jit.package_stamp('bicopter_sim') != before['bicopter_sim']
+        assert jit.package_stamp('bicopter_control') == before['bicopter_control']
     finally:
-        jit.sources_stamp.cache_clear()
+        jit.package_stamp.cache_clear()
 
 
 def _square(x):
@@ -125,21 +153,25 @@ def _square(x):
 
 
 def test_cache_falls_back_to_the_user_directory_then_to_memory(monkeypatch, tmp_path):
-    if not hasattr(jit.numba.njit(_square), 'py_func'):
+    if jit.mode() == 'interpreted':
         pytest.skip('NUMBA_DISABLE_JIT is set')
+    numba = jit._numba()
+    locators = {c.__name__: c for c in jit._cache_class()._impl_class._locator_classes}
 
     def read_only(self):
         raise OSError('read-only file system')
 
-    monkeypatch.setattr(jit.numba.config, 'CACHE_DIR', '')
+    monkeypatch.setattr(numba.config, 'CACHE_DIR', '')
     monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path / 'cache'))
-    monkeypatch.setattr(jit._InTree, 'ensure_cache_path', read_only)
+    monkeypatch.setattr(locators['InTree'], 'ensure_cache_path', read_only)
     k = jit.kernel(_square)
     assert str(tmp_path / 'cache') in jit.cache_directory(k)  # a read-only install
     assert k(3.0) == 9.0
-    monkeypatch.setattr(jit._UserWide, 'ensure_cache_path', read_only)
+    monkeypatch.setattr(locators['UserWide'], 'ensure_cache_path', read_only)
+    monkeypatch.setattr(jit, '_uncached', [])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter('always')
         k = jit.kernel(_square)
-    assert jit.cache_directory(k) is None and 'compiled at every start' in str(caught[0].message)
+        assert jit.cache_directory(k) is None
+    assert 'compiled at every start' in str(caught[0].message)
     assert k(4.0) == 16.0
