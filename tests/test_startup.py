@@ -36,7 +36,9 @@ def _maps(pid):
 
 
 @pytest.mark.parametrize('package, exe', [('bicopter_control', 'pid'),
-                                          ('bicopter_control', 'mixer')])
+                                          ('bicopter_control', 'mixer'),
+                                          ('bicopter_sim', 'imu'),
+                                          ('bicopter_estimation', 'attitude_estimator')])
 def test_a_node_with_little_work_per_message_never_loads_numba(ros_graph, package, exe):
     proc = ros_graph.start(package, exe)
     ros_graph.probe.get_parameters(f'/{exe}', ['use_sim_time'], timeout=120.0)

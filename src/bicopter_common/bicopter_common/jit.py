@@ -3,19 +3,27 @@
 ``@kernel`` marks a function (floats, tuples, float64 arrays; ``math`` only) as a kernel and
 returns a :class:`Kernel`, a callable that runs the function either as the Python it is written
 in or as numba's machine code for it. The source is the one implementation; the two give the same
-numbers bit for bit (numba runs without fast-math: ``src/bicopter_sim/test/test_compiled.py``).
+numbers bit for bit (numba runs without fast-math), also when a process switches from one to the
+other in the middle of a run (``tests/test_kernel_modes.py``).
 
 How a process runs its kernels is its **mode**, set once before the first kernel call
 (:func:`set_mode`; ``NUMBA_DISABLE_JIT=1`` forces ``interpreted``):
 
 - ``eager`` (the default: tools, tuning, tests): the first call compiles the kernel, or loads it
   from the disk cache, and every call after runs the machine code;
-- ``interpreted``: always the Python; numba is never imported (a node whose work per message is
-  a few microseconds of Python: ``pid``, ``mixer``; importing numba alone costs ≈ 1.5 s of CPU);
+- ``interpreted``: always the Python; numba is never imported (importing it alone costs
+  ≈ 1.5 s of CPU): ``imu``, ``attitude_estimator``, ``pid`` and ``mixer``, whose Python takes
+  5–45 µs of CPU per message;
 - ``deferred``: the Python until :func:`load_in_background` has loaded the machine code in a
-  thread of its own, then the machine code (``plant``, ``imu``, ``attitude_estimator``: they
-  answer from their first message and get faster seconds later). A call whose argument types
-  were not loaded then runs the Python instead of compiling in the caller's thread.
+  thread of its own, then the machine code: the ``plant``, whose Python takes ≈ 0.5 ms per
+  period (a fifth of a core at 357 Hz; 45 µs as machine code), so it answers from its first
+  message and gets fast seconds later. A call whose argument types were not loaded then runs the
+  Python instead of compiling in the caller's thread. While it loads, the loader holds the GIL
+  most of the time: on a busy machine the node's callbacks waited up to hundreds of ms for it
+  when the OS preempted the loader holding it, which is why a node whose Python is fast enough
+  does not load at all.
+
+The costs are ``benchmarks/bench_kernel_modes.py``'s.
 
 The disk cache differs from numba's ``cache=True`` in two ways:
 
@@ -51,7 +59,6 @@ MODES = ('eager', 'interpreted', 'deferred')
 #: kernel that allocates fails to compile ("NRT required but not enabled").
 OPTIONS = {'nogil': True, 'error_model': 'numpy', '_nrt': False}
 
-LOADER_NICE = 10  # the background load's niceness (its own thread)
 LOADER_SWITCH_S = 0.001  # Python's GIL switch interval while it runs (default 0.005)
 
 _mode = 'interpreted' if os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0') else 'eager'
@@ -163,12 +170,9 @@ def load_in_background(warm, name='kernels', done=None):
 
     def run():
         _loading.active = True
-        # the node's callbacks first: the loader gets the CPU when they leave it (nice 10, this
-        # thread only, Linux) and hands the GIL back within 1 ms instead of Python's 5
-        try:
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), LOADER_NICE)
-        except (AttributeError, OSError):
-            pass
+        # the node's callbacks wait at most 1 ms for the GIL instead of Python's 5. (Not a lower
+        # OS priority for this thread: descheduled while it holds the GIL on a busy machine, it
+        # would hold the callbacks up for as long: samples were lost that way.)
         interval = sys.getswitchinterval()
         sys.setswitchinterval(min(interval, LOADER_SWITCH_S))
         error = None

@@ -3,4 +3,4 @@ is honoured while a node's own modules load (:mod:`bicopter_common.entry`)."""
 
 from bicopter_common.entry import node_main
 
-attitude_estimator = node_main('bicopter_estimation.estimator_node', kernels='deferred')
+attitude_estimator = node_main('bicopter_estimation.estimator_node', kernels='interpreted')
