@@ -370,7 +370,7 @@ def _composed_group(composed):
 
 
 def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
-         overrides=None, composed=False, cpus='auto'):
+         overrides=None, composed=False, cpus='auto', priority='auto'):
     """``(profile, settings, [(node name, argv)])`` of a run, without starting anything.
 
     ``composed`` (:data:`COMPOSED`): ``'control'`` (or True) runs the profile's loop nodes of
@@ -382,6 +382,10 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
     ``settings['pinned']``, their names): ``'auto'`` = in lockstep one CPU, the last of this
     process's (when it has two or more; :mod:`bicopter_common.affinity` says why), in real time
     unpinned; ``'all'`` = unpinned; or a list such as ``'1'`` or ``'0-1'``.
+
+    ``priority``: the loop processes' ``BICOPTER_PRIORITY`` (``settings['priority']``):
+    ``'auto'`` = :data:`bicopter_common.affinity.LOOP_PRIORITY`, ``'normal'``, or ``'nice:N'``.
+    ``settings['loop']`` names the loop processes.
     """
     group_name = _composed_group(composed)
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
@@ -397,6 +401,9 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
     if not settings['duration'] > 0:
         raise ConfigError('duration must be > 0 s')
     settings['cpus'] = affinity.loop_cpus(cpus, settings['clock'])
+    chosen = affinity.LOOP_PRIORITY if priority == 'auto' else str(priority)
+    settings['priority'] = (None if affinity.parse_priority(chosen, what='priority') is None
+                            else chosen)
     if settings['wind'] < 0 or not math.isfinite(settings['wind']):
         raise ConfigError('wind must be ≥ 0 knots')
     specs = list(prof.nodes)
@@ -425,13 +432,30 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
         name = 'loop' if group_name == 'loop' else 'control_loop'
         commands.append((name, node_command('bicopter_common', 'container', json.dumps(group))))
         pinned.append(name)
+    settings['loop'] = tuple(pinned)
     settings['pinned'] = tuple(pinned) if settings['cpus'] else ()
     return prof, settings, commands
 
 
+def _not_prioritized(procs, settings):
+    """Names of the loop processes whose nice (``/proc/<pid>/stat``) is not the planned one."""
+    if not settings['priority']:
+        return []
+    want = affinity.parse_priority(settings['priority'])
+    low = []
+    for name in settings['loop']:
+        try:
+            stat = Path(f'/proc/{procs[name].pid}/stat').read_text().rpartition(')')[2].split()
+        except (OSError, KeyError):
+            continue
+        if int(stat[16]) != want:
+            low.append(name)
+    return low
+
+
 def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, record=None,
            overrides=None, domain_id=None, log_dir=None, echo=None, startup_timeout=60.0,
-           keep_series=False, rmse_skip=None, composed=False, cpus='auto'):
+           keep_series=False, rmse_skip=None, composed=False, cpus='auto', priority='auto'):
     """Run ``profile`` and return a :class:`RunResult`.
 
     ``wind_knots``, ``duration`` (s), ``seed``, ``clock`` ('realtime' | 'lockstep') default to the
@@ -441,8 +465,8 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     runs never mix); ``log_dir`` keeps the
     nodes' output (default: a fresh temporary directory); ``echo(line)`` receives progress lines.
     ``keep_series`` puts the recorded samples into ``result.series``; ``rmse_skip`` (s) replaces
-    the profile's; ``composed`` puts nodes in one process and ``cpus`` places the loop's
-    processes (:func:`plan`). Raises
+    the profile's; ``composed`` puts nodes in one process, ``cpus`` and ``priority`` place the
+    loop's processes (:func:`plan`). Raises
     :class:`ConfigError` for a bad profile or option.
     """
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
@@ -453,7 +477,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
         # subscribed: both then see the run from t = 0, however fast the loop itself starts
         overrides = {f'{plants[0]}.paused': True, **(overrides or {})}
     prof, settings, commands = plan(prof, wind_knots, duration, seed, clock, record, overrides,
-                                    composed, cpus)
+                                    composed, cpus, priority)
     stall_timeout = float((overrides or {}).get(f'{plants[0]}.stall_timeout_s', STALL_TIMEOUT)
                           if plants else STALL_TIMEOUT)
     skip = prof.rmse_skip if rmse_skip is None else float(rmse_skip)
@@ -486,9 +510,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             for name, argv in commands:
                 log = open(log_path / f'{name}.log', 'wb')
                 logs.append(log)
-                node_env = env
+                node_env = dict(env)
                 if name in settings['pinned']:
-                    node_env = {**env, affinity.ENV: settings['cpus']}
+                    node_env[affinity.ENV] = settings['cpus']
+                if name in settings['loop'] and settings['priority']:
+                    node_env[affinity.PRIORITY_ENV] = settings['priority']
                 # SIGINT held until the node's entry point takes it (bicopter_common.entry)
                 procs[name] = spawn_blocked(subprocess.Popen, argv, env=node_env, stdout=log,
                                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
@@ -524,6 +550,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     first_wall = time.monotonic()
                     first_sim = monitor.attitude[0][0]
                     say('graph running')
+                    low = _not_prioritized(procs, settings)
+                    if low:
+                        say(f'warning: {", ".join(low)} could not take priority '
+                            f'{settings["priority"]} (needs root or CAP_SYS_NICE): the loop '
+                            'shares the CPU with other work at normal priority')
                 if first_wall is None:
                     if t_released is not None and time.monotonic() - t_released > startup_timeout:
                         result.stopped_by = f'no attitude sample within {startup_timeout:.0f} s'

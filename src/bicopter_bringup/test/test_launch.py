@@ -31,7 +31,8 @@ def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
     loop = ('plant', 'imu', 'attitude_estimator', 'pid_roll', 'pid_pitch', 'pid_yaw', 'mixer')
     assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0,
                         'cpus': cpus and affinity.format_cpus(cpus),
-                        'pinned': loop if cpus else ()}
+                        'pinned': loop if cpus else (), 'loop': loop,
+                        'priority': affinity.LOOP_PRIORITY}
     for name, argv in commands:
         assert 'use_sim_time:=true' in argv
         assert 'lockstep:=true' in argv  # the setpoint too: it stamps ahead in sim time
@@ -146,6 +147,16 @@ def test_cpu_placement_pins_loop_processes_in_lockstep_only_by_default():
         plan('testbed', cpus='1-0')
 
 
+def test_loop_processes_and_only_they_get_the_loop_priority():
+    _, settings, commands = plan('testbed', record='/tmp/bags', priority='auto')
+    assert settings['priority'] == affinity.LOOP_PRIORITY == 'nice:-10'
+    assert set(settings['loop']) == {n for n, _ in commands} - {'setpoint', 'recorder'}
+    assert plan('testbed', priority='normal')[1]['priority'] is None
+    assert plan('testbed', priority='nice:4')[1]['priority'] == 'nice:4'
+    with pytest.raises(ConfigError, match="priority 'nice:-30'"):
+        plan('testbed', priority='nice:-30')
+
+
 def test_ros2_launch_description_pins_loop_nodes_like_the_launcher(monkeypatch):
     """launch/launch_ros are not in the venv: record what the description asks of them."""
     import sys
@@ -156,7 +167,8 @@ def test_ros2_launch_description_pins_loop_nodes_like_the_launcher(monkeypatch):
             self.args, self.kwargs = args, kwargs
 
     class Config:
-        values = {'clock': 'lockstep', 'wind': '8', 'seed': '3', 'duration': '0', 'cpus': '0'}
+        values = {'clock': 'lockstep', 'wind': '8', 'seed': '3', 'duration': '0', 'cpus': '0',
+                  'priority': 'nice:-5'}
 
         def __init__(self, name):
             self.name = name
@@ -176,12 +188,12 @@ def test_ros2_launch_description_pins_loop_nodes_like_the_launcher(monkeypatch):
     from bicopter_bringup.ros2_launch import generate
     entries = generate('testbed').args[0]
     declared = {e.args[0] for e in entries if e.args}
-    assert {'wind', 'seed', 'clock', 'duration', 'cpus'} <= declared
+    assert {'wind', 'seed', 'clock', 'duration', 'cpus', 'priority'} <= declared
     make_nodes = next(e.kwargs['function'] for e in entries if 'function' in e.kwargs)
     nodes = {n.kwargs['name']: n.kwargs for n in make_nodes(None)}
     _, settings, _ = plan('testbed', wind_knots=8, seed=3, clock='lockstep', cpus='0')
     assert {name for name, n in nodes.items() if n['additional_env']} == set(settings['pinned'])
-    assert all(n['additional_env'] == {'BICOPTER_CPUS': '0'} for n in nodes.values()
-               if n['additional_env'])
+    assert all(n['additional_env'] == {'BICOPTER_CPUS': '0', 'BICOPTER_PRIORITY': 'nice:-5'}
+               for n in nodes.values() if n['additional_env'])
     assert {'lockstep': True, 'use_sim_time': True}.items() <= \
         nodes['plant']['parameters'][-1].items()

@@ -1,4 +1,5 @@
-"""CPU placement of a node process: environment variable ``BICOPTER_CPUS``.
+"""CPU placement and priority of a node process: environment variables ``BICOPTER_CPUS`` and
+``BICOPTER_PRIORITY``.
 
 Why: a lockstep step is a strict round trip through the loop's processes (plant → imu →
 estimator → PIDs → mixer → plant), one waking the next. Across cores every hop is a cross-core
@@ -11,6 +12,14 @@ only lockstep runs.
 ``BICOPTER_CPUS`` is a list in ``taskset -c`` syntax (``1``, ``0,2``, ``0-3``); ``run_node``
 applies it to the process's threads before rclpy starts, so its DDS and executor threads
 inherit it (Linux).
+
+``BICOPTER_PRIORITY`` is ``nice:N`` (N from −20 to 19; lower runs first) or ``normal``. A loop
+that shares the machine with other work gets the CPU first only if its processes are ahead of
+that work; ``bicopter launch`` gives its loop processes ``nice:-10`` (:data:`LOOP_PRIORITY`):
+beside busy loops at the default nice 0 a runnable loop process then gets ≈ 9/10 of a core
+(the kernel's CFS weights, 9548 against 1024). A nice below 0 needs root or ``CAP_SYS_NICE``;
+without them the process runs at normal priority and says so in one line. Not a real-time
+policy (SCHED_FIFO/RR): a Python process that spins would own a core outright.
 """
 
 import os
@@ -18,6 +27,8 @@ import os
 from .params import ConfigError
 
 ENV = 'BICOPTER_CPUS'
+PRIORITY_ENV = 'BICOPTER_PRIORITY'
+LOOP_PRIORITY = 'nice:-10'
 SUPPORTED = hasattr(os, 'sched_setaffinity')  # Linux
 
 
@@ -56,6 +67,36 @@ def pin_from_env():
         except ProcessLookupError:  # ended meanwhile
             pass
     return cpus
+
+
+def parse_priority(text, what=PRIORITY_ENV):
+    """``'nice:-10'`` → -10, ``'normal'`` → None; ConfigError naming ``what`` otherwise."""
+    text = str(text).strip().lower()
+    if text in ('normal', ''):
+        return None
+    kind, _, value = text.partition(':')
+    try:
+        nice = int(value)
+    except ValueError:
+        nice = None
+    if kind != 'nice' or nice is None or not -20 <= nice <= 19:
+        raise ConfigError(f'{what} {text!r}: write nice:N with N from -20 to 19, or normal')
+    return nice
+
+
+def prioritize_from_env():
+    """Apply ``BICOPTER_PRIORITY`` (if set) to this process; return ``None`` when done or not
+    asked, else the one line that says why it could not be (not permitted)."""
+    nice = parse_priority(os.environ.get(PRIORITY_ENV, ''))
+    if nice is None:
+        return None
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
+    except (OSError, AttributeError) as exc:
+        why = 'needs root or CAP_SYS_NICE' if isinstance(exc, PermissionError) else exc
+        return (f'{PRIORITY_ENV} nice:{nice} not applied ({why}): running at normal priority, '
+                f'sharing the CPU with other work')
+    return None
 
 
 def lockstep_loop_cpus():

@@ -11,7 +11,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from . import jit
-from .affinity import pin_from_env
+from .affinity import pin_from_env, prioritize_from_env
 from .executors import make_executor, spin
 from .params import ConfigError
 from .stop_signals import StopSignals
@@ -29,7 +29,8 @@ def run_node(factory, args=None, executor=None):
     ``serial_bridge``'s multi-threaded one), else :func:`bicopter_common.executors.make_executor`'s
     (the C++ EventsExecutor unless ``BICOPTER_EXECUTOR=single``).
 
-    ``BICOPTER_CPUS`` (:mod:`bicopter_common.affinity`) pins the process before rclpy starts.
+    ``BICOPTER_CPUS`` and ``BICOPTER_PRIORITY`` (:mod:`bicopter_common.affinity`) place the
+    process before rclpy starts.
 
     Signals are :class:`~bicopter_common.stop_signals.StopSignals`' (rclpy's handlers are not
     installed): the first SIGINT or SIGTERM ends the spin after the callback that runs then, or
@@ -49,8 +50,11 @@ def run_node(factory, args=None, executor=None):
     bound = StepBound()
     try:
         pin_from_env()
+        notice = prioritize_from_env()
     except ConfigError as exc:
         _end(2, f'error: {exc}')
+    if notice:
+        print(f'warning: {notice}', file=sys.stderr)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
     status = 1

@@ -1,4 +1,5 @@
-"""BICOPTER_CPUS: parsing, the lockstep default, and a node process whose threads all obey it."""
+"""BICOPTER_CPUS and BICOPTER_PRIORITY: parsing, the lockstep default, a node process whose threads
+all obey them, and one line where a priority is not permitted."""
 
 import os
 from pathlib import Path
@@ -85,3 +86,46 @@ def test_loop_cpus_option():
     assert affinity.loop_cpus('0', 'realtime') == '0'
     with pytest.raises(ConfigError, match="cpus 'x'"):
         affinity.loop_cpus('x', 'lockstep')
+
+
+@pytest.mark.parametrize('text, nice', [('nice:-10', -10), (' NICE:5 ', 5), ('normal', None),
+                                        ('', None), ('nice:19', 19), ('nice:-20', -20)])
+def test_parse_priority(text, nice):
+    assert affinity.parse_priority(text) == nice
+
+
+@pytest.mark.parametrize('text', ['nice:-21', 'nice:20', 'nice', 'rr:10', 'high', 'nice:x'])
+def test_parse_priority_refuses_what_it_cannot_apply_naming_the_forms(text):
+    with pytest.raises(ConfigError, match='write nice:N with N from -20 to 19, or normal'):
+        affinity.parse_priority(text)
+
+
+def test_a_priority_not_permitted_is_one_line_and_no_error(monkeypatch):
+    def refuse(*_):
+        raise PermissionError(1, 'Operation not permitted')
+
+    monkeypatch.setenv(affinity.PRIORITY_ENV, 'nice:-10')
+    monkeypatch.setattr(os, 'setpriority', refuse)
+    assert affinity.prioritize_from_env() == (
+        'BICOPTER_PRIORITY nice:-10 not applied (needs root or CAP_SYS_NICE): running at normal '
+        'priority, sharing the CPU with other work')
+    monkeypatch.delenv(affinity.PRIORITY_ENV)
+    assert affinity.prioritize_from_env() is None
+
+
+def test_a_node_process_takes_its_priority():
+    lease = DomainLease()
+    env = {**ros_environment(domain_id=lease.domain_id), affinity.PRIORITY_ENV: 'nice:3'}
+    proc = subprocess.Popen(node_command('bicopter_control', 'setpoint'), env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    probe = GraphProbe(lease.domain_id)
+    try:
+        probe.wait_until(lambda: ('setpoint', '/') in probe.node.get_node_names_and_namespaces(),
+                         60, 'the setpoint node')
+        assert os.getpriority(os.PRIO_PROCESS, proc.pid) == 3
+    finally:
+        probe.close()
+        os.killpg(proc.pid, 2)
+        proc.wait(30)
+        lease.release()

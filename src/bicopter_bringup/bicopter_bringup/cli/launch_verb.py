@@ -31,6 +31,10 @@ def add_arguments(parser):
                         help='CPUs of the loop processes: auto (default) = one CPU in lockstep, '
                              'where a step\'s round trip is fastest without cross-core wake-ups, '
                              'unpinned in real time; all = unpinned; or a list like 1 or 0-1')
+    parser.add_argument('--priority', default='auto', metavar='auto|normal|nice:N',
+                        help='priority of the loop processes: auto (default) = nice:-10, ahead '
+                             'of other work where the OS permits (root or CAP_SYS_NICE; '
+                             'otherwise one line says so); normal; or nice:N, N from -20 to 19')
     parser.add_argument('--log-dir', default=None, help='keep node logs here')
     parser.add_argument('--list', action='store_true', help='list the profiles and exit')
     parser.add_argument('--print', dest='print_only', action='store_true',
@@ -63,15 +67,18 @@ def main(args):
         if args.print_only:
             _, settings, commands = plan(args.profile, args.wind, args.duration, args.seed,
                                          args.clock, args.record, overrides, args.composed,
-                                         args.cpus)
+                                         args.cpus, args.priority)
             for name, argv in commands:
                 pin = (f'BICOPTER_CPUS={settings["cpus"]} ' if name in settings['pinned']
                        else '')
+                if name in settings['loop'] and settings['priority']:
+                    pin += f'BICOPTER_PRIORITY={settings["priority"]} '
+
                 print(f'# {name}\n' + pin + shlex.join(argv))
             return 0
         result = launch(args.profile, args.wind, args.duration, args.seed, args.clock,
                         args.record, overrides, log_dir=args.log_dir, echo=print,
-                        composed=args.composed, cpus=args.cpus)
+                        composed=args.composed, cpus=args.cpus, priority=args.priority)
     except ConfigError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
