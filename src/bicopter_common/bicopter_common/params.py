@@ -2,19 +2,27 @@
 
 A node lists its parameters as :class:`Param` specs. :class:`Parameters` declares them with a
 ``ParameterDescriptor`` (description, unit, range, choices, ``read_only``), so ``ros2 param
-describe`` tells a user what each means. rclpy rejects wrong types, out-of-range numbers and writes
-to read-only parameters with its own reason; choices, per-parameter checks and checks across
-parameters are ours, and a rejected value is never clamped or half-applied. Accepted changes reach
-the node's ``on_change`` after they are stored, so the core sees the new values on its next sample.
-rclpy's own ``use_sim_time`` cannot change once a node runs (:data:`USE_SIM_TIME_FIXED`).
+describe`` tells a user what each means. rclpy rejects wrong types and writes to read-only
+parameters with its own reason; ranges, choices, per-parameter checks and checks across parameters
+are ours, a refusal of a value outside its range says why the range is what it is (the spec's
+``why``), and a rejected value is never clamped or half-applied. Accepted changes reach the node's
+``on_change`` after they are stored, so the core sees the new values on its next sample. rclpy's
+own ``use_sim_time`` cannot change once a node runs (:data:`USE_SIM_TIME_FIXED`).
+
+An integer given for a double parameter means the number it says: ``-p acc_full_scale_g:=16``, a
+parameter file's ``acc_full_scale_g: 16`` and ``ros2 param set … acc_full_scale_g 16`` (which
+sends an integer) all set 16.0, and ``ros2 param get`` reports a double; ``[0, 0, 0]`` for a double
+array likewise. Other types are not converted.
 """
 
 from dataclasses import dataclass
 import math
 from typing import Any, Callable, Optional
+import weakref
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 
@@ -28,6 +36,14 @@ _TYPES = {
     float: ParameterType.PARAMETER_DOUBLE,
     str: ParameterType.PARAMETER_STRING,
 }
+_TYPE_NAMES = {
+    ParameterType.PARAMETER_BOOL: 'a boolean', ParameterType.PARAMETER_INTEGER: 'an integer',
+    ParameterType.PARAMETER_DOUBLE: 'a number', ParameterType.PARAMETER_STRING: 'a string',
+    ParameterType.PARAMETER_BOOL_ARRAY: 'a list of booleans',
+    ParameterType.PARAMETER_INTEGER_ARRAY: 'a list of integers',
+    ParameterType.PARAMETER_DOUBLE_ARRAY: 'a list of numbers',
+    ParameterType.PARAMETER_STRING_ARRAY: 'a list of strings',
+}
 
 
 @dataclass(frozen=True)
@@ -35,10 +51,10 @@ class Param:
     """One parameter: name, default, what it means, and what values it accepts.
 
     ``min``/``max`` become the descriptor's range (inclusive); ``why`` says where that range
-    comes from (e.g. what the hardware accepts) and is shown in the description and in every
-    refusal of a value outside it; ``choices`` restricts a string; ``check(value)`` returns a
-    reason string to reject a value, or None. ``unit`` is appended to the description. ``type`` is
-    needed only for empty list defaults (a ``ParameterType`` value).
+    comes from (what the hardware accepts, what the firmware allows, what is safe) and is shown in
+    the description and in every refusal of a value outside it; ``choices`` restricts a string;
+    ``check(value)`` returns a reason string to reject a value, or None. ``unit`` is appended to
+    the description. ``type`` is needed only for empty list defaults (a ``ParameterType`` value).
     """
 
     name: str
@@ -88,6 +104,19 @@ class Param:
                     to_value=float(self.max if self.max is not None else math.inf), step=0.0)]
         return d
 
+    def widened(self, parameter):
+        """``parameter`` (an rclpy ``Parameter``) with an integer, or a list of integers, given
+        for this double (array) parameter turned into the double(s) it names; else unchanged."""
+        kind = self.parameter_type()
+        if kind == ParameterType.PARAMETER_DOUBLE and \
+                parameter.type_ == Parameter.Type.INTEGER:
+            return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+        if kind == ParameterType.PARAMETER_DOUBLE_ARRAY and \
+                parameter.type_ == Parameter.Type.INTEGER_ARRAY:
+            return Parameter(parameter.name, Parameter.Type.DOUBLE_ARRAY,
+                             [float(v) for v in parameter.value])
+        return parameter
+
     def outside_range(self, value):
         """Whether ``value`` is a number outside [min, max]."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -110,10 +139,43 @@ class Param:
             return self.check(value)
         return None
 
+    def bounds_text(self):
+        """What values are accepted, in a few words (for tables): a range with its unit, the
+        choices, or '—' where only ``check`` (described in ``why``) or nothing restricts."""
+        if self.choices:
+            return ' / '.join(map(str, self.choices))
+        unit = f' {self.unit}' if self.unit else ''
+        if self.min is not None and self.max is not None:
+            return f'{self.min:g} … {self.max:g}{unit}'
+        if self.min is not None:
+            return f'≥ {self.min:g}{unit}'
+        if self.max is not None:
+            return f'≤ {self.max:g}{unit}'
+        if isinstance(self.default, bool):
+            return 'true / false'
+        return '—'
+
 
 USE_SIM_TIME_FIXED = ('use_sim_time is fixed at start (the clock mode the node was launched in): '
                       'a running node that switched clocks would judge sim-time stamps by the '
                       'wall clock, or the other way round')
+
+#: node → weak references to the :class:`Parameters` sets declared on it, in order. rclpy joins
+#: the lists its pre-set callbacks return, so a node gets one such callback for all its sets.
+_SETS = weakref.WeakKeyDictionary()
+
+
+def _pre_set(sets, params):
+    """The pre-set callback of a node: each parameter prepared by the set that declared it."""
+    owners = [ref() for ref in sets]
+    owners = [s for s in owners if s is not None]
+    for s in owners:
+        s._refusals = {}
+    out = []
+    for p in params:
+        owner = next((s for s in owners if p.name in s._specs), None)
+        out.append(p if owner is None else owner._prepare(p))
+    return out
 
 
 class Parameters:
@@ -122,7 +184,8 @@ class Parameters:
     ``on_change(changed)`` receives ``{name: value}`` of each accepted change after it is stored.
     ``cross_check(values)`` sees the whole set as it would be after a change and returns a reason
     to reject it (e.g. ``min < max``), or None. Values loaded at start-up (parameter files,
-    ``-p``) pass the same checks; a bad one raises :class:`ConfigError`.
+    ``-p``) pass the same checks; a bad one raises :class:`ConfigError`. A node may hold several
+    sets (e.g. one read-only, one tunable).
     """
 
     def __init__(self, node, specs, on_change=None, cross_check=None):
@@ -131,14 +194,7 @@ class Parameters:
         self._on_change = on_change
         self._cross_check = cross_check
         self._refusals = {}
-        self.values = {}
-        for spec in specs:
-            try:
-                p = node.declare_parameter(spec.name, spec.default, spec.descriptor())
-            except Exception as exc:  # rclpy raises several types for a bad override
-                why = f' ({spec.why})' if spec.why else ''
-                raise ConfigError(f'parameter {spec.name}: {exc}{why}') from None
-            self.values[spec.name] = p.value
+        self.values = {spec.name: self._declare(spec) for spec in specs}
         for name, value in self.values.items():
             reason = self._specs[name].reason_to_reject(value)
             if reason:
@@ -147,28 +203,61 @@ class Parameters:
             reason = cross_check(dict(self.values))
             if reason:
                 raise ConfigError(f'parameters: {reason}')
-        node.add_pre_set_parameters_callback(self._out_of_range)
+        sets = _SETS.get(node)
+        if sets is None:
+            sets = _SETS[node] = []
+            node.add_pre_set_parameters_callback(lambda params: _pre_set(sets, params))
+        sets.append(weakref.ref(self))
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
     def __getitem__(self, name):
         return self.values[name]
 
-    def _out_of_range(self, params):
-        """rclpy refuses a value outside the descriptor's range before any callback of ours, with
-        a reason that gives the range but not ``why``: such a value of a spec with a ``why`` is
-        swapped for the current one here (so rclpy passes it on) and refused in :meth:`_validate`
-        with the spec's own reason."""
-        self._refusals = {}
-        out = []
-        for p in params:
-            spec = self._specs.get(p.name)
-            if spec is not None and spec.why and not spec.read_only and \
-                    spec.outside_range(p.value):
-                self._refusals[p.name] = spec.reason_to_reject(p.value)
-                p = Parameter(p.name, value=self.values[p.name])
-            out.append(p)
-        return out
+    def _declare(self, spec):
+        """Declare ``spec`` and return its value. A start-up value rclpy refuses is looked at
+        once more: an integer for a double is taken as the double it names, anything else ends
+        in a :class:`ConfigError` saying what was wrong with it and why."""
+        node = self._node
+        try:
+            return node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            refusal = exc
+        given = self._given(spec.name)
+        if given.type_ == Parameter.Type.NOT_SET:
+            raise ConfigError(f'parameter {spec.name}: {refusal}') from None
+        given = spec.widened(given)
+        if given.type_.value != spec.parameter_type():
+            raise ConfigError(f'parameter {spec.name} must be '
+                              f'{_TYPE_NAMES[spec.parameter_type()]}, got {given.value!r}')
+        reason = spec.reason_to_reject(given.value)
+        if reason:
+            raise ConfigError(f'parameter {reason}')
+        try:
+            return node.declare_parameter(spec.name, given.value, spec.descriptor(),
+                                          ignore_override=True).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            raise ConfigError(f'parameter {spec.name}: {exc}') from None
+
+    def _given(self, name):
+        """The start-up value of ``name`` (``-p``, a parameter file) as rclpy parsed it, whatever
+        its type; NOT_SET when none was given. rclpy 7.1 offers no public reading of its
+        overrides, so the name is declared untyped, read and undeclared again."""
+        node = self._node
+        given = node.declare_parameter(name, None, ParameterDescriptor(dynamic_typing=True))
+        node.undeclare_parameter(name)
+        return given
+
+    def _prepare(self, p):
+        """Before rclpy checks ``p``: an integer for a double widened; a number outside the range
+        swapped for the current value (so rclpy, whose refusal gives the range but not why, passes
+        it on) and refused in :meth:`_validate` with the spec's own reason."""
+        spec = self._specs[p.name]
+        p = spec.widened(p)
+        if not spec.read_only and spec.outside_range(p.value):
+            self._refusals[p.name] = spec.reason_to_reject(p.value)
+            return Parameter(p.name, value=self.values[p.name])
+        return p
 
     def _validate(self, params):
         if self._refusals:

@@ -47,8 +47,8 @@ def test_accepted_change_reaches_on_change(context):
 
 
 @pytest.mark.parametrize('name,value,words', [
-    ('kp', 150.0, 'range'),
-    ('kp', -1.0, 'range'),
+    ('kp', 150.0, 'kp = 150.0 is above its maximum 100.0'),
+    ('kp', -1.0, 'kp = -1.0 is below its minimum 0.0'),
     ('kp', float('nan'), 'range|finite'),
     ('mode', 'fuzzy', 'one of'),
     ('lo', 2100, 'below hi'),
@@ -90,11 +90,60 @@ def test_a_range_with_a_reason_says_it_in_the_refusal(context):
     assert node.get_parameter('pwm').value == 1100.0
     [r] = node.set_parameters([Parameter('pwm', value=1500.0)])
     assert r.successful and node.get_parameter('pwm').value == 1500.0
-    [r] = node.set_parameters([Parameter('gain', value=3.0)])  # no reason given: rclpy's
-    assert not r.successful and 'out of range' in r.reason
+    [r] = node.set_parameters([Parameter('gain', value=3.0)])  # no reason given
+    assert not r.successful and r.reason == 'gain = 3.0 is above its maximum 2.0'
     # use_sim_time cannot change under a running node; setting the same value is no change
     [r] = node.set_parameters([Parameter('use_sim_time', value=True)])
     assert not r.successful and 'use_sim_time is fixed at start' in r.reason
     [r] = node.set_parameters([Parameter('use_sim_time', value=False)])
     assert r.successful
+    node.destroy_node()
+
+
+WIDE = [Param('g', 8.0, 'full scale', 'g', min=2.0, max=32.0, why='the IMU ranges'),
+        Param('rpy', [0.0, 0.0, 0.0], 'angles', 'rad'),
+        Param('n', 3, 'count', min=0, max=10)]
+
+
+def test_an_integer_for_a_double_is_the_number_it_says(context):
+    seen = []
+    node = Node('w', context=context, parameter_overrides=[Parameter('g', value=16),
+                                                           Parameter('rpy', value=[1, 0, 0])])
+    params = Parameters(node, WIDE, on_change=seen.append)
+    assert params['g'] == 16.0 and isinstance(params['g'], float)
+    assert node.get_parameter('g').type_ == Parameter.Type.DOUBLE
+    assert node.get_parameter('rpy').type_ == Parameter.Type.DOUBLE_ARRAY
+    assert list(params['rpy']) == [1.0, 0.0, 0.0]
+    [r] = node.set_parameters([Parameter('g', value=4)])
+    assert r.successful and node.get_parameter('g').type_ == Parameter.Type.DOUBLE
+    assert seen == [{'g': 4.0}] and isinstance(seen[0]['g'], float)
+    [r] = node.set_parameters([Parameter('g', value=64)])  # an integer out of range: why
+    assert not r.successful and r.reason == 'g = 64.0 is above its maximum 32.0 (the IMU ranges)'
+    [r] = node.set_parameters([Parameter('n', value=4.0)])  # no other type is converted
+    assert not r.successful and node.get_parameter('n').value == 3
+    node.destroy_node()
+
+
+@pytest.mark.parametrize('value,message', [
+    (64, 'parameter g = 64.0 is above its maximum 32.0 (the IMU ranges)'),
+    (1.5, 'parameter g = 1.5 is below its minimum 2.0 (the IMU ranges)'),
+    ('fast', "parameter g must be a number, got 'fast'"),
+])
+def test_a_bad_start_up_value_says_what_and_why_in_one_line(context, value, message):
+    node = Node('w', context=context, parameter_overrides=[Parameter('g', value=value)])
+    with pytest.raises(ConfigError) as err:
+        Parameters(node, WIDE)
+    assert str(err.value) == message
+    node.destroy_node()
+
+
+def test_a_second_set_on_the_node_refuses_with_its_own_reason(context):
+    """rclpy joins what each pre-set callback returns: one callback serves every set."""
+    node = Node('w', context=context)
+    first = Parameters(node, [Param('axis', 'roll', 'axis', read_only=True)])
+    second = Parameters(node, WIDE)
+    [r] = node.set_parameters([Parameter('g', value=40.0)])
+    assert not r.successful and r.reason == 'g = 40.0 is above its maximum 32.0 (the IMU ranges)'
+    [r] = node.set_parameters([Parameter('g', value=16)])
+    assert r.successful and second['g'] == 16.0 and first['axis'] == 'roll'
     node.destroy_node()
