@@ -48,6 +48,15 @@ def _check_rpy(value):
     return None
 
 
+#: Why the ranges are what they are (shown in the descriptors and in every refusal).
+TAU = ('a filter time constant: from 0.05 s (about 18 loop periods of 2.8 ms) to 100 s (the '
+       'sensor it weighs barely corrects the estimate)')
+BIAS_TAU = '0 = off; up to hours (a bias that slow is constant)'
+MOTION = ('turning faster than 10 °/s is motion, not gyro noise (0.005 °/s/√Hz, about 0.08 °/s '
+          'rms at 256 Hz): a bias learnt from motion tilts the estimate')
+WAIT = 'a wait of at most a minute; 0 = none'
+
+
 def structural_specs():
     """Parameters fixed at start-up."""
     return [
@@ -58,12 +67,12 @@ def structural_specs():
               're-publish the cached output', read_only=True),
         Param('mounting_rpy', [0.0, 0.0, 0.0], 'ZYX roll, pitch, yaw of imu_link relative to '
               'base_link (same value as the imu node, from the profile YAML)', 'rad',
-              check=_check_rpy, read_only=True),
+              check=_check_rpy, read_only=True, why='three finite angles'),
         Param('frame_id', 'base_link', 'frame of imu/data and attitude', read_only=True),
         Param('imu_frame_id', 'imu_link', 'frame expected on imu/data_raw; samples in another '
               'frame are used, counted (wrong_frame) and reported', read_only=True),
         Param('calibration_time', _D.calibration_time, 'start-up gyro-bias calibration at rest, '
-              '0 = off', 's', min=0.0, max=60.0, read_only=True),
+              '0 = off', 's', min=0.0, max=60.0, read_only=True, why=WAIT),
     ]
 
 
@@ -72,54 +81,69 @@ def tunable_specs():
     d = _D
     return [
         Param('calibration_gyro_tolerance', d.calibration_gyro_tolerance, 'gyro deviation from '
-              'its mean that restarts the calibration (not at rest)', 'rad/s', min=1e-4, max=1.0),
+              'its mean that restarts the calibration (not at rest)', 'rad/s', min=1e-4,
+              max=math.radians(10.0), why=MOTION + '; below the noise the calibration times '
+              'out and the node goes on uncalibrated, with a WARN'),
         Param('calibration_timeout', d.calibration_timeout, 'start uncalibrated after this long '
-              'without a full rest period', 's', min=0.1, max=600.0),
+              'without a full rest period', 's', min=0.1, max=600.0,
+              why='from 0.1 s to 10 minutes of waiting for rest'),
         Param('cutoff_hz', d.cutoff_hz, 'complementary: LPF/HPF cut-off frequency', 'Hz',
-              min=1e-3, max=50.0),
+              min=1e-3, max=50.0, why='well below the 178 Hz Nyquist frequency of the 357 Hz '
+              'loop; 0.001 Hz is gyro only in all but name'),
         Param('euler_kinematics', d.euler_kinematics, 'complementary: integrate Euler-angle '
               'rates instead of the body rates (paper: body rates)'),
         Param('tau_acc', d.tau_acc, 'quaternion: accelerometer time constant', 's',
-              min=0.05, max=100.0),
+              min=0.05, max=100.0, why=TAU),
         Param('tau_rest_bias', d.tau_rest_bias, 'quaternion: bias time constant at rest, 0 = off',
-              's', min=0.0, max=1000.0),
+              's', min=0.0, max=1000.0, why=BIAS_TAU),
         Param('tau_motion_bias', d.tau_motion_bias, 'quaternion: bias time constant in motion, '
-              '0 = off', 's', min=0.0, max=10000.0),
+              '0 = off', 's', min=0.0, max=10000.0, why=BIAS_TAU),
         Param('tau_motion_bias_min', d.tau_motion_bias_min, 'quaternion: starting motion-bias '
               'time constant while the bias is unknown (not calibrated, no rest seen)', 's',
-              min=0.5, max=10000.0),
+              min=0.5, max=10000.0, why='at least 0.5 s: a faster one learns motion as bias'),
         Param('rest_th_gyr', d.rest_th_gyr, 'quaternion: rest detection gyro threshold',
-              'rad/s', min=0.0, max=1.0),
+              'rad/s', min=0.0, max=math.radians(10.0), why=MOTION),
         Param('rest_th_acc', d.rest_th_acc, 'quaternion: rest detection accelerometer threshold',
-              'm/s²', min=0.0, max=10.0),
+              'm/s²', min=0.0, max=2.0, why='at most 2 m/s² (0.2 g) from gravity: beyond it an '
+              'accelerating vehicle counts as at rest'),
         Param('rest_min_t', d.rest_min_t, 'quaternion: time below both thresholds before rest',
-              's', min=0.0, max=60.0),
+              's', min=0.0, max=60.0, why=WAIT),
         Param('bias_clip', d.bias_clip, 'quaternion: largest gyro bias estimated', 'rad/s',
-              min=0.0, max=1.0),
+              min=0.0, max=math.radians(20.0), why='at most the MPU6050\'s largest zero-rate '
+              'offset before calibration, ±20 °/s (datasheet)'),
         Param('acc_reject', d.acc_reject, 'quaternion: skip accelerometer spikes deviating from '
-              'g by more than this, 0 = off', 'm/s²', min=0.0, max=100.0),
+              'g by more than this, 0 = off', 'm/s²', min=0.0, max=100.0,
+              why='0 = off; a deviation beyond 10 g rejects nothing a flying vehicle feels'),
         Param('reject_max_t', d.reject_max_t, 'quaternion: longest stretch of spike rejection',
-              's', min=0.0, max=10.0),
+              's', min=0.0, max=10.0, why='a stretch of gyro-only estimation: 10 s at most'),
         Param('vqf_tau_acc', d.vqf_tau_acc, 'vqf: accelerometer time constant', 's',
-              min=0.05, max=100.0),
+              min=0.05, max=100.0, why=TAU),
         Param('max_gap', d.max_gap, 'largest stamp step that continues the timeline; a stamp '
               'further ahead (or backwards) is dropped, 3 consistent ones resynchronise',
-              's', min=1e-4, max=10.0),
+              's', min=1e-4, max=1.0, why='at most 1 s: one gyro sample integrated over a longer '
+              'step (357 periods at 2.8 ms) is not an estimate'),
         Param('recovery_time', d.recovery_time, 'unreliable this long after a resync or an '
-              'unusable or saturated gyro sample', 's', min=0.0, max=60.0),
+              'unusable or saturated gyro sample', 's', min=0.0, max=60.0, why=WAIT),
         Param('acc_full_scale_g', d.acc_full_scale_g, 'accelerometer full scale: an axis within '
               '0.1 % of it is saturated (used as read, flagged), beyond 1.05 times it is not a '
-              'reading (not used)', 'g', min=1.0, max=400.0),
+              'reading (not used)', 'g', min=2.0, max=32.0, why='the MPU6050 offers ±2, 4, 8 '
+              'and 16 g; up to 32 g for wider IMUs (±30 g: ICM-20649)'),
         Param('gyro_full_scale_dps', d.gyro_full_scale_dps, 'gyro full scale: an axis within '
               '0.1 % of it is saturated (integrated as read, flagged), beyond 1.05 times it is '
-              'not a reading (not integrated)', 'deg/s', min=100.0, max=10000.0),
+              'not a reading (not integrated)', 'deg/s', min=250.0, max=4000.0,
+              why='the MPU6050 offers ±250, 500, 1000 and 2000 °/s; up to 4000 °/s for wider '
+              'IMUs (ICM-20649)'),
         Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation when '
-              'all is well', 'rad', min=1e-5, max=1.0),
+              'all is well', 'rad', min=math.radians(0.1), max=math.radians(15.0),
+              why='at least 0.1°: the best filters here err by 0.5° RMS on real data (BROAD), a '
+              'smaller one claims what no estimate achieves; at most 15°, the largest '
+              'max_attitude_stddev the mixer arms with'),
         Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift bound: growth of the roll/pitch '
               'stddev per second of gyro-only propagation; unreliable once the growth exceeds '
-              'orientation_stddev', 'rad/s', min=0.0, max=1.0),
+              'orientation_stddev', 'rad/s', min=1e-4, max=1.0, why='above 0, which would never '
+              'call a gyro-only estimate unreliable; at most 1 rad/s'),
         Param('yaw_drift_rate', d.yaw_drift_rate, 'growth of the yaw stddev (no magnetometer)',
-              'rad/s', min=0.0, max=1.0),
+              'rad/s', min=0.0, max=1.0, why='a growth rate of at most 1 rad/s'),
     ]
 
 
