@@ -74,14 +74,17 @@ SPECS = [
           read_only=True),
     Param('flush_interval', 0.25, 'time between flushes to disk; a SIGKILL loses what arrived '
           'in the last flush_interval plus the flush and intake lag (docs/bags.md)',
-          unit='s', min=0.01, max=60.0),
+          unit='s', min=0.01, max=5.0, why='what a crash or a power loss takes grows with '
+          'it: at most 5 s; at least 10 ms, a flush (and fsync) being a disk write'),
     Param('discovery_period', 0.25, 'time between graph scans for new topics', unit='s',
-          min=0.02, max=10.0, read_only=True),
+          min=0.02, max=2.0, read_only=True, why='a new topic is recorded from the next scan '
+          'on: at most 2 s of it missed; at least 20 ms, a scan costs CPU'),
     Param('fsync', True, 'fsync on every flush (survives power loss, not only a crash)',
           read_only=True),
     Param('queue_depth', MAX_QUEUE_DEPTH, 'subscription history depth: messages held per topic '
           'while the intake is behind (Fast DDS keeps at most 5000)', min=1,
-          max=MAX_QUEUE_DEPTH, read_only=True),
+          max=MAX_QUEUE_DEPTH, read_only=True, why='Fast DDS keeps at most 5000 samples per '
+          'reader (measured: a depth of 20000 held 5000)'),
 ]
 
 

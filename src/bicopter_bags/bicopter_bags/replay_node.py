@@ -27,22 +27,23 @@ REPLAY_DEPTH = 1000  # keep-last history of every replayed topic
 
 SPECS = [
     Param('bag', '', 'bag directory (or .mcap / .db3 file) to replay', read_only=True),
-    Param('rate', 1.0, 'playback speed factor', min=0.001, max=1000.0, read_only=True),
+    Param('rate', 1.0, 'playback speed factor', min=0.001, max=1000.0, read_only=True,
+          why='a speed factor from 1/1000 to 1000'),
     Param('start_offset', 0.0, 'skip this much of the bag from its start', unit='s', min=0.0,
-          read_only=True),
+          read_only=True, why='a time into the bag'),
     Param('topics', [''], 'topics to replay; [""] = all', read_only=True,
           type=ParameterType.PARAMETER_STRING_ARRAY),
     Param('loop', False, 'start again at the end', read_only=True),
     Param('clock', True, 'publish /clock with the bag time', read_only=True),
     Param('clock_frequency', 100.0, '/clock publishing rate', unit='Hz', min=1.0, max=10000.0,
-          read_only=True),
+          read_only=True, why='from 1 Hz to 10 kHz'),
     Param('include_recorded_clock', False, 'also replay a /clock topic recorded in the bag',
           read_only=True),
     Param('delay', 1.0, 'wait this long after creating publishers (discovery) before playing',
-          unit='s', min=0.0, max=60.0, read_only=True),
+          unit='s', min=0.0, max=60.0, read_only=True, why='a wait of at most a minute'),
     Param('wait_for_subscribers', 0, 'before playing, wait until every replayed topic has at '
           'least this many subscribers (0: do not wait; the delay still applies)', min=0,
-          max=1000, read_only=True),
+          max=1000, read_only=True, why='0 = do not wait; up to 1000 subscribers'),
     Param('exit_when_done', True, 'shut the node down after the last message', read_only=True),
 ]
 

@@ -30,10 +30,35 @@ from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, load_kernels, mix
 from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
 
 
-#: Why the PWM limits stop where they do (shown in the descriptors and in every refusal).
+#: Why the limits stop where they do (shown in the descriptors and in every refusal).
 ESC_RANGE = 'standard PWM ESCs accept pulses of 1000 µs (stop) to 2000 µs (full)'
+STOP_RANGE = ('a stop pulse: at most 1000 µs, where an ESC calibrated to 1000–2000 µs stops '
+              '(MultiWii\'s MINCOMMAND; its idle pulses, MINTHROTTLE, start at 1050 µs), at '
+              'least 900 µs, to which MultiWii\'s config.h lowers it for ESCs that do not '
+              'initialise at 1000')
+IDLE_RANGE = ('MINTHROTTLE, the idle of an armed motor: MultiWii 2.4\'s config.h lists 1050 '
+              '(brushed ESCs) to 1300 µs (Turnigy Plush); higher, a vehicle idling at a low stick '
+              'is close to hover (1653 µs on the default vehicle); 1000 µs stops armed motors')
+MIN_CHECK_RANGE = ('the low end of the stick: MultiWii\'s MINCHECK is 1100 µs, Betaflight\'s '
+                   'min_check 1050; at most 1300 µs, the highest idle, since below min_check the '
+                   'motors drop to idle: above it a throttle that flies would cut them')
 SERVO_RANGE = 'the MG90S servo works over pulses of about 1000–2000 µs'
 THROTTLE_RANGE_WHY = 'a throttle is an RC pulse of 1000–2000 µs'
+FAILSAFE_TIME = ('holding a dead loop\'s last command for 1 s tips the flying vehicle 59° and '
+                 'longer turns it over (bench_failsafe.py --study), and MultiWii acts on a lost '
+                 'receiver after 1 s (FAILSAFE_DELAY); at least 0.1 s, the period at which a '
+                 'held command is sent again')
+FRESH_INPUTS = ('at most 1 s, the longest failsafe_timeout: inputs staler than the failsafe '
+                'tolerates would trip it right after arming; at least 0.01 s, a few 2.8 ms IMU '
+                'periods')
+TILT_RANGE = ('arming needs the vehicle near level: at most 50°, the largest angle MultiWii\'s '
+              'angle mode commands (its level loop recovers from no more); Betaflight arms below '
+              'its small_angle, 25° by default')
+STDDEV_RANGE = ('at most 15°: a less certain estimate cannot show that the tilt check holds (2σ '
+                '= 30° against max_tilt\'s 25°); the estimator reports more while it calibrates')
+ALTITUDE_RANGE = ('height above the ground plane (z = 0) of the simulated flight; at most 10 m, '
+                  'indoors as the paper\'s flight (1 m), where the loop was tuned')
+ALT_GAIN = 'up to 5000 µs per unit: the whole 1000 µs motor range on 0.2 m, m/s or m·s of error'
 #: Parameters that cannot change while armed, and why.
 FIXED_WHILE_ARMED = ('dir_pitch_left', 'dir_pitch_right', 'dir_yaw_left', 'dir_yaw_right')
 CHECK_PERIOD = 0.02  # s between failsafe checks
@@ -43,11 +68,11 @@ HOLD_EVERY = 0.1  # s: real time, the last command goes out again this often whi
 def _direction(name, default):
     return Param(name, default, f'direction of the {name[4:].replace("_", " input on the ")} '
                  'servo (+1 or -1; only while disarmed)', check=lambda v: None if v in (-1, 1)
-                 else f'{name} must be +1 or -1, got {v}')
+                 else f'{name} must be +1 or -1, got {v}', why='+1 or -1: a servo\'s sense')
 
 
-def _pwm(name, default, description, why):
-    return Param(name, default, description, 'µs', min=1000.0, max=2000.0, why=why)
+def _pwm(name, default, description, why, low=1000.0, high=2000.0):
+    return Param(name, default, description, 'µs', min=low, max=high, why=why)
 
 
 def _specs():
@@ -55,9 +80,11 @@ def _specs():
     return [
         Param('lockstep', False, 'lockstep clock mode (reliable loop QoS, wait for inputs)',
               read_only=True),
-        _pwm('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', ESC_RANGE),
+        _pwm('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', IDLE_RANGE,
+             high=1300.0),
         _pwm('max_throttle', 1850.0, 'MAXTHROTTLE: highest motor command', ESC_RANGE),
-        _pwm('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', ESC_RANGE),
+        _pwm('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', STOP_RANGE,
+             low=900.0, high=1000.0),
         _pwm('servo_min', 1020.0, 'lowest servo command', SERVO_RANGE),
         _pwm('servo_max', 2000.0, 'highest servo command', SERVO_RANGE),
         _pwm('servo_middle_left', 1500.0, 'left servo centre (trim)', SERVO_RANGE),
@@ -66,33 +93,36 @@ def _specs():
               'setpoint below min_check, both motors idle at min_throttle, no PID authority (a '
               'stick at idle must not rev a propeller)'),
         _pwm('min_check', float(MINCHECK), 'MINCHECK: throttle setpoint below which the motors '
-             'idle (with idle_below_min_check)', ESC_RANGE),
+             'idle (with idle_below_min_check)', MIN_CHECK_RANGE, high=1300.0),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
         Param('failsafe_timeout', 0.75, 'failsafe when no complete PID set arrives for this long '
-              'while armed (docs/control.md: how it was chosen)', 's', min=0.01, max=10.0),
+              'while armed (docs/control.md: how it was chosen)', 's', min=0.1, max=1.0,
+              why=FAILSAFE_TIME),
         _pwm('failsafe_throttle', 1000.0, 'motor command after a failsafe; at most min_command',
-             ESC_RANGE),
+             STOP_RANGE, low=900.0, high=1000.0),
         Param('input_timeout', 0.25, 'arming needs imu/data and PID outputs younger than this',
-              's', min=0.01, max=10.0),
+              's', min=0.01, max=1.0, why=FRESH_INPUTS),
         Param('max_tilt', math.radians(25.0), 'arming needs a tilt below this', 'rad', min=0.0,
-              max=math.pi),
+              max=math.radians(50.0), why=TILT_RANGE),
         _pwm('max_arm_throttle', float(MINCHECK), 'arming needs the throttle setpoint at or below '
              'this (MultiWii and the serial bridge: MINCHECK)', THROTTLE_RANGE_WHY),
         Param('max_attitude_stddev', math.radians(5.0), 'arming needs the roll/pitch standard '
               'deviation of imu/data (orientation_covariance) below this', 'rad', min=0.0,
-              max=math.pi),
+              max=math.radians(15.0), why=STDDEV_RANGE),
         Param('auto_arm_after', -1.0, 'arm by itself (same checks, retried every sample until '
               'they pass) this long after the first complete PID set, in stamp time; -1 = never '
-              '(arm through mixer/arm)', 's', min=-1.0, max=3600.0),
+              '(arm through mixer/arm)', 's', min=-1.0, max=3600.0,
+              why='-1 = never; up to an hour of stamp time'),
         Param('throttle_source', 'setpoint', 'setpoint: setpoint/throttle; altitude: the altitude '
               'loop on sim/state (fixed at start: it decides what the mixer subscribes to and '
               'waits for)', choices=('setpoint', 'altitude'), read_only=True),
-        Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=-100.0,
-              max=1000.0),
-        Param('alt_kp', 150.0, 'altitude loop P', 'µs/m', min=0.0, max=5000.0),
-        Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0),
-        Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0),
+        Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=0.0,
+              max=10.0, why=ALTITUDE_RANGE),
+        Param('alt_kp', 150.0, 'altitude loop P', 'µs/m', min=0.0, max=5000.0, why=ALT_GAIN),
+        Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0, why=ALT_GAIN),
+        Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0,
+              why=ALT_GAIN),
         _pwm('hover_throttle', 1450.0, 'altitude loop feed-forward', ESC_RANGE),
     ]
 
@@ -163,6 +193,10 @@ class MixerNode(Node):
             return (f'failsafe_throttle {v["failsafe_throttle"]:g} µs must not exceed '
                     f'min_command {v["min_command"]:g} µs: after a failsafe no control loop '
                     'runs, so no thrust above the disarmed command is safe')
+        if v['input_timeout'] > v['failsafe_timeout']:
+            return (f'input_timeout {v["input_timeout"]:g} s must not exceed failsafe_timeout '
+                    f'{v["failsafe_timeout"]:g} s: arming on inputs staler than the failsafe '
+                    'tolerates would trip it at once')
         supervisor = getattr(self, 'supervisor', None)  # None while the node starts
         if supervisor is not None and supervisor.armed:
             for name in FIXED_WHILE_ARMED:

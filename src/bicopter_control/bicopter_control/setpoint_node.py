@@ -31,37 +31,65 @@ LEAD_SAMPLES = 8  # lockstep: setpoints go out this many grid steps ahead of the
 RESEND_S = 0.5  # lockstep: wall time without sim-time progress before the window is re-sent
 
 
+MAX_ANGLE = math.radians(50.0)  # rad: the largest roll/pitch setpoint
+#: Why the ranges are what they are (shown in the descriptors and in every refusal).
+ANGLE = ('MultiWii\'s angle mode commands at most ±50° (constrain(2·rcCommand, ±500) in 0.1°), '
+         'and the PIDs clamp a setpoint there')
+HEADING = 'a heading, one turn: ±π'
+RATE = ('setpoints per second: up to 1000 Hz, above the 357 Hz loop that takes them; down to '
+        '0.1 Hz')
+FREQUENCY = ('a chirp frequency: up to 100 Hz, below the 178 Hz Nyquist frequency of the 357 Hz '
+             'loop and far beyond the attitude loop\'s few hertz')
+DURATION = 'from 0.01 s to an hour'
+
+
 def _specs():
     return [
         Param('mode', 'constant', 'setpoint source', choices=('constant', 'steps', 'sine', 'joy'),
               read_only=True),
-        Param('roll', 0.0, 'roll setpoint (base of steps/sine)', 'rad', min=-1.0, max=1.0),
-        Param('pitch', 0.0, 'pitch setpoint (base of steps/sine)', 'rad', min=-1.0, max=1.0),
-        Param('yaw', 0.0, 'yaw setpoint (base of steps/sine)', 'rad', min=-math.pi, max=math.pi),
+        Param('roll', 0.0, 'roll setpoint (base of steps/sine)', 'rad', min=-MAX_ANGLE,
+              max=MAX_ANGLE, why=ANGLE),
+        Param('pitch', 0.0, 'pitch setpoint (base of steps/sine)', 'rad', min=-MAX_ANGLE,
+              max=MAX_ANGLE, why=ANGLE),
+        Param('yaw', 0.0, 'yaw setpoint (base of steps/sine)', 'rad', min=-math.pi, max=math.pi,
+              why=HEADING),
         Param('throttle', 1000.0, 'throttle setpoint', 'µs', min=1000.0, max=2000.0,
               why='a throttle is an RC pulse of 1000–2000 µs'),
         Param('axis', 'roll', 'axis of steps/sine', choices=('roll', 'pitch', 'yaw')),
-        Param('amplitude', math.radians(5.0), 'steps/sine amplitude', 'rad', min=0.0, max=1.0),
-        Param('period', 4.0, 'steps period', 's', min=0.01, max=3600.0),
-        Param('f0', 0.1, 'sine sweep start frequency', 'Hz', min=0.0, max=100.0),
-        Param('f1', 2.0, 'sine sweep end frequency', 'Hz', min=0.0, max=100.0),
+        Param('amplitude', math.radians(5.0), 'steps/sine amplitude', 'rad', min=0.0,
+              max=MAX_ANGLE, why=ANGLE + '; on roll and pitch the base ± amplitude too'),
+        Param('period', 4.0, 'steps period', 's', min=0.01, max=3600.0, why=DURATION),
+        Param('f0', 0.1, 'sine sweep start frequency', 'Hz', min=0.0, max=100.0, why=FREQUENCY),
+        Param('f1', 2.0, 'sine sweep end frequency', 'Hz', min=0.0, max=100.0, why=FREQUENCY),
         Param('sweep_duration', 20.0, 'sine sweep length (then repeats)', 's', min=0.1,
-              max=3600.0),
+              max=3600.0, why=DURATION),
         Param('rate', 50.0, 'publish rate (real time: of the wall clock; lockstep: setpoints '
-              'per second of sim time)', 'Hz', min=0.1, max=1000.0),
+              'per second of sim time)', 'Hz', min=0.1, max=1000.0, why=RATE),
         Param('lockstep', False, 'lockstep clock mode: setpoints on a grid of sim time, stamped '
               'and sent ahead', read_only=True),
         Param('joy_max_angle', math.radians(25.0), 'joy: roll/pitch at full stick', 'rad',
-              min=0.0, max=1.0),
+              min=0.0, max=MAX_ANGLE, why=ANGLE),
         Param('joy_max_yaw_rate', math.radians(90.0), 'joy: yaw rate at full stick', 'rad/s',
-              min=0.0, max=10.0),
+              min=0.0, max=10.0, why='up to 573 °/s, about Betaflight\'s default full-stick '
+              'rate (670 °/s) and inside the gyro\'s ±2000 °/s'),
     ]
+
+
+def _cross_check(values):
+    """Steps and sweeps move the base by ± amplitude: on roll and pitch both ends stay inside
+    the angle the PIDs take."""
+    if values['mode'] in ('steps', 'sine') and values['axis'] in ('roll', 'pitch'):
+        reach = abs(values[values['axis']]) + values['amplitude']
+        if reach > MAX_ANGLE + 1e-12:
+            return (f'{values["axis"]} ± amplitude reaches {math.degrees(reach):.1f}°: at most '
+                    f'50° ({ANGLE})')
+    return None
 
 
 class SetpointNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__('setpoint', **node_kwargs)
-        self.params = Parameters(self, _specs(), self._on_change)
+        self.params = Parameters(self, _specs(), self._on_change, _cross_check)
         self.mode = self.params['mode']
         self.lockstep = self.params['lockstep']
         self.pub_att = self.create_publisher(Vector3Stamped, 'setpoint/attitude', RELIABLE)

@@ -37,33 +37,50 @@ def _rpy(value):
     return None
 
 
+#: Why the ranges are what they are (shown in the descriptors and in every refusal).
+IMU_PERIOD = ('1 ms, the fastest the MPU6050 samples its accelerometer (1 kHz), to 20 ms (the '
+              'plant\'s imu_period range)')
+REGISTER = 'the values the MPU6050\'s register field takes (datasheet)'
+NOISE = ('0 (ideal) to about 100× the datasheet\'s figure (gyro 0.005 °/s/√Hz, accelerometer '
+         '400 µg/√Hz): a noisier part is broken')
+WALK = '0 (none) to 100× the default drift: a bias drifting faster is a failing part'
+
+
+def _noise(name, default, description, unit, datasheet):
+    return Param(name, default, description, unit, min=0.0, max=100.0 * datasheet,
+                 read_only=True, why=NOISE)
+
+
 _D = Mpu6050Config()
 SPECS = [
     Param('imu_period', 0.0028, 'sample period of imu/data_raw (the paper: 2.8 ms = 357 Hz)', 's',
-          min=0.0005, max=0.1, read_only=True),
+          min=0.001, max=0.02, read_only=True, why=IMU_PERIOD),
     Param('frame_id', 'imu_link', 'frame of imu/data_raw', read_only=True),
     Param('mounting_rpy', [0.0, 0.0, 0.0], 'orientation (roll, pitch, yaw) of imu_link in '
           'base_link; the estimator reads the same value to undo it', 'rad', check=_rpy,
-          read_only=True),
+          read_only=True, why='three finite angles'),
     Param('gyro_fs_sel', _D.gyro_fs_sel, 'GYRO_CONFIG FS_SEL: 0..3 = ±250, 500, 1000, 2000 °/s',
-          min=0, max=3, read_only=True),
+          min=0, max=3, read_only=True, why=REGISTER),
     Param('accel_afs_sel', _D.accel_afs_sel, 'ACCEL_CONFIG AFS_SEL: 0..3 = ±2, 4, 8, 16 g',
-          min=0, max=3, read_only=True),
+          min=0, max=3, read_only=True, why=REGISTER),
     Param('dlpf_cfg', _D.dlpf_cfg, 'CONFIG DLPF_CFG: 0..6 = 260, 184, 94, 44, 21, 10, 5 Hz',
-          min=0, max=6, read_only=True),
-    Param('gyro_noise_density', _D.gyro_noise_density, 'gyro white-noise density', 'rad/s/√Hz',
-          min=0.0, max=1.0, read_only=True),
-    Param('accel_noise_density', _D.accel_noise_density, 'accelerometer white-noise density',
-          'm/s²/√Hz', min=0.0, max=10.0, read_only=True),
+          min=0, max=6, read_only=True, why=REGISTER),
+    _noise('gyro_noise_density', _D.gyro_noise_density, 'gyro white-noise density', 'rad/s/√Hz',
+           math.radians(0.005)),
+    _noise('accel_noise_density', _D.accel_noise_density, 'accelerometer white-noise density',
+           'm/s²/√Hz', 400e-6 * 9.80665),
     Param('gyro_bias_sigma', _D.gyro_bias_sigma, 'gyro turn-on bias, 1σ per axis', 'rad/s',
-          min=0.0, max=1.0, read_only=True),
+          min=0.0, max=math.radians(20.0), read_only=True, why='0 to the datasheet\'s largest '
+          'zero-rate offset, ±20 °/s'),
     Param('accel_bias_sigma', _D.accel_bias_sigma, 'accelerometer turn-on bias, 1σ per axis',
-          'm/s²', min=0.0, max=10.0, read_only=True),
+          'm/s²', min=0.0, max=1.0, read_only=True, why='0 to about the datasheet\'s zero-g '
+          'tolerance, ±80 mg (0.78 m/s², z axis)'),
     Param('gyro_bias_walk', _D.gyro_bias_walk, 'gyro bias random walk', 'rad/s/√s',
-          min=0.0, max=1.0, read_only=True),
+          min=0.0, max=100.0 * _D.gyro_bias_walk, read_only=True, why=WALK),
     Param('accel_bias_walk', _D.accel_bias_walk, 'accelerometer bias random walk', 'm/s²/√s',
-          min=0.0, max=10.0, read_only=True),
-    Param('seed', 1, 'seed of the sensor noise and biases', min=0, read_only=True),
+          min=0.0, max=100.0 * _D.accel_bias_walk, read_only=True, why=WALK),
+    Param('seed', 1, 'seed of the sensor noise and biases', min=0, read_only=True,
+          why='any non-negative integer (numpy\'s seeds are non-negative)'),
     Param('lockstep', False, 'lockstep clock mode: reliable loop topics', read_only=True),
 ]
 

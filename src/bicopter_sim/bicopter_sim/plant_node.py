@@ -46,47 +46,75 @@ def _direction(value):
     return None if value in (1, -1) else f'must be +1 or -1, got {value}'
 
 
+#: Why the ranges are what they are (shown in the descriptors and in every refusal).
+IMU_PERIOD = ('1 ms, the fastest the MPU6050 samples its accelerometer (1 kHz), to 20 ms: a '
+              'zero-order hold of 20 ms alone delays the command by 10 ms, about where the '
+              'MultiWii gains were measured to lose stability (≈ 11 ms, docs/control.md)')
+SEED = 'any non-negative integer (numpy\'s seeds are non-negative)'
+WIND = ('up to 60 kn (31 m/s, a storm no 0.7 kg bicopter flies in); the paper\'s fan gives '
+        '8–10 kn')
+ANGLE = 'an angle: one turn either way'
+SIM_TIME = 'any time of a run, up to 10⁶ s'
+
+
+def _stall_check(values):
+    if values['lockstep_resend_s'] >= values['stall_timeout_s']:
+        return (f'lockstep_resend_s {values["lockstep_resend_s"]:g} s must be below '
+                f'stall_timeout_s {values["stall_timeout_s"]:g} s: one lost message would '
+                'end the run as a stall before it is sent again')
+    return None
+
+
 SPECS = [
     Param('profile', 'default', 'vehicle profile: config/vehicle_<name>.yaml of bicopter_sim',
           read_only=True),
     Param('mode', 'testbed', 'testbed (rig: rotation only) or flight (6-DOF, ground contact)',
           choices=MODES, read_only=True),
     Param('imu_period', 0.0028, 'IMU / control period P; one step = one period', 's',
-          min=0.0005, max=0.1, read_only=True),
+          min=0.001, max=0.02, read_only=True, why=IMU_PERIOD),
     Param('substeps', 4, 'physics substeps N per IMU period (physics dt = P/N, rate ≥ 1 kHz)',
-          min=1, max=200, read_only=True),
+          min=1, max=200, read_only=True, why='physics at 1 kHz or faster (checked with '
+          'imu_period); beyond 200 substeps only CPU is spent'),
     Param('wind_speed_knots', 0.0, 'mean wind speed (the paper tests 8, 9, 10 kn)', 'kn',
-          min=0.0, max=60.0),
+          min=0.0, max=60.0, why=WIND),
     Param('wind_direction', 0.0, 'direction the wind comes FROM, counter-clockwise from world +x '
-          '(0 = at the nose of a vehicle at yaw 0)', 'rad', min=-2 * math.pi, max=2 * math.pi),
+          '(0 = at the nose of a vehicle at yaw 0)', 'rad', min=-2 * math.pi, max=2 * math.pi,
+          why=ANGLE),
     Param('wind_start_s', 0.0, 'sim time at which the fan is switched on (still air before)', 's',
-          min=0.0, max=1e6),
+          min=0.0, max=1e6, why=SIM_TIME),
     Param('turbulence', 'dryden', 'turbulence model', choices=TURBULENCE_MODELS),
     Param('turbulence_intensity', 0.15, 'turbulence standard deviation / mean speed', '',
-          min=0.0, max=1.0),
+          min=0.0, max=1.0, why='a ratio: 1 = gusts as large as the mean wind, beyond what '
+          'low-altitude turbulence models give'),
     Param('turbulence_length_scale', 0.5, 'Dryden length scale (eddy size)', 'm',
-          min=0.01, max=1000.0),
-    Param('seed', 0, 'seed of the turbulence random numbers', min=0, read_only=True),
+          min=0.01, max=1000.0, why='from eddies far smaller than the 0.225 m arms to beyond '
+          'MIL-F-8785C\'s 533 m (1750 ft) high-altitude scale'),
+    Param('seed', 0, 'seed of the turbulence random numbers', min=0, read_only=True, why=SEED),
     Param('servo_dir_left', 1, 'left servo direction: +1 = PWM above centre tilts forward',
-          check=_direction),
+          check=_direction, why='+1 or -1: a servo\'s sense'),
     Param('servo_dir_right', -1, 'right servo direction: -1 = PWM above centre tilts backward '
-          '(mirror mounting)', check=_direction),
+          '(mirror mounting)', check=_direction, why='+1 or -1: a servo\'s sense'),
     Param('lockstep', False, 'lockstep clock mode: publish /clock, wait for each command',
           read_only=True),
     Param('clock_period', 0.01, 'lockstep: sim time between /clock messages (rounded to whole '
           'steps; 0 = every step). Every node with use_sim_time takes each one, so per-step '
           '/clock costs throughput; message stamps, not /clock, carry the loop\'s time', 's',
-          min=0.0, max=1.0, read_only=True),
+          min=0.0, max=1.0, read_only=True, why='0 = every step; at most 1 s: timers on sim '
+          'time tick no finer than /clock'),
     Param('paused', False, 'lockstep: hold sim time, no step is computed while true (the '
           'launcher starts the plant paused until its monitor and recorder have subscribed, '
           'so both see the run from t = 0)'),
     Param('lockstep_resend_s', 0.5, 'lockstep: re-publish the step if its command has not come '
-          'within this wall time', 's', min=0.01, max=60.0),
+          'within this wall time', 's', min=0.01, max=60.0, why='from 0.01 s (a re-send, not '
+          'a flood) to a minute; below stall_timeout_s'),
     Param('stall_timeout_s', 10.0, 'lockstep: without a step for this long of wall time (not '
           'paused) the run has stalled: ERROR on /diagnostics, which ends a bicopter launch run',
-          's', min=0.5, max=3600.0),
+          's', min=0.5, max=3600.0, why='from 0.5 s to an hour of wall time; above '
+          'lockstep_resend_s'),
     Param('command_timeout_s', 0.25, 'real time: without a command for this long the ESCs lose '
-          'their signal and stop the motors (servos hold)', 's', min=0.01, max=60.0),
+          'their signal and stop the motors (servos hold)', 's', min=0.15, max=3.0,
+          why='real ESCs stop 1–3 s after their signal ends (the Afro 20A disarms after 2 s); '
+          'at least 0.15 s, above the 0.1 s at which the mixer sends a held command again'),
 ]
 
 
@@ -94,7 +122,7 @@ def _cross_check(values):
     if values['imu_period'] / values['substeps'] > 0.001 + 1e-12:
         return (f'physics rate must be ≥ 1 kHz: imu_period/substeps = '
                 f'{values["imu_period"] / values["substeps"] * 1e3:.3f} ms; raise substeps')
-    return None
+    return _stall_check(values)
 
 
 class PlantNode(Node):
