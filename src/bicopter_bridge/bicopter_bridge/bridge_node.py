@@ -57,6 +57,12 @@ _GYRO_STD = math.hypot(0.005 * math.sqrt(256.0),
 _ACC_STD = math.hypot(400e-6 * math.sqrt(260.0),
                       1.0 / units.MULTIWII_ACC_PER_G / math.sqrt(12)) * units.G
 
+#: Why the poll and gain ranges are what they are (shown in the descriptors and refusals).
+POLL = ('0 = off; up to 1000 Hz: what the link and the board answer is checked against the '
+        'dialect\'s budget (docs/bridge.md)')
+BOARD_GAIN = ('a board holds u8 gains (0–255): MultiWii\'s GUI units stop at 25.5, 0.255 and '
+              '255, each checked to be an exact step; Betaflight\'s CLI at 250')
+
 #: Executor threads: the default group (parameter services, gain mirror), the services group,
 #: the intake group (setpoints, timers, diagnostics) and one spare.
 THREADS = 4
@@ -68,53 +74,70 @@ def _specs():
               '(/dev/ttyUSB0, a pty), socket://127.0.0.1:PORT or rfc2217://HOST:PORT',
               read_only=True),
         Param('baud', 115200, 'serial baud rate', 'bit/s', min=1200, max=4000000,
-              read_only=True),
+              read_only=True, why='UART rates, 1200 baud to 4 Mbaud (USB serial adapters)'),
         Param('dialect', 'auto', 'firmware dialect; auto asks IDENT and API_VERSION',
               choices=('auto',) + m.DIALECTS, read_only=True),
         Param('plan', 'default', 'telemetry poll plan of the board\'s dialect (docs/bridge.md); '
               'custom uses poll.*', choices=PLAN_NAMES + ('custom',)),
         Param('reply_timeout', 0.0, 'a poll without reply after this long is counted lost; 0 = '
-              'by dialect (MultiWii 0.1 s, Betaflight 0.25 s)', 's', min=0.0, max=5.0),
+              'by dialect (MultiWii 0.1 s, Betaflight 0.25 s)', 's', min=0.0, max=5.0,
+              why='0 = by dialect; up to 5 s'),
         Param('max_in_flight', 0, 'requests awaiting replies at once; 0 = by dialect (MultiWii '
-              '4: it buffers 64 input bytes; Betaflight 2: one per 10 ms task)', min=0, max=16),
+              '4: it buffers 64 input bytes; Betaflight 2: one per 10 ms task)', min=0, max=16,
+              why='0 = by dialect; 16 is 4 times what MultiWii\'s 64-byte input buffer holds'),
         Param('parser_timeout', 0.05, 'inter-byte timeout dropping a half-received frame', 's',
-              min=0.001, max=5.0),
+              min=0.001, max=5.0, why='from 1 ms (11 bytes at 115200 baud) to 5 s'),
         Param('read_timeout', 0.005, 'serial read timeout of the I/O thread', 's', min=0.001,
-              max=0.5, read_only=True),
+              max=0.5, read_only=True, why='from 1 ms to 0.5 s: a send waits behind it'),
         Param('backoff_min', 0.05, 'first reconnect delay', 's', min=0.001, max=10.0,
-              read_only=True),
+              read_only=True, why='a reconnect delay: 1 ms to 10 s'),
         Param('backoff_max', 0.5, 'longest reconnect delay', 's', min=0.01, max=60.0,
-              read_only=True),
+              read_only=True, why='a reconnect delay: 10 ms to a minute'),
         Param('silence_reopen', 0.0, 'reopen the port after this long without a byte (0 = '
               'never; reopening resets an Arduino board through DTR)', 's', min=0.0, max=600.0,
-              read_only=True),
+              read_only=True, why='0 = never; up to 10 minutes of silence'),
         Param('max_payload', 0, 'cap on the payload length the parser accepts; 0 = the '
               'largest reply awaited (the dialect\'s largest while identifying)', 'bytes',
-              min=0, max=65535, read_only=True),
+              min=0, max=65535, read_only=True, why='0 = by dialect; MSP v2\'s size field is '
+              'a u16'),
         Param('frame_id', 'imu_link', 'frame of imu/data_raw', read_only=True),
         Param('acc_per_g', 0.0, 'RAW_IMU accelerometer counts per g (0 = by dialect, version '
               'and board; Betaflight 4.5 boards other than the simulator: 2048 assumed)',
-              min=0.0, max=100000.0),
+              min=0.0, max=32768.0, why='0 = by dialect; 1 g must fit RAW_IMU\'s int16 (the '
+              'MPU6050 at ±2 g gives 16384)'),
         Param('gyro_per_dps', 0.0, 'RAW_IMU gyro counts per °/s (0 = by dialect: MultiWii 4.1, '
-              'Betaflight 16.384)', min=0.0, max=1000.0),
+              'Betaflight 16.384)', min=0.0, max=1000.0, why='0 = by dialect; 131 at the '
+              'MPU6050\'s ±250 °/s; at 1000 counts per °/s an int16 clips at 33 °/s'),
         Param('gyro_stddev', _GYRO_STD, 'gyro noise for the covariance', 'rad/s', min=0.0,
-              max=10.0),
+              max=10.0, why='a noise of at most 10 rad/s (573 °/s): beyond it a gyro reads '
+              'nothing'),
         Param('accel_stddev', _ACC_STD, 'accelerometer noise for the covariance', 'm/s²',
-              min=0.0, max=100.0),
+              min=0.0, max=100.0, why='a noise of at most 100 m/s² (10 g): beyond it an '
+              'accelerometer reads nothing'),
         Param('servo_index_left', 4, 'SERVO slot of the left tilt servo (MultiWii BI: 4)',
-              min=0, max=7),
+              min=0, max=7, why='MSP SERVO carries 8 slots'),
         Param('servo_index_right', 5, 'SERVO slot of the right tilt servo (MultiWii BI: 5)',
-              min=0, max=7),
+              min=0, max=7, why='MSP SERVO carries 8 slots'),
         Param('rc_override', True, 'send SET_RAW_RC (setpoints, arming) to the board'),
         Param('rc_rate', 25.0, 'SET_RAW_RC keep-alive rate (MultiWii drops the override after '
-              '~0.14 s, Betaflight flags RX loss after 0.1 s)', 'Hz', min=1.0, max=200.0),
+              '~0.14 s, Betaflight flags RX loss after 0.1 s)', 'Hz', min=20.0, max=200.0,
+              why='MultiWii lets the serial RC override lapse about 0.14 s after the last frame '
+              'and Betaflight flags RX loss after 0.1 s: at least 20 Hz, two frames in that '
+              'time; at most 200 Hz, four frames per 50 Hz RC update of MultiWii'),
         Param('deg_per_us', 0.2, 'board angle target per µs of stick (MultiWii angle mode with '
-              'RC rate 1.0, expo 0: 0.2)', '°/µs', min=0.001, max=10.0),
+              'RC rate 1.0, expo 0: 0.2)', '°/µs', min=0.01, max=0.5,
+              why='5° to 250° per full stick (500 µs); MultiWii\'s angle mode gives 0.2 at RC '
+              'rate 1.0 and clamps the angle at 50°'),
         Param('channel_order', '', "SET_RAW_RC channel order (rcmap), '' = dialect default "
               '(MultiWii AERT1234, Betaflight AETR1234)',
-              check=lambda v: None if v == '' else check_order(v)),
+              check=lambda v: None if v == '' else check_order(v),
+              why="'' or a permutation of AERT1234 (rcmap)"),
         Param('setpoint_timeout', 1.0, 'setpoints older than this are replaced by level and '
-              'failsafe_throttle, and an armed board is disarmed', 's', min=0.05, max=60.0),
+              'failsafe_throttle, and an armed board is disarmed', 's', min=0.25, max=2.0,
+              why='until then the board flies the last setpoint: at most 2 s (a board\'s own '
+              'failsafe on a lost receiver waits 1 s in MultiWii, 1.5 s in Betaflight); at least '
+              '0.25 s, above the gaps between setpoints of the ground station (10 Hz) and the '
+              'setpoint node (50 Hz), which would disarm a flying board'),
         Param('failsafe_throttle', 1000.0, 'throttle sent when setpoints are stale', 'µs',
               min=1000.0, max=float(MINCHECK), why='a failsafe throttle stays at the stick\'s low '
               'end (MINCHECK): the board idles its motors there, and a disarm follows'),
@@ -122,12 +145,12 @@ def _specs():
               '(an AUX channel high), auto = sticks on MultiWii, aux on Betaflight',
               choices=('auto', 'sticks', 'aux')),
         Param('arm_aux_channel', 1, 'AUX channel (1-4) that arms with arm_method aux', min=1,
-              max=4),
+              max=4, why='AUX1 to AUX4, the channels SET_RAW_RC sends after the sticks'),
         Param('auto_arm', False, 'ask once to arm after the first connection, retrying for 30 s '
               'while the board refuses (for the simulated board; skips the throttle-setpoint '
               'check; never again after a disarm or a reconnect)'),
         Param('arm_timeout', 2.0, 'how long the board has to confirm an arm or a disarm', 's',
-              min=0.2, max=10.0),
+              min=0.2, max=10.0, why='from 0.2 s (a few MSP round trips) to 10 s'),
         Param('bench_test', False, 'drive motors from actuators/command via SET_MOTOR while '
               'disarmed (propellers off!)'),
         Param('multiwii_dynbalance', False, 'the MultiWii board runs a DYNBALANCE build '
@@ -136,19 +159,20 @@ def _specs():
               'connect instead of reading the board gains into them'),
         Param('gain_timeout', 0.5, 'shortest wait for SET_PID\'s acknowledgement and the PID '
               'read-back; longer when the measured replies are slower (3 × their 90th '
-              'percentile, at most 5 s)', 's', min=0.05, max=5.0),
+              'percentile, at most 5 s)', 's', min=0.05, max=5.0,
+              why='from 50 ms (a few round trips) to 5 s, the longest wait it grows to'),
     ]
     for item in POLLABLE:
         hz = PLANS[m.MULTIWII]['default'].get(item, 0.0)
         specs.append(Param(f'poll.{item}', float(hz), f'{item} poll rate with plan custom', 'Hz',
-                           min=0.0, max=1000.0))
+                           min=0.0, max=1000.0, why=POLL))
     defaults = {'roll': (3.3, 0.03, 23.0), 'pitch': (3.3, 0.03, 23.0), 'yaw': (6.8, 0.045, 0.0),
                 'level': (9.0, 0.01, 100.0)}
     for axis in gains_mod.AXES:
         for term, value in zip(gains_mod.TERMS, defaults[axis]):
             specs.append(Param(f'{axis}.{term}', value, f'board {axis} {term} in the GUI\'s units '
                                '(MultiWii: P8/10, I8/1000, D8; Betaflight: integers)', min=0.0,
-                               max=255.0))
+                               max=255.0, why=BOARD_GAIN))
     return specs
 
 

@@ -214,22 +214,64 @@ class BoardProcess:
         return len(tx)
 
 
+#: The numeric options' ranges and why they are what they are: option → (type, low, high, why).
+BOUNDS = {
+    'tcp': (int, 0, 65535, '0 = any free port, else a TCP port'),
+    'baud': (int, 0, 4_000_000, '0 = unpaced; else a UART rate of up to 4 Mbaud'),
+    'loop_hz': (float, 50.0, 1000.0, 'each cycle is one 2.8 ms step of the simulated board, so '
+                '50–1000 Hz runs it at 0.14–2.8 times real time'),
+    'wind_knots': (float, 0.0, 60.0, 'up to 60 kn (31 m/s, a storm no 0.7 kg bicopter flies '
+                   'in), as the plant\'s wind_speed_knots'),
+    'seed': (int, 0, 2**63 - 1, 'any non-negative integer (numpy\'s seeds are non-negative)'),
+    'rc_rate': (int, 0, 255, 'rcRate8 is a u8 in MultiWii\'s EEPROM (MSP_SET_RC_TUNING sends a '
+                'byte); 100 = 1 µs of stick per unit of rcCommand'),
+    'rc_expo': (int, 0, 100, 'rcExpo8 in hundredths: 0 = linear to 100 = full expo'),
+    'duration': (float, 0.01, 1e9, 'a run of at least 10 ms'),
+}
+
+
+def _bounded(option):
+    """The argparse ``type`` of a numeric option: its number within :data:`BOUNDS`, refused in
+    one line with the reason otherwise."""
+    kind, low, high, why = BOUNDS[option]
+
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f'{text!r} is not {"an integer" if kind is int else "a number"}') from None
+        if not low <= value <= high:  # NaN included
+            raise argparse.ArgumentTypeError(f'{text} is outside {low:g}…{high:g} ({why})')
+        return value
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        """A bad option in one line (``-h`` shows the usage)."""
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
 def _parser():
-    p = argparse.ArgumentParser(prog='virtual_board', description=__doc__.split('\n\n')[0])
+    p = _Parser(prog='virtual_board', description=__doc__.split('\n\n')[0])
     where = p.add_mutually_exclusive_group()
     where.add_argument('--pty', metavar='PATH', default=None,
                        help='create a pseudo-terminal and a symlink PATH to it (default '
                             '/tmp/bicopter_board unless --tcp)')
-    where.add_argument('--tcp', metavar='PORT', type=int, default=None,
+    where.add_argument('--tcp', metavar='PORT', type=_bounded('tcp'), default=None,
                        help='listen on 127.0.0.1:PORT instead (0 = any free port)')
-    p.add_argument('--baud', type=int, default=115200, help='pace replies at this baud (0 = off)')
-    p.add_argument('--loop-hz', type=float, default=1e6 / LOOP_TIME_US,
+    p.add_argument('--baud', type=_bounded('baud'), default=115200,
+                   help='pace replies at this baud (0 = off)')
+    p.add_argument('--loop-hz', type=_bounded('loop_hz'), default=1e6 / LOOP_TIME_US,
                    help='firmware loop rate (default 357.14 = LOOP_TIME 2800 µs)')
     p.add_argument('--mode', choices=('testbed', 'flight'), default='testbed',
                    help='plant on the paper\'s test-bed rig or in free flight')
     p.add_argument('--profile', default='default', help='vehicle profile of bicopter_sim')
-    p.add_argument('--wind-knots', type=float, default=0.0, help='mean wind speed (knots)')
-    p.add_argument('--seed', type=int, default=0, help='seed of the plant and sensor noise')
+    p.add_argument('--wind-knots', type=_bounded('wind_knots'), default=0.0,
+                   help='mean wind speed (knots)')
+    p.add_argument('--seed', type=_bounded('seed'), default=0,
+                   help='seed of the plant and sensor noise')
     p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii',
                    help='answer MSP as MultiWii 2.4 (default) or as Betaflight 4.5 (one command '
                         'per 10 ms task, its units, axes and arming-disable flags; same firmware '
@@ -241,11 +283,14 @@ def _parser():
                    help='a DYNBALANCE build: SET_MOTOR drives the motors, no flight mixer')
     p.add_argument('--arm-aux', type=int, default=0, choices=range(5),
                    help='AUX channel (1-4) configured for BOXARM; 0 = stick arming')
-    p.add_argument('--rc-rate', type=int, default=100, help='rcRate8 (MultiWii default 90)')
-    p.add_argument('--rc-expo', type=int, default=0, help='rcExpo8 (MultiWii default 65)')
+    p.add_argument('--rc-rate', type=_bounded('rc_rate'), default=100,
+                   help='rcRate8 (MultiWii default 90)')
+    p.add_argument('--rc-expo', type=_bounded('rc_expo'), default=0,
+                   help='rcExpo8 (MultiWii default 65)')
     p.add_argument('--eeprom', metavar='FILE', default=None,
                    help='keep the PID table across restarts in FILE (EEPROM_WRITE)')
-    p.add_argument('--duration', type=float, default=None, help='stop after this many seconds')
+    p.add_argument('--duration', type=_bounded('duration'), default=None,
+                   help='stop after this many seconds')
     return p
 
 

@@ -171,7 +171,7 @@ class RestartChain:
         self.board = self._start_board()
         graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-r', f'__ns:={self.ns}',
                     '-p', f'port:=socket://127.0.0.1:{self.port}', '-p', 'arm_method:=sticks',
-                    '-p', 'setpoint_timeout:=60.0', '-p', 'backoff_max:=0.2')
+                    '-p', 'setpoint_timeout:=2.0', '-p', 'backoff_max:=0.2')
         self.arm = Caller(graph.probe, SetBool, f'{self.ns}/serial_bridge/arm')
         self.params = Caller(graph.probe, SetParameters,
                              f'{self.ns}/serial_bridge/set_parameters')
