@@ -56,20 +56,25 @@ def _check_host(value):
     return None if value.strip() else 'host must not be empty (127.0.0.1 serves on loopback only)'
 
 
+#: Why the ranges are what they are (shown in the descriptors and in every refusal).
+TCP_PORT = '0 = any free port, else a TCP port (1–65535)'
+DISPLAY_RATE = 'frames per second a page draws: 0.5 to 120, the fastest common display'
+
 SPECS = [
     Param('host', '127.0.0.1', 'address the web page is served on; anything but loopback '
-          'exposes arming and gains to the network', read_only=True, check=_check_host),
+          'exposes arming and gains to the network', read_only=True, check=_check_host,
+          why='an address, not empty'),
     Param('port', 8080, 'TCP port of the web page (0 = any free port, printed at start)',
-          min=0, max=65535, read_only=True),
+          min=0, max=65535, read_only=True, why=TCP_PORT),
     Param('default_rate', 30.0, 'display rate a page gets unless it asks (?rate=)', 'frames/s',
-          min=0.5, max=120.0),
+          min=0.5, max=120.0, why=DISPLAY_RATE),
     Param('max_rate', 60.0, 'highest display rate a page may ask for', 'frames/s', min=1.0,
-          max=120.0, read_only=True),
+          max=120.0, read_only=True, why=DISPLAY_RATE),
     Param('foxglove', True, 'serve a Foxglove WebSocket endpoint', read_only=True),
     Param('foxglove_host', '127.0.0.1', 'address of the Foxglove endpoint', read_only=True,
-          check=_check_host),
+          check=_check_host, why='an address, not empty'),
     Param('foxglove_port', 8765, 'TCP port of the Foxglove endpoint (0 = any free port)',
-          min=0, max=65535, read_only=True),
+          min=0, max=65535, read_only=True, why=TCP_PORT),
     Param('foxglove_origins', ['https://app.foxglove.dev'], 'web sites (Origin) that may open '
           'the Foxglove endpoint besides this page; programs send no Origin and are let in',
           read_only=True),
@@ -80,9 +85,11 @@ SPECS = [
     Param('setpoint_rate', 10.0, 'once the page has sent a setpoint, it goes out again at this '
           'rate while a page is open, as an RC transmitter sends its sticks: the serial bridge '
           'and a board disarm on stale setpoints, so a closed page lets go (0: only on change)',
-          'Hz', min=0.0, max=50.0),
+          'Hz', min=0.0, max=50.0, why='0 = only on change; at most 50 Hz, the frame rate '
+          'of an RC transmitter (PPM: one frame per 20–22 ms)'),
     Param('refresh_period', 0.5, 'how often the graph is looked at for nodes, topics, services '
-          'and watchers', 's', min=0.05, max=10.0, read_only=True),
+          'and watchers', 's', min=0.05, max=10.0, read_only=True,
+          why='from 50 ms to 10 s: a new node or service shows after at most one period'),
 ]
 
 

@@ -88,6 +88,17 @@ def parse_json_body(raw):
     return body
 
 
+#: What a setpoint request may ask for: key → (lowest, highest, unit, why). The same bounds as
+#: the setpoint node's parameters and the PIDs' input clamps: a value outside is refused here,
+#: not clamped downstream.
+SETPOINT_RANGES = {
+    'roll': (-50.0, 50.0, 'deg', 'MultiWii\'s angle mode commands at most ±50°'),
+    'pitch': (-50.0, 50.0, 'deg', 'MultiWii\'s angle mode commands at most ±50°'),
+    'yaw': (-180.0, 180.0, 'deg', 'a heading'),
+    'throttle': (1000.0, 2000.0, 'us', 'a throttle is an RC pulse of 1000–2000 µs'),
+}
+
+
 def _finite_number(body, key):
     value = body.get(key)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -96,11 +107,15 @@ def _finite_number(body, key):
 
 
 def parse_setpoint(body):
-    """``{'roll','pitch','yaw' (deg), 'throttle' (µs)}`` subset of a body, validated."""
+    """``{'roll','pitch','yaw' (deg), 'throttle' (µs)}`` subset of a body, validated: finite and
+    within :data:`SETPOINT_RANGES`."""
     out = {}
-    for key in ('roll', 'pitch', 'yaw', 'throttle'):
+    for key, (low, high, unit, why) in SETPOINT_RANGES.items():
         if key in body:
-            out[key] = _finite_number(body, key)
+            value = out[key] = _finite_number(body, key)
+            if not low <= value <= high:
+                raise BadRequest(f'{key} = {value:g} {unit} is outside {low:g}…{high:g} {unit} '
+                                 f'({why})')
     if not out:
         raise BadRequest('setpoint needs at least one of roll, pitch, yaw (deg), throttle (us)')
     signs = body.get('signs', 'rep103')
