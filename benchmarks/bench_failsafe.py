@@ -1,13 +1,14 @@
 """What the mixer's failsafe timeout has to tell apart, measured: a healthy graph's gaps, and what
 a held (stale) command and a cut do to the vehicle.
 
-    .venv/bin/python benchmarks/bench_failsafe.py [--runs 6] [--seconds 60] [--timeout 10]
+    .venv/bin/python benchmarks/bench_failsafe.py [--runs 6] [--seconds 60] [--timeout 1]
     .venv/bin/python benchmarks/bench_failsafe.py --study     # in process only, no graph
 
 1. ``graph`` (default): the test-bed profile in real time, every node its own process, ``--runs``
    times for ``--seconds`` of armed time each, with the mixer's ``failsafe_timeout`` set to
-   ``--timeout`` (large, so that a gap does not latch the failsafe and end the measurement; give
-   the default to count its trips instead). Per run it prints the mixer's own measure of what the
+   ``--timeout`` (by default 1 s, the longest the mixer accepts, so that a gap rarely latches
+   the failsafe and ends the measurement; a trip is counted and its cause printed; give the
+   default 0.75 to count its trips instead). Per run it prints the mixer's own measure of what the
    failsafe judges (``/diagnostics``): the worst gap between complete PID sets while armed, the
    gaps above 100/250/500/1000 ms, the checks that found the mixer itself late, trips and their
    cause; and the load average and the graph's CPU time per wall second, since the machine's load
@@ -152,8 +153,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--runs', type=int, default=6)
     ap.add_argument('--seconds', type=float, default=60.0)
-    ap.add_argument('--timeout', type=float, default=10.0,
-                    help='mixer failsafe_timeout during the runs (s)')
+    ap.add_argument('--timeout', type=float, default=1.0,
+                    help='mixer failsafe_timeout during the runs (s; at most 1, the mixer\'s '
+                         'bound)')
     ap.add_argument('--study', action='store_true', help='the in-process study only')
     args = ap.parse_args()
     sys.path.insert(0, str(HERE))

@@ -67,13 +67,15 @@ def _structural_specs():
 U8 = ('MultiWii 2.4 keeps every gain as a u8 (0–255), shown by its GUI as P8/10, I8/1000 and D8; '
       'a value that is not an exact u8 after scaling is refused too')
 TEXTBOOK_GAINS = {
-    'kp': 'about what MultiWii\'s largest LEVEL P (P8 255) gives, 1141 µs/rad; its default LEVEL '
-          'P 90 gives 403 µs/rad (the tuned defaults: 300–400)',
+    'kp': 'up to 3000 µs/rad, the top of bicopter autotune\'s search: a 10° error then asks 524 '
+          'µs, the whole default out_limit; MultiWii\'s largest LEVEL P (P8 255) gives 1141 '
+          'µs/rad, its default (P8 90) 403 (the tuned defaults: 300–400)',
     'ki': 'twice what MultiWii\'s default LEVEL I (I8 10) integrates at 357 Hz, 499 µs/(rad·s) '
           '(the tuned defaults: 50–200)',
     'kd': 'about what MultiWii\'s largest rate P (P8 255) gives on the gyro, 936 µs·s/rad (its '
           'default P8 33: 121; the tuned defaults: 30–40)',
 }
+TEXTBOOK_MAX = {'kp': 3000.0, 'ki': 1000.0, 'kd': 1000.0}
 AUTHORITY = 'at most the ±1000 µs of PID output the mixer takes (it clamps each there)'
 PERIOD = ('the IMU period\'s range (plant, imu): 1 ms, the MPU6050\'s accelerometer rate, to 20 '
           'ms')
@@ -92,7 +94,7 @@ def _gain_specs(axis, form):
     else:
         kp, ki, kd = TEXTBOOK_DEFAULTS[axis]
         units = ('µs/rad', 'µs/(rad·s)', 'µs·s/rad')
-        gains = [Param(name, value, f'{what} gain', unit, min=0.0, max=1000.0,
+        gains = [Param(name, value, f'{what} gain', unit, min=0.0, max=TEXTBOOK_MAX[name],
                        why=TEXTBOOK_GAINS[name])
                  for name, value, what, unit in zip(('kp', 'ki', 'kd'), (kp, ki, kd),
                                                     ('proportional', 'integral', 'derivative'),
