@@ -54,6 +54,7 @@ def test_limits_clamps_and_the_failsafe_cause(ros_graph):
     commands = probe.collect(JointState, 'actuators/command', SENSOR)
     diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
 
+    probe.get_parameters('mixer', ['min_command'], timeout=120.0)  # the node is up
     # limits: bounded by what the hardware accepts, the reason in the refusal
     refusals = {'failsafe_throttle': (2200.0, 'ESC'), 'min_throttle': (800.0, 'ESC'),
                 'max_throttle': (2200.0, 'ESC'), 'servo_min': (500.0, 'MG90S'),
@@ -62,8 +63,9 @@ def test_limits_clamps_and_the_failsafe_cause(ros_graph):
         [(ok, reason)] = probe.set_parameters('mixer', {name: value})
         assert not ok and why in reason, (name, reason)
     # the failsafe output never exceeds the disarmed command
-    [(ok, reason)] = probe.set_parameters('mixer', {'failsafe_throttle': 1100.0})
-    assert not ok and 'min_command' in reason, reason
+    [(ok, reason)] = probe.set_parameters('mixer', {'min_command': 950.0})
+    assert not ok and 'failsafe_throttle 1000 µs must not exceed min_command 950 µs' in reason, \
+        reason
 
     feed = _Feed(probe)
     probe.wait_until(lambda: probe.call(SetBool, 'mixer/arm', SetBool.Request(data=True)).success,
