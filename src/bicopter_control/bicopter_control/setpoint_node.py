@@ -40,7 +40,7 @@ RATE = ('setpoints per second: up to 1000 Hz, above the 357 Hz loop that takes t
         '0.1 Hz')
 FREQUENCY = ('a chirp frequency: up to 100 Hz, below the 178 Hz Nyquist frequency of the 357 Hz '
              'loop and far beyond the attitude loop\'s few hertz')
-DURATION = 'from 0.01 s to an hour'
+DURATION = 'a time of at most an hour'
 
 
 def _specs():
