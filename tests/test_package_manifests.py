@@ -60,7 +60,7 @@ ROSDISTRO_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-mat
 ROS_PACKAGES_NOT_IN_THE_VENV = {'launch', 'launch_ros'}
 
 #: Installed modules that only tests import (their imports count as test dependencies).
-TEST_SUPPORT = {'pytest_fixtures.py', 'pytest_watchdog.py'}
+TEST_SUPPORT = {'pytest_fixtures.py', 'pytest_watchdog.py', 'pytest_node_logs.py'}
 
 
 def packages():
