@@ -5,7 +5,10 @@ Subscribes ``control/roll|pitch|yaw`` (combined by stamp), ``imu/data`` (level c
 loop on ground truth). Publishes ``actuators/command`` (JointState, names motor_left, motor_right,
 servo_left, servo_right, effort in µs) stamped with the sample's stamp, one per complete set, armed
 or not. Service ``mixer/arm`` (std_srvs/SetBool). Failsafe on the node's clock (sim time in
-lockstep, where a dead node stops time as well).
+lockstep, where a dead node stops time as well), and at once when a loop topic has a second
+publisher (:mod:`bicopter_common.sole_publisher`). ``/diagnostics``: ``arming`` (arming,
+failsafe, counts), ``loop health`` (:mod:`.loop_health`: command rate, latency, missed samples and
+saturation against the plan), ``input publishers``.
 """
 
 import math
@@ -23,9 +26,12 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_rotate
+from bicopter_common.sole_publisher import LOOP_TOPICS, SolePublisherCheck
 from bicopter_common.stamps import to_ns
 
 from .altitude import AltitudeGains, AltitudeHold
+from .loop_health import ERROR as HEALTH_ERROR, LEVEL_NAMES, WARN as HEALTH_WARN, HealthPlan, \
+    LoopHealth
 from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, load_kernels, mix
 from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
 
@@ -94,6 +100,8 @@ def _specs():
         Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0),
         Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0),
         _pwm('hover_throttle', 1450.0, 'altitude loop feed-forward', ESC_RANGE),
+        Param('loop_period', 0.0028, 'the loop-health plan: one command per IMU period (the '
+              'imu_period of plant and imu)', 's', min=0.0005, max=0.1, read_only=True),
     ]
 
 
@@ -140,20 +148,28 @@ class MixerNode(Node):
 
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, 'actuators/command', qos)
+        inputs = {}
         for axis in AXES:
             on_pid = cdr.taking(cdr.decode_joint_state, lambda m, a=axis: self._on_pid(a, m),
                                 self.counts, 'bad')
-            self.create_subscription(JointState, f'control/{axis}', on_pid, qos, raw=True)
-        self.create_subscription(Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu,
-                                                             self.counts, 'bad'), qos, raw=True)
+            inputs[f'control/{axis}'] = self.create_subscription(
+                JointState, f'control/{axis}', on_pid, qos, raw=True)
+        inputs['imu/data'] = self.create_subscription(
+            Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu, self.counts, 'bad'), qos,
+            raw=True)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
             # as the plant publishes it: best effort in real time, reliable in lockstep
             self.create_subscription(Odometry, 'sim/state', self._on_state, qos)
         self.create_service(SetBool, 'mixer/arm', self._on_arm)
         self.create_timer(CHECK_PERIOD, self._check)
+        self.health = LoopHealth(HealthPlan(period=self.params['loop_period'],
+                                            judge_latency=not self.lockstep))
         self.diagnostics = Diagnostics(self, 'mixer')
         self.diagnostics.add('arming', self._status)
+        self.diagnostics.add('loop health', self._health_status)
+        self.sole = SolePublisherCheck(self, self.diagnostics, LOOP_TOPICS, inputs,
+                                       on_change=self._on_crowded)
 
     def _cross_check(self, v):
         reason = _config(v).check()
@@ -313,9 +329,13 @@ class MixerNode(Node):
         self.last_out = (stamp, out)
         self.last_mix = result
         self.counts['commands'] += 1
-        self.counts['saturated'] += int(result.motor_saturated or result.servo_saturated)
+        saturated = result.motor_saturated or result.servo_saturated
+        self.counts['saturated'] += int(saturated)
         self.counts['clamped_inputs'] += int(result.input_clamped)
         self._publish(out)
+        # real time: judged on the clock, latency = sent − stamp; lockstep: on the stamps
+        if self.health.note(now if self.lockstep else self._sent_at, stamp * 1e-9, saturated):
+            self.diagnostics.publish()
 
     def _publish(self, out):
         self.pub.publish(out)
@@ -331,17 +351,30 @@ class MixerNode(Node):
         self.get_logger().info(f'mixer/arm {request.data}: {message}')
         return response
 
+    def _on_crowded(self, reason):
+        """A loop topic got a second publisher (``reason``), or each has one again ('')."""
+        if reason:
+            self.get_logger().error(reason)
+        if self.supervisor.note_crowded(reason):
+            self._command_failsafe()
+
+    def _command_failsafe(self):
+        """The failsafe outputs right away, with the last command's stamp."""
+        if self.last_out is not None:
+            stamp = self.last_out[0]
+            ft = self.params['failsafe_throttle']
+            out = cdr.encode_joint_state(stamp, 'base_link', MOTOR_NAMES, effort=(
+                ft, ft, self.config.servo_middle_left, self.config.servo_middle_right))
+            self.last_out = (stamp, out)
+            self._publish(out)
+
     def _check(self):
         now = self._now()
+        if not self.lockstep and self.health.update(now):
+            self.diagnostics.publish()
         if self.supervisor.check(now):
             self.get_logger().error(self.supervisor.reason)
-            if self.last_out is not None:  # command the failsafe outputs right away
-                stamp = self.last_out[0]
-                ft = self.params['failsafe_throttle']
-                out = cdr.encode_joint_state(stamp, 'base_link', MOTOR_NAMES, effort=(
-                    ft, ft, self.config.servo_middle_left, self.config.servo_middle_right))
-                self.last_out = (stamp, out)
-                self._publish(out)
+            self._command_failsafe()
         elif not self.lockstep and self.last_out is not None and \
                 now - self._sent_at >= HOLD_EVERY:
             # a board's PWM timer repeats the last pulse while its loop computes no new one: the
@@ -370,6 +403,29 @@ class MixerNode(Node):
                           f'physical range (clamped), {self.combiner.rewound} set(s) stamped '
                           'before the previous one (lockstep: a second publisher?)'), values
         return OK, 'armed' if s.armed else 'disarmed', values
+
+    def _health_status(self):
+        h = self.health
+        if not self.lockstep:
+            h.update(self._now())
+        values = {'plan_hz': f'{1.0 / h.plan.period:.1f}'}
+        for prefix, figures in (('', h.figures()), ('run_', h.run_figures())):
+            values.update(_health_values(prefix, figures))
+        values.update(run_s=f'{h.run_seconds():.1f}', warn_s=f'{h.seconds[HEALTH_WARN]:.2f}',
+                      error_s=f'{h.seconds[HEALTH_ERROR]:.2f}', worst=LEVEL_NAMES[h.worst],
+                      rewound_stamps=h.totals['rewound'])
+        return (OK, WARN, ERROR)[h.level], h.message(), values
+
+
+def _health_values(prefix, figures):
+    """Diagnostic values of loop-health ``figures`` (rate and shares in %, latency in ms)."""
+    def pct(key):
+        v = figures.get(key)
+        return '' if v is None else f'{v * 100:.1f}'
+    latency = figures.get('latency')
+    return {f'{prefix}rate_pct': pct('rate'), f'{prefix}missed_pct': pct('missed'),
+            f'{prefix}saturated_pct': pct('saturated'),
+            f'{prefix}latency_p99_ms': 'n/a' if latency is None else f'{latency * 1e3:.1f}'}
 
 
 def main(args=None):

@@ -11,6 +11,8 @@ Inputs are clamped to their physical range before any arithmetic and counted
 (``clamped_inputs``): roll and pitch setpoints to ±50° (MultiWii's angle mode commands at most
 that: ``constrain(2·rcCommand, ±500)`` in 0.1°), the throttle to an RC pulse of 1000–2000 µs,
 the body rate to the MPU6050's full scale of ±2000 °/s; the orientation is normalised.
+``/diagnostics`` says ERROR (task ``input publishers``) while ``imu/data`` has more than one
+publisher (:mod:`bicopter_common.sole_publisher`).
 
 ``form`` picks the textbook PID (gains in µs/rad, µs/(rad·s), µs·s/rad) or MultiWii 2.4's angle
 mode (gains as MultiWii's GUI shows them: kp = P8/10, ki = I8/1000, kd = D8; LEVEL gains
@@ -31,6 +33,7 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_rpy
+from bicopter_common.sole_publisher import SolePublisherCheck
 from bicopter_common.stamps import to_ns
 
 from .pid import (PRESETS, MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8,
@@ -131,13 +134,14 @@ class PidNode(Node):
         qos = loop_qos(self.lockstep)
         self.pub = self.create_publisher(JointState, f'control/{self.axis}', qos)
         self.pub_terms = self.create_publisher(Vector3Stamped, f'control/{self.axis}/terms', qos)
-        self.create_subscription(Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu,
-                                                             self.counts, 'bad'), qos, raw=True)
+        sub = self.create_subscription(Imu, 'imu/data', cdr.taking(
+            cdr.decode_imu, self._on_imu, self.counts, 'bad'), qos, raw=True)
         self._names = (self.axis,)
         self.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint, RELIABLE)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         self.diagnostics = Diagnostics(self, 'pid')
         self.diagnostics.add('loop', self._status)
+        self.sole = SolePublisherCheck(self, self.diagnostics, (), {'imu/data': sub})
 
     # -- parameters ---------------------------------------------------------------------------
     def _cross_check(self, values):

@@ -77,8 +77,10 @@ class ArmingConfig:
 class Supervisor:
     """Disarmed at start; arms on request if level, inputs fresh and throttle low; failsafe.
 
-    The failsafe trips while armed when no complete PID set arrived for ``failsafe_timeout``.
-    A tripped failsafe disarms (motors to the failsafe value, servos to centre) and stays
+    The failsafe trips while armed when no complete PID set arrived for ``failsafe_timeout``, or
+    at once when a loop topic has a second publisher (:meth:`note_crowded`: another vehicle or a
+    stray node mixes its messages into the loop); arming is refused while it has. A tripped
+    failsafe disarms (motors to the failsafe value, servos to centre) and stays
     latched until a new, successful arm request. Its reason names the cause: which input
     stopped (from :meth:`note_input`, e.g. ``imu/data`` = the estimator, ``control/roll`` =
     that PID) and how long ago each arrived.
@@ -104,6 +106,7 @@ class Supervisor:
         self.worst_gap = 0.0
         self.gaps_over = dict.fromkeys(GAP_MARKS, 0)
         self.deferred = 0
+        self.crowded = ''  # why a loop topic has more than one publisher, '' while none has
         self._last_check = None
         self._deferring = False
 
@@ -130,6 +133,16 @@ class Supervisor:
     def note_throttle(self, throttle):
         self.throttle = throttle
 
+    def note_crowded(self, reason):
+        """``reason``: one line naming the loop topics with more than one publisher and who
+        publishes them ('' once each has one again). Returns True if the failsafe tripped just
+        now (armed and a topic crowded): latched like any trip, until a new successful arm."""
+        self.crowded = reason
+        if not (reason and self.armed):
+            return False
+        self._trip(f'failsafe: {reason}')
+        return True
+
     def _fresh(self, t, now):
         return t is not None and now - t <= self.config.input_timeout
 
@@ -140,6 +153,8 @@ class Supervisor:
             self.reason = 'disarmed on request'
             return True, 'disarmed'
         c = self.config
+        if self.crowded:
+            return False, f'refused: {self.crowded}'
         if not self._fresh(self.last_imu_time, now):
             return False, 'refused: no fresh attitude (imu/data) within ' \
                           f'{c.input_timeout:.2f} s'
@@ -176,14 +191,16 @@ class Supervisor:
             self.deferred += 1
             return False
         self._deferring = False
+        age = 'none since start' if t is None else f'none for {now - t:.3f} s'
+        self._trip(f'failsafe: complete PID set {age} (timeout '
+                   f'{self.config.failsafe_timeout:.2f} s); {self.cause(now)}')
+        return True
+
+    def _trip(self, reason):
         self.armed = False
         self.failsafe = True
         self.failsafe_count += 1
-        age = 'none since start' if t is None else f'none for {now - t:.3f} s'
-        self.reason = (f'failsafe: complete PID set {age} (timeout '
-                       f'{self.config.failsafe_timeout:.2f} s); {self.cause(now)}')
-        self.last_trip = self.reason
-        return True
+        self.reason = self.last_trip = reason
 
     def cause(self, now):
         """Which input stopped, judged by the failsafe timeout, and when each last arrived."""

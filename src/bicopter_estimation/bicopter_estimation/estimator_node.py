@@ -13,7 +13,9 @@ Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
 - ``/diagnostics``: method, bias, sample rate, every counter of the core, the accumulated
   gyro-only time and the tilt stddev; WARN while the estimate is unreliable (calibrating, gyro-only
   too long, after a resync or an unusable gyro sample), and when samples since the last report
-  were gated (with their share), dropped for their stamps, lost, or in a wrong frame.
+  were gated (with their share), dropped for their stamps, lost, or in a wrong frame; ERROR
+  (task ``input publishers``) while ``imu/data_raw`` has more than one publisher
+  (:mod:`bicopter_common.sole_publisher`: a second vehicle or a stray node mixes into the stream).
 
 Samples published before this node's subscription matched are lost without a trace (there is no
 stamp gap before the first one), and while the node starts up its 5-deep real-time queue
@@ -34,6 +36,7 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import loop_qos
 from bicopter_common.rotations import quat_to_rpy
+from bicopter_common.sole_publisher import SolePublisherCheck
 
 from .estimator import (METHODS, AttitudeEstimator, EstimatorConfig, load_kernels,
                         rotate_covariance)
@@ -148,10 +151,11 @@ class AttitudeEstimatorNode(Node):
         qos = loop_qos(self.structural['lockstep'])
         self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
         self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
-        self.create_subscription(Imu, 'imu/data_raw', cdr.taking(cdr.decode_imu, self._on_imu,
-                                                                 self.shell_counts), qos, raw=True)
+        sub = self.create_subscription(Imu, 'imu/data_raw', cdr.taking(
+            cdr.decode_imu, self._on_imu, self.shell_counts), qos, raw=True)
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
+        self.sole = SolePublisherCheck(self, self.diagnostics, (), {'imu/data_raw': sub})
 
     def _on_change(self, changed):
         self.core.reconfigure(**changed)

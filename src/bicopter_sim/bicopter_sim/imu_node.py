@@ -10,6 +10,8 @@ with that input's stamp; a lost boundary input costs that one sample (counted as
 Repeated stamps are idempotent (docs/lockstep.md): an input stamped like the one that produced the
 last sample re-publishes that sample unchanged (no state change, no random numbers); an input with
 an older stamp (the rest of a re-sent step, or an out-of-order delivery) is dropped and counted.
+``/diagnostics`` says ERROR (task ``input publishers``) while ``sim/imu_ideal`` has more than one
+publisher (:mod:`bicopter_common.sole_publisher`: a second plant).
 """
 
 import math
@@ -23,6 +25,7 @@ from bicopter_common import cdr, diagnostics as diag
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
+from bicopter_common.sole_publisher import SolePublisherCheck
 
 from .mpu6050 import Mpu6050, Mpu6050Config, load_kernels
 
@@ -99,11 +102,12 @@ class ImuNode(Node):
         self.pub = self.create_publisher(Imu, 'imu/data_raw', qos)
         # sensor QoS with a deeper queue: the plant sends N substeps per period in one burst
         in_qos = qos if prm['lockstep'] else SENSOR_DEEP
-        self.create_subscription(
+        sub = self.create_subscription(
             Imu, 'sim/imu_ideal', cdr.taking(cdr.decode_imu, self._on_ideal, self.counts,
                                              'bad_inputs'), in_qos, raw=True)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('mpu6050', self._diag)
+        self.sole = SolePublisherCheck(self, self.diagnostics, (), {'sim/imu_ideal': sub})
         self.get_logger().info(
             f'imu: MPU6050 ±{[250, 500, 1000, 2000][cfg.gyro_fs_sel]} °/s, '
             f'±{[2, 4, 8, 16][cfg.accel_afs_sel]} g, DLPF {cfg.gyro_bandwidth:.0f} Hz, '

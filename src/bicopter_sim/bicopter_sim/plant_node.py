@@ -12,6 +12,9 @@ command held then: a zero-order hold) and then computes the next period; lockste
 ((k−1)·P, k·P], then the plant waits for the command stamped k·P, re-publishing step k every
 ``lockstep_resend_s`` of wall time until it comes. Step 0 is the initial state: one
 ``sim/imu_ideal`` stamped 0, ``sim/state``, ``sim/actuators`` and ``/clock`` = 0.
+
+``/diagnostics`` says ERROR (task ``input publishers``) while ``actuators/command`` has more than
+one publisher (:mod:`bicopter_common.sole_publisher`: another mixer commands this plant).
 """
 
 import math
@@ -29,6 +32,7 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
 from bicopter_common.rotations import quat_to_matrix, rotate_t
+from bicopter_common.sole_publisher import SolePublisherCheck
 from bicopter_common.stamps import from_ns
 
 from .actuators import CHANNELS, InputCounts, sanitize
@@ -132,7 +136,7 @@ class PlantNode(Node):
         self.pub_act = self.create_publisher(JointState, 'sim/actuators', qos)
         self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
                           if self.lockstep else None)
-        self.create_subscription(JointState, 'actuators/command', cdr.taking(
+        commands = self.create_subscription(JointState, 'actuators/command', cdr.taking(
             cdr.decode_joint_state, self._on_command, self.stats, 'malformed'), qos, raw=True)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._stepped_ns = self._wall.now().nanoseconds  # lockstep: wall time of progress
@@ -141,6 +145,8 @@ class PlantNode(Node):
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0, clock=self._wall)
         self.diagnostics.add('actuator commands', self._diag_commands)
         self.diagnostics.add('stepping', self._diag_stepping)
+        self.sole = SolePublisherCheck(self, self.diagnostics, (),
+                                       {'actuators/command': commands})
         self._rate_mark = (self._wall.now().nanoseconds, 0)
         self._rate = 0.0
         if self.lockstep:
