@@ -8,15 +8,20 @@ Python API (``bicopter launch`` and ``bicopter experiment`` call it)::
 
 Every node runs as ``python -m bicopter_common.run PKG EXE --ros-args …`` in its own process
 group with :func:`bicopter_common.env.ros_environment` (discovery on loopback, a domain id).
-The run ends when ``duration`` seconds have passed (sim time from 0 in lockstep, wall time since
-the first attitude sample in real time), on Ctrl-C / SIGTERM, when a node exits early, or, in
-lockstep, when the run has stalled (the plant reports ERROR on ``/diagnostics`` after its
-``stall_timeout_s`` without a step; or no attitude sample comes for :data:`STALL_BACKSTOP` times
-that, the plant itself silent): then ``result.error`` says why in one line and the CLI exits
-non-zero. All groups are stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in
+The run ends when ``duration`` seconds have passed (sim time from 0 in lockstep, by the plant's
+``/clock``; wall time since the first attitude sample in real time), on Ctrl-C / SIGTERM, when a
+node exits early, in lockstep when the run has stalled (the plant reports ERROR on
+``/diagnostics`` after its ``stall_timeout_s`` without a step; or no attitude sample comes for
+:data:`STALL_BACKSTOP` times that, the plant itself silent), or when a topic the run measures or
+the loop runs on has a publisher that is not the graph's own (a second vehicle or a stray node on
+the domain: :func:`stray_publishers`): then ``result.error`` says why in one line and the CLI
+exits non-zero. All groups are stopped with SIGINT, then SIGTERM, then SIGKILL. A monitor node in
 this process records ``attitude`` (the estimate), ``sim/state`` (ground truth) and
 ``setpoint/attitude`` and computes the roll and pitch RMSE over the run, leaving out the first
-``rmse_skip`` seconds (arming, spin-up).
+``rmse_skip`` seconds (arming, spin-up); in lockstep it counts only the estimates stamped on the
+plant's own timeline (the stamps of its ``sim/state``). It also keeps the mixer's ``loop health``
+report: a run whose loop was out of plan says so in its summary, with the figures
+(``result.degraded``; ``bicopter launch --strict`` then exits non-zero).
 """
 
 from dataclasses import dataclass, field
@@ -35,6 +40,8 @@ from bicopter_common import affinity, cdr
 from bicopter_common.diagnostics import PUBLISHERS_TASK
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
+from bicopter_common.sole_publisher import LOOP_TOPICS, TASK as PUBLISHERS_CHECK_TASK, \
+    UNKNOWN_NODE, crowded_reason, endpoint_text
 from bicopter_common.stamps import to_ns
 from bicopter_common.testing import node_command
 from bicopter_control.setpoints import Schedule
@@ -62,13 +69,21 @@ class RunResult:
     stopped_by: str = ''
     log_dir: str = ''
     failed_node: str = ''
-    error: str = ''  # why the run failed although no node exited (a lockstep stall)
+    error: str = ''  # why the run failed although no node exited (a stall, a stray publisher)
     series: dict = field(default_factory=dict)
     cpus: str = ''  # BICOPTER_CPUS of the loop processes ('' = unpinned)
+    health: dict = field(default_factory=dict)  # the mixer's last 'loop health' values
+    off_timeline: int = 0  # lockstep: estimates stamped where the plant has no step (left out)
 
     @property
     def ok(self):
-        return not self.failed_node and self.samples > 0
+        return not self.failed_node and not self.error and self.samples > 0
+
+    @property
+    def degraded(self):
+        """'' if the loop held its plan all run (or reports no health), else one line with the
+        run's figures from the mixer's ``loop health`` (docs/control.md)."""
+        return degraded_line(self.health)
 
     def summary(self):
         """Human-readable lines: RMSE table and how the run ended."""
@@ -84,6 +99,11 @@ class RunResult:
                 r = self.rmse_deg.get(key)
                 if r:
                     lines.append(f'{label:40s} {r["roll"]:8.4f} {r["pitch"]:8.4f}')
+        if self.off_timeline:
+            lines.append(f'{self.off_timeline} estimate(s) stamped off the plant\'s timeline '
+                         'left out of the RMSE')
+        if self.degraded:
+            lines.append(self.degraded)
         if self.error:
             lines.append(f'error: {self.error}; logs in {self.log_dir}')
         elif self.failed_node:
@@ -91,6 +111,45 @@ class RunResult:
         else:
             lines.append(f'logs: {self.log_dir}')
         return '\n'.join(lines)
+
+
+HEALTH_TASK = 'loop health'  # the mixer's diagnostics task (bicopter_control.loop_health)
+
+
+def degraded_line(health):
+    """One line from a ``loop health`` report (``{'name', 'values'}``) whose loop was out of plan
+    at some time of the run ('' if never, or without a report): how long, and the run's figures."""
+    v = health.get('values') or {}
+    if v.get('worst', 'OK') == 'OK':
+        return ''
+    figures = [f'rate {v.get("run_rate_pct", "?")} % of {v.get("plan_hz", "?")} Hz']
+    if v.get('run_latency_p99_ms', 'n/a') != 'n/a':
+        figures.append(f'latency p99 {v["run_latency_p99_ms"]} ms')
+    figures += [f'missed {v.get("run_missed_pct", "?")} %',
+                f'saturated {v.get("run_saturated_pct", "?")} %']
+    return (f'loop degraded ({health.get("name", HEALTH_TASK)}, worst {v["worst"]}): out of plan '
+            f'{v.get("warn_s", "?")} s of {v.get("run_s", "?")} s, past the error limits '
+            f'{v.get("error_s", "?")} s; over the run: {", ".join(figures)}')
+
+
+def stray_publishers(node, own, topics):
+    """``(line, named)``: ``line`` is '' while each of ``topics`` has at most one publisher and
+    it is a node named in ``own`` (the launched nodes, namespace ``/``), as ``node`` sees the
+    graph, else one line naming the first topic that has a stray one; ``named`` is False while
+    the graph has a publisher of that topic but not yet its node's name (its discovery info has
+    not come). Such an endpoint alone is judged on a later look; two make the topic crowded."""
+    for topic in topics:
+        infos = node.get_publishers_info_by_topic(topic)
+        known = [i for i in infos if i.node_name != UNKNOWN_NODE]
+        named = len(known) == len(infos)
+        foreign = [i for i in known if i.node_namespace != '/' or i.node_name not in own]
+        if foreign:
+            return (f'stray publisher on {topic}: {endpoint_text(foreign[0])} is not a node of '
+                    'this run (each loop topic has one publisher, the graph\'s own)'), named
+        if len(infos) > 1:
+            return crowded_reason(topic, len(infos), [endpoint_text(i) for i in infos],
+                                  node.context.get_domain_id()), named
+    return '', True
 
 
 class _Monitor:
@@ -104,6 +163,7 @@ class _Monitor:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
 
         from bicopter_common.executors import make_executor
         from bicopter_common.qos import LOCKSTEP, RELIABLE
@@ -128,9 +188,13 @@ class _Monitor:
         # lockstep: an estimate is compared with the setpoint stamped for it, as the PIDs use
         self.schedule = Schedule() if clock == 'lockstep' else None
         self.latest_sim = 0.0
+        self.truth_stamps = set()  # stamps (s) of sim/state: the plant's timeline
+        self.clock = None  # s: the latest /clock (lockstep: the plant's sim time)
         self.last_attitude_wall = None  # time.monotonic() of the last attitude sample
         self.errors = {}  # diagnostic status name → message, of statuses at ERROR
         self.matched = {}  # node name → {topic: subscriptions its publishers matched}
+        self.health = {}  # the last loop-health report: {'name', 'level', 'message', 'values'}
+        self._stray_seen = None  # time.monotonic() a stray publisher was first seen unnamed
         self._error_level = DiagnosticStatus.ERROR
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
                                       RELIABLE)
@@ -142,6 +206,8 @@ class _Monitor:
             raw=True)
         self.node.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint,
                                       RELIABLE)
+        if clock == 'lockstep':
+            self.node.create_subscription(Clock, '/clock', self._on_clock, RELIABLE)
         # the truth callback's compiled kernel loads now: its first call loads the machine code
         # (seconds under load), which in the first sim/state callback stalled the monitor while
         # the released lockstep loop ran on, and its readers (keep last 1000) dropped the start
@@ -159,6 +225,9 @@ class _Monitor:
             node, _, task = s.name.partition(': ')
             if task == PUBLISHERS_TASK:
                 self.matched[node] = {kv.key: int(kv.value) for kv in s.values}
+            elif task == HEALTH_TASK:
+                self.health = {'name': s.name, 'level': s.level, 'message': s.message,
+                               'values': {kv.key: kv.value for kv in s.values}}
             if s.level == self._error_level:
                 self.errors[s.name] = s.message
             else:
@@ -169,7 +238,28 @@ class _Monitor:
         roll, pitch, _ = quat_to_rpy(w, x, y, z)
         t = msg.stamp_ns * 1e-9
         self.truth.append((t, roll, pitch))
+        self.truth_stamps.add(t)
         self.latest_sim = max(self.latest_sim, t)
+
+    def _on_clock(self, msg):
+        t = to_ns(msg.clock) * 1e-9
+        self.clock = t if self.clock is None else max(self.clock, t)
+
+    def strays(self, own, topics):
+        """What :func:`stray_publishers` finds (once its publishers are named, or
+        :data:`STRAY_NAME_WAIT` s after it was first seen without), or else the first node that
+        reports a second publisher on one of its loop inputs (ERROR in its ``input publishers``
+        task)."""
+        found, named = stray_publishers(self.node, own, topics)
+        if found:
+            now = time.monotonic()
+            first = self._stray_seen = self._stray_seen or now
+            return found if named or now - first >= STRAY_NAME_WAIT else ''
+        self._stray_seen = None
+        for name, message in sorted(self.errors.items()):
+            if name.endswith(f': {PUBLISHERS_CHECK_TASK}'):
+                return f'{name.split(":")[0]}: {message}'
+        return ''
 
     def _on_setpoint(self, msg):
         if self.schedule is None:
@@ -357,6 +447,11 @@ def _running_nodes(domain_id, names, wait=1.0):
 COMPOSED = ('control', 'loop')
 STALL_TIMEOUT = 10.0  # s: the plant's default stall_timeout_s
 STALL_BACKSTOP = 3.0  # × the plant's stall timeout without an attitude sample: the plant is silent
+STRAY_CHECK = 0.2  # s of wall time between looks for stray publishers
+STRAY_NAME_WAIT = 1.0  # s a stray publisher may go unnamed (its node not known yet) before the
+#                        run ends without the name
+#: What a run measures besides the loop: each has one publisher too (the estimator, the plant)
+MEASURED_TOPICS = ('attitude', 'sim/state')
 
 
 def _composed_group(composed):
@@ -481,6 +576,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     monitor = None
     first_wall = first_sim = None
     t_wall0 = time.monotonic()
+    own = {s.name for s in prof.nodes} | ({prof.record.get('name', 'recorder')}
+                                          if record is not None else set())
+    watched = LOOP_TOPICS + MEASURED_TOPICS + (
+        ('/clock',) if settings['clock'] == 'lockstep' else ())
+    next_stray_check = t_wall0
     with _Stop() as stop:
         try:
             monitor = _Monitor(int(env['ROS_DOMAIN_ID']), settings['clock'])
@@ -500,6 +600,12 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             t_released = None if held else t_wall0
             while True:
                 monitor.spin(0.05)
+                if time.monotonic() >= next_stray_check:
+                    next_stray_check = time.monotonic() + STRAY_CHECK
+                    stray = monitor.strays(own, watched)
+                    if stray:
+                        result.error, result.stopped_by = stray, 'stray publisher'
+                        break
                 if held:
                     # a condition, not a time: under load the nodes may take long to start, and
                     # the plant must not step before the monitor and the recorder listen
@@ -530,7 +636,11 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                         break
                     continue
                 if settings['clock'] == 'lockstep':
-                    if monitor.attitude[-1][0] >= settings['duration'] - 1e-6:
+                    # sim time is the plant's /clock (an estimate's stamp may come from
+                    # elsewhere), and the estimates up to the end have arrived
+                    end = settings['duration'] - 1e-6
+                    if monitor.clock is not None and monitor.clock >= end \
+                            and monitor.attitude[-1][0] >= end:
                         result.stopped_by = 'duration'
                         break
                     stalled = _stalled(monitor, plants, stall_timeout)
@@ -553,14 +663,20 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             if monitor is not None:
                 att, truth = monitor.attitude, monitor.truth
                 monitor.close()
+                result.health = monitor.health
+                lockstep = settings['clock'] == 'lockstep'
+                if lockstep and att:
+                    att, result.off_timeline = on_timeline(att, monitor.truth_stamps)
                 if att:
                     # lockstep: sim time from 0 (stamps k·P, the same in every run); real time:
                     # from the first sample that arrived
-                    t_first = 0.0 if settings['clock'] == 'lockstep' else min(r[0] for r in att)
+                    t_first = 0.0 if lockstep else min(r[0] for r in att)
                     t1 = t_first + settings['duration'] + 1e-6
                     result.rmse_deg, result.samples = rmse_from_series(
                         att, truth, t_first + skip, t1)
-                    result.sim_time = min(max(r[0] for r in att), t1) - t_first
+                    latest = monitor.clock if lockstep and monitor.clock is not None else max(
+                        r[0] for r in att)
+                    result.sim_time = min(latest, t1) - t_first
                 if keep_series:
                     result.series = {'attitude': att, 'truth': truth}
     if lease is not None:
@@ -569,6 +685,18 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
         tail = (log_path / f'{result.failed_node}.log').read_text(errors='replace')[-2000:]
         say(f'node {result.failed_node} exited early:\n{tail}')
     return result
+
+
+def on_timeline(attitude, truth_stamps):
+    """``(rows, left out)``: the ``attitude`` rows (stamp first) stamped where the plant has a
+    step (``truth_stamps``, s), and how many up to its last step are not; rows after the last
+    step seen are left out uncounted (their step's ``sim/state`` had not come yet)."""
+    if not truth_stamps:
+        return [], 0
+    last = max(truth_stamps)
+    kept = [r for r in attitude if r[0] in truth_stamps]
+    off = sum(1 for r in attitude if r[0] <= last and r[0] not in truth_stamps)
+    return kept, off
 
 
 def _stalled(monitor, plants, stall_timeout):

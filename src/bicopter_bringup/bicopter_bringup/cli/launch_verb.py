@@ -31,6 +31,10 @@ def add_arguments(parser):
                         help='CPUs of the loop processes: auto (default) = one CPU in lockstep, '
                              'where a step\'s round trip is fastest without cross-core wake-ups, '
                              'unpinned in real time; all = unpinned; or a list like 1 or 0-1')
+    parser.add_argument('--strict', action='store_true',
+                        help='exit 1 also when the loop ran out of plan (the summary\'s "loop '
+                             'degraded" line: command rate, latency, missed samples or '
+                             'saturation, from the mixer\'s loop health)')
     parser.add_argument('--log-dir', default=None, help='keep node logs here')
     parser.add_argument('--list', action='store_true', help='list the profiles and exit')
     parser.add_argument('--print', dest='print_only', action='store_true',
@@ -76,9 +80,12 @@ def main(args):
         print(f'error: {exc}', file=sys.stderr)
         return 2
     print(result.summary())
-    if result.failed_node:
+    if result.failed_node or result.error:
         return 1
     if result.samples == 0:
         print('error: no attitude samples arrived', file=sys.stderr)
+        return 1
+    if args.strict and result.degraded:
+        print('error: --strict: the loop ran out of plan (loop degraded, above)', file=sys.stderr)
         return 1
     return 0
