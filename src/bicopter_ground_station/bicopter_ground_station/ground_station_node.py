@@ -409,10 +409,21 @@ class GroundStation(Node):
             'diagnostics': diagnostics,
             'services': dict(self.graph_services),
             'armed': self._armed_state(),
+            'loop': self._loop_state(diagnostics),
             'setpoint': [math.degrees(v) for v in self._setpoint],
             'foxglove': self.foxglove.url if self.foxglove is not None else None,
             'namespace': self.get_namespace(),
         }
+
+    @staticmethod
+    def _loop_state(diagnostics):
+        """The worst ``<node>: loop health`` status (the mixer's: docs/control.md) as
+        ``{name, level, message}``, None while no node reports one."""
+        reports = [d for d in diagnostics if d['name'].endswith(': loop health')]
+        if not reports:
+            return None
+        worst = max(reports, key=lambda d: d['level'])
+        return {k: worst[k] for k in ('name', 'level', 'message')}
 
     def _armed_state(self):
         """Armed as the arming node reports it on /diagnostics (value ``armed``), else as the

@@ -105,6 +105,10 @@ let gainLayout = '';
 function onState(s) {
   const armed = s.armed === null ? 'armed: ?' : (s.armed ? 'ARMED' : 'disarmed');
   setPill('armed', s.armed ? 'warn' : '', armed + (s.services.arm ? '' : ' (no arm service)'));
+  const loop = s.loop;  // the mixer's loop health: rate, latency, missed samples, saturation
+  setPill('loop', loop ? ['ok', 'warn', 'bad', 'bad'][loop.level] || 'bad' : '',
+          loop ? `loop: ${LEVELS[loop.level] || loop.level}` : 'loop: ?');
+  $('loop').title = loop ? `${loop.name}: ${loop.message}` : 'no loop health on /diagnostics yet';
   $('diagnostics').tBodies[0].innerHTML = s.diagnostics.map(d =>
     `<tr><td>${esc(d.name)}</td><td class="lvl${d.level}">${LEVELS[d.level] || d.level}</td>` +
     `<td>${esc(d.message)}</td><td class="num dim">${d.age}s</td></tr>`).join('') ||
