@@ -15,10 +15,11 @@ bins of :attr:`HealthPlan.bin` s:
 A figure beyond its plan limit in every bin for :attr:`HealthPlan.hold` s makes the loop
 ``WARN``; beyond its error limit for as long, ``ERROR``. The level follows the loop back to
 ``OK``; the run's totals (every figure over the whole run, and the seconds spent at WARN and at
-ERROR) are kept for the end-of-run report.
+ERROR) are kept for the end-of-run report. :func:`health_plan` puts the error limits of rate and
+missed samples at the failsafe's margin; docs/control.md says where every limit comes from.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 OK, WARN, ERROR = 0, 1, 2
@@ -44,13 +45,24 @@ class HealthPlan:
     max_latency: float = 0.015
     max_missed: float = 0.05
     max_saturated: float = 0.05
-    error_rate: float = 0.5
-    error_latency: float = 0.022
-    error_missed: float = 0.5
+    error_rate: float = 0.25
+    error_latency: float = 0.025
+    error_missed: float = 0.75
     error_saturated: float = 0.5
     hold: float = 1.0
     bin: float = 0.25
     judge_latency: bool = True
+
+
+def health_plan(period, failsafe_timeout, judge_latency=True):
+    """The plan of a loop with IMU period ``period`` (s) whose failsafe trips after
+    ``failsafe_timeout`` s without a command: missing more than ``failsafe_timeout / hold`` of
+    the samples of a ``hold`` is, should they all be missed in one block, the gap at which the
+    failsafe trips, so that share is the error limit of missed samples (and its complement of
+    the rate). A timeout of ``hold`` or more leaves both to the failsafe alone."""
+    share = min(1.0, failsafe_timeout / HealthPlan.hold)
+    return replace(HealthPlan(), period=period, error_missed=share, error_rate=1.0 - share,
+                   judge_latency=judge_latency)
 
 
 class _Bin:

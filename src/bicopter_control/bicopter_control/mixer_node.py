@@ -30,8 +30,8 @@ from bicopter_common.sole_publisher import LOOP_TOPICS, SolePublisherCheck
 from bicopter_common.stamps import to_ns
 
 from .altitude import AltitudeGains, AltitudeHold
-from .loop_health import ERROR as HEALTH_ERROR, LEVEL_NAMES, WARN as HEALTH_WARN, HealthPlan, \
-    LoopHealth
+from .loop_health import ERROR as HEALTH_ERROR, LEVEL_NAMES, WARN as HEALTH_WARN, LoopHealth, \
+    health_plan
 from .mixer import FLU_DIRECTIONS, MOTOR_NAMES, MixerConfig, load_kernels, mix
 from .supervisor import AXES, ArmingConfig, StampCombiner, Supervisor
 
@@ -163,8 +163,7 @@ class MixerNode(Node):
             self.create_subscription(Odometry, 'sim/state', self._on_state, qos)
         self.create_service(SetBool, 'mixer/arm', self._on_arm)
         self.create_timer(CHECK_PERIOD, self._check)
-        self.health = LoopHealth(HealthPlan(period=self.params['loop_period'],
-                                            judge_latency=not self.lockstep))
+        self.health = LoopHealth(self._health_plan())
         self.diagnostics = Diagnostics(self, 'mixer')
         self.diagnostics.add('arming', self._status)
         self.diagnostics.add('loop health', self._health_status)
@@ -197,10 +196,15 @@ class MixerNode(Node):
         return AltitudeGains(p['alt_kp'], p['alt_ki'], p['alt_kd'], p['hover_throttle'],
                              min_throttle=p['min_throttle'], max_throttle=p['max_throttle'])
 
+    def _health_plan(self):
+        return health_plan(self.params['loop_period'], self.params['failsafe_timeout'],
+                           judge_latency=not self.lockstep)
+
     def _on_change(self, changed):
         self.config = _config(self.params.values)
         self.supervisor.config = self._arming_config()
         self.altitude.gains = self._altitude_gains()
+        self.health.plan = self._health_plan()
 
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9

@@ -2,7 +2,7 @@
 
 import pytest
 
-from bicopter_control.loop_health import ERROR, OK, WARN, HealthPlan, LoopHealth
+from bicopter_control.loop_health import ERROR, OK, WARN, HealthPlan, LoopHealth, health_plan
 
 P = 0.0028
 
@@ -54,7 +54,7 @@ def test_the_degraded_stream_of_issue_24_is_not_ok():
 
 def test_past_the_error_limits_for_a_second_is_an_error():
     h = LoopHealth()
-    levels = feed(h, 0.0, 3.0, every=4, latency=0.030)  # a quarter of the samples, 30 ms late
+    levels = feed(h, 0.0, 3.0, every=5, latency=0.030)  # a fifth of the samples, 30 ms late
     assert first_time(levels, WARN) == first_time(levels, ERROR)
     assert first_time(levels, ERROR) - levels[0][0] == pytest.approx(1.0, abs=0.012)
     assert h.level == ERROR
@@ -67,7 +67,7 @@ def test_a_short_excursion_is_no_fault_and_the_level_follows_the_loop_back():
     levels = feed(h, 2.0, 0.7, every=3)  # 0.7 s at a third of the rate: under the 1 s hold
     assert {lv for _, lv in levels} == {OK}
     levels = feed(h, 2.7, 3.0)
-    levels = feed(h, 5.7, 2.0, every=3) + feed(h, 7.7, 3.0)
+    levels = feed(h, 5.7, 2.0, every=5) + feed(h, 7.7, 3.0)
     assert h.worst == ERROR and h.level == OK
     back = [t for t, lv in levels if lv == OK and t > 7.7]
     assert back and back[0] < 7.7 + 0.25 + 0.25 / 2  # the first bin back in plan clears it
@@ -101,6 +101,20 @@ def test_stamps_from_another_stream_are_counted_not_missed():
     assert h.totals['rewound'] == 1
     feed(h, 1.0, 2.0)
     assert h.level == OK and h.run_figures()['missed'] == pytest.approx(0.0, abs=0.001)
+
+
+def test_the_error_limits_of_missed_samples_are_the_failsafes_margin():
+    # a 0.75-s failsafe: missing more than 75 % of a second is, in one block, its trip
+    plan = health_plan(P, 0.75)
+    assert (plan.error_missed, plan.error_rate) == (0.75, 0.25)
+    h = LoopHealth(plan)
+    levels = feed(h, 0.0, 3.0, every=3)  # two thirds missed: WARN, not an ERROR
+    assert {lv for _, lv in levels[-200:]} == {WARN}
+    levels = feed(h, 3.0, 3.0, every=5)  # four fifths missed
+    assert h.level == ERROR and 'missed ERROR' in h.message()
+    plan = health_plan(P, 2.0)  # longer than the hold: left to the failsafe
+    assert (plan.error_missed, plan.error_rate) == (1.0, 0.0)
+    assert not health_plan(P, 0.75, judge_latency=False).judge_latency
 
 
 def test_plan_follows_the_period():
