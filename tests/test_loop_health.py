@@ -67,9 +67,10 @@ def test_a_real_time_run_beside_busy_loops_reports_its_loop(ros_graph):  # noqa:
     # the plant's own count of the commands it received, per period it stepped (held
     # re-sends included: they only flatter the loop)
     received = int(plant['commands']) / max(1, int(stepping['steps']))
-    if received < 0.8:
-        assert health['worst'] != 'OK', (received, health)
-    assert (health['worst'] != 'OK') == bool(summary), (health, out)
+    if received < 0.8:  # a fifth of the periods without a command: that is not "in plan"
+        assert health['worst'] != 'OK' and summary, (received, health, out)
+    if summary:  # what the launcher saw last, the probe saw too (or a later report)
+        assert health['worst'] != 'OK', (health, out)
     assert proc.proc.returncode == (1 if summary else 0), out
     if summary:
         assert summary[0].startswith(f'loop degraded (mixer: loop health, worst '
