@@ -147,7 +147,7 @@ def stray_publishers(node, own, topics):
             return (f'stray publisher on {topic}: {endpoint_text(foreign[0])} is not a node of '
                     'this run (each loop topic has one publisher, the graph\'s own)'), named
         if len(infos) > 1:
-            return crowded_reason(topic, len(infos), [endpoint_text(i) for i in infos],
+            return crowded_reason(topic, len(infos), sorted(endpoint_text(i) for i in infos),
                                   node.context.get_domain_id()), named
     return '', True
 

@@ -85,8 +85,8 @@ class SolePublisherCheck:
             count = self._count(topic)
             if count > 1:
                 infos = self._node.get_publishers_info_by_topic(topic)
-                crowded[topic] = crowded_reason(topic, count, [endpoint_text(i) for i in infos],
-                                                self._domain)
+                crowded[topic] = crowded_reason(
+                    topic, count, sorted(endpoint_text(i) for i in infos), self._domain)
         changed = crowded != self.crowded  # a topic, or who publishes it (names come later)
         self.crowded = crowded
         self.seen.update(crowded)
