@@ -1,4 +1,5 @@
-"""Loop health through ``bicopter launch`` beside busy loops (``python3 -c 'while True: pass'``).
+"""Loop health through ``bicopter launch`` beside busy loops (``python3 -c 'while True: pass'``,
+started once the graph runs: how long a loaded start-up takes is not the matter here).
 
 * real time beside two busy loops: the mixer's ``loop health`` agrees with what the plant itself
   received (issue 24: the mixer sent 111–255 of its 357 commands/s and said OK, "armed"), and the
@@ -39,9 +40,14 @@ def _launch(graph, label, *args):
     return graph.start_command(argv, label=label)
 
 
-def _wait_end(graph, proc, timeout=400):
+def _wait_end(graph, proc, busy, timeout=400):
+    """Wait for the graph to run, then for the run to end with ``busy`` busy loops beside it."""
+    probe = graph.probe
     try:
-        graph.probe.wait_until(lambda: not proc.alive(), timeout, 'the launcher to end the run')
+        probe.wait_until(lambda: 'graph running' in proc.output() or not proc.alive(), timeout,
+                         'the graph running')
+        with busy_loops(busy):
+            probe.wait_until(lambda: not proc.alive(), timeout, 'the launcher to end the run')
     except TimeoutError:
         proc.signal(2)
         raise
@@ -55,9 +61,8 @@ def test_a_real_time_run_beside_busy_loops_reports_its_loop(ros_graph):  # noqa:
         for st in msg.status:
             latest[st.name] = {kv.key: kv.value for kv in st.values}
     ros_graph.probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, RELIABLE)
-    with busy_loops(2):
-        proc = _launch(ros_graph, 'realtime', '--clock', 'realtime', '--duration', '8')
-        out = _wait_end(ros_graph, proc)
+    proc = _launch(ros_graph, 'realtime', '--clock', 'realtime', '--duration', '8')
+    out = _wait_end(ros_graph, proc, busy=2)
     health = latest.get('mixer: loop health')
     plant = latest.get('plant: actuator commands')
     stepping = latest.get('plant: stepping')
@@ -80,10 +85,8 @@ def test_a_real_time_run_beside_busy_loops_reports_its_loop(ros_graph):  # noqa:
 
 
 def test_strict_ends_a_degraded_lockstep_run_non_zero(ros_graph):  # noqa: F811
-    with busy_loops(2):
-        proc = _launch(ros_graph, 'lockstep', '--duration', '4',
-                       '--set', 'mixer.loop_period=0.0014')
-        out = _wait_end(ros_graph, proc)
+    proc = _launch(ros_graph, 'lockstep', '--duration', '4', '--set', 'mixer.loop_period=0.0014')
+    out = _wait_end(ros_graph, proc, busy=2)
     assert proc.proc.returncode == 1, out
     summary = [line for line in out.splitlines() if line.startswith('loop degraded')]
     assert len(summary) == 1, out

@@ -46,8 +46,8 @@ def test_a_loop_at_half_rate_and_saturated_is_reported(ros_graph):
             pids[axis].publish(out)
         throttle.publish(Float64(data=1500.0))
     node.create_timer(2 * PLAN, tick)
-    probe.wait_until(lambda: probe.call(SetBool, 'mixer/arm', SetBool.Request(data=True)).success,
-                     60, 'arming')
+    probe.wait_until(lambda: probe.call(SetBool, 'mixer/arm', SetBool.Request(data=True),
+                                        timeout=120).success, 120, 'arming')
     roll_us[0] = 900.0  # 1500 ± 900 µs: both motors past their limits, every command
 
     def reported():

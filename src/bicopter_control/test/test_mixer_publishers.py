@@ -48,7 +48,8 @@ def _feed(probe, period=0.01):
 
 
 def _arm(probe):
-    return probe.call(SetBool, 'mixer/arm', SetBool.Request(data=True))
+    # a generous bound: a loaded machine starts a node slowly
+    return probe.call(SetBool, 'mixer/arm', SetBool.Request(data=True), timeout=120)
 
 
 def test_a_second_publisher_on_a_loop_topic_fails_the_mixer_safe(ros_graph):
@@ -57,7 +58,7 @@ def test_a_second_publisher_on_a_loop_topic_fails_the_mixer_safe(ros_graph):
     commands = probe.collect(JointState, 'actuators/command', SENSOR)
     diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
     _feed(probe)
-    probe.wait_until(lambda: _arm(probe).success, 60, 'arming')
+    probe.wait_until(lambda: _arm(probe).success, 120, 'arming')
     probe.wait_until(lambda: commands and commands[-1].effort[0] == 1510.0, 30, 'armed')
     probe.wait_until(lambda: _status(diags, 'mixer: input publishers')[0] is not None, 30,
                      'the publisher check on /diagnostics')

@@ -41,7 +41,7 @@ def test_a_second_imu_on_the_domain_is_an_error_naming_both(ros_graph):
             pub.publish(raw(k))
             probe.spin(0.003)
             return out
-        probe.wait_until(pump, 60, 'imu/data from the first stream')
+        probe.wait_until(pump, 120, 'imu/data from the first stream')
         level, message, _ = watch.wait(probe, STATUS, lambda *s: True, 60)
         assert level == DiagnosticStatus.OK, message
 

@@ -19,7 +19,7 @@ def test_the_loop_health_is_in_the_page_state(ros_graph):
     proc = ros_graph.start('bicopter_ground_station', 'ground_station', '--ros-args', '-p',
                            'port:=0', '-p', 'foxglove_port:=0')
     probe = ros_graph.probe
-    url = probe.wait_until(lambda: re.search(r'(http://[\d.]+:\d+/)', proc.output()), 30,
+    url = probe.wait_until(lambda: re.search(r'(http://[\d.]+:\d+/)', proc.output()), 120,
                            'the ground station to print its address').group(1)
     assert _state(url)['loop'] is None  # nothing reports a loop yet
 
