@@ -129,6 +129,8 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
         outcome = RunOutcome(run, str(bag), False, wall_s=time.monotonic() - t_wall)
         if getattr(result, 'failed_node', ''):
             outcome.message = f'node {result.failed_node} failed: {result.stopped_by}'
+        elif getattr(result, 'error', ''):  # e.g. a stray publisher on a loop topic
+            outcome.message = f'run ended in error: {result.error}'
         elif not bag.exists():
             outcome.message = f'no bag at {bag} (recorder did not start?)'
         else:

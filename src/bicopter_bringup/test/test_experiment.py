@@ -18,9 +18,10 @@ from bicopter_common.rotations import quat_from_rpy
 class FakeResult:
     failed_node = ''
     stopped_by = 'duration'
+    error = ''
 
 
-def fake_launch(calls):
+def fake_launch(calls, error=''):
     """Stands in for the launcher: writes the bag the recorder would have written."""
     def launch(profile, wind_knots, duration, seed, clock, record, overrides, domain_id,
                rmse_skip):
@@ -45,7 +46,9 @@ def fake_launch(calls):
             o.w, o.x, o.y, o.z = q
             w.write(state, int(t * 1e9), serialize_message(odo))
         w.close()
-        return FakeResult()
+        result = FakeResult()
+        result.error = error
+        return result
     return launch
 
 
@@ -71,6 +74,13 @@ def test_table_from_recorded_runs(tmp_path):
         run_paper(tmp_path, only=['flight'], launch_fn=fake_launch([]))
     with pytest.raises(ValueError, match='unknown run nope'):
         run_paper(tmp_path / 'x', only=['nope'], launch_fn=fake_launch([]))
+
+
+def test_a_run_that_ended_in_error_is_not_measured(tmp_path):
+    stray = 'stray publisher on imu/data_raw: /stray_imu is not a node of this run'
+    outcomes = run_paper(tmp_path, duration=2.0, skip=1.0, only=['flight'], plots=False,
+                         launch_fn=fake_launch([], error=stray))
+    assert not outcomes[0].ok and outcomes[0].message == f'run ended in error: {stray}'
 
 
 def test_paper_values_are_the_papers():
