@@ -249,7 +249,8 @@ class PidNode(Node):
             if stamp == self.last_stamp and self.cached is not None:
                 self.counts['repeated'] += 1
                 self.pub.publish(self.cached[0])
-                self.pub_terms.publish(self.cached[1])
+                if self.cached[1] is not None:
+                    self.pub_terms.publish(self.cached[1])
                 return
             if stamp < self.last_stamp and self.lockstep:
                 # the plant is the only clock and delivers in order: the newer stamp came from
@@ -295,11 +296,14 @@ class PidNode(Node):
         out = cdr.encode_joint_state(stamp, 'base_link', self._names,
                                      position=(float(result.error),),
                                      effort=(float(result.output),))
-        terms = cdr.encode_vector3_stamped(stamp, 'base_link', float(result.p), float(result.i),
-                                           float(result.d))
+        terms = None
+        if self.pub_terms.get_subscription_count():  # an observer's topic: only when heard
+            terms = cdr.encode_vector3_stamped(stamp, 'base_link', float(result.p),
+                                               float(result.i), float(result.d))
         self.cached = (out, terms)
         self.pub.publish(out)
-        self.pub_terms.publish(terms)
+        if terms is not None:
+            self.pub_terms.publish(terms)
 
     def _setpoint_final(self, stamp, msg):
         """Lockstep: whether the sample stamped ``stamp`` may go now. It goes once the setpoint

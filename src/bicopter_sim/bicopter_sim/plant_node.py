@@ -384,14 +384,16 @@ class PlantNode(Node):
         odo = cdr.encode_odometry(stamp_ns, 'world', 'base_link', s.position, (x, y, z, w),
                                   _ZERO36, rotate_t(quat_to_matrix(w, x, y, z), *s.velocity),
                                   s.omega, _ZERO36)
-        nan = math.nan
-        act = cdr.encode_joint_state(stamp_ns, '', CHANNELS,
-                                     position=(nan, nan, s.tilt[0], s.tilt[1]),
-                                     velocity=(s.rotor_speed[0], s.rotor_speed[1], nan, nan),
-                                     effort=tuple(float(v) for v in s.pwm))
         self.pub_state.publish(odo)
-        self.pub_act.publish(act)
-        sent += [(self.pub_state, odo), (self.pub_act, act)]
+        sent.append((self.pub_state, odo))
+        if self.pub_act.get_subscription_count():  # an observer's topic: only when heard
+            nan = math.nan
+            act = cdr.encode_joint_state(stamp_ns, '', CHANNELS,
+                                         position=(nan, nan, s.tilt[0], s.tilt[1]),
+                                         velocity=(s.rotor_speed[0], s.rotor_speed[1], nan, nan),
+                                         effort=tuple(float(v) for v in s.pwm))
+            self.pub_act.publish(act)
+            sent.append((self.pub_act, act))
         if self.pub_clock is not None:
             if self.k % self.clock_every == 0:
                 clk = ClockMsg()
