@@ -4,6 +4,12 @@ Also the per-topic record of a bag (:class:`Topic`) and the offered-QoS dicts ro
 each topic. ``custom_data`` carries what the recorder counted (string values, as rosbag2's
 ``custom_data`` map requires): ``missed_messages`` and ``published_before_recording`` are JSON
 objects ``{topic: messages}`` (:mod:`bicopter_bags.missed`).
+
+A bag comes from anywhere, so its YAML is hostile input: :func:`parse_yaml` turns whatever
+PyYAML's safe loader raises on it (its own errors, and the ``RecursionError``, ``ValueError``,
+``KeyError`` … that deep nesting or a malformed tagged value give) into one
+:class:`MetadataError` with a one-line reason, and :func:`read_metadata` checks the type of every
+field this package reads.
 """
 
 from dataclasses import dataclass
@@ -13,11 +19,16 @@ from pathlib import Path
 
 import yaml
 
+from .errors import reason
+
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
 LIBRARY = 'bicopter_bags'
 MISSED_KEY = 'missed_messages'
 BEFORE_KEY = 'published_before_recording'
+
+# rosbag2's metadata.yaml is a few KiB (about 1 KiB per topic); far larger is not a bag's
+MAX_METADATA_BYTES = 16 << 20
 
 QOS_DEFAULTS = {
     'history': 'keep_last', 'depth': 10, 'reliability': 'reliable', 'durability': 'volatile',
@@ -25,6 +36,26 @@ QOS_DEFAULTS = {
     'liveliness': 'automatic', 'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
     'avoid_ros_namespace_conventions': False,
 }
+
+
+class MetadataError(ValueError):
+    """YAML of a bag that cannot be used; the message is a one-line reason."""
+
+
+def parse_yaml(text):
+    """``text`` loaded with PyYAML's safe loader; :class:`MetadataError` for anything it raises."""
+    try:
+        return yaml.safe_load(text)
+    except RecursionError:
+        raise MetadataError('nested too deeply to be rosbag2 metadata') from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        where = f', line {mark.line + 1} column {mark.column + 1}' if mark is not None else ''
+        raise MetadataError(f'not valid YAML ({exc.problem or reason(exc)}{where})') from None
+    except yaml.YAMLError as exc:
+        raise MetadataError(f'not valid YAML ({reason(exc)})') from None
+    except Exception as exc:  # the safe loader's constructors on malformed tagged values
+        raise MetadataError(f'not valid YAML ({type(exc).__name__}: {reason(exc)})') from None
 
 
 def complete_qos(profile):
@@ -39,10 +70,10 @@ def qos_yaml(profiles):
 
 
 def qos_list(text):
-    """The offered QoS profiles in ``text`` (rosbag2's YAML); ``[]`` if it is not a list."""
+    """The offered QoS profiles in ``text`` (rosbag2's YAML); ``[]`` if it is not a list of them."""
     try:
-        value = yaml.safe_load(text) if text else []
-    except yaml.YAMLError:
+        value = parse_yaml(text) if isinstance(text, str) and text else []
+    except MetadataError:
         return []
     return [q for q in value if isinstance(q, dict)] if isinstance(value, list) else []
 
@@ -112,19 +143,54 @@ def write_metadata(bag_dir, metadata):
 
 
 def read_metadata(bag_dir):
-    """The ``rosbag2_bagfile_information`` of ``bag_dir``; ``{}`` if absent or unreadable."""
+    """The ``rosbag2_bagfile_information`` of ``bag_dir/metadata.yaml``; ``{}`` if there is none.
+
+    Raises :class:`MetadataError` (a one-line reason) when the file is there but not usable:
+    unreadable, larger than :data:`MAX_METADATA_BYTES`, not UTF-8 or YAML, not a rosbag2 mapping,
+    or a field read here (``ros_distro``, ``message_count``, ``custom_data``) of the wrong type.
+    ``custom_data`` comes back as str → str.
+    """
+    path = Path(bag_dir) / 'metadata.yaml'
     try:
-        data = yaml.safe_load((Path(bag_dir) / 'metadata.yaml').read_text(encoding='utf-8'))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        with open(path, 'rb') as f:
+            raw = f.read(MAX_METADATA_BYTES + 1)
+    except FileNotFoundError:
         return {}
+    except OSError as exc:
+        raise MetadataError(f'cannot be read ({exc.strerror or reason(exc)})') from None
+    if len(raw) > MAX_METADATA_BYTES:
+        raise MetadataError(f'larger than {MAX_METADATA_BYTES >> 20} MiB, not rosbag2 metadata')
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError:
+        raise MetadataError('not UTF-8 text') from None
+    data = parse_yaml(text)
     info = data.get('rosbag2_bagfile_information') if isinstance(data, dict) else None
-    return info if isinstance(info, dict) else {}
+    if not isinstance(info, dict):
+        raise MetadataError('no rosbag2_bagfile_information mapping in it')
+    return _checked(info)
+
+
+def _checked(info):
+    """``info`` with the fields read here type-checked; ``custom_data`` as str → str."""
+    if not isinstance(info.get('ros_distro', ''), str):
+        raise MetadataError('ros_distro is not a string')
+    count = info.get('message_count', 0)
+    if isinstance(count, bool) or not isinstance(count, int):
+        raise MetadataError('message_count is not an integer')
+    custom = info.get('custom_data') or {}
+    if not isinstance(custom, dict) or not all(
+            v is None or isinstance(v, (str, int, float, bool)) for v in custom.values()):
+        raise MetadataError('custom_data is not a map of strings')
+    return {**info, 'custom_data': {str(k): '' if v is None else str(v)
+                                    for k, v in custom.items()}}
 
 
 def counted(custom_data, key):
-    """``{topic: messages}`` stored under ``key`` of a bag's ``custom_data`` (``{}`` if none)."""
+    """``{topic: messages}`` stored under ``key`` of a bag's ``custom_data`` (``{}`` if none, or
+    if it is not a JSON object of counts)."""
     try:
         value = json.loads((custom_data or {}).get(key) or '{}')
-    except (TypeError, ValueError):
+        return {str(t): int(n) for t, n in value.items()} if isinstance(value, dict) else {}
+    except (TypeError, ValueError, RecursionError):
         return {}
-    return {str(t): int(n) for t, n in value.items()} if isinstance(value, dict) else {}

@@ -11,8 +11,9 @@
   summary, after which reading is indexed again);
 - sqlite3: rosbag2's tables, with SQL.
 
-Every problem a user can cause (missing path, foreign file, corrupt data) raises
-:class:`~bicopter_bags.errors.BagError` with one line naming the file.
+Every problem a user can cause (missing path, foreign file, corrupt data, a bag directory's
+``metadata.yaml`` that cannot be used) raises :class:`~bicopter_bags.errors.BagError` with one
+line naming the file. Beside a storage file given on its own, ``metadata.yaml`` is optional.
 """
 
 from contextlib import contextmanager
@@ -28,7 +29,7 @@ from mcap.records import Channel, Header, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 
 from .errors import BagError, reason
-from .metadata import qos_list, read_metadata
+from .metadata import MetadataError, qos_list, read_metadata
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 STORAGE_SUFFIXES = ('.mcap', '.db3')
@@ -113,9 +114,13 @@ def open_bag(path):
                             f'`bicopter bag repair {path}`)' if files else ')'))
         if not files:
             raise BagError(f'{path}: no .mcap or .db3 file in the bag directory')
-        metadata = read_metadata(path)
+        try:
+            metadata = read_metadata(path)
+        except MetadataError as exc:
+            raise BagError(f'{path / "metadata.yaml"}: {exc}; `bicopter bag repair {path}` '
+                           'rewrites it from the storage file') from None
     elif path.suffix in STORAGE_SUFFIXES:
-        files, metadata = [path], read_metadata(path.parent)
+        files, metadata = [path], _metadata_beside(path)
     else:
         raise BagError(f'{path}: not a bag (expected a bag directory, .mcap or .db3)')
     if files[0].suffix == '.db3':
@@ -123,6 +128,15 @@ def open_bag(path):
     else:
         bag = _open_mcap(path, files, metadata)
     yield bag
+
+
+def _metadata_beside(storage_file):
+    """The ``metadata.yaml`` next to a storage file given on its own: optional, so one that
+    cannot be used is left out (the directory need not be the file's bag)."""
+    try:
+        return read_metadata(storage_file.parent)
+    except MetadataError:
+        return {}
 
 
 def iter_messages(bag, topics=None):

@@ -22,8 +22,8 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 
 from .errors import BagError, reason
-from .metadata import Topic, metadata_dict, metadata_text, qos_list, read_metadata, \
-    write_metadata
+from .metadata import MetadataError, Topic, metadata_dict, metadata_text, qos_list, \
+    read_metadata, write_metadata
 from .reader import MCAP_MAGIC, storage_files
 from .writer import McapStorage
 
@@ -33,11 +33,17 @@ class RepairReport:
     path: Path
     messages: int
     topics: int
-    problem: str
+    problem: str               # why reading stopped before the end of the file ('' if it did not)
+    metadata_problem: str = ''  # why the old metadata.yaml could not be used ('' if it could)
 
     def __str__(self):
         what = f'{self.path}: {self.messages} messages on {self.topics} topics recovered'
-        return what + (f' (stopped at: {self.problem})' if self.problem else '')
+        if self.problem:
+            what += f' (stopped at: {self.problem})'
+        if self.metadata_problem:
+            what += (f'; the old metadata.yaml could not be used ({self.metadata_problem}): '
+                     "rewritten from the file, without the recorder's counts")
+        return what
 
 
 @dataclass
@@ -93,9 +99,15 @@ def repair(path):
         raise BagError(f'{bag_dir}: no .mcap or .db3 file to repair')
     storage_file = files[0]
     try:
+        old = read_metadata(bag_dir)
+        unusable = ''
+    except MetadataError as exc:  # what repair is for: rewritten from the storage file
+        old, unusable = {}, str(exc)
+    try:
         if storage_file.suffix == '.db3':
-            return _repair_sqlite(bag_dir, storage_file)
-        return _repair_mcap(bag_dir, storage_file)
+            report = _repair_sqlite(bag_dir, storage_file, old.get('custom_data'))
+        else:
+            report = _repair_mcap(bag_dir, storage_file, old.get('custom_data'))
     except OSError as exc:
         if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
             raise BagError(f'{storage_file}: no room to write the repaired copy beside it '
@@ -104,6 +116,8 @@ def repair(path):
                 from None
         raise BagError(f'{storage_file}: cannot repair ({reason(exc)}); the original is '
                        'untouched') from None
+    report.metadata_problem = unusable
+    return report
 
 
 def _mib(n):
@@ -119,9 +133,8 @@ def _free_name(path):
     return path.with_name(f'{path.name}.{n}')
 
 
-def _repair_mcap(bag_dir, mcap):
+def _repair_mcap(bag_dir, mcap, custom_data):
     found = salvage_mcap(mcap)
-    old = read_metadata(bag_dir)
     topics = []
     for cid, channel in sorted(found.channels.items()):
         schema = found.schemas.get(channel.schema_id)
@@ -146,7 +159,7 @@ def _repair_mcap(bag_dir, mcap):
             storage.write(topic.id, log_time, data, sequence)
             topic.count += 1
         meta = metadata_dict('mcap', mcap.name, topics, kept[0][0] if kept else 0,
-                             kept[-1][0] if kept else 0, old.get('custom_data'))
+                             kept[-1][0] if kept else 0, custom_data)
         storage.close(metadata_text(meta))
         storage = None
         orig = _free_name(mcap.with_name(mcap.name + '.orig'))
@@ -161,11 +174,15 @@ def _repair_mcap(bag_dir, mcap):
             storage.abandon()
         new.unlink(missing_ok=True)
         raise
-    write_metadata(bag_dir, meta)
+    try:
+        write_metadata(bag_dir, meta)
+    except OSError as exc:  # the storage file is whole already: say so, not "untouched"
+        raise BagError(f'{bag_dir / "metadata.yaml"}: cannot be written ({reason(exc)}); '
+                       f'{mcap.name} is repaired, the original kept as {orig.name}') from None
     return RepairReport(bag_dir, len(kept), len(topics), found.problem)
 
 
-def _repair_sqlite(bag_dir, db3):
+def _repair_sqlite(bag_dir, db3, custom_data):
     try:
         conn = sqlite3.connect(str(db3))
         rows = conn.execute('SELECT id, name, type, serialization_format, '
@@ -177,6 +194,6 @@ def _repair_sqlite(bag_dir, db3):
         raise BagError(f'{db3}: not a readable rosbag2 sqlite3 file ({reason(exc)})') from None
     topics = [Topic(i, n, t, '', h, qos_list(q), f, counts.get(i, 0))
               for i, n, t, f, q, h in rows]
-    custom = read_metadata(bag_dir).get('custom_data')
-    write_metadata(bag_dir, metadata_dict('sqlite3', db3.name, topics, t0 or 0, t1 or 0, custom))
+    write_metadata(bag_dir, metadata_dict('sqlite3', db3.name, topics, t0 or 0, t1 or 0,
+                                          custom_data))
     return RepairReport(bag_dir, sum(counts.values()), len(topics), '')

@@ -1,0 +1,76 @@
+"""``bicopter bag info``, ``analyze`` and ``replay`` on a broken bag: one line on stderr, exit 1,
+no traceback, whatever is wrong with it."""
+
+import subprocess
+import sys
+
+import pytest
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+
+from bicopter_bags.writer import BagWriter
+from bicopter_bringup.cli.main import main as cli_main
+from bicopter_common.msgtypes import message_definition
+
+VERBS = {'info': ['bag', 'info'], 'analyze': ['analyze', '--no-plot'], 'replay': ['replay']}
+NESTED = '[' * 100_000 + ']' * 100_000
+
+
+def write_bag(path):
+    writer = BagWriter(path, fsync=False)
+    topic = writer.add_topic('/chatter', 'std_msgs/msg/String',
+                             *message_definition('std_msgs/msg/String'))
+    for i in range(5):
+        writer.write(topic, 1_000_000_000 + i, serialize_message(String(data=str(i))))
+    writer.close()
+    return path
+
+
+def broken_bags(tmp_path):
+    """``{case: path}``: a deeply nested and a malformed metadata.yaml, random bytes, an empty
+    and a truncated storage file, no metadata, an empty directory."""
+    bags = {}
+    bad_int = 'rosbag2_bagfile_information: {message_count: !!int 0x}'
+    for case, text in (('nested metadata', NESTED), ('bad tagged value', bad_int)):
+        bag = write_bag(tmp_path / case.replace(' ', '_'))
+        (bag / 'metadata.yaml').write_text(text)
+        bags[case] = bag
+    junk = tmp_path / 'junk.mcap'
+    junk.write_bytes(bytes(range(256)) * 4)
+    bags['random bytes'] = junk
+    empty = tmp_path / 'empty.mcap'
+    empty.write_bytes(b'')
+    bags['empty file'] = empty
+    whole = write_bag(tmp_path / 'whole') / 'whole.mcap'
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(whole.read_bytes()[:40])
+    bags['truncated file'] = cut
+    no_meta = write_bag(tmp_path / 'no_meta')
+    (no_meta / 'metadata.yaml').unlink()
+    bags['no metadata'] = no_meta
+    (tmp_path / 'empty_dir').mkdir()
+    bags['empty directory'] = tmp_path / 'empty_dir'
+    return bags
+
+
+@pytest.mark.parametrize('verb', list(VERBS))
+def test_every_broken_bag_is_one_line(tmp_path, capsys, verb):
+    for case, bag in broken_bags(tmp_path).items():
+        assert cli_main([*VERBS[verb], str(bag)]) == 1, case
+        captured = capsys.readouterr()
+        err = captured.err.strip()
+        assert err.startswith('error: ') and '\n' not in err, (case, err)
+        assert bag.name in err, (case, err)
+
+
+def test_a_nested_metadata_yaml_is_one_line_as_a_user_sees_it(tmp_path):
+    """Issue 25: 2 995 lines of RecursionError traceback from each of the three commands."""
+    bag = write_bag(tmp_path / 'bag')
+    (bag / 'metadata.yaml').write_text(NESTED)
+    for verb, argv in VERBS.items():
+        done = subprocess.run([sys.executable, '-m', 'bicopter_bringup.cli.main', *argv,
+                               str(bag)], capture_output=True, text=True, timeout=120)
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 1 and len(lines) == 1, (verb, done.stderr[-2000:])
+        assert 'metadata.yaml' in lines[0] and 'nested too deeply' in lines[0], lines
+        assert 'bag repair' in lines[0]
