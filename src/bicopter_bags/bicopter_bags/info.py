@@ -3,11 +3,13 @@
 The counts and times are those of the storage file (:mod:`bicopter_bags.reader`), so a bag whose
 recorder was killed is not under-counted by a ``metadata.yaml`` that lags the file. After the
 lines ``ros2 bag info`` prints come what the recorder counted (publisher sequence gaps,
-:mod:`bicopter_bags.missed`) and, for an unfinished file or a stale ``metadata.yaml``, a note.
+:mod:`bicopter_bags.missed`), who is writing the bag when a recorder still is (its lock,
+:mod:`bicopter_bags.lock`), and, for an unfinished file or a stale ``metadata.yaml``, a note.
 """
 
 import datetime
 
+from .lock import lock_holder
 from .metadata import BEFORE_KEY, MISSED_KEY, counted
 from .reader import open_bag
 
@@ -28,7 +30,8 @@ def _stamp(ns):
 
 
 def bag_info(path):
-    """What ``ros2 bag info`` shows, as a dict (plus ``missed``, ``before``, ``notes``)."""
+    """What ``ros2 bag info`` shows, as a dict (plus ``missed``, ``before``, ``notes`` and
+    ``writer``: who is writing the bag now, None when nobody is)."""
     with open_bag(path) as bag:
         topics = {}
         for conn in bag.connections:
@@ -38,14 +41,19 @@ def bag_info(path):
                                                    conn.serialization_format})
             t['count'] += conn.msgcount
         count = bag.message_count
+        holder = lock_holder(path)
+        writing = holder is not None and holder.live
         notes = []
-        if not bag.finished:
+        if not bag.finished and not writing:
             notes.append('unfinished MCAP file (no summary: the recorder was killed or the '
                          'disk filled up); counted from its complete chunks' +
                          (f', reading stopped at: {bag.problem}' if bag.problem else '') +
                          f'; `bicopter bag repair {path}` adds the index')
+        if holder is not None and not holder.live:
+            notes.append(f'its lock file names {holder}, which ended without closing the bag; '
+                         f'`bicopter bag repair {path}` finishes it')
         meta_count = bag.metadata.get('message_count')
-        if isinstance(meta_count, int) and meta_count != count:
+        if isinstance(meta_count, int) and meta_count != count and not writing:
             notes.append(f'metadata.yaml says {meta_count} messages (as of the last flush), the '
                          f'file holds {count}; `bicopter bag repair {path}` rewrites it')
         return {
@@ -59,6 +67,7 @@ def bag_info(path):
             'message_count': count,
             'topics': sorted(topics.values(), key=lambda t: t['name']),
             'finished': bag.finished,
+            'writer': str(holder) if writing else None,
             'missed': counted(bag.custom_data, MISSED_KEY),
             'before': counted(bag.custom_data, BEFORE_KEY),
             'notes': notes,
@@ -93,6 +102,9 @@ def format_info(info):
     if before:
         lines.append('Before start:      published before the recorder subscribed: ' +
                      ', '.join(f'{t} {n}' for t, n in before.items()))
+    if info.get('writer'):
+        lines.append(f'Being written:     by {info["writer"]}: counted as of its last flush '
+                     '(`bag repair` and `replay` refuse it until it has stopped)')
     for note in info.get('notes') or []:
         lines.append(f'Note:              {note}')
     return '\n'.join(lines)

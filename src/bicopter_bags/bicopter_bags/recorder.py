@@ -82,14 +82,15 @@ class Recording:
     """One bag being recorded.
 
     ``custom_data()`` (optional) returns the bag's ``custom_data`` (str → str), asked at every
-    flush. ``clock()`` gives monotonic seconds (injected for tests).
+    flush. ``clock()`` gives monotonic seconds (injected for tests). ``holder`` is what the bag's
+    lock file names while it is recorded (:mod:`bicopter_bags.lock`).
     """
 
     def __init__(self, path, storage='mcap', flush_interval=0.25, fsync=True,
-                 custom_data=None, clock=time.monotonic):
+                 custom_data=None, clock=time.monotonic, holder='recorder'):
         self.clock = clock
         self.flush_interval = float(flush_interval)
-        self.writer = BagWriter(path, storage, fsync=fsync)
+        self.writer = BagWriter(path, storage, fsync=fsync, holder=holder)
         self.path = self.writer.path
         self.custom_data = custom_data
         self.flushes = 0

@@ -148,7 +148,8 @@ class RecorderNode(Node):
         missed = MissedCounter()
         try:
             recording = Recording(path, p['storage'], p['flush_interval'], fsync=p['fsync'],
-                                  custom_data=lambda: _custom_data(missed))
+                                  custom_data=lambda: _custom_data(missed),
+                                  holder=f'recorder node {self.get_fully_qualified_name()}')
         except (BagError, OSError) as exc:
             return False, f'cannot create bag {path}: {exc}'
         recording.start()

@@ -7,7 +7,9 @@ the original (``<name>.mcap.repairing``) with the bag writer, which is fsynced; 
 original renamed to ``<name>.mcap.orig`` (``.orig.2``, … if that exists: an earlier original is
 never overwritten) and the new file put in its place, and ``metadata.yaml`` rewritten. If
 anything fails on the way (a full disk), the new file is removed and the original stays as it
-was. For sqlite3 the database is recounted and ``metadata.yaml`` rewritten.
+was. For sqlite3 the database is recounted and ``metadata.yaml`` rewritten. A bag that a running
+recorder holds (:mod:`bicopter_bags.lock`) is refused: renaming its file would leave the
+recorder writing the renamed one.
 """
 
 from dataclasses import dataclass
@@ -22,6 +24,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 
 from .errors import BagError, reason
+from .lock import BagLock
 from .metadata import MetadataError, Topic, metadata_dict, metadata_text, qos_list, \
     read_metadata, write_metadata
 from .reader import MCAP_MAGIC, storage_files
@@ -84,11 +87,17 @@ def salvage_mcap(path):
     return out
 
 
+REFUSAL = ('repair it once the recording has stopped (a recorder that stops closes its bag '
+           'whole: no repair needed)')
+
+
 def repair(path):
     """Make a bag whole: rebuild its storage file's index/summary and ``metadata.yaml``.
 
     ``path`` is a bag directory (or its ``.mcap``/``.db3``). Returns a :class:`RepairReport`;
-    raises :class:`BagError` (one line) when it cannot, leaving the bag as it was.
+    raises :class:`BagError` (one line) when it cannot, leaving the bag as it was: also when a
+    live process holds the bag's lock (a recorder still writing it, :mod:`bicopter_bags.lock`).
+    The lock is held while repairing, and a stale lock file is removed.
     """
     path = Path(path)
     bag_dir = path if path.is_dir() else path.parent
@@ -103,7 +112,9 @@ def repair(path):
         unusable = ''
     except MetadataError as exc:  # what repair is for: rewritten from the storage file
         old, unusable = {}, str(exc)
+    lock = None
     try:
+        lock = BagLock.acquire(bag_dir, 'bicopter bag repair', REFUSAL)
         if storage_file.suffix == '.db3':
             report = _repair_sqlite(bag_dir, storage_file, old.get('custom_data'))
         else:
@@ -116,6 +127,9 @@ def repair(path):
                 from None
         raise BagError(f'{storage_file}: cannot repair ({reason(exc)}); the original is '
                        'untouched') from None
+    finally:
+        if lock is not None:
+            lock.release()  # also removes a lock file a killed recorder left
     report.metadata_problem = unusable
     return report
 

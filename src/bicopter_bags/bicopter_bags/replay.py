@@ -4,14 +4,18 @@ A message recorded at bag time ``t`` (ns) is due at wall time
 ``wall_start + (t − bag_start − start_offset) / rate`` (seconds, monotonic clock); messages
 before ``bag_start + start_offset`` are skipped. ``/clock`` carries the bag time that maps to
 now. A recorded ``/clock`` topic is left out unless asked for, since the replay publishes its own.
+A bag that a running recorder holds (:mod:`bicopter_bags.lock`) is refused.
 """
 
 from dataclasses import dataclass
 
 from .errors import BagError
+from .lock import check_not_recorded
 from .reader import check_topics, iter_messages, open_bag
 
 CLOCK_TOPIC = '/clock'
+# a replay into the graph that records the bag would be recorded into it again
+REFUSAL = 'replay it once the recording has stopped'
 
 
 @dataclass
@@ -29,6 +33,7 @@ class BagSource:
 
     def __init__(self, path, topics=None, include_clock=False):
         self.path = path
+        check_not_recorded(path, REFUSAL)
         wanted = [t if t.startswith('/') else '/' + t for t in (topics or []) if t]
         with open_bag(path) as reader:
             if wanted:

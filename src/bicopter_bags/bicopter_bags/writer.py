@@ -11,7 +11,8 @@
   by scanning, and which :func:`bicopter_bags.repair.repair` adds. Close writes the summary.
 - **sqlite3**: rosbag2's schema (version 4 tables), one transaction per flush.
 
-``metadata.yaml`` is rewritten atomically after every flush and at close. A write that fails
+``metadata.yaml`` is rewritten atomically after every flush and at close. While a bag is
+written its directory's lock is held (:mod:`bicopter_bags.lock`). A write that fails
 (a full disk: ``ENOSPC``) raises ``OSError`` from :meth:`BagWriter.write` or
 :meth:`BagWriter.flush`; :meth:`BagWriter.abandon` then cuts the file back to its last complete
 flush and closes it, so everything flushed before stays readable.
@@ -25,6 +26,7 @@ import threading
 from mcap.writer import CompressionType, Writer
 
 from .errors import BagError
+from .lock import BagLock
 from .metadata import (LIBRARY, METADATA_VERSION, ROS_DISTRO, Topic, complete_qos,
                        metadata_dict, metadata_text, qos_yaml, write_metadata)
 
@@ -201,28 +203,35 @@ class BagWriter:
     """A rosbag2 bag directory being written: topics, messages, flushes, ``metadata.yaml``.
 
     ``path`` must not exist. Timestamps are integer nanoseconds (receive time on the recorder's
-    clock). ``custom_data`` (str → str) goes into ``metadata.yaml`` at every flush. Not
+    clock). ``custom_data`` (str → str) goes into ``metadata.yaml`` at every flush. From creation
+    to :meth:`close` (or :meth:`abandon`) the bag's lock is held in ``holder``'s name
+    (:mod:`bicopter_bags.lock`), so ``bag repair`` and ``replay`` leave it alone. Not
     thread-safe: the caller serialises calls. An ``OSError`` (a full disk) propagates; call
     :meth:`abandon` then.
     """
 
-    def __init__(self, path, storage='mcap', fsync=True, custom_data=None):
+    def __init__(self, path, storage='mcap', fsync=True, custom_data=None, holder='bag writer'):
         if storage not in STORAGES:
             raise BagError(f'{path}: unknown storage {storage!r} (mcap or sqlite3)')
         self.path = Path(path)
         if self.path.exists():
             raise BagError(f'{self.path}: exists already, not overwriting')
         self.path.mkdir(parents=True)
-        suffix, cls = STORAGES[storage]
-        self.storage_id = storage
-        self.file_name = self.path.name + suffix
-        self.storage = cls(self.path / self.file_name, fsync=fsync)
-        self.topics = {}
-        self.custom_data = dict(custom_data or {})
-        self.start_ns = None
-        self.end_ns = None
-        self.closed = False
-        write_metadata(self.path, self.metadata())
+        self.lock = BagLock.acquire(self.path, holder)  # a new directory: nobody else holds it
+        try:
+            suffix, cls = STORAGES[storage]
+            self.storage_id = storage
+            self.file_name = self.path.name + suffix
+            self.storage = cls(self.path / self.file_name, fsync=fsync)
+            self.topics = {}
+            self.custom_data = dict(custom_data or {})
+            self.start_ns = None
+            self.end_ns = None
+            self.closed = False
+            write_metadata(self.path, self.metadata())
+        except BaseException:
+            self.lock.release()
+            raise
 
     def add_topic(self, name, type_name, definition, type_hash, offered_qos=()):
         """Register a topic; returns its :class:`Topic` (pass it to :meth:`write`)."""
@@ -252,18 +261,23 @@ class BagWriter:
         write_metadata(self.path, self.metadata())
 
     def close(self):
+        """Finish the storage file and ``metadata.yaml``, then release the bag's lock."""
         if self.closed:
             return
         self.closed = True
-        meta = self.metadata()
-        self.storage.close(metadata_text(meta))
-        write_metadata(self.path, meta)
+        try:
+            meta = self.metadata()
+            self.storage.close(metadata_text(meta))
+            write_metadata(self.path, meta)
+        finally:
+            self.lock.release()
 
     def abandon(self):
         """Stop after a failed write, keeping the file as of the last flush (nothing raises)."""
         if not self.closed:
             self.closed = True
             self.storage.abandon()
+            self.lock.release()
 
     @property
     def message_count(self):

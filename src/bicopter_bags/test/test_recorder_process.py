@@ -1,16 +1,19 @@
 """The ``recorder`` node as a process: reliable topics, services, SIGTERM, SIGKILL, missed
-messages counted, a full disk."""
+messages counted, a full disk, a bag held while it is recorded."""
 
 import signal
 import sys
 import time
 
+import pytest
 import yaml
 from std_srvs.srv import Trigger
 
+from bicopter_bags.errors import BagError
 from bicopter_bags.info import bag_info
 from bicopter_bags.reader import deserializer, iter_messages, open_bag
 from bicopter_bags.repair import repair
+from bicopter_bags.replay import BagSource
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 
 # Publishes exactly COUNT reliable messages once a subscriber (the recorder) has matched, then
@@ -149,6 +152,38 @@ def test_sigkill_loses_at_most_the_last_flush_interval(ros_graph, tmp_path):  # 
     report = repair(bag)  # and repair keeps all of it
     assert report.messages >= 300
     assert [m.data for m in recorded(bag)['/counter']] == list(range(300))
+
+
+def test_a_bag_being_recorded_is_not_repaired_or_replayed(ros_graph, tmp_path):  # noqa: F811
+    """Issue 25: ``bag repair`` renamed the live file and the recorder went on writing the
+    renamed one. Now repair and replay refuse a bag its recorder still holds, naming its PID;
+    the recording goes on in the same file; once the recorder is SIGKILLed the bag is no longer
+    held and repair takes it."""
+    recorder = start_recorder(ros_graph, tmp_path)
+    start_talker(ros_graph, 100)
+    bag = tmp_path / 'run'
+    probe = ros_graph.probe
+    probe.wait_until(lambda: flushed_count(bag, '/counter') >= 100, timeout=60,
+                     what='100 messages flushed')
+    inode = (bag / 'run.mcap').stat().st_ino
+    for refused in (lambda: repair(bag), lambda: BagSource(bag)):
+        with pytest.raises(BagError) as err:
+            refused()
+        message = str(err.value)
+        assert f'recorder node /recorder (PID {recorder.pid}' in message, message
+        assert '\n' not in message
+    assert sorted(p.name for p in bag.iterdir()) == ['.bicopter.lock', 'metadata.yaml',
+                                                     'run.mcap']
+    assert f'PID {recorder.pid}' in bag_info(bag)['writer']
+    imu = len(recorded(bag)['/imu/data_raw'])
+    probe.wait_until(lambda: len(recorded(bag)['/imu/data_raw']) > imu, timeout=60,
+                     what='the recording to go on')
+    assert (bag / 'run.mcap').stat().st_ino == inode
+    recorder.signal(signal.SIGKILL)
+    recorder.proc.wait(10)
+    assert bag_info(bag)['writer'] is None
+    assert repair(bag).messages >= 100 + imu
+    assert [m.data for m in recorded(bag)['/counter']] == list(range(100))
 
 
 def recorder_status(box):

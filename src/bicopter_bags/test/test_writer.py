@@ -112,8 +112,10 @@ def test_info_counts_the_file_not_a_stale_metadata_yaml(tmp_path, write_bag, rea
     writer.write(writer.topics['/chatter'], 3_000_000_000, serialize_message(String(data='x')))
     writer.flush()
     (tmp_path / 'bag' / 'metadata.yaml').write_text(stale)
-    held = len(read_all(tmp_path / 'bag'))
-    info = bag_info(tmp_path / 'bag')
+    killed = tmp_path / 'killed'
+    shutil.copytree(tmp_path / 'bag', killed)  # the disk as a kill leaves it: nobody holds it
+    held = len(read_all(killed))
+    info = bag_info(killed)
     assert info['message_count'] == held == 40 + 20 + 1
     assert 'metadata.yaml says' in format_info(info)
     counts = {t['name']: t['count'] for t in info['topics']}

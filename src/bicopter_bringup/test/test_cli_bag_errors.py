@@ -74,3 +74,39 @@ def test_a_nested_metadata_yaml_is_one_line_as_a_user_sees_it(tmp_path):
         assert done.returncode == 1 and len(lines) == 1, (verb, done.stderr[-2000:])
         assert 'metadata.yaml' in lines[0] and 'nested too deeply' in lines[0], lines
         assert 'bag repair' in lines[0]
+
+
+# Writes a bag with one flushed message and holds it until killed.
+WRITER = '''
+import sys, time
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+from bicopter_bags.writer import BagWriter
+from bicopter_common.msgtypes import message_definition
+w = BagWriter(sys.argv[1], fsync=False, holder='recorder node /recorder')
+t = w.add_topic('/chatter', 'std_msgs/msg/String', *message_definition('std_msgs/msg/String'))
+w.write(t, 1_000_000_000, serialize_message(String(data='x')))
+w.flush()
+print('READY', flush=True)
+time.sleep(600)
+'''
+
+
+def test_repair_and_replay_of_a_bag_being_written_are_one_line(tmp_path, capsys):
+    bag = tmp_path / 'live'
+    proc = subprocess.Popen([sys.executable, '-c', WRITER, str(bag)], stdout=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.stdout.readline().strip() == 'READY'
+        for argv in (['bag', 'repair'], ['replay'], ['bag', 'play']):
+            assert cli_main([*argv, str(bag)]) == 1, argv
+            err = capsys.readouterr().err.strip()
+            assert err.startswith(f'error: {bag}: being written by recorder node /recorder '
+                                  f'(PID {proc.pid}') and '\n' not in err, err
+        assert cli_main(['bag', 'info', str(bag)]) == 0
+        assert f'Being written:     by recorder node /recorder (PID {proc.pid}' in \
+            capsys.readouterr().out
+    finally:
+        proc.kill()
+        proc.wait(30)
+    assert not (bag / 'live.mcap.orig').exists()

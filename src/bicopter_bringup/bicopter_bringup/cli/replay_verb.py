@@ -5,6 +5,8 @@ import sys
 from bicopter_common.run import main as run_main
 from bicopter_bags.errors import BagError
 from bicopter_bags.info import bag_info
+from bicopter_bags.lock import check_not_recorded
+from bicopter_bags.replay import REFUSAL
 
 HELP = 'play a bag back with its timing and /clock (`ros2 bag play`)'
 
@@ -43,7 +45,8 @@ def replay_ros_args(args):
 
 def main(args):
     try:
-        bag_info(args.bag)  # a broken bag is one line here, before any node starts
+        bag_info(args.bag)  # a broken or recorded bag is one line here, before any node starts
+        check_not_recorded(args.bag, REFUSAL)
     except BagError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1
