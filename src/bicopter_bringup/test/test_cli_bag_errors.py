@@ -5,8 +5,8 @@ import subprocess
 import sys
 
 import pytest
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import serialize_message
-from std_msgs.msg import String
 
 from bicopter_bags.writer import BagWriter
 from bicopter_bringup.cli.main import main as cli_main
@@ -14,14 +14,14 @@ from bicopter_common.msgtypes import message_definition
 
 VERBS = {'info': ['bag', 'info'], 'analyze': ['analyze', '--no-plot'], 'replay': ['replay']}
 NESTED = '[' * 100_000 + ']' * 100_000
+TYPE = 'geometry_msgs/msg/Vector3Stamped'
 
 
 def write_bag(path):
     writer = BagWriter(path, fsync=False)
-    topic = writer.add_topic('/chatter', 'std_msgs/msg/String',
-                             *message_definition('std_msgs/msg/String'))
+    topic = writer.add_topic('/attitude', TYPE, *message_definition(TYPE))
     for i in range(5):
-        writer.write(topic, 1_000_000_000 + i, serialize_message(String(data=str(i))))
+        writer.write(topic, 1_000_000_000 + i, serialize_message(Vector3Stamped()))
     writer.close()
     return path
 
@@ -79,13 +79,14 @@ def test_a_nested_metadata_yaml_is_one_line_as_a_user_sees_it(tmp_path):
 # Writes a bag with one flushed message and holds it until killed.
 WRITER = '''
 import sys, time
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.serialization import serialize_message
-from std_msgs.msg import String
 from bicopter_bags.writer import BagWriter
 from bicopter_common.msgtypes import message_definition
 w = BagWriter(sys.argv[1], fsync=False, holder='recorder node /recorder')
-t = w.add_topic('/chatter', 'std_msgs/msg/String', *message_definition('std_msgs/msg/String'))
-w.write(t, 1_000_000_000, serialize_message(String(data='x')))
+TYPE = 'geometry_msgs/msg/Vector3Stamped'
+t = w.add_topic('/attitude', TYPE, *message_definition(TYPE))
+w.write(t, 1_000_000_000, serialize_message(Vector3Stamped()))
 w.flush()
 print('READY', flush=True)
 time.sleep(600)
