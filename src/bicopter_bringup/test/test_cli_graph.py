@@ -163,7 +163,9 @@ def test_rate_meter():
 
 
 def test_cli_uses_loopback_discovery():
-    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    from bicopter_common.env import PROFILE
+    assert os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(PROFILE)
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SYSTEM_DEFAULT'
 
 
 def interface_table_types():

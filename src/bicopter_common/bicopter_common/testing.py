@@ -61,8 +61,6 @@ class RosProcess:
         """``process_group``: join that process group (as the children of ``ros2 launch`` share
         the terminal's) instead of starting a new session."""
         env = ros_environment(domain_id=domain_id)
-        env['ROS_DOMAIN_ID'] = str(domain_id)
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         env.update(extra_env or {})
         self.argv = list(argv)
         self.log_path = Path(log_path)
@@ -129,8 +127,7 @@ class GraphProbe:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+        os.environ.update(ros_environment(domain_id=domain_id))
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node(name, context=self.context)
