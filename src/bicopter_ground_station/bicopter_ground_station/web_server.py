@@ -21,10 +21,13 @@ frames/s) and ``state`` events when the state changes; a value that is not finit
 sensor) goes out as ``null``. Each stream is one server thread that ends when the tab closes (the
 next write fails) or the server stops, so a closed tab costs nothing.
 
-Bounded: at most ``max_connections`` connections at a time (more get 503 at once), and a
-connection that sends nothing for ``idle_timeout`` s (a half-open client, an idle keep-alive) or
-whose stream is not read for that long is closed. A body that is not usable JSON — malformed, too
-deep, an integer too long to convert — gets 400 with the reason.
+Bounded: at most ``max_connections`` connections at a time, in a pool that sheds idle ones first
+(:mod:`.connection_pool`): a new connection that finds it full takes the place of the one that
+has waited longest for its request (a half-open client, an idle keep-alive), and gets 503 only
+when every connection is busy answering. A request must arrive whole within
+``request_timeout`` s of its connection starting to wait for it, and a connection whose writes
+block for ``idle_timeout`` s (a stream that is not read) is closed. A body that is not usable
+JSON — malformed, too deep, an integer too long to convert — gets 400 with the reason.
 """
 
 import json
@@ -32,14 +35,21 @@ from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import math
 from pathlib import Path
+import sys
 import threading
 from urllib.parse import parse_qs, urlsplit
 
+from .connection_pool import BUSY, READING, WAITING, ConnectionPool
 from .telemetry import SIGNS
 
 MAX_BODY = 64 * 1024
 MAX_CONNECTIONS = 32
-IDLE_TIMEOUT = 30.0  # s
+IDLE_TIMEOUT = 30.0  # s a write may block (a stream not read) before the connection is closed
+REQUEST_TIMEOUT = 10.0  # s for a request to arrive whole once its connection waits for it
+# the kernel's queue of connections not yet accepted: a burst (a flood of half-open clients)
+# waits there instead of having its SYNs dropped, which would delay a real client's connect by
+# the 1 s SYN retry (Linux caps it at net.core.somaxconn)
+ACCEPT_QUEUE = 1024
 CONTENT_TYPES = {
     '.html': 'text/html; charset=utf-8',
     '.js': 'text/javascript; charset=utf-8',
@@ -158,7 +168,8 @@ class GroundStationServer:
     """Serve ``web_dir`` and the API of ``backend`` on ``host:port`` (port 0 = any free one)."""
 
     def __init__(self, backend, web_dir, host='127.0.0.1', port=8080, default_rate=30.0,
-                 max_rate=60.0, max_connections=MAX_CONNECTIONS, idle_timeout=IDLE_TIMEOUT):
+                 max_rate=60.0, max_connections=MAX_CONNECTIONS, idle_timeout=IDLE_TIMEOUT,
+                 request_timeout=REQUEST_TIMEOUT):
         self.backend = backend
         self.web_dir = Path(web_dir)
         self.files = {'/' + p.name: p for p in self.web_dir.iterdir() if p.is_file()}
@@ -170,7 +181,8 @@ class GroundStationServer:
         self.clients = 0
         self._clients_lock = threading.Lock()
         handler = type('Handler', (_Handler,), {'station': self, 'timeout': idle_timeout})
-        self.httpd = _BoundedServer((host, port), handler, max_connections)
+        self.httpd = _BoundedServer((host, port), handler,
+                                    ConnectionPool(max_connections, request_timeout))
         self._thread = None
 
     @property
@@ -203,44 +215,77 @@ class GroundStationServer:
 
 
 class _BoundedServer(ThreadingHTTPServer):
-    """One thread per connection, at most ``max_connections`` of them; the rest get 503."""
+    """One thread per connection in a :class:`~.connection_pool.ConnectionPool`: when it is full
+    a newcomer sheds the longest-waiting idle connection, and gets 503 only when all are busy."""
 
     daemon_threads = True
+    request_queue_size = ACCEPT_QUEUE
 
-    def __init__(self, address, handler, max_connections):
-        # the kernel's queue of connections not yet accepted (socketserver's default is 5): a
-        # burst up to the limit waits there while the accept loop is busy, instead of being
-        # reset (seen: 2 of 20 simultaneous requests reset on a loaded machine)
-        self.request_queue_size = max(64, 2 * max_connections)
-        self._slots = threading.BoundedSemaphore(max_connections)
-        self._count_lock = threading.Lock()
-        self.active = 0  # connections being served
-        self.turned_away = 0
+    def __init__(self, address, handler, pool):
+        self.pool = pool
+        # handler threads, the pool's and those of shed connections still winding down
+        self._handler_slots = threading.BoundedSemaphore(2 * pool.capacity)
         super().__init__(address, handler)
 
-    def _count(self, delta):
-        with self._count_lock:
-            self.active += delta
+    @property
+    def active(self):
+        """Connections being served."""
+        return len(self.pool)
+
+    @property
+    def turned_away(self):
+        return self.pool.turned_away
+
+    def service_actions(self):
+        """Called by the accept loop at least every poll interval (0.5 s): request deadlines."""
+        self.pool.expire()
 
     def process_request(self, request, client_address):
-        if not self._slots.acquire(blocking=False):
-            self.turned_away += 1
-            try:
-                request.sendall(b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n'
-                                b'Connection: close\r\n\r\n')
-            except OSError:
-                pass
-            self.shutdown_request(request)
+        if not self.pool.admit(request):
+            self._refuse(request)
             return
-        self._count(+1)
+        # shed connections end at once; should many still be winding down, wait for them
+        if not self._handler_slots.acquire(timeout=1.0):
+            self.pool.remove(request)
+            self._refuse(request)
+            return
         super().process_request(request, client_address)
+
+    def _refuse(self, request):
+        try:
+            request.sendall(b'HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n'
+                            b'Connection: close\r\n\r\n')
+        except OSError:
+            pass
+        self.shutdown_request(request)
 
     def process_request_thread(self, request, client_address):
         try:
             super().process_request_thread(request, client_address)
         finally:
-            self._count(-1)
-            self._slots.release()
+            self.pool.remove(request)
+            self._handler_slots.release()
+
+    def handle_error(self, request, client_address):
+        if isinstance(sys.exc_info()[1], OSError):
+            return  # a connection shed, reset by its client or timed out: nothing to report
+        super().handle_error(request, client_address)
+
+
+class _BodyReader:
+    """The handler's ``rfile``: a body read completes the request (the pool's ``BUSY``)."""
+
+    def __init__(self, raw, on_body):
+        self._raw = raw
+        self._on_body = on_body
+
+    def read(self, *args):
+        data = self._raw.read(*args)
+        self._on_body()
+        return data
+
+    def __getattr__(self, name):
+        return getattr(self._raw, name)
 
 
 class _Handler(BaseHTTPRequestHandler):
@@ -250,6 +295,34 @@ class _Handler(BaseHTTPRequestHandler):
 
     def log_message(self, format, *args):  # noqa: A002 (BaseHTTPRequestHandler's name)
         pass  # one line per request would flood the node's log at the page's polling rate
+
+    # -- connection states (the server's pool) -----------------------------------------------
+    def setup(self):
+        super().setup()
+        self.rfile = _BodyReader(self.rfile, lambda: self._mark(BUSY))
+
+    def _mark(self, state):
+        self.server.pool.mark(self.request, state)
+
+    def handle_one_request(self):
+        self._mark(WAITING)
+        try:
+            self.rfile.peek(1)  # blocks until the request's first byte (or the end) arrives
+        except OSError:  # timed out or reset: done with this connection
+            self.close_connection = True
+            return
+        self._mark(READING)
+        super().handle_one_request()
+
+    def parse_request(self):
+        ok = super().parse_request()
+        if ok and self.headers.get('Content-Length', '0').strip() in ('', '0'):
+            self._mark(BUSY)  # no body to wait for: the request is whole
+        return ok
+
+    def send_response(self, code, message=None):
+        self._mark(BUSY)  # answering (also a refusal before the body was read)
+        super().send_response(code, message)
 
     # -- replies ---------------------------------------------------------------------------------
     def _send(self, status, body, content_type):

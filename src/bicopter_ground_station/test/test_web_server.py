@@ -208,25 +208,92 @@ def test_unusable_json_bodies_get_400_with_a_reason(server, body):
     assert backend.calls == []
 
 
-def test_connections_are_bounded_and_idle_ones_closed():
-    """Half-open clients (connected, silent) cannot hold a thread each for ever: past
-    ``max_connections`` a connection gets 503 at once, and a silent one is closed after
-    ``idle_timeout``."""
+def test_idle_connections_are_shed_for_new_ones_and_busy_ones_bound_the_pool():
+    """At most ``max_connections``: a newcomer takes the place of the connection that has waited
+    longest for its request; only when every connection is busy (streams) is it turned away
+    with 503. A connection whose request does not arrive within ``request_timeout`` is
+    closed."""
     srv = GroundStationServer(FakeBackend(), share_dir('bicopter_ground_station') / 'web',
-                              port=0, max_connections=4, idle_timeout=1.0)
+                              port=0, max_connections=4, request_timeout=1.0)
     srv.start()
-    idle = []
+    host, port = srv.address
+    socks = []
     try:
         idle = [socket.create_connection(srv.address, timeout=30) for _ in range(4)]
+        socks += idle
         wait_until(lambda: srv.httpd.active == 4, 30, what='four connections served')
-        extra = socket.create_connection(srv.address, timeout=30)
-        assert extra.recv(4096).startswith(b'HTTP/1.1 503')
-        extra.close()
-        for sock in idle:
-            assert sock.recv(4096) == b'', 'an idle connection was not closed'
-        with urllib.request.urlopen(srv.url, timeout=30) as r:  # served again
+        with urllib.request.urlopen(srv.url, timeout=30) as r:  # sheds the oldest idle one
             assert r.status == 200
+        assert idle[0].recv(4096) == b'', 'the longest-waiting connection was not shed'
+        for sock in idle[1:]:  # the rest are closed at their request deadline
+            assert sock.recv(4096) == b'', 'an idle connection was not closed'
+        streams = [socket.create_connection(srv.address, timeout=30) for _ in range(4)]
+        socks += streams
+        for sock in streams:
+            sock.sendall(f'GET /events?rate=1 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
+            assert sock.recv(4096).startswith(b'HTTP/1.1 200')
+        extra = socket.create_connection(srv.address, timeout=30)
+        socks.append(extra)
+        assert extra.recv(4096).startswith(b'HTTP/1.1 503')  # every connection is busy
+        assert srv.httpd.turned_away == 1
     finally:
-        for sock in idle:
+        for sock in socks:
             sock.close()
+        srv.stop()
+
+
+def test_half_open_connections_do_not_deny_the_page():
+    """Issue 25: 300 half-open connections made a normal user get 503 for 30 s (threads
+    22 -> 54). Here 300 silent and 100 slow clients (a request line, then nothing) come first;
+    the page is still answered, with no more threads than the pool's bound."""
+    srv = GroundStationServer(FakeBackend(), share_dir('bicopter_ground_station') / 'web',
+                              port=0)
+    srv.start()
+    host, port = srv.address
+    threads_before = threading.active_count()
+    clients = []
+    try:
+        for k in range(400):
+            sock = socket.create_connection(srv.address, timeout=60)
+            if k >= 300:
+                sock.sendall(b'GET / HTTP/1.1\r\nHost: ')
+            clients.append(sock)
+        with urllib.request.urlopen(srv.url, timeout=60) as r:
+            assert r.status == 200 and b'Bicopter ground station' in r.read()
+        assert srv.httpd.active <= 32 and srv.httpd.turned_away == 0
+        assert threading.active_count() <= threads_before + 2 * 32
+    finally:
+        for sock in clients:
+            sock.close()
+        srv.stop()
+
+
+def test_a_client_that_trickles_its_request_is_cut_at_the_deadline():
+    """A per-read timeout does not stop a client that sends one byte now and then; the request
+    deadline does."""
+    srv = GroundStationServer(FakeBackend(), share_dir('bicopter_ground_station') / 'web',
+                              port=0, request_timeout=1.0)
+    srv.start()
+    sock = socket.create_connection(srv.address, timeout=30)
+    try:
+        sock.sendall(b'GET / HTTP/1.1\r\n')
+        sent = 0
+        start = time.monotonic()
+        while time.monotonic() - start < 60:
+            try:
+                sock.sendall(b'X')
+                sent += 1
+            except OSError:
+                break
+            sock.settimeout(0.3)
+            try:
+                if sock.recv(4096) == b'':
+                    break
+            except TimeoutError:
+                continue
+        assert time.monotonic() - start < 60, 'the trickling client was never cut'
+        assert sent >= 2  # it kept sending after the first read, still it was cut
+        assert srv.httpd.pool.expired >= 1
+    finally:
+        sock.close()
         srv.stop()
