@@ -13,10 +13,11 @@ stand-in backend, on 127.0.0.1) is measured in three phases; in each, ``--reques
    ``--flood-seconds`` while the page is loaded every 0.1 s.
 
 Printed per phase: page-load latency of the first load, p50 and max (s), failures (503, reset,
-timeout), the
-server's threads, and what its connection pool did (shed, closed at the request deadline,
-turned away). Bar (issue 25): the page answered in < 1 s on a quiet machine with 300 half-open
-connections held. The load average is printed before and after.
+timeout), the server's threads, what its connection pool did (connections with a thread, shed,
+closed at the request deadline, turned away) and its lobby (silent connections held without a
+thread, closed for room or at the deadline). Bar (issue 25): the page answered in < 1 s on a
+quiet machine with 300 half-open connections held. The load average is printed before and
+after.
 """
 
 import argparse
@@ -87,9 +88,10 @@ def flood(address, rate, stop, opened):
 
 
 def report(name, latencies, failures, srv):
-    pool = getattr(srv.httpd, 'pool', None)
-    counts = (f'shed {pool.shed}, closed at deadline {pool.expired}, turned away '
-              f'{pool.turned_away}' if pool is not None else
+    pool, lobby = getattr(srv.httpd, 'pool', None), getattr(srv.httpd, 'lobby', None)
+    counts = (f'{len(pool)} with a thread, shed {pool.shed}, closed at deadline {pool.expired}, '
+              f'turned away {pool.turned_away}; lobby: {len(lobby)} silent, {lobby.closed} '
+              'closed' if pool is not None else
               f'turned away {getattr(srv.httpd, "turned_away", "?")}')
     lat = np.array(latencies) if latencies else np.array([np.nan])
     verdict = '' if name == 'quiet' else \

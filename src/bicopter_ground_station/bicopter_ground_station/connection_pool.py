@@ -1,20 +1,26 @@
-"""The ground station's HTTP connections (ROS-free): a bounded pool that sheds idle ones first.
+"""The ground station's HTTP connections (ROS-free): a lobby and a bounded pool that sheds idle
+connections first.
 
-Each accepted connection is in one of three states:
+A connection that has sent nothing yet waits in the :class:`Lobby`: a file descriptor in a
+selector, no thread. It leaves the lobby when its first bytes arrive; one that sends nothing for
+``timeout`` s is closed, and when ``capacity`` are waiting the one that has waited longest is
+closed to make room. So silent (half-open) clients cost no thread, however many come.
 
-- ``WAITING``: nothing of its next request has arrived (just connected, a half-open client, or
-  an idle keep-alive between requests);
+A connection with a request arriving gets a thread and enters the :class:`ConnectionPool`,
+where it is in one of three states:
+
+- ``WAITING``: nothing of its next request has arrived (an idle keep-alive between requests);
 - ``READING``: its request is arriving (request line, headers, body) but is not complete;
 - ``BUSY``: its request is complete and being answered (a backend call, a response, a stream).
 
 At most ``capacity`` connections are in the pool. A new one that finds it full takes the place
 of the connection that has waited longest, a ``WAITING`` one that has received nothing first,
 then one whose request is arriving; only when every connection is ``BUSY`` is the new one turned
-away (503). So a flood of silent or slow
-clients cannot deny the page: each newcomer pushes the oldest silent one out, and a real request
-is complete, and ``BUSY``, a moment after it connects. A connection is also shed when its
-request has not arrived whole within ``request_timeout`` of it starting to wait (a per-request
-deadline, which a client that trickles bytes cannot stretch as it can a timeout per read).
+away (503). So slow clients cannot deny the page either: each newcomer pushes the oldest slow
+one out, and a real request is complete, and ``BUSY``, a moment after it arrives. A connection
+is also shed when its request has not arrived whole within ``request_timeout`` of its first
+byte (or, kept alive, of the previous answer): a per-request deadline, which a client that
+trickles bytes cannot stretch as it can a timeout per read.
 
 Shedding is ``socket.shutdown``: the handler thread blocked in its read sees the end of the
 stream and ends. Times come from ``clock`` (monotonic seconds, injected in tests).
@@ -22,6 +28,7 @@ stream and ends. Times come from ``clock`` (monotonic seconds, injected in tests
 
 from dataclasses import dataclass
 import select
+import selectors
 import socket
 import threading
 import time
@@ -30,6 +37,64 @@ WAITING, READING, BUSY = 'waiting', 'reading', 'busy'
 SHED_ORDER = (WAITING, READING)
 # the client has gone (closed its side, reset): nothing of it is worth keeping
 _GONE = select.POLLHUP | select.POLLERR | getattr(select, 'POLLRDHUP', 0)
+
+
+class Lobby:
+    """Accepted connections that have sent nothing yet (see the module): at most ``capacity``,
+    each for at most ``timeout`` s."""
+
+    def __init__(self, capacity, timeout, clock=time.monotonic):
+        self.capacity = int(capacity)
+        self.timeout = float(timeout)
+        self.clock = clock
+        self.closed = 0        # closed silent: for room, or at the timeout
+        self._selector = selectors.DefaultSelector()
+        self._waiting = {}     # socket -> (admitted at, client address), oldest first
+        self._lock = threading.Lock()
+
+    def __len__(self):
+        return len(self._waiting)
+
+    def admit(self, sock, address):
+        """Let ``sock`` (from ``address``) wait; close the longest-waiting one to make room."""
+        with self._lock:
+            while len(self._waiting) >= self.capacity:
+                self._close(next(iter(self._waiting)))
+            self._waiting[sock] = (self.clock(), address)
+            self._selector.register(sock, selectors.EVENT_READ)
+
+    def ready(self, timeout):
+        """Wait up to ``timeout`` s; return ``[(socket, address)]`` of those whose first bytes
+        (or end) came, taken out of the lobby."""
+        events = self._selector.select(timeout)  # a socket admitted meanwhile is seen too
+        out = []
+        with self._lock:
+            for key, _ in events:
+                entry = self._waiting.pop(key.fileobj, None)
+                if entry is not None:  # not closed for room since
+                    self._selector.unregister(key.fileobj)
+                    out.append((key.fileobj, entry[1]))
+        return out
+
+    def expire(self):
+        """Close the connections that have waited ``timeout`` s without sending anything."""
+        with self._lock:
+            deadline = self.clock() - self.timeout
+            for sock in [s for s, (since, _) in self._waiting.items() if since <= deadline]:
+                self._close(sock)
+
+    def close(self):
+        """Close every waiting connection and the selector."""
+        with self._lock:
+            for sock in list(self._waiting):
+                self._close(sock)
+            self._selector.close()
+
+    def _close(self, sock):
+        del self._waiting[sock]
+        self._selector.unregister(sock)
+        sock.close()
+        self.closed += 1
 
 
 @dataclass

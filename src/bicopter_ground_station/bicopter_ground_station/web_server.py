@@ -21,12 +21,14 @@ frames/s) and ``state`` events when the state changes; a value that is not finit
 sensor) goes out as ``null``. Each stream is one server thread that ends when the tab closes (the
 next write fails) or the server stops, so a closed tab costs nothing.
 
-Bounded: at most ``max_connections`` connections at a time, in a pool that sheds idle ones first
-(:mod:`.connection_pool`): a new connection that finds it full takes the place of the one that
-has waited longest for its request (a half-open client, an idle keep-alive), and gets 503 only
+Bounded (:mod:`.connection_pool`): a connection that has sent nothing waits without a thread in
+a lobby of at most ``LOBBY_SIZE``, for at most ``request_timeout`` s (half-open clients cost a
+file descriptor each, for a while); once its request arrives it gets a thread in a pool of at
+most ``max_connections``, which sheds idle ones first: a newcomer takes the place of the one that
+has waited longest for its request (an idle keep-alive, then a slow client), and gets 503 only
 when every connection is busy answering. A request must arrive whole within
-``request_timeout`` s of its connection starting to wait for it, and a connection whose writes
-block for ``idle_timeout`` s (a stream that is not read) is closed. A body that is not usable
+``request_timeout`` s of its first byte, and a connection whose writes block for
+``idle_timeout`` s (a stream that is not read) is closed. A body that is not usable
 JSON — malformed, too deep, an integer too long to convert — gets 400 with the reason.
 """
 
@@ -39,13 +41,14 @@ import sys
 import threading
 from urllib.parse import parse_qs, urlsplit
 
-from .connection_pool import BUSY, READING, WAITING, ConnectionPool
+from .connection_pool import BUSY, READING, WAITING, ConnectionPool, Lobby
 from .telemetry import SIGNS
 
 MAX_BODY = 64 * 1024
 MAX_CONNECTIONS = 32
 IDLE_TIMEOUT = 30.0  # s a write may block (a stream not read) before the connection is closed
-REQUEST_TIMEOUT = 10.0  # s for a request to arrive whole once its connection waits for it
+REQUEST_TIMEOUT = 10.0  # s for a first byte to come, and then for the request to arrive whole
+LOBBY_SIZE = 256  # connections that have sent nothing yet, held without a thread
 # the kernel's queue of connections not yet accepted: a burst (a flood of half-open clients)
 # waits there instead of having its SYNs dropped, which would delay a real client's connect by
 # the 1 s SYN retry (Linux caps it at net.core.somaxconn)
@@ -182,6 +185,7 @@ class GroundStationServer:
         self._clients_lock = threading.Lock()
         handler = type('Handler', (_Handler,), {'station': self, 'timeout': idle_timeout})
         self.httpd = _BoundedServer((host, port), handler,
+                                    Lobby(LOBBY_SIZE, request_timeout),
                                     ConnectionPool(max_connections, request_timeout))
         self._thread = None
 
@@ -215,32 +219,57 @@ class GroundStationServer:
 
 
 class _BoundedServer(ThreadingHTTPServer):
-    """One thread per connection in a :class:`~.connection_pool.ConnectionPool`: when it is full
-    a newcomer sheds the longest-waiting idle connection, and gets 503 only when all are busy."""
+    """Accepted connections wait in a :class:`~.connection_pool.Lobby` until they send; then one
+    thread each in a :class:`~.connection_pool.ConnectionPool` (full: the longest-waiting idle
+    connection is shed, and a newcomer gets 503 only when all are busy)."""
 
     daemon_threads = True
     request_queue_size = ACCEPT_QUEUE
 
-    def __init__(self, address, handler, pool):
+    def __init__(self, address, handler, lobby, pool):
+        self.lobby = lobby
         self.pool = pool
         # handler threads, the pool's and those of shed connections still winding down
         self._handler_slots = threading.BoundedSemaphore(2 * pool.capacity)
+        self._lobby_stop = threading.Event()
         super().__init__(address, handler)
 
     @property
     def active(self):
-        """Connections being served."""
+        """Connections being served (with a thread)."""
         return len(self.pool)
 
     @property
     def turned_away(self):
         return self.pool.turned_away
 
-    def service_actions(self):
-        """Called by the accept loop at least every poll interval (0.5 s): request deadlines."""
-        self.pool.expire()
+    def serve_forever(self, poll_interval=0.5):
+        """Accept connections in this thread; the lobby's in another, until shutdown()."""
+        lobby = threading.Thread(target=self._lobby_loop, name='ground-station-lobby',
+                                 daemon=True)
+        lobby.start()
+        try:
+            super().serve_forever(poll_interval)
+        finally:
+            self._lobby_stop.set()
+            lobby.join(5.0)
+
+    def server_close(self):
+        super().server_close()
+        self.lobby.close()
 
     def process_request(self, request, client_address):
+        self.lobby.admit(request, client_address)  # the accept loop: no thread yet
+
+    def _lobby_loop(self):
+        while not self._lobby_stop.is_set():
+            for request, client_address in self.lobby.ready(0.25):
+                self._serve(request, client_address)
+            self.lobby.expire()
+            self.pool.expire()
+
+    def _serve(self, request, client_address):
+        """``request`` has sent its first bytes: a thread in the pool, or 503."""
         if not self.pool.admit(request):
             self._refuse(request)
             return

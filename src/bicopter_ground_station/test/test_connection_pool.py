@@ -2,7 +2,7 @@
 
 import socket
 
-from bicopter_ground_station.connection_pool import BUSY, READING, WAITING, ConnectionPool
+from bicopter_ground_station.connection_pool import BUSY, READING, WAITING, ConnectionPool, Lobby
 
 
 class FakeSocket:
@@ -87,3 +87,27 @@ def test_a_waiting_connection_whose_request_has_arrived_is_not_taken_for_idle():
     clock.now = 1.0
     pool.admit(silent)
     assert pool.admit(FakeSocket('flood')) and silent.shut and not real.shut
+
+
+def test_the_lobby_holds_silent_connections_and_lets_out_those_that_send():
+    clock = Clock()
+    lobby = Lobby(2, timeout=10.0, clock=clock)
+    pairs = [socket.socketpair() for _ in range(3)]
+    try:
+        lobby.admit(pairs[0][0], 'first')
+        clock.now = 1.0
+        lobby.admit(pairs[1][0], 'second')
+        lobby.admit(pairs[2][0], 'third')  # full: the longest-waiting one is closed
+        assert pairs[0][1].recv(16) == b'' and len(lobby) == 2 and lobby.closed == 1
+        assert lobby.ready(0.0) == []
+        pairs[2][1].sendall(b'GET')
+        assert lobby.ready(5.0) == [(pairs[2][0], 'third')] and len(lobby) == 1
+        clock.now = 11.0
+        lobby.expire()  # `second` sent nothing for 10 s
+        assert pairs[1][1].recv(16) == b'' and len(lobby) == 0
+        assert pairs[2][0].recv(16) == b'GET'  # let out, not closed
+    finally:
+        lobby.close()
+        for a, b in pairs:
+            a.close()
+            b.close()

@@ -208,25 +208,32 @@ def test_unusable_json_bodies_get_400_with_a_reason(server, body):
     assert backend.calls == []
 
 
-def test_idle_connections_are_shed_for_new_ones_and_busy_ones_bound_the_pool():
-    """At most ``max_connections``: a newcomer takes the place of the connection that has waited
-    longest for its request; only when every connection is busy (streams) is it turned away
-    with 503. A connection whose request does not arrive within ``request_timeout`` is
-    closed."""
+def test_slow_connections_are_shed_for_new_ones_and_busy_ones_bound_the_pool():
+    """At most ``max_connections`` with a thread: a newcomer takes the place of the connection
+    that has waited longest for its request; only when every connection is busy (streams) is it
+    turned away with 503. Silent connections hold no thread and are closed after
+    ``request_timeout``."""
     srv = GroundStationServer(FakeBackend(), share_dir('bicopter_ground_station') / 'web',
                               port=0, max_connections=4, request_timeout=1.0)
     srv.start()
     host, port = srv.address
     socks = []
     try:
-        idle = [socket.create_connection(srv.address, timeout=30) for _ in range(4)]
-        socks += idle
-        wait_until(lambda: srv.httpd.active == 4, 30, what='four connections served')
-        with urllib.request.urlopen(srv.url, timeout=30) as r:  # sheds the oldest idle one
+        silent = [socket.create_connection(srv.address, timeout=30) for _ in range(8)]
+        socks += silent
+        wait_until(lambda: len(srv.httpd.lobby) == 8, 30, what='eight silent connections')
+        assert srv.httpd.active == 0  # no thread for them
+        slow = []
+        for _ in range(4):
+            slow.append(socket.create_connection(srv.address, timeout=30))
+            slow[-1].sendall(b'GET / HTTP/1.1\r\n')  # and nothing more
+            wait_until(lambda: srv.httpd.active == len(slow), 30, what='a slow one served')
+        socks += slow
+        with urllib.request.urlopen(srv.url, timeout=30) as r:  # sheds the oldest slow one
             assert r.status == 200
-        assert idle[0].recv(4096) == b'', 'the longest-waiting connection was not shed'
-        for sock in idle[1:]:  # the rest are closed at their request deadline
-            assert sock.recv(4096) == b'', 'an idle connection was not closed'
+        assert slow[0].recv(4096) == b'', 'the longest-waiting connection was not shed'
+        for sock in silent + slow[1:]:  # the rest are closed at their deadline
+            assert sock.recv(4096) == b'', 'a connection was not closed at its deadline'
         streams = [socket.create_connection(srv.address, timeout=30) for _ in range(4)]
         socks += streams
         for sock in streams:
@@ -234,6 +241,7 @@ def test_idle_connections_are_shed_for_new_ones_and_busy_ones_bound_the_pool():
             assert sock.recv(4096).startswith(b'HTTP/1.1 200')
         extra = socket.create_connection(srv.address, timeout=30)
         socks.append(extra)
+        extra.sendall(f'GET / HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
         assert extra.recv(4096).startswith(b'HTTP/1.1 503')  # every connection is busy
         assert srv.httpd.turned_away == 1
     finally:
