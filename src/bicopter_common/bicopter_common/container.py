@@ -7,16 +7,18 @@
 node's own ``--ros-args …`` (name remap, parameter files, ``-p``), exactly what ``ros2 run P E``
 would get. The node class comes from the ``bicopter_nodes`` entry point named E of distribution
 P (each package's ``setup.py`` lists its node classes there next to its ``console_scripts``),
-so the same classes run as in separate processes; only the transport changes: topics between
-nodes of one process stay inside it (Fast DDS intra-process delivery, no shared-memory hop, no
-process wake-up) and one executor thread runs every callback. The rclpy counterpart of a C++
-component container, for ``bicopter launch PROFILE --composed``.
+so the same classes run as in separate processes; only the transport changes: a loop message
+from one node of the process to another goes on the process's bus (:mod:`.local_bus`: no DDS
+write nor take, no process wake-up; DDS only for subscribers outside the process) and one
+executor thread runs every callback. The rclpy counterpart of a C++ component container with
+intra-process communication, for ``bicopter launch PROFILE --composed``.
 """
 
 from importlib import metadata
 import json
 import sys
 
+from . import local_bus
 from .node_main import run_node
 from .params import ConfigError
 
@@ -67,6 +69,7 @@ def main(args=None):
             raise ConfigError('container: give the node list as one JSON argument')
         entries = parse(cli[0])
         classes = [node_class(package, exe) for package, exe, _ in entries]
+        local_bus.enable()
         return [cls(cli_args=node_args, use_global_arguments=False)
                 for cls, (_, _, node_args) in zip(classes, entries)]
     run_node(nodes, args=['--ros-args'])

@@ -19,7 +19,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
-from bicopter_common import cdr
+from bicopter_common import cdr, local_bus
 from bicopter_common.board_units import MINCHECK
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import load_kernels_later, run_node
@@ -177,16 +177,16 @@ class MixerNode(Node):
         self._sent_at = None  # the node's clock (s) when a command last went out
 
         qos = loop_qos(self.lockstep)
-        self.pub = self.create_publisher(JointState, 'actuators/command', qos)
+        self.pub = local_bus.publisher(self, JointState, 'actuators/command', qos)
         inputs = {}
         for axis in AXES:
             on_pid = cdr.taking(cdr.decode_joint_state, lambda m, a=axis: self._on_pid(a, m),
                                 self.counts, 'bad')
-            inputs[f'control/{axis}'] = self.create_subscription(
-                JointState, f'control/{axis}', on_pid, qos, raw=True)
-        inputs['imu/data'] = self.create_subscription(
-            Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu, self.counts, 'bad'), qos,
-            raw=True)
+            inputs[f'control/{axis}'] = local_bus.subscription(
+                self, JointState, f'control/{axis}', on_pid, qos)
+        inputs['imu/data'] = local_bus.subscription(
+            self, Imu, 'imu/data', cdr.taking(cdr.decode_imu, self._on_imu, self.counts, 'bad'),
+            qos)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)
         if self.params['throttle_source'] == 'altitude':
             # as the plant publishes it: best effort in real time, reliable in lockstep

@@ -27,7 +27,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 
-from bicopter_common import cdr
+from bicopter_common import cdr, local_bus
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
@@ -159,10 +159,10 @@ class PidNode(Node):
         self.last_result = None
 
         qos = loop_qos(self.lockstep)
-        self.pub = self.create_publisher(JointState, f'control/{self.axis}', qos)
+        self.pub = local_bus.publisher(self, JointState, f'control/{self.axis}', qos)
         self.pub_terms = self.create_publisher(Vector3Stamped, f'control/{self.axis}/terms', qos)
-        sub = self.create_subscription(Imu, 'imu/data', cdr.taking(
-            cdr.decode_imu, self._on_imu, self.counts, 'bad'), qos, raw=True)
+        sub = local_bus.subscription(self, Imu, 'imu/data', cdr.taking(
+            cdr.decode_imu, self._on_imu, self.counts, 'bad'), qos)
         self._names = (self.axis,)
         self.create_subscription(Vector3Stamped, 'setpoint/attitude', self._on_setpoint, RELIABLE)
         self.create_subscription(Float64, 'setpoint/throttle', self._on_throttle, RELIABLE)

@@ -30,7 +30,7 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
-from bicopter_common import cdr
+from bicopter_common import cdr, local_bus
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import ConfigError, Param, Parameters
@@ -172,10 +172,10 @@ class AttitudeEstimatorNode(Node):
         self._wrong_frame_seen = ''
         self._wrong_frame_reported = 0
         qos = loop_qos(self.structural['lockstep'])
-        self.pub_imu = self.create_publisher(Imu, 'imu/data', qos)
-        self.pub_att = self.create_publisher(Vector3Stamped, 'attitude', qos)
-        sub = self.create_subscription(Imu, 'imu/data_raw', cdr.taking(
-            cdr.decode_imu, self._on_imu, self.shell_counts), qos, raw=True)
+        self.pub_imu = local_bus.publisher(self, Imu, 'imu/data', qos)
+        self.pub_att = local_bus.publisher(self, Vector3Stamped, 'attitude', qos)
+        sub = local_bus.subscription(self, Imu, 'imu/data_raw', cdr.taking(
+            cdr.decode_imu, self._on_imu, self.shell_counts), qos)
         self.diagnostics = Diagnostics(self, 'imu')
         self.diagnostics.add('attitude', self._status)
         self.sole = SolePublisherCheck(self, self.diagnostics, (), {'imu/data_raw': sub})

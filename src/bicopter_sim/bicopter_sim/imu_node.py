@@ -21,7 +21,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
-from bicopter_common import cdr, diagnostics as diag
+from bicopter_common import cdr, diagnostics as diag, local_bus
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import SENSOR, loop_qos
@@ -116,12 +116,12 @@ class ImuNode(Node):
         self.counts = {'inputs': 0, 'samples': 0, 'repeats': 0, 'old_stamps': 0, 'bad_inputs': 0,
                        'missed_samples': 0}
         qos = loop_qos(prm['lockstep'])
-        self.pub = self.create_publisher(Imu, 'imu/data_raw', qos)
+        self.pub = local_bus.publisher(self, Imu, 'imu/data_raw', qos)
         # sensor QoS with a deeper queue: the plant sends N substeps per period in one burst
         in_qos = qos if prm['lockstep'] else SENSOR_DEEP
-        sub = self.create_subscription(
-            Imu, 'sim/imu_ideal', cdr.taking(cdr.decode_imu, self._on_ideal, self.counts,
-                                             'bad_inputs'), in_qos, raw=True)
+        sub = local_bus.subscription(
+            self, Imu, 'sim/imu_ideal', cdr.taking(cdr.decode_imu, self._on_ideal, self.counts,
+                                                   'bad_inputs'), in_qos)
         self.diagnostics = diag.Diagnostics(self, 'sim', 1.0)
         self.diagnostics.add('mpu6050', self._diag)
         self.sole = SolePublisherCheck(self, self.diagnostics, (), {'sim/imu_ideal': sub})

@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Imu, JointState
 
-from bicopter_common import cdr, diagnostics as diag
+from bicopter_common import cdr, diagnostics as diag, local_bus
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, loop_qos
@@ -158,14 +158,14 @@ class PlantNode(Node):
         self._stale = False
 
         qos = loop_qos(self.lockstep)
-        self.pub_imu = self.create_publisher(Imu, 'sim/imu_ideal', qos)
+        self.pub_imu = local_bus.publisher(self, Imu, 'sim/imu_ideal', qos)
         # the ground truth as the loop: a lockstep bag holds every step of it
-        self.pub_state = self.create_publisher(Odometry, 'sim/state', qos)
+        self.pub_state = local_bus.publisher(self, Odometry, 'sim/state', qos)
         self.pub_act = self.create_publisher(JointState, 'sim/actuators', qos)
         self.pub_clock = (self.create_publisher(ClockMsg, '/clock', RELIABLE)
                           if self.lockstep else None)
-        commands = self.create_subscription(JointState, 'actuators/command', cdr.taking(
-            cdr.decode_joint_state, self._on_command, self.stats, 'malformed'), qos, raw=True)
+        commands = local_bus.subscription(self, JointState, 'actuators/command', cdr.taking(
+            cdr.decode_joint_state, self._on_command, self.stats, 'malformed'), qos)
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._stepped_ns = self._wall.now().nanoseconds  # lockstep: wall time of progress
         self._stalled = ''  # lockstep: why the run has stalled, '' while it advances
