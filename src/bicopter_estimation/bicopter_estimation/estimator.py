@@ -21,11 +21,37 @@ after a lost sample, up to ``max_gap``) and the estimate is unreliable for ``rec
 The per-sample work is compiled (:mod:`.estimator_kernel`, on the state arrays ``ei`` and
 ``ef``); this class is its Python face, and the whole-loop kernel calls the same kernels.
 
-Reliability: the accumulated gyro-only time ``t`` grows by dt on every sample propagated without
-an accelerometer correction (the checks above, or the filter's own gate: MultiWii's 0.92–1.07 g)
-and decays with the filter's correction time constant on corrected samples. The roll/pitch
-stddev is ``orientation_stddev + tilt_drift_rate · t``; the estimate is unreliable once the drift
-term exceeds ``orientation_stddev`` (t > ``orientation_stddev / tilt_drift_rate``, 2 s by default).
+Covariance: the roll/pitch variance (rad², the same about ENU x and y) is the sum of five parts
+(:data:`~.estimator_kernel.TILT_PARTS`), the error sources of a gyro strapdown corrected towards
+the accelerometer with the filter's gain k per sample (``dt / tau``: ``tau_acc``,
+``vqf_tau_acc``, the complementary filter's RC; MultiWii's 2^−10):
+
+- ``floor``: ``orientation_stddev²``, the static error nothing here observes (accelerometer
+  bias and misalignment);
+- ``gyro_only``: ``(tilt_drift_rate · t)²``, the drift of a gyro bias of ``tilt_drift_rate``
+  over the accumulated gyro-only time ``t``, which grows by dt on every sample propagated without
+  an accelerometer correction (the checks above, or the filter's own gate: MultiWii's 0.92–1.07
+  g) and decays by k on corrected samples;
+- ``steps``: the integration error of each step. The gyro is held over the step while the truth
+  moved from the previous reading to this one: ``|ω − ω_prev| · step / 2``; on a step over lost
+  samples the reading is also fed to the accelerometer low-pass once per period, ``(step / tau −
+  k) · |ν|`` more than one sample's weight (ν below). Each step's error squared is added and then
+  removed as the correction removes an attitude error: as the square of the step response's
+  complement, ``e^{−x}`` (first-order filters) or ``e^{−x}(cos x + sin x)`` (the second-order
+  Butterworth of the quaternion filter and VQF), x = corrected time / tau;
+- ``disturbance``: ``k/2 · R``, the steady-state variance that a white accelerometer disturbance
+  of per-axis variance R leaves behind a correction of gain k (also the second-order
+  Butterworth's: its noise bandwidth equals the first-order low-pass's). R is the running mean
+  (time constant tau) of ``|ν|² / 2``, ν the innovation: the horizontal part of the
+  accelerometer's unit direction in ENU under the estimate, its disagreement with the estimate;
+- ``disagreement``: an error the model did not predict. The innovation's mean over tau/2 is the
+  attitude error plus the disturbance's mean; its square beyond twice its own running level (time
+  constant 4 tau) is counted as error (``max(0, |ν̄|²/2 − 2 L)``): a persistent disagreement (a
+  rotation the gyro missed, a sustained acceleration the estimate follows) raises the stddev
+  within about tau/2, an oscillating translation that averages out does not.
+
+The stddev is the root of the sum; it is 0.1 rad while calibrating. The estimate is unreliable
+when it exceeds ``max_tilt_stddev``.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -78,9 +104,10 @@ class EstimatorConfig:
     acc_full_scale_g: float = 8.0           # g, MPU6050 at ±8 g
     gyro_full_scale_dps: float = 2000.0     # °/s, MPU6050 at ±2000 °/s
     # output
-    orientation_stddev: float = math.radians(1.0)     # rad, roll/pitch when all is well
-    tilt_drift_rate: float = math.radians(0.5)        # rad/s, gyro drift bound (no accelerometer)
+    orientation_stddev: float = math.radians(1.0)     # rad, roll/pitch floor (static errors)
+    tilt_drift_rate: float = math.radians(0.5)        # rad/s, gyro drift (no accelerometer)
     yaw_drift_rate: float = math.radians(0.05)        # rad/s growth of yaw stddev (no mag)
+    max_tilt_stddev: float = math.radians(3.0)        # rad; unreliable (WARN) above
 
 
 def make_filter(cfg, sample_time=0.0):
@@ -180,6 +207,7 @@ class AttitudeEstimator:
         ef[K.S_STDDEV] = cfg.orientation_stddev
         ef[K.S_TILT_DRIFT] = cfg.tilt_drift_rate
         ef[K.S_YAW_DRIFT] = cfg.yaw_drift_rate
+        ef[K.S_MAX_TILT] = cfg.max_tilt_stddev
         s = K.S_FILTER
         ef[s:s + 10] = [float(getattr(cfg, name)) for name in _QF_SETTINGS]
         ef[s + 10] = cfg.cutoff_hz
@@ -278,7 +306,7 @@ class AttitudeEstimator:
             self._start_vqf(tuple(float(v) / n for v in ef[K.E_CAL_ACC:K.E_CAL_ACC + 3]))
         K.estimate(ei, ef, tuple(float(v) for v in self.filter.quaternion),
                    tuple(float(v) for v in self.filter.bias), gyro_ok, wx, wy, wz, fx, fy, fz,
-                   calibrating)
+                   calibrating, step if action == K.A_UPDATE else 0.0, used)
         return status
 
     def _start_vqf(self, acc):
@@ -301,10 +329,9 @@ class AttitudeEstimator:
             return ''
         if code == K.R_CALIBRATING:
             return 'calibrating gyro bias'
-        if code == K.R_DRIFT:
-            return (f'{ef[K.O_GYRO_ONLY]:.1f} s of gyro-only propagation: drift bound '
-                    f'{math.degrees(ef[K.O_DRIFT]):.1f}° above the stated '
-                    f'{math.degrees(cfg.orientation_stddev):.1f}°')
+        if code == K.R_UNCERTAIN:
+            return (f'tilt stddev {math.degrees(ef[K.O_TILT]):.1f}° above max_tilt_stddev '
+                    f'{math.degrees(cfg.max_tilt_stddev):.1f}°, mostly {self._tilt_cause()}')
         if code == K.R_RESYNC:
             return (f'stamps resynchronised after a jump of '
                     f'{int(self.ei[K.E_RECOVERY_JUMP]) * 1e-9:+.3f} s')
@@ -320,10 +347,35 @@ class AttitudeEstimator:
         return Estimate(stamp_ns, tuple(out[0:4]), tuple(out[4:7]), tuple(out[7:10]),
                         tuple(out[10:19]), not reason, reason)
 
+    def _tilt_cause(self):
+        """The largest part of the last tilt variance, in words."""
+        parts = self.tilt_parts()
+        name = max(parts, key=parts.get)
+        if name == 'floor':
+            return 'the floor orientation_stddev'
+        if name == 'gyro_only':
+            return (f'{self.ef[K.O_GYRO_ONLY]:.1f} s of gyro-only propagation '
+                    f'(drift {math.degrees(self.config.tilt_drift_rate):.2g}°/s)')
+        if name == 'steps':
+            return 'the gyro integrated over long steps (samples lost or unusable)'
+        if name == 'disturbance':
+            return 'accelerometer disturbance (translation, vibration)'
+        mean = math.degrees(math.hypot(self.ef[K.E_INNOV_MEAN], self.ef[K.E_INNOV_MEAN + 1]))
+        return f'the accelerometer disagreeing with the estimate by {mean:.1f}°'
+
     def tilt_stddev(self):
-        """Roll/pitch standard deviation (rad) now: ``orientation_stddev`` + the drift bound."""
-        cfg = self.config
-        return cfg.orientation_stddev + cfg.tilt_drift_rate * self.gyro_only_time
+        """Roll/pitch standard deviation (rad) of the last estimate (its covariance's)."""
+        return float(self.ef[K.O_TILT])
+
+    def tilt_stddev_peak(self):
+        """The largest roll/pitch stddev (rad) of the estimator's model since the last
+        :meth:`status` (the start-up calibration's fixed 0.1 rad not included)."""
+        return float(self.ef[K.E_TILT_PEAK])
+
+    def tilt_parts(self):
+        """The last estimate's tilt variance by source (rad², :data:`~.estimator_kernel.
+        TILT_PARTS`; module docstring): their sum is the published roll/pitch variance."""
+        return dict(zip(K.TILT_PARTS, self.ef[K.O_PARTS:K.O_PARTS + K.NTP].tolist()))
 
     # -- for the shell -------------------------------------------------------------------
 
@@ -338,18 +390,25 @@ class AttitudeEstimator:
     def status(self):
         """``(level, message)`` for diagnostics: 0 OK, 1 WARN, 2 ERROR (no estimate yet).
 
-        WARN while the estimate is unreliable, without a calibration, or when samples since the
-        previous call were gated by the input checks (with their share) or dropped for their
+        WARN while the estimate is unreliable, when the tilt stddev exceeded
+        ``max_tilt_stddev`` since the previous call, without a calibration, or when samples since
+        the previous call were gated by the input checks (with their share) or dropped for their
         stamps; meant to be called once per diagnostics period.
         """
         c = self.counts
         d = {k: c[k] - self._reported[k] for k in c}
         self._reported = c
+        peak = self.tilt_stddev_peak()
+        self.ef[K.E_TILT_PEAK] = 0.0
         if self.last is None:
             return 2, 'no IMU sample received yet'
         parts = []
         if not self.last.reliable:
             parts.append(f'estimate unreliable: {self.last.reason}')
+        elif peak > self.config.max_tilt_stddev:
+            parts.append(f'tilt stddev reached {math.degrees(peak):.1f}° since the last report '
+                         f'(max_tilt_stddev {math.degrees(self.config.max_tilt_stddev):.1f}°), '
+                         f'now {math.degrees(self.tilt_stddev()):.1f}°')
         if self.calibration_failed:
             parts.append('gyro bias not calibrated (not at rest during start-up)')
         if d['gated']:

@@ -34,8 +34,11 @@ ST_OK, ST_REPEAT, ST_DROPPED = range(3)
 # pre() actions
 A_NONE, A_START, A_UPDATE = range(3)
 # why the estimate is unreliable (recovery reasons first)
-R_NONE, R_GYRO_NOT_FINITE, R_GYRO_BEYOND, R_GYRO_SATURATED, R_RESYNC, R_DRIFT, R_CALIBRATING = \
+R_NONE, R_GYRO_NOT_FINITE, R_GYRO_BEYOND, R_GYRO_SATURATED, R_RESYNC, R_UNCERTAIN, R_CALIBRATING = \
     range(7)
+# the parts of the tilt variance (O_PARTS), in this order
+TILT_PARTS = ('floor', 'gyro_only', 'steps', 'disturbance', 'disagreement')
+NTP = len(TILT_PARTS)
 
 # -- ei: the clock, the counters, the resync jump behind a recovery ---------------------------
 E_CLOCK = 0
@@ -45,9 +48,9 @@ NEI = E_RECOVERY_JUMP + 1
 
 # -- ef: settings ----------------------------------------------------------------------------
 (S_METHOD, S_ACC_FS, S_GYRO_FS, S_CAL_TIME, S_CAL_TOL, S_CAL_TIMEOUT, S_MAX_GAP, S_RECOVERY,
- S_STDDEV, S_TILT_DRIFT, S_YAW_DRIFT, S_MOUNTED) = range(12)
-S_MOUNT = 12                # mounting quaternion (4)
-S_FILTER = 16               # the filter's settings: the quaternion filter's ten, then cutoff_hz,
+ S_STDDEV, S_TILT_DRIFT, S_YAW_DRIFT, S_MOUNTED, S_MAX_TILT) = range(13)
+S_MOUNT = 13                # mounting quaternion (4)
+S_FILTER = 17               # the filter's settings: the quaternion filter's ten, then cutoff_hz,
 NFS = 12                    # euler_kinematics (complementary)
 # -- ef: state ---------------------------------------------------------------------------------
 E_CF = S_FILTER + NFS       # the clock's float state (NCF)
@@ -67,14 +70,26 @@ E_K_C = E_TAU_C + 1
 E_RECOVERY = E_K_C + 1
 E_RECOVERY_REASON = E_RECOVERY + 1
 E_SINCE_START = E_RECOVERY_REASON + 1
+# the tilt variance's state (tilt_update): the last usable gyro reading (3, base_link), the
+# step errors' modes (a; c real, imaginary), the innovation's running variance, mean (2) and the
+# running level of the mean's square
+E_GYRO_PREV = E_SINCE_START + 1
+E_STEP_A = E_GYRO_PREV + 3
+E_STEP_CR = E_STEP_A + 1
+E_STEP_CI = E_STEP_CR + 1
+E_INNOV_VAR = E_STEP_CI + 1
+E_INNOV_MEAN = E_INNOV_VAR + 1  # (2)
+E_INNOV_LEVEL = E_INNOV_MEAN + 2
+E_TILT_PEAK = E_INNOV_LEVEL + 1  # largest roll/pitch stddev since the caller reset it (rad)
 # -- ef: the last estimate ------------------------------------------------------------------
-O_Q = E_SINCE_START + 1     # (4)
+O_Q = E_TILT_PEAK + 1       # (4)
 O_RATES = O_Q + 4           # (3)
 O_ACC = O_RATES + 3         # (3)
 O_COV = O_ACC + 3           # (9)
 O_REASON = O_COV + 9
-O_DRIFT = O_REASON + 1      # the drift bound behind R_DRIFT (rad)
-O_GYRO_ONLY = O_DRIFT + 1   # the gyro-only time behind it (s)
+O_TILT = O_REASON + 1       # roll/pitch stddev (rad)
+O_PARTS = O_TILT + 1        # its variance's parts (NTP, rad², TILT_PARTS)
+O_GYRO_ONLY = O_PARTS + NTP  # the gyro-only time (s)
 E_FILTER = O_GYRO_ONLY + 1  # the filter's state
 NF = max(qf.NQF, cf.NCF, mw.NMF)
 NEF = E_FILTER + NF
@@ -223,6 +238,8 @@ def started(ef):
     tau, k = correction_time(ef)
     ef[E_TAU_C], ef[E_K_C] = tau, k
     ef[E_SINCE_START] = 0.0
+    for j in range(E_STEP_A, E_INNOV_LEVEL + 1):
+        ef[j] = 0.0
 
 
 @kernel
@@ -313,33 +330,109 @@ def _calibrate(ei, ef, dt, wx, wy, wz, fx, fy, fz, clean):
 
 
 @kernel
-def estimate(ei, ef, q, bias, gyro_ok, wx, wy, wz, fx, fy, fz, calibrating):
+def tilt_update(ef, q, step, used, gyro_ok, wx, wy, wz, fx, fy, fz):
+    """Propagate the tilt error's variance parts over this sample (module docstring of
+    :mod:`.estimator`: steps, disturbance, disagreement); ``q`` body→ENU after the update,
+    ``step`` the integration step (s, 0 if the gyro was not integrated), ``used`` whether the
+    accelerometer corrected the attitude, gyro (rad/s) and specific force (m/s²) in base_link."""
+    d = 0.0
+    period = ef[E_CF] * 1e-9
+    if gyro_ok:
+        if step > period:
+            # the rate is held over the step beyond one period, while the truth moved from the
+            # previous reading to this one: for any monotone course a rotation error between 0
+            # and |ω − ω_prev| (step − period), RMS 1/√3 of it; about the vertical it leaves the
+            # tilt alone
+            ux, uy, uz = quat_rotate(q, (wx - ef[E_GYRO_PREV], wy - ef[E_GYRO_PREV + 1],
+                                         wz - ef[E_GYRO_PREV + 2]))
+            d = math.sqrt((ux * ux + uy * uy) / 3.0) * (step - period)
+        ef[E_GYRO_PREV], ef[E_GYRO_PREV + 1], ef[E_GYRO_PREV + 2] = wx, wy, wz
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    corrected = used and step > 0.0 and 0.0 < n < math.inf
+    nx = ny = nu2 = 0.0
+    k = ef[E_K_C]
+    if corrected:
+        # the innovation: the accelerometer's direction in ENU under the estimate, horizontal
+        ex, ey, _ = quat_rotate(q, (fx, fy, fz))
+        nx, ny = ex / n, ey / n
+        nu2 = nx * nx + ny * ny
+        if k == 0.0:
+            tau = ef[E_TAU_C]
+            k = min(1.0, step / tau)
+            # a step over lost samples weighs this reading as often as periods passed
+            d += max(0.0, k - min(1.0, period / tau)) * math.sqrt(nu2)
+    d2 = d * d
+    ef[E_STEP_A] += d2
+    ef[E_STEP_CR] += d2
+    if corrected:
+        decay = math.exp(-2.0 * k)
+        ef[E_STEP_A] *= decay
+        m = ef[S_METHOD]
+        if m == M_QUATERNION or m == M_VQF:
+            c, s = decay * math.cos(2.0 * k), decay * math.sin(2.0 * k)
+            cr, ci = ef[E_STEP_CR], ef[E_STEP_CI]
+            ef[E_STEP_CR], ef[E_STEP_CI] = c * cr - s * ci, s * cr + c * ci
+        ef[E_INNOV_VAR] += k * (0.5 * nu2 - ef[E_INNOV_VAR])
+        g = min(1.0, 2.0 * k)
+        ef[E_INNOV_MEAN] += g * (nx - ef[E_INNOV_MEAN])
+        ef[E_INNOV_MEAN + 1] += g * (ny - ef[E_INNOV_MEAN + 1])
+        mx, my = ef[E_INNOV_MEAN], ef[E_INNOV_MEAN + 1]
+        ef[E_INNOV_LEVEL] += 0.25 * k * (0.5 * (mx * mx + my * my) - ef[E_INNOV_LEVEL])
+
+
+@kernel
+def tilt_variance(ef):
+    """Roll/pitch variance (rad²) now, its parts into ``ef[O_PARTS:]`` (TILT_PARTS)."""
+    p = O_PARTS
+    k_nominal = ef[E_K_C]
+    if k_nominal == 0.0:
+        k_nominal = min(1.0, ef[E_CF] * 1e-9 / ef[E_TAU_C])
+    steps = ef[E_STEP_A]
+    m = ef[S_METHOD]
+    if m == M_QUATERNION or m == M_VQF:
+        steps += ef[E_STEP_CI]
+    mx, my = ef[E_INNOV_MEAN], ef[E_INNOV_MEAN + 1]
+    drift = ef[S_TILT_DRIFT] * ef[E_GYRO_ONLY]
+    ef[p] = ef[S_STDDEV] * ef[S_STDDEV]
+    ef[p + 1] = drift * drift
+    ef[p + 2] = max(0.0, steps)
+    ef[p + 3] = 0.5 * k_nominal * ef[E_INNOV_VAR]
+    ef[p + 4] = max(0.0, 0.5 * (mx * mx + my * my) - 2.0 * ef[E_INNOV_LEVEL])
+    return ef[p] + ef[p + 1] + ef[p + 2] + ef[p + 3] + ef[p + 4]
+
+
+@kernel
+def estimate(ei, ef, q, bias, gyro_ok, wx, wy, wz, fx, fy, fz, calibrating, step, used):
     """The estimate of this sample into ``ef[O_*]``: quaternion ``q`` and bias of the filter,
-    bias-corrected rates, specific force, covariance, reason (R_*; R_NONE = reliable)."""
+    bias-corrected rates, specific force, covariance, reason (R_*; R_NONE = reliable).
+    ``step``: the filter's integration step (s, 0 if it was not updated); ``used``: the
+    accelerometer corrected it."""
     ef[O_Q], ef[O_Q + 1], ef[O_Q + 2], ef[O_Q + 3] = q
     if gyro_ok:
         ef[O_RATES], ef[O_RATES + 1], ef[O_RATES + 2] = wx - bias[0], wy - bias[1], wz - bias[2]
     else:
         ef[O_RATES] = ef[O_RATES + 1] = ef[O_RATES + 2] = 0.0
     ef[O_ACC], ef[O_ACC + 1], ef[O_ACC + 2] = fx, fy, fz
+    tilt_update(ef, q, step, used, gyro_ok, wx, wy, wz, fx, fy, fz)
+    tilt = math.sqrt(tilt_variance(ef))
     sd = ef[S_STDDEV]
-    drift = ef[S_TILT_DRIFT] * ef[E_GYRO_ONLY]
-    tilt = sd + drift
     yaw = min(math.pi, sd + ef[S_YAW_DRIFT] * ef[E_SINCE_START])
     for j in range(9):
         ef[O_COV + j] = 0.0
     ef[O_COV] = ef[O_COV + 4] = tilt * tilt
     ef[O_COV + 8] = yaw * yaw
+    ef[O_TILT] = tilt
+    ef[E_TILT_PEAK] = max(ef[E_TILT_PEAK], tilt)
+    ef[O_GYRO_ONLY] = ef[E_GYRO_ONLY]
     reason = R_NONE
     if ef[E_RECOVERY] > 0.0:
         reason = ef[E_RECOVERY_REASON]
-    elif drift > sd:
-        reason = R_DRIFT
-        ef[O_DRIFT] = drift
-        ef[O_GYRO_ONLY] = ef[E_GYRO_ONLY]
+    elif tilt > ef[S_MAX_TILT]:
+        reason = R_UNCERTAIN
     if calibrating and ef[E_CALIBRATED] == 0.0:
         ef[O_COV] = ef[O_COV + 4] = 0.1 ** 2
         ef[O_COV + 8] = math.pi ** 2
+        ef[O_TILT] = 0.1
         reason = R_CALIBRATING
     ef[O_REASON] = reason
     ei[E_COUNTS + N_PUBLISHED] += 1
@@ -370,5 +463,6 @@ def process(ei, ef, stamp_ns, wx, wy, wz, fx, fy, fz):
         filter_start(ef, ef[E_CAL_ACC] / n, ef[E_CAL_ACC + 1] / n, ef[E_CAL_ACC + 2] / n)
         started(ef)
     q, bias = filter_output(ef)
-    estimate(ei, ef, q, bias, gyro_ok, wx, wy, wz, fx, fy, fz, calibrating)
+    estimate(ei, ef, q, bias, gyro_ok, wx, wy, wz, fx, fy, fz, calibrating,
+             step if action == A_UPDATE else 0.0, used)
     return ST_OK

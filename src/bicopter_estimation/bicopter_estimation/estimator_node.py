@@ -11,9 +11,11 @@ Thin shell around :class:`~bicopter_estimation.estimator.AttitudeEstimator`:
 - QoS ``loop_qos(lockstep)``; a sample whose stamp repeats the last one re-publishes the cached
   output unchanged (docs/lockstep.md); messages travel as CDR bytes (:mod:`bicopter_common.cdr`);
 - ``/diagnostics``: method, bias, sample rate, every counter of the core, the accumulated
-  gyro-only time and the tilt stddev; WARN while the estimate is unreliable (calibrating, gyro-only
-  too long, after a resync or an unusable gyro sample), and when samples since the last report
-  were gated (with their share), dropped for their stamps, lost, or in a wrong frame.
+  gyro-only time, the tilt stddev (the covariance's) and its peak since the last report; WARN while
+  the estimate is unreliable (calibrating, the tilt stddev above ``max_tilt_stddev``, after a
+  resync or an unusable gyro sample), when the tilt stddev exceeded ``max_tilt_stddev`` since the
+  last report, and when samples since the last report were gated (with their share), dropped for
+  their stamps, lost, or in a wrong frame.
 
 Samples published before this node's subscription matched are lost without a trace (there is no
 stamp gap before the first one), and while the node starts up its 5-deep real-time queue
@@ -113,11 +115,16 @@ def tunable_specs():
         Param('gyro_full_scale_dps', d.gyro_full_scale_dps, 'gyro full scale: an axis within '
               '0.1 % of it is saturated (integrated as read, flagged), beyond 1.05 times it is '
               'not a reading (not integrated)', 'deg/s', min=100.0, max=10000.0),
-        Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation when '
-              'all is well', 'rad', min=1e-5, max=1.0),
-        Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift bound: growth of the roll/pitch '
-              'stddev per second of gyro-only propagation; unreliable once the growth exceeds '
-              'orientation_stddev', 'rad/s', min=0.0, max=1.0),
+        Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation floor: '
+              'the static error nothing observes (accelerometer bias, misalignment)', 'rad',
+              min=1e-5, max=1.0),
+        Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift: growth of the roll/pitch '
+              'stddev part per second of gyro-only propagation', 'rad/s', min=0.0, max=1.0),
+        Param('max_tilt_stddev', d.max_tilt_stddev, 'the estimate is unreliable (WARN on '
+              '/diagnostics) while the roll/pitch stddev (the covariance\'s) exceeds this', 'rad',
+              min=1e-5, max=math.pi / 2,
+              why='below the smallest floor orientation_stddev (1e-5 rad) every estimate would be '
+              'unreliable; a tilt stddev of pi/2 (90°) says nothing about the tilt'),
         Param('yaw_drift_rate', d.yaw_drift_rate, 'growth of the yaw stddev (no magnetometer)',
               'rad/s', min=0.0, max=1.0),
     ]
@@ -190,6 +197,7 @@ class AttitudeEstimatorNode(Node):
         return out
 
     def _status(self):
+        peak = self.core.tilt_stddev_peak()  # since the last report; status() starts anew
         code, message = self.core.status()
         wrong = self.shell_counts['wrong_frame']
         if wrong > self._wrong_frame_reported:
@@ -207,7 +215,8 @@ class AttitudeEstimatorNode(Node):
                   'bias_dps': ' '.join(f'{v / _DEG:.3f}' for v in bias),
                   'sample_rate_hz': f'{1.0 / dt:.1f}' if dt > 0 else '0',
                   'gyro_only_s': f'{c.gyro_only_time:.3f}',
-                  'tilt_stddev_deg': f'{c.tilt_stddev() / _DEG:.2f}'}
+                  'tilt_stddev_deg': f'{c.tilt_stddev() / _DEG:.2f}',
+                  'tilt_stddev_peak_deg': f'{peak / _DEG:.2f}'}
         values.update(c.counts)
         values.update(self.shell_counts)
         if self._wrong_frame_seen:

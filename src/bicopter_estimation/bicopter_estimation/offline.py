@@ -26,8 +26,17 @@ def run(stamps_ns, gyro, acc, config=None):
     an :class:`~.estimator.EstimatorConfig`. Quaternions: (n, 4) ``w, x, y, z`` body→ENU of
     ``base_link``, NaN for samples the core dropped (stamps off the timeline).
     """
+    q, _, est = run_with_stddev(stamps_ns, gyro, acc, config)
+    return q, est
+
+
+def run_with_stddev(stamps_ns, gyro, acc, config=None):
+    """``(quaternions, tilt stddevs, estimator)``: :func:`run` and the published roll/pitch
+    standard deviation of every estimate ((n,) rad, ``√`` of the covariance's x entry; NaN for
+    dropped samples)."""
     est = AttitudeEstimator(config)
     out = np.full((len(stamps_ns), 4), np.nan)
+    sd = np.full(len(stamps_ns), np.nan)
     process = est.process
     g = np.asarray(gyro, dtype=float).tolist()
     a = np.asarray(acc, dtype=float).tolist()
@@ -35,7 +44,47 @@ def run(stamps_ns, gyro, acc, config=None):
         status, e = process(int(stamp), g[k], a[k])
         if e is not None:
             out[k] = e.quaternion
-    return out, est
+            sd[k] = e.orientation_covariance[0]
+    return out, np.sqrt(sd), est
+
+
+def burst_losses(n, period, seed, first=3.0, mean_interval=1.4, longest=27):
+    """(n,) bool: the samples that arrive when bursts of samples are lost, as a busy machine
+    loses them from the node's real-time queue (docs/estimation.md: 2–3 % in bursts of up to
+    25 samples): from ``first`` s on, bursts of 3 … ``longest`` samples at exponentially
+    distributed intervals of mean ``mean_interval`` s, at least one sample apart. ``period``:
+    the sample period (s); ``seed``: of numpy's default generator."""
+    rng = np.random.default_rng(seed)
+    keep = np.ones(n, dtype=bool)
+    k = int(first / period)
+    while k < n:
+        k += 1 + int(rng.exponential(mean_interval / period))
+        length = int(rng.integers(3, longest + 1))
+        keep[k:k + length] = False
+        k += length
+    return keep
+
+
+def coverage(errors_deg, stddev_rad, mask):
+    """Share of the samples in ``mask`` (finite error and stddev) whose inclination error is
+    within twice the stated roll/pitch stddev: ``|e| ≤ 2σ``."""
+    e, s = _finite(errors_deg, np.degrees(stddev_rad), mask)
+    return float(np.mean(e <= 2.0 * s)) if e.size else float('nan')
+
+
+def stddev_rank_correlation(errors_deg, stddev_rad, mask):
+    """Spearman's rank correlation of the stated stddev with the error over ``mask``: whether
+    σ rises when the error does (1: in the same order, 0: unrelated, NaN: σ constant)."""
+    from scipy.stats import spearmanr
+    e, s = _finite(errors_deg, stddev_rad, mask)
+    if e.size < 3 or np.ptp(s) == 0.0:
+        return float('nan')
+    return float(spearmanr(s, e).statistic)
+
+
+def _finite(errors, stddev, mask):
+    ok = np.asarray(mask, dtype=bool) & np.isfinite(errors) & np.isfinite(stddev)
+    return np.asarray(errors)[ok], np.asarray(stddev)[ok]
 
 
 def run_filter(filt, gyro, acc, dt):

@@ -31,8 +31,9 @@ attitude_estimator:
     recovery_time: 1.0
     acc_full_scale_g: 8.0       # MPU6050 at +-8 g
     gyro_full_scale_dps: 2000.0 # MPU6050 at +-2000 deg/s
-    # output covariance and reliability (unreliable after orientation_stddev / tilt_drift_rate
-    # = 2 s of accumulated gyro-only propagation)
-    orientation_stddev: 0.0174533   # 1 deg
+    # output covariance (docs/estimation.md, "Covariance"); unreliable (WARN) while the roll/pitch
+    # stddev exceeds max_tilt_stddev
+    orientation_stddev: 0.0174533   # 1 deg, the floor
     tilt_drift_rate: 0.00872665     # 0.5 deg/s
     yaw_drift_rate: 0.000872665     # 0.05 deg/s
+    max_tilt_stddev: 0.0523599      # 3 deg

@@ -160,9 +160,10 @@ def test_lost_samples_are_counted_from_stamp_gaps():
     assert level == 1 and '5 samples lost' in message
 
 
-def test_gyro_only_time_grows_the_covariance_at_the_drift_bound():
-    """Unreliable when the drift bound exceeds the stated stddev: 1° / 0.5 °/s = 2 s (the old
-    rule said 1 s), and one good sample does not reset the accumulated time."""
+def test_gyro_only_time_grows_the_covariance_with_the_drift_rate():
+    """σ² = floor² + (tilt_drift_rate · t)²: unreliable once σ exceeds max_tilt_stddev, i.e.
+    after √(3² − 1²) / 0.5 = 5.7 s of gyro-only time by default; one good sample does not reset
+    the accumulated time, the correction decays it with its time constant (tau_acc)."""
     cfg = EstimatorConfig(calibration_time=0.0)
     est = AttitudeEstimator(cfg)
     _, good = feed(est, 10)
@@ -170,15 +171,18 @@ def test_gyro_only_time_grows_the_covariance_at_the_drift_bound():
     nan = float('nan')
     n = round(1.5 / (P * 1e-9))
     _, e = feed(est, n, acc=(nan, nan, nan), start=10)
-    stddev = cfg.orientation_stddev + cfg.tilt_drift_rate * n * P * 1e-9
-    assert math.sqrt(e.orientation_covariance[0]) == pytest.approx(stddev, rel=1e-6)
-    assert e.reliable
-    _, e = feed(est, n, acc=(nan, nan, nan), start=10 + n)
-    assert not e.reliable and 'gyro-only' in e.reason
-    assert est.status()[0] == 1
+    drift = cfg.tilt_drift_rate * n * P * 1e-9
+    assert e.orientation_covariance[0] == pytest.approx(cfg.orientation_stddev ** 2 + drift ** 2,
+                                                        rel=1e-6)
+    assert e.orientation_covariance[4] == e.orientation_covariance[0]
+    assert e.reliable and est.tilt_stddev() == pytest.approx(math.sqrt(e.orientation_covariance[0]))
+    _, e = feed(est, 3 * n, acc=(nan, nan, nan), start=10 + n)
+    assert not e.reliable and 'gyro-only' in e.reason and 'above max_tilt_stddev 3.0°' in e.reason
+    level, message = est.status()
+    assert level == 1 and 'tilt stddev' in message
     # accelerometer back: the time decays with the filter's correction time constant (tau_acc)
     t = est.gyro_only_time
-    _, e = feed(est, round(cfg.tau_acc / (P * 1e-9)), start=10 + 2 * n)
+    _, e = feed(est, round(cfg.tau_acc / (P * 1e-9)), start=10 + 4 * n)
     assert est.gyro_only_time == pytest.approx(t / math.e, rel=0.01)
     assert e.reliable
 
