@@ -152,3 +152,50 @@ def test_absurd_samples_outlier_stamps_and_foreign_frames_are_survived_and_repor
     assert "frame 'camera_link', expected 'imu_link'" in text, text
     assert 'gyro beyond its range 2' in text and 'dropped for their stamps' in text, text
     assert proc.stop() == 0
+
+
+def test_a_disagreeing_accelerometer_raises_the_covariance_and_warns(ros_graph):
+    """The gyro says still while the accelerometer turns 10°: imu/data's roll/pitch covariance
+    rises above max_tilt_stddev (3°) and /diagnostics warns with the same stddev; with the bound
+    raised at run time the same stddev is no warning."""
+    proc, probe, pub = start(ros_graph)
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    out = probe.collect(Imu, 'imu/data')
+    tilt = math.radians(10.0)
+    tilted = (9.81 * math.sin(tilt), 0.0, 9.81 * math.cos(tilt))
+    k = 0
+
+    def send(acc):
+        nonlocal k
+        k += 1
+        pub.publish(raw(k, acc=acc))
+        probe.spin(0.003)
+
+    def reports(since=0):
+        return [(st, {kv.key: kv.value for kv in st.values}) for arr in diags[since:]
+                for st in arr.status if st.name == 'attitude_estimator: attitude']
+
+    def warned():
+        for _ in range(10):  # level until 100 estimates are back (calibrated), then tilted
+            send(tilted if len(out) >= 100 else (0.0, 0.0, 9.81))
+        big = max((m.orientation_covariance[0] for m in out[-20:]), default=0.0)
+        warn = [(st, v) for st, v in reports() if st.level == DiagnosticStatus.WARN
+                and 'tilt stddev' in st.message and float(v['tilt_stddev_peak_deg']) > 3.0]
+        return warn[0] if math.sqrt(big) > math.radians(3.5) and warn else None
+    st, values = probe.wait_until(warned, timeout=120.0, what='a raised covariance and its WARN\n'
+                                  + ros_graph.logs())
+    assert 'max_tilt_stddev 3.0°' in st.message, st.message
+    assert out[-1].orientation_covariance[4] == out[-1].orientation_covariance[0]
+    ok, reason = probe.set_parameters('attitude_estimator', {'max_tilt_stddev': 2.0})[0]
+    assert not ok and 'max_tilt_stddev' in reason, reason
+    assert probe.set_parameters('attitude_estimator', {'max_tilt_stddev': 0.5})[0][0]
+    seen = len(diags)
+
+    def quiet():
+        for _ in range(10):
+            send(tilted)
+        later = [(st, v) for st, v in reports(seen) if float(v['tilt_stddev_peak_deg']) > 3.0]
+        return later[-1] if later else None
+    st, values = probe.wait_until(quiet, timeout=60.0, what='a report after the change')
+    assert 'tilt stddev' not in st.message, st.message
+    assert proc.stop() == 0
