@@ -181,8 +181,9 @@ def run_node_processes(recordings, params=(), reliable=False, speed=1.0, window=
     ``speed`` on ``/bNN/imu/data_raw``, estimates back from ``/bNN/imu/data``. ``params``: extra
     ``-p`` arguments; ``reliable``: the node in ``lockstep:=true`` (reliable QoS both ways);
     ``window``: at most this many samples per node without their estimate back (0: no limit).
-    Returns ``{name: dict(quat=(n, 4) NaN where none came back, received=(n,) bool,
-    diagnostics={key: value}, cpu_us=node CPU µs per sample)}``.
+    Returns ``{name: dict(quat=(n, 4) NaN where none came back, stddev=(n,) the published
+    roll/pitch stddev (rad), NaN likewise, received=(n,) bool, diagnostics={key: value},
+    cpu_us=node CPU µs per sample)}``.
     """
     from bicopter_common.testing import Graph
     from bicopter_estimation.node_feed import DiagnosticsWatch, Stream, finish, play
@@ -219,7 +220,8 @@ def run_node_processes(recordings, params=(), reliable=False, speed=1.0, window=
                 _, _, values = diags.wait(probe, names[rec.name],
                                           lambda lv, m, v: int(v['published']) >= got.sum())
                 cpu = _cpu_seconds(procs[rec.name].pid) - cpu0[rec.name]
-                out[rec.name] = dict(quat=st.quaternions(), received=got, diagnostics=values,
+                out[rec.name] = dict(quat=st.quaternions(), stddev=st.stddevs(), received=got,
+                                     diagnostics=values,
                                      cpu_us=1e6 * cpu / max(1, int(values['samples'])))
         finally:
             graph.close()

@@ -360,7 +360,7 @@ class AttitudeEstimator:
             return 'the gyro integrated over long steps (samples lost or unusable)'
         if name == 'disturbance':
             return 'accelerometer disturbance (translation, vibration)'
-        mean = math.degrees(math.hypot(self.ef[K.E_INNOV_MEAN], self.ef[K.E_INNOV_MEAN + 1]))
+        mean = math.degrees(math.hypot(self.ef[K.E_INNOV_DIS], self.ef[K.E_INNOV_DIS + 1]))
         return f'the accelerometer disagreeing with the estimate by {mean:.1f}°'
 
     def tilt_stddev(self):

@@ -71,16 +71,17 @@ E_RECOVERY = E_K_C + 1
 E_RECOVERY_REASON = E_RECOVERY + 1
 E_SINCE_START = E_RECOVERY_REASON + 1
 # the tilt variance's state (tilt_update): the last usable gyro reading (3, base_link), the
-# step errors' modes (a; c real, imaginary), the innovation's running variance, mean (2) and the
-# running level of the mean's square
+# step errors' modes (a; c real, imaginary), the innovation's running variance, the mean specific
+# force in ENU (two first-order stages of 3) and its angle from up (2)
 E_GYRO_PREV = E_SINCE_START + 1
 E_STEP_A = E_GYRO_PREV + 3
 E_STEP_CR = E_STEP_A + 1
 E_STEP_CI = E_STEP_CR + 1
 E_INNOV_VAR = E_STEP_CI + 1
-E_INNOV_MEAN = E_INNOV_VAR + 1  # (2)
-E_INNOV_LEVEL = E_INNOV_MEAN + 2
-E_TILT_PEAK = E_INNOV_LEVEL + 1  # largest roll/pitch stddev since the caller reset it (rad)
+E_INNOV_STAGE = E_INNOV_VAR + 1  # (3)
+E_INNOV_MEAN = E_INNOV_STAGE + 3  # (3)
+E_INNOV_DIS = E_INNOV_MEAN + 3  # (2)
+E_TILT_PEAK = E_INNOV_DIS + 2  # largest roll/pitch stddev since the caller reset it (rad)
 # -- ef: the last estimate ------------------------------------------------------------------
 O_Q = E_TILT_PEAK + 1       # (4)
 O_RATES = O_Q + 4           # (3)
@@ -238,8 +239,9 @@ def started(ef):
     tau, k = correction_time(ef)
     ef[E_TAU_C], ef[E_K_C] = tau, k
     ef[E_SINCE_START] = 0.0
-    for j in range(E_STEP_A, E_INNOV_LEVEL + 1):
+    for j in range(E_STEP_A, E_INNOV_DIS + 2):
         ef[j] = 0.0
+    ef[E_INNOV_STAGE + 2] = ef[E_INNOV_MEAN + 2] = GRAVITY  # settled on a level estimate
 
 
 @kernel
@@ -349,18 +351,17 @@ def tilt_update(ef, q, step, used, gyro_ok, wx, wy, wz, fx, fy, fz):
         ef[E_GYRO_PREV], ef[E_GYRO_PREV + 1], ef[E_GYRO_PREV + 2] = wx, wy, wz
     n = math.sqrt(fx * fx + fy * fy + fz * fz)
     corrected = used and step > 0.0 and 0.0 < n < math.inf
-    nx = ny = nu2 = 0.0
     k = ef[E_K_C]
     if corrected:
-        # the innovation: the accelerometer's direction in ENU under the estimate, horizontal
-        ex, ey, _ = quat_rotate(q, (fx, fy, fz))
-        nx, ny = ex / n, ey / n
-        nu2 = nx * nx + ny * ny
+        # the innovation: the specific force in ENU under the estimate; its horizontal part
+        # (relative to g: rad) is the disagreement of this sample
+        ex, ey, ez = quat_rotate(q, (fx, fy, fz))
+        h2 = (ex * ex + ey * ey) / (GRAVITY * GRAVITY)
         if k == 0.0:
             tau = ef[E_TAU_C]
             k = min(1.0, step / tau)
             # a step over lost samples weighs this reading as often as periods passed
-            d += max(0.0, k - min(1.0, period / tau)) * math.sqrt(nu2)
+            d += max(0.0, k - min(1.0, period / tau)) * math.sqrt(h2)
     d2 = d * d
     ef[E_STEP_A] += d2
     ef[E_STEP_CR] += d2
@@ -372,12 +373,22 @@ def tilt_update(ef, q, step, used, gyro_ok, wx, wy, wz, fx, fy, fz):
             c, s = decay * math.cos(2.0 * k), decay * math.sin(2.0 * k)
             cr, ci = ef[E_STEP_CR], ef[E_STEP_CI]
             ef[E_STEP_CR], ef[E_STEP_CI] = c * cr - s * ci, s * cr + c * ci
-        ef[E_INNOV_VAR] += k * (0.5 * nu2 - ef[E_INNOV_VAR])
-        g = min(1.0, 2.0 * k)
-        ef[E_INNOV_MEAN] += g * (nx - ef[E_INNOV_MEAN])
-        ef[E_INNOV_MEAN + 1] += g * (ny - ef[E_INNOV_MEAN + 1])
-        mx, my = ef[E_INNOV_MEAN], ef[E_INNOV_MEAN + 1]
-        ef[E_INNOV_LEVEL] += 0.25 * k * (0.5 * (mx * mx + my * my) - ef[E_INNOV_LEVEL])
+        ef[E_INNOV_VAR] += k * (0.5 * h2 - ef[E_INNOV_VAR])
+        # the mean specific force over tau/2, averaged as a vector like the filter does (the
+        # translation's share cancels), in two first-order stages of tau/4 (an oscillation's
+        # share falls with the square of its frequency, as behind the filter's own low-pass)
+        g = min(1.0, 4.0 * k)
+        for j, v in ((0, ex), (1, ey), (2, ez)):
+            ef[E_INNOV_STAGE + j] += g * (v - ef[E_INNOV_STAGE + j])
+            ef[E_INNOV_MEAN + j] += g * (ef[E_INNOV_STAGE + j] - ef[E_INNOV_MEAN + j])
+        # its angle from up, towards where it leans (an estimate upside down disagrees by π)
+        mx, my, mz = ef[E_INNOV_MEAN], ef[E_INNOV_MEAN + 1], ef[E_INNOV_MEAN + 2]
+        hm = math.sqrt(mx * mx + my * my)
+        dx = dy = 0.0
+        if hm > 0.0:
+            angle = math.atan2(hm, mz)
+            dx, dy = angle * mx / hm, angle * my / hm
+        ef[E_INNOV_DIS], ef[E_INNOV_DIS + 1] = dx, dy
 
 
 @kernel
@@ -391,13 +402,15 @@ def tilt_variance(ef):
     m = ef[S_METHOD]
     if m == M_QUATERNION or m == M_VQF:
         steps += ef[E_STEP_CI]
-    mx, my = ef[E_INNOV_MEAN], ef[E_INNOV_MEAN + 1]
+    dx, dy = ef[E_INNOV_DIS], ef[E_INNOV_DIS + 1]
     drift = ef[S_TILT_DRIFT] * ef[E_GYRO_ONLY]
     ef[p] = ef[S_STDDEV] * ef[S_STDDEV]
     ef[p + 1] = drift * drift
     ef[p + 2] = max(0.0, steps)
     ef[p + 3] = 0.5 * k_nominal * ef[E_INNOV_VAR]
-    ef[p + 4] = max(0.0, 0.5 * (mx * mx + my * my) - 2.0 * ef[E_INNOV_LEVEL])
+    # a white disturbance of variance R leaves R k in the mean (per axis): beyond twice that,
+    # the mean's disagreement is error
+    ef[p + 4] = max(0.0, 0.5 * (dx * dx + dy * dy) - 2.0 * k_nominal * ef[E_INNOV_VAR])
     return ef[p] + ef[p + 1] + ef[p + 2] + ef[p + 3] + ef[p + 4]
 
 

@@ -47,6 +47,7 @@ class Stream:
         self.acc = np.asarray(acc, dtype=float).tolist()
         self.frame_id = frame_id
         self.out = {}  # stamp ns -> (w, x, y, z)
+        self.tilt_stddev = {}  # stamp ns -> roll/pitch stddev (rad) of the covariance
         ns = namespace.rstrip('/')
         self.pub = node.create_publisher(Imu, f'{ns}/imu/data_raw',
                                          LOCKSTEP if reliable else SENSOR)
@@ -57,6 +58,7 @@ class Stream:
         m = cdr.decode_imu(raw)
         x, y, z, w = m.orientation
         self.out[m.stamp_ns] = (w, x, y, z)
+        self.tilt_stddev[m.stamp_ns] = m.orientation_covariance[0] ** 0.5
 
     def __len__(self):
         return len(self.stamps)
@@ -78,6 +80,10 @@ class Stream:
         """(n, 4) estimates by sample, NaN where none came back."""
         nan = (np.nan,) * 4
         return np.array([self.out.get(s, nan) for s in self.stamps], dtype=float)
+
+    def stddevs(self):
+        """(n,) roll/pitch stddev (rad) of the estimates by sample, NaN where none came back."""
+        return np.array([self.tilt_stddev.get(s, np.nan) for s in self.stamps], dtype=float)
 
 
 def play(probe, streams, period, speed=1.0, ready=None, window=0, match_timeout=60.0):
