@@ -171,7 +171,8 @@ def main(argv=None):
     if args.node:
         rows, wall = node_rows(recordings)
         print(f'\nThe node processes, clock pacing only (samples they lost are their own), all '
-              f'trials side by side ({wall:.0f} s wall)')
+              f'trials side by side ({wall:.0f} s wall); "lost %": samples whose estimate did not '
+              'come back (lost on the way in or out)')
         print(HEAD)
         print('-' * len(HEAD))
         for trial, lost, f in rows:

@@ -32,23 +32,30 @@ the accelerometer with the filter's gain k per sample (``dt / tau``: ``tau_acc``
   over the accumulated gyro-only time ``t``, which grows by dt on every sample propagated without
   an accelerometer correction (the checks above, or the filter's own gate: MultiWii's 0.92–1.07
   g) and decays by k on corrected samples;
-- ``steps``: the integration error of each step. The gyro is held over the step while the truth
-  moved from the previous reading to this one: ``|ω − ω_prev| · step / 2``; on a step over lost
-  samples the reading is also fed to the accelerometer low-pass once per period, ``(step / tau −
-  k) · |ν|`` more than one sample's weight (ν below). Each step's error squared is added and then
-  removed as the correction removes an attitude error: as the square of the step response's
-  complement, ``e^{−x}`` (first-order filters) or ``e^{−x}(cos x + sin x)`` (the second-order
-  Butterworth of the quaternion filter and VQF), x = corrected time / tau;
+- ``steps``: the integration error of a step longer than the nominal period (lost or unusable
+  samples). The gyro reading is held over the step while the truth moved from the previous
+  reading to this one: for any monotone course a rotation error between 0 and ``|ω − ω_prev| ·
+  (step − period)``, RMS 1/√3 of that, of which the part about the vertical leaves the tilt
+  alone; and the reading is fed to the accelerometer low-pass once per period, ``(step / tau −
+  k) · |ν|`` more than one sample's weight (ν below). The square of their sum (the step's whole
+  tilt error, on each axis) is added and then removed as the correction removes an attitude
+  error: as the square of the step response's complement, ``e^{−x}`` (first-order filters) or
+  ``e^{−x}(cos x + sin x)`` (the second-order Butterworth of the quaternion filter and VQF), x =
+  corrected time / tau. A regular step adds nothing: its error is part of what the floor states;
 - ``disturbance``: ``k/2 · R``, the steady-state variance that a white accelerometer disturbance
-  of per-axis variance R leaves behind a correction of gain k (also the second-order
-  Butterworth's: its noise bandwidth equals the first-order low-pass's). R is the running mean
-  (time constant tau) of ``|ν|² / 2``, ν the innovation: the horizontal part of the
-  accelerometer's unit direction in ENU under the estimate, its disagreement with the estimate;
-- ``disagreement``: an error the model did not predict. The innovation's mean over tau/2 is the
-  attitude error plus the disturbance's mean; its square beyond twice its own running level (time
-  constant 4 tau) is counted as error (``max(0, |ν̄|²/2 − 2 L)``): a persistent disagreement (a
+  of per-axis variance R leaves behind a correction of gain k (also behind the second-order
+  Butterworth: its noise bandwidth equals the first-order low-pass's). The innovation ν is the
+  horizontal part of the specific force in ENU under the estimate, over g (rad): the
+  accelerometer's disagreement with the estimate in this sample; R is the running mean (time
+  constant tau) of ``|ν|² / 2``;
+- ``disagreement``: an error the model did not predict. The specific force in ENU is averaged
+  over tau/2 as a vector, as the filter averages it (translation cancels in a vector mean, not in
+  a mean of directions), in two first-order stages (an oscillation's share falls with the square
+  of its frequency); the angle of that mean from up (π for an estimate upside down) is the
+  attitude error plus what the disturbance left in the mean, which for a white disturbance is
+  ``R k`` per axis. Its square beyond twice that is counted: a persistent disagreement (a
   rotation the gyro missed, a sustained acceleration the estimate follows) raises the stddev
-  within about tau/2, an oscillating translation that averages out does not.
+  within about tau/2.
 
 The stddev is the root of the sum; it is 0.1 rad while calibrating. The estimate is unreliable
 when it exceeds ``max_tilt_stddev``.
