@@ -381,7 +381,8 @@ class AttitudeEstimator:
 
     def tilt_parts(self):
         """The last estimate's tilt variance by source (rad², :data:`~.estimator_kernel.
-        TILT_PARTS`; module docstring): their sum is the published roll/pitch variance."""
+        TILT_PARTS`; module docstring): their sum is the published roll/pitch variance, except
+        while calibrating (0.1 rad is published then)."""
         return dict(zip(K.TILT_PARTS, self.ef[K.O_PARTS:K.O_PARTS + K.NTP].tolist()))
 
     # -- for the shell -------------------------------------------------------------------
