@@ -115,11 +115,11 @@ def tunable_specs():
         Param('gyro_full_scale_dps', d.gyro_full_scale_dps, 'gyro full scale: an axis within '
               '0.1 % of it is saturated (integrated as read, flagged), beyond 1.05 times it is '
               'not a reading (not integrated)', 'deg/s', min=100.0, max=10000.0),
-        Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation floor: '
-              'the static error nothing observes (accelerometer bias, misalignment)', 'rad',
-              min=1e-5, max=1.0),
-        Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift: growth of the roll/pitch '
-              'stddev part per second of gyro-only propagation', 'rad/s', min=0.0, max=1.0),
+        Param('orientation_stddev', d.orientation_stddev, 'roll/pitch standard deviation when '
+              'all is well', 'rad', min=1e-5, max=1.0),
+        Param('tilt_drift_rate', d.tilt_drift_rate, 'gyro drift bound: growth of the roll/pitch '
+              'stddev per second of gyro-only propagation; unreliable once the growth exceeds '
+              'orientation_stddev', 'rad/s', min=0.0, max=1.0),
         Param('max_tilt_stddev', d.max_tilt_stddev, 'the estimate is unreliable (WARN on '
               '/diagnostics) while the roll/pitch stddev (the covariance\'s) exceeds this', 'rad',
               min=1e-5, max=math.pi / 2,
