@@ -47,8 +47,11 @@ def test_a_second_imu_on_the_domain_is_an_error_naming_both(ros_graph):
 
         other = second.node.create_publisher(Imu, 'imu/data_raw', SENSOR)
         other.publish(raw(1, offset_ns=P // 2))
+        # the graph learns a publisher's endpoint before its node's name ('a node not known
+        # yet' in the first reports): wait for the report that names both
         level, message, values = watch.wait(
-            probe, STATUS, lambda lv, *_: lv == DiagnosticStatus.ERROR, 60)
+            probe, STATUS, lambda lv, msg, *_: lv == DiagnosticStatus.ERROR
+            and 'not known yet' not in msg, 60)
         assert message.startswith('imu/data_raw has 2 publishers (/imu (gid '), message
         assert message.count('/imu (gid ') == 2 and 'second vehicle' in message, message
         assert values['imu/data_raw'] == '2'
