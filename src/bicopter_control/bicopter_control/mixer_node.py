@@ -131,7 +131,9 @@ def _specs():
               why=ALT_GAIN),
         _pwm('hover_throttle', 1450.0, 'altitude loop feed-forward', ESC_RANGE),
         Param('loop_period', 0.0028, 'the loop-health plan: one command per IMU period (the '
-              'imu_period of plant and imu)', 's', min=0.0005, max=0.1, read_only=True),
+              'imu_period of plant and imu)', 's', min=0.001, max=0.02, read_only=True,
+              why='the plant\'s and the imu\'s imu_period range: 1 ms (the MPU6050\'s fastest '
+              'accelerometer rate) to 20 ms'),
     ]
 
 
