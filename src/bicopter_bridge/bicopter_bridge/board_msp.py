@@ -57,6 +57,11 @@ class MspResponder:
             if f.direction == TO_BOARD:
                 self._inbox.append(f)
 
+    def reset_input(self):
+        """Forget a half-received frame and the frames not handled yet (a new connection)."""
+        self.parser.reset()
+        self._inbox.clear()
+
     @property
     def backlog(self):
         return len(self._inbox)

@@ -3,15 +3,17 @@
 pyserial's ``serial_for_url`` takes a device path (``/dev/ttyUSB0``, a pty symlink),
 ``socket://127.0.0.1:5761`` (flight-controller simulators) or ``rfc2217://host:port``. The
 thread owns the port: it opens it (retrying with exponential backoff from ``backoff_min`` to
-``backoff_max`` seconds while the device is absent), reads with a short timeout, feeds the
-parser, calls the session's ``tick`` every pass (and once per reopen attempt while the port is
-closed, so the session still answers its callers), and writes what the session sends. A read or
+``backoff_max`` seconds while the device is absent), waits up to ``read_timeout`` for input,
+reads everything waiting (up to :data:`MAX_READ` bytes a pass), feeds the parser, calls the
+session's ``tick`` every pass (and once per reopen attempt while the port is closed, so the
+session still answers its callers), and writes what the session sends. A read or
 write error (device unplugged, pty closed, socket dropped) closes the port and goes back to
 opening it. Nothing here blocks the caller's thread, and nothing raises into it.
 
 No ROS here: the bridge node and the tests drive it with plain callbacks.
 """
 
+import select
 import threading
 import time
 
@@ -22,6 +24,12 @@ from .msp.parser import StreamParser
 CLOSED = 'closed'
 OPENING = 'opening'
 OPEN = 'open'
+
+#: Most bytes read in one pass. A serial line brings at most baud/10 bytes/s, but a TCP link can
+#: bring megabytes at once (a flood held in the kernel's buffers): read in big chunks, so that
+#: clean traffic behind a flood arrives within a fraction of a second; small enough that one
+#: chunk's parsing does not delay the RC keep-alive.
+MAX_READ = 16384
 
 
 class SerialLink:
@@ -57,6 +65,7 @@ class SerialLink:
         self.last_disconnect = None
         self.last_reconnect_s = None
         self._port = None
+        self._fd = None
         self._out = bytearray()
         self._out_lock = threading.Lock()
         self._stop = threading.Event()
@@ -105,8 +114,11 @@ class SerialLink:
     def _open(self):
         self.state = OPENING
         try:
-            port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=self.read_timeout,
+            port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=0,
                                          write_timeout=self.write_timeout)
+            self._fd = _fileno(port)
+            if self._fd is None:
+                port.timeout = self.read_timeout  # pyserial waits for the first byte itself
         except (serial.SerialException, OSError, ValueError) as exc:
             self.n['open_failures'] += 1
             self.last_error = f'open {self.url}: {exc}'
@@ -133,7 +145,7 @@ class SerialLink:
 
     def _close(self, reason):
         now = self.clock()
-        port, self._port = self._port, None
+        port, self._port, self._fd = self._port, None, None
         try:
             port.close()
         except (serial.SerialException, OSError, ValueError, TypeError):
@@ -175,9 +187,7 @@ class SerialLink:
         if self.session is not None:
             self._call(self.session.tick, now)
         self._flush()
-        port = self._port
-        waiting = port.in_waiting
-        data = port.read(waiting if waiting else 1)
+        data = self._read(self._port)
         now = self.clock()
         if data:
             self._last_rx = now
@@ -193,3 +203,27 @@ class SerialLink:
                 return
         if frames and self.session is not None:
             self._call(self.session.on_frames, frames, now)
+
+    def _read(self, port):
+        """The bytes waiting on ``port``, up to :data:`MAX_READ`, after waiting up to
+        ``read_timeout`` for the first.
+
+        A port with a file descriptor (a device, a pty, ``socket://``) is read without blocking
+        once ``select`` says it has input: pyserial's ``in_waiting`` on a socket is only 0 or 1,
+        so reading that many took one byte a pass (≈ 80 kB/s). Other ports (``rfc2217://``)
+        block in pyserial for the first byte and give what their ``in_waiting`` counts.
+        """
+        if self._fd is None:
+            waiting = port.in_waiting
+            return port.read(min(waiting, MAX_READ) if waiting else 1)
+        if not select.select([self._fd], [], [], self.read_timeout)[0]:
+            return b''
+        return port.read(MAX_READ)
+
+
+def _fileno(port):
+    """The port's file descriptor for ``select``, or None where it has none."""
+    try:
+        return port.fileno()
+    except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is both
+        return None

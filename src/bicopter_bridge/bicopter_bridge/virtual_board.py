@@ -35,6 +35,10 @@ from .board_msp import responder
 
 #: MultiWii stops reading MSP while its TX buffer (128 bytes) has less than 50 free.
 TX_BUSY = 128 - 50
+#: Most bytes taken from the port per loop. A UART brings 32 bytes per 2.8 ms loop at 115200
+#: baud; a TCP peer can queue megabytes (a flood held in the kernel's buffers, or a dropped
+#: connection's unread bytes before its end), which this drains within a fraction of a second.
+READ_MAX = 65536
 
 
 class PtyPort:
@@ -59,7 +63,7 @@ class PtyPort:
 
     def read(self):
         try:
-            return os.read(self.master, 4096)
+            return os.read(self.master, READ_MAX)
         except BlockingIOError:
             return b''
         except OSError as exc:
@@ -85,7 +89,8 @@ class PtyPort:
 
 
 class TcpPort:
-    """One client at a time on 127.0.0.1:port."""
+    """One client at a time on 127.0.0.1:port; :attr:`connections` counts the clients
+    accepted (each is a new byte stream: what a previous one left half-sent means nothing)."""
 
     def __init__(self, port):
         self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -95,6 +100,7 @@ class TcpPort:
         self.server.setblocking(False)
         self.port = self.server.getsockname()[1]
         self.client = None
+        self.connections = 0
 
     def describe(self):
         return f'socket://127.0.0.1:{self.port}'
@@ -104,23 +110,30 @@ class TcpPort:
             self.client, _ = self.server.accept()
             self.client.setblocking(False)
             self.client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.connections += 1
         except BlockingIOError:
             pass
 
     def read(self):
+        """What the client sent, up to :data:`READ_MAX` bytes; at its end the client is closed
+        (the next call accepts the next one)."""
         if self.client is None:
             self._accept()
             return b''
-        try:
-            data = self.client.recv(4096)
-        except BlockingIOError:
-            return b''
-        except OSError:
-            data = b''
-        if not data:
-            self.client.close()
-            self.client = None
-        return data
+        data = bytearray()
+        while len(data) < READ_MAX:
+            try:
+                chunk = self.client.recv(READ_MAX - len(data))
+            except BlockingIOError:
+                return bytes(data)
+            except OSError:
+                chunk = b''
+            if not chunk:
+                self.client.close()
+                self.client = None
+                break
+            data += chunk
+        return bytes(data)
 
     def write(self, data):
         if self.client is None:
@@ -154,6 +167,7 @@ class BoardProcess:
         self.overruns = 0
         self.wall_s = 0.0  # how long run() ran (s), against fw.loops of firmware time
         self.running = True
+        self._connections = getattr(port, 'connections', 0)
 
     def run(self, duration=None):
         period = self.period
@@ -169,6 +183,12 @@ class BoardProcess:
                 now = time.perf_counter()
             self.fw.step()
             data = self.port.read()
+            if getattr(self.port, 'connections', 0) != self._connections:
+                # a new TCP client: the previous one's half-received request and unsent
+                # replies are not part of its stream
+                self._connections = self.port.connections
+                self.msp.reset_input()
+                self.tx.clear()
             if data:
                 self.msp.receive(data, now)
             if len(self.tx) <= TX_BUSY:

@@ -167,3 +167,18 @@ def test_a_corrupt_length_does_not_hold_the_frames_behind_it_when_bounded():
     loose = StreamParser(max_payload=1024, timeout=0.05)
     assert loose.feed(corrupt + good, 0.0) == []
     assert len(loose.poll(0.1)) == 3  # only after the timeout
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 3000), st.integers(1, 700), st.sampled_from((b'', b'$', b'$M', b'$X<')))
+def test_a_run_of_dollars_is_one_bad_header_each_and_costs_no_frame(run, chunk, cut):
+    """However it is cut, a run of ``$`` counts a bad header per ``$`` (its last may start the
+    frame behind it) and the frames before and after it come out."""
+    stream = ATT + b'$' * run + cut + ATT
+    p = StreamParser()
+    got = []
+    for i in range(0, len(stream), chunk):
+        got += p.feed(stream[i:i + chunk], 0.0)
+    assert [f.cmd for f in got] == [108, 108]
+    assert p.counts()['bad_header'] + p.counts()['bad_checksum'] + p.counts()['oversize'] >= run
+    assert p.counts()['garbage_bytes'] == run + len(cut)

@@ -3,9 +3,10 @@
 The parser never raises on input. It resynchronises on every byte: when a candidate frame turns
 out bad (unknown direction, oversize length, wrong checksum) only its leading ``$`` is dropped and
 the search restarts at the next byte, so a stray ``$`` (or a truncated header) before a frame does
-not cost that frame once its bytes are in. A frame that stops halfway is dropped when no byte has
-arrived for ``timeout`` seconds (time is passed in, never read from a clock), and the bytes behind
-its ``$`` are searched again.
+not cost that frame once its bytes are in; a run of ``$`` is skipped in one step (a flood of them
+costs a search, not a pass of the loop per byte). A frame that stops halfway is dropped when no
+byte has arrived for ``timeout`` seconds (time is passed in, never read from a clock), and the
+bytes behind its ``$`` are searched again.
 
 Counters (:meth:`StreamParser.counts`): ``frames`` (good frames, error replies included),
 ``error_frames`` (``$M!``/``$X!``), ``bad_checksum``, ``oversize`` (length above
@@ -14,11 +15,14 @@ Counters (:meth:`StreamParser.counts`): ``frames`` (good frames, error replies i
 frame) and ``bytes`` (all bytes fed).
 """
 
+import re
+
 from .codec import DIRECTIONS, ERROR, JUMBO_SIZE, V1, V2, Frame, crc8_dvb_s2, xor_checksum
 
 _DOLLAR = ord('$')
 _M = ord('M')
 _X = ord('X')
+_NOT_DOLLAR = re.compile(rb'[^$]')
 
 COUNTERS = ('frames', 'error_frames', 'bad_checksum', 'oversize', 'bad_header', 'timeouts',
             'garbage_bytes', 'bytes')
@@ -90,6 +94,13 @@ class StreamParser:
                 break
             cnt['garbage_bytes'] += j - i
             i = j
+            if i + 1 < n and buf[i + 1] == _DOLLAR:
+                # every '$' of a run but its last is a bad header; the last is the candidate
+                other = _NOT_DOLLAR.search(buf, i + 1)
+                last = (other.start() if other else n) - 1
+                cnt['bad_header'] += last - i
+                cnt['garbage_bytes'] += last - i
+                i = last
             if n - i < 3:
                 if n - i == 2 and buf[i + 1] not in (_M, _X):
                     cnt['bad_header'] += 1
