@@ -16,8 +16,10 @@ connection forgets everything about the previous board (PID table, identity, rou
 anything can use it.
 
 Each pass sends, in this order: the SET_RAW_RC keep-alive when due (on its own cadence, never
-behind polls), queued transactions, then polls up to ``max_in_flight`` outstanding. The gaps
-between RC frames as sent are measured (:attr:`BoardClient.rc_gap_max`).
+behind polls), queued transactions, then polls up to ``max_in_flight`` outstanding, RAW_IMU
+before the rest (:class:`~.plan.Poller`: the priority order, and the slot an acknowledged
+keep-alive holds). The gaps between RC frames as sent are measured
+(:attr:`BoardClient.rc_gap_max`).
 """
 
 from concurrent.futures import Future
@@ -26,7 +28,7 @@ import threading
 
 from . import messages as m
 from .codec import TO_BOARD, encode_v1
-from .plan import MAX_IN_FLIGHT, REPLY_TIMEOUT, Poller, reply_limit
+from .plan import MAX_IN_FLIGHT, RC_ACK, REPLY_TIMEOUT, Poller, reply_limit
 from .timing import ReplyTiming
 
 #: Seconds between reads of the PID table while the board's table is not known.
@@ -102,8 +104,7 @@ class BoardClient:
         self.max_in_flight = max_in_flight
         self.reply_timeout = reply_timeout
         self.poller = Poller(rates or {}, max_in_flight or MAX_IN_FLIGHT[m.MULTIWII],
-                             reply_timeout or REPLY_TIMEOUT[m.MULTIWII])
-        self.rc_hz = rc_hz
+                             reply_timeout or REPLY_TIMEOUT[m.MULTIWII], rc_hz)
         self.handshake_timeout = handshake_timeout
         self.listener = listener
         self.timing = ReplyTiming()
@@ -115,7 +116,7 @@ class BoardClient:
         self._new_rates = None
         self._pending = []
         self._rc = None
-        self._rc_next = 0.0
+        self._rc_restart = False
         self._rc_last = None
         self.rc_gap_max = 0.0  # largest gap between RC frames sent this session (s)
         self.rc_gap_window = 0.0  # largest since :meth:`take_rc_gap_window`
@@ -160,12 +161,21 @@ class BoardClient:
         with self._lock:
             if new != self._rc:
                 if self._rc is None:
-                    self._rc_next = 0.0  # send the first frame at once; changes wait their turn
+                    self._rc_restart = True  # the first frame at once; changes wait their turn
                 self._rc = new
 
     @property
     def rc(self):
         return self._rc
+
+    @property
+    def rc_hz(self):
+        """The keep-alive rate (Hz); 0 sends none."""
+        return self.poller.rc_hz
+
+    @rc_hz.setter
+    def rc_hz(self, hz):
+        self.poller.rc_hz = hz
 
     def set_rates(self, rates):
         """A new poll plan ``{cmd: Hz}``, applied at the next tick."""
@@ -207,10 +217,13 @@ class BoardClient:
         with self._lock:
             queue, self._queue = self._queue, []
             rc = self._rc
+            restart, self._rc_restart = self._rc_restart, False
             rates, self._new_rates = self._new_rates, None
         if rates is not None:
             self.poller.set_rates(rates)
-        if self.state == READY and rc is not None and self.rc_hz > 0 and now >= self._rc_next:
+        if restart:
+            self.poller.rc_restart()
+        if self.state == READY and rc is not None and self.poller.take_rc(now):
             self._send(encode_v1(m.SET_RAW_RC, m.SetRawRc(rc).to_payload(self.dialect)))
             self.n['rc_sent'] += 1
             if self._rc_last is not None:
@@ -218,7 +231,6 @@ class BoardClient:
                 self.rc_gap_max = max(self.rc_gap_max, gap)
                 self.rc_gap_window = max(self.rc_gap_window, gap)
             self._rc_last = now
-            self._rc_next = max(self._rc_next + 1.0 / self.rc_hz, now)
         for txn in queue:
             self._send(txn.frame)
             if txn.expect is None:
@@ -227,13 +239,13 @@ class BoardClient:
                 txn.deadline = now + txn.timeout
                 self._pending.append(txn)
         if self.state == READY:
-            for cmd in self.poller.take(now, len(self._pending)):
+            for cmd in self.poller.take(now, len(self._pending), rc is not None):
                 self._send(m.request(cmd))
                 self.n['requests_sent'] += 1
 
     def rc_due(self, now):
         """Whether the next tick at ``now`` sends an RC frame (so its content is decided now)."""
-        return self.state == READY and self.rc_hz > 0 and now >= self._rc_next
+        return self.state == READY and self.poller.rc_due(now)
 
     def take_rc_gap_window(self):
         """The largest RC gap since the last call (s), and start a new window."""
@@ -298,6 +310,10 @@ class BoardClient:
         if txn is not None:
             self._pending.remove(txn)
         sent = self.poller.on_reply(f.cmd) if txn is None else None
+        if sent is not None and f.cmd == m.SET_RAW_RC and not f.is_error:
+            self.timing.on_reply(sent, now)
+            self.n['acks'] += 1
+            return
         if f.is_error:
             self.n['error_replies'] += 1
             if txn is not None:
@@ -365,6 +381,7 @@ class BoardClient:
                                   self.info.variant, self.info.board)
         self.poller.max_in_flight = self.max_in_flight or MAX_IN_FLIGHT[self.dialect]
         self.poller.reply_timeout = self.reply_timeout or REPLY_TIMEOUT[self.dialect]
+        self.poller.rc_acked = RC_ACK[self.dialect]
         self._set_state(READY)
         self._read_pid(now)
 

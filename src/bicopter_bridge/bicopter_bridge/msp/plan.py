@@ -16,7 +16,7 @@ its own named plans, sized to leave a margin.
 
 from .messages import (ALTITUDE, ANALOG, API_VERSION, ATTITUDE, BETAFLIGHT, BOARD_INFO,
                        FC_VARIANT, FC_VERSION, IDENT, MAX_REPLY, MOTOR, MULTIWII, PID, RAW_IMU,
-                       RC, SERVO, STATUS, STATUS_EX)
+                       RC, SERVO, SET_RAW_RC, STATUS, STATUS_EX)
 
 V1_OVERHEAD = 6
 
@@ -148,23 +148,48 @@ def reply_limit(cmds, dialect):
     return max(sizes, default=0)
 
 
-class Poller:
-    """Decides which telemetry request to send when; ROS-free, time passed in (s).
+#: Polled items served before the others, in this order: RAW_IMU feeds the estimator; STATUS
+#: carries the board's arming state and its arming-disable flags. The rest is the board's own
+#: telemetry. (The RC keep-alive comes before all of them.)
+FIRST = (RAW_IMU, STATUS)
+_RANK = {cmd: i for i, cmd in enumerate(FIRST)}
 
-    ``rates`` = ``{cmd: Hz}``. At most ``max_in_flight`` requests wait for replies; one that gets
-    no reply within ``reply_timeout`` is counted and its slot freed. A late item is sent as soon
-    as a slot is free and never sent twice to catch up. While :attr:`hold` is set (a gain
-    transaction owns the link) nothing new is sent.
+
+class Poller:
+    """Decides which request to send when; ROS-free, time passed in (s).
+
+    ``rates`` = ``{cmd: Hz}``. The order, when the link cannot carry everything (a board slower
+    than its pace, a host thread that ran late):
+
+    1. the RC keep-alive (SET_RAW_RC every 1/``rc_hz`` s while the host has RC to send,
+       :meth:`take_rc`), sent when due whatever else waits for a reply;
+    2. the items of :data:`FIRST` (RAW_IMU, then STATUS);
+    3. the other items, most overdue first.
+
+    At most ``max_in_flight`` requests wait for replies; one that gets no reply within
+    ``reply_timeout`` is counted and its slot freed. Where the board acknowledges SET_RAW_RC
+    (``rc_acked``: Betaflight) the keep-alive holds a slot until its acknowledgement too, and
+    while RC is on one slot is kept for it: a board that handles one command at a time then
+    never has more than ``max_in_flight`` − 1 polls queued ahead of the next RC frame. A
+    keep-alive due while the previous one is still unacknowledged waits for that
+    acknowledgement, up to one period: a board slower than ``rc_hz`` then gets RC at its own
+    pace instead of a queue of ever older frames, and a lost acknowledgement delays the next
+    frame by one period at most. A late
+    item is sent as soon as a slot is free and never sent twice to catch up. While :attr:`hold`
+    is set (a gain transaction owns the link) no poll is sent; the keep-alive still is.
     """
 
-    def __init__(self, rates, max_in_flight=2, reply_timeout=0.1):
+    def __init__(self, rates, max_in_flight=2, reply_timeout=0.1, rc_hz=0.0, rc_acked=False):
         self.max_in_flight = max_in_flight
         self.reply_timeout = reply_timeout
+        self.rc_hz = rc_hz
+        self.rc_acked = rc_acked
         self.hold = False
-        self.in_flight = []  # [(cmd, sent, deadline)]
+        self.in_flight = []  # [(cmd, sent, deadline)], SET_RAW_RC included where acknowledged
         self.sent = {}
         self.received = {}
         self.timeouts = {}
+        self._rc_next = 0.0
         self.set_rates(rates)
 
     def set_rates(self, rates):
@@ -184,6 +209,7 @@ class Poller:
         """Forget requests in flight (after a reconnect)."""
         self.in_flight.clear()
         self.hold = False
+        self._rc_next = 0.0
         for cmd in self._due:
             self._due[cmd] = 0.0
 
@@ -197,14 +223,40 @@ class Poller:
                     self.timeouts[c] += 1
         return gone
 
-    def take(self, now, slots_used=0):
-        """Commands to request now (most overdue first), marked in flight."""
+    # --- the RC keep-alive ----------------------------------------------------------------
+    def rc_restart(self):
+        """RC starts (again): its first frame is due at once."""
+        self._rc_next = 0.0
+
+    def rc_due(self, now):
+        """Whether a keep-alive is due at ``now``."""
+        return self.rc_hz > 0 and now >= self._rc_next
+
+    def take_rc(self, now):
+        """Whether the keep-alive goes out now; if so it is marked sent (and in flight where
+        acknowledged). The cadence is kept; after a stall the next frame is 1/``rc_hz`` on."""
+        if not self.rc_due(now):
+            return False
+        if self.rc_acked and any(c == SET_RAW_RC and now - sent < 2.0 / self.rc_hz
+                                 for c, sent, _ in self.in_flight):
+            return False  # the previous frame still waits at the board
+        self._rc_next = max(self._rc_next + 1.0 / self.rc_hz, now)
+        if self.rc_acked:
+            self.in_flight.append((SET_RAW_RC, now, now + self.reply_timeout))
+        return True
+
+    # --- polls ------------------------------------------------------------------------------
+    def take(self, now, slots_used=0, rc_on=False):
+        """Polls to send now, in priority order, marked in flight. ``slots_used``: requests of
+        others (transactions) awaiting replies; ``rc_on``: the host sends RC (a slot is kept
+        for it where it is acknowledged)."""
         out = []
-        free = self.max_in_flight - len(self.in_flight) - slots_used
+        keep = 1 if rc_on and self.rc_acked and self.max_in_flight > 1 else 0
+        free = self.max_in_flight - keep - len(self.in_flight) - slots_used
         if free <= 0 or self.hold:
             return out
-        due = sorted((d, c) for c, d in self._due.items() if d <= now)
-        for d, c in due[:free]:
+        due = sorted((_RANK.get(c, len(FIRST)), d, c) for c, d in self._due.items() if d <= now)
+        for _, d, c in due[:free]:
             p = self._period[c]
             nxt = d + p
             self._due[c] = nxt if nxt > now - p else now + p
@@ -215,7 +267,7 @@ class Poller:
 
     def on_reply(self, cmd):
         """A reply (or error reply) to ``cmd`` arrived: the time its request was sent if it
-        answered a poll, else None."""
+        answered a poll or an acknowledged keep-alive, else None."""
         for i, (c, sent, _) in enumerate(self.in_flight):
             if c == cmd:
                 del self.in_flight[i]
