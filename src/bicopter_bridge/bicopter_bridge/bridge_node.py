@@ -46,6 +46,7 @@ from .msp import units
 from .msp.parser import StreamParser
 from .msp.plan import PLAN_NAMES, PLANS, POLLABLE, plan_items, plan_refusal
 from .msp.rc import check_order
+from .realtime import MAX_PRIORITY
 from .session import INFO, MAX_WAIT, BridgeSession, Config
 
 ACTUATOR_NAMES = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
@@ -56,6 +57,10 @@ _GYRO_STD = math.hypot(0.005 * math.sqrt(256.0),
                        1.0 / units.MULTIWII_GYRO_PER_DPS / math.sqrt(12)) * units.DEG
 _ACC_STD = math.hypot(400e-6 * math.sqrt(260.0),
                       1.0 / units.MULTIWII_ACC_PER_G / math.sqrt(12)) * units.G
+
+#: SCHED_FIFO priority of the link thread by default: above every normally scheduled thread of
+#: the host, below the interrupt threads.
+DEFAULT_RT_PRIORITY = 20
 
 #: Executor threads: the default group (parameter services, gain mirror), the services group,
 #: the intake group (setpoints, timers, diagnostics) and one spare.
@@ -85,6 +90,11 @@ def _specs():
               read_only=True),
         Param('backoff_max', 0.5, 'longest reconnect delay', 's', min=0.01, max=60.0,
               read_only=True),
+        Param('rt_priority', DEFAULT_RT_PRIORITY, 'SCHED_FIFO priority of the serial link '
+              'thread (0 = normal scheduling); needs CAP_SYS_NICE or an rtprio limit, else a '
+              'one-line notice and normal scheduling', min=0, max=MAX_PRIORITY, read_only=True,
+              why=f'1..{MAX_PRIORITY}, below the kernel\'s interrupt threads (50), so the link '
+              'never delays the interrupts that bring its bytes'),
         Param('silence_reopen', 0.0, 'reopen the port after this long without a byte (0 = '
               'never; reopening resets an Arduino board through DTR)', 's', min=0.0, max=600.0,
               read_only=True),
@@ -204,7 +214,8 @@ class SerialBridge(Node):
         self.link = SerialLink(p['port'], session=self.session, baud=p['baud'],
                                read_timeout=p['read_timeout'], backoff_min=p['backoff_min'],
                                backoff_max=p['backoff_max'], parser=self.parser,
-                               on_bytes=self._on_bytes, silence_reopen=p['silence_reopen'])
+                               on_bytes=self._on_bytes, silence_reopen=p['silence_reopen'],
+                               rt_priority=p['rt_priority'], on_scheduling=self._on_scheduling)
         self.session.send = self.link.send
         self.diag = Diagnostics(_InGroup(self, intake), hardware_id=p['port'], period=1.0)
         self.diag.add('link', self._diag_link)
@@ -294,6 +305,12 @@ class SerialBridge(Node):
             self.get_logger().info(text)
         else:
             self.get_logger().warning(text)
+
+    def _on_scheduling(self, applied, text):
+        if applied:
+            self.get_logger().info(f'link thread: {text}')
+        else:
+            self.get_logger().warning(f'link thread: {text}')
 
     def _on_bytes(self, data, now):
         self._raw.append(data)
@@ -414,7 +431,8 @@ class SerialBridge(Node):
     def _diag_link(self):
         lk = self.link
         snap = self.session.snapshot
-        values = {'url': lk.url, 'state': lk.state, **lk.n, 'last_error': lk.last_error,
+        values = {'url': lk.url, 'state': lk.state, 'scheduling': lk.scheduling, **lk.n,
+                  'last_error': lk.last_error,
                   'last_session_error': lk.last_session_error,
                   'last_reconnect_s': (f'{lk.last_reconnect_s:.3f}'
                                        if lk.last_reconnect_s is not None else '')}

@@ -20,6 +20,7 @@ import time
 import serial
 
 from .msp.parser import StreamParser
+from .realtime import make_realtime
 
 CLOSED = 'closed'
 OPENING = 'opening'
@@ -39,12 +40,14 @@ class SerialLink:
     and ``tick(now)``; it writes with the ``send`` function this link passes to it
     (:meth:`send`). ``on_bytes(data, now)`` (optional) sees every chunk as read.
     ``silence_reopen``: seconds without any byte while open after which the port is reopened
-    (0 = never), for USB adapters that hang.
+    (0 = never), for USB adapters that hang. ``rt_priority`` > 0 asks for the thread to run at
+    that ``SCHED_FIFO`` priority (:mod:`.realtime`); :attr:`scheduling` then says whether it
+    does, and ``on_scheduling(applied, text)`` (optional) hears it once, from the thread.
     """
 
     def __init__(self, url, session=None, baud=115200, read_timeout=0.005, write_timeout=0.5,
                  backoff_min=0.05, backoff_max=0.5, parser=None, on_bytes=None,
-                 silence_reopen=0.0, clock=time.monotonic):
+                 silence_reopen=0.0, rt_priority=0, on_scheduling=None, clock=time.monotonic):
         self.url = url
         self.session = session
         self.baud = int(baud)
@@ -55,6 +58,9 @@ class SerialLink:
         self.parser = parser or StreamParser()
         self.on_bytes = on_bytes
         self.silence_reopen = silence_reopen
+        self.rt_priority = rt_priority
+        self.on_scheduling = on_scheduling
+        self.scheduling = 'normal (rt_priority 0)'
         self.clock = clock
         self.state = CLOSED
         self.last_error = ''
@@ -92,6 +98,10 @@ class SerialLink:
 
     # --- the thread ----------------------------------------------------------------------
     def _run(self):
+        if self.rt_priority > 0:
+            applied, self.scheduling = make_realtime(self.rt_priority)
+            if self.on_scheduling is not None:
+                self._call(self.on_scheduling, applied, self.scheduling)
         backoff = self.backoff_min
         while not self._stop.is_set():
             if self._port is None:

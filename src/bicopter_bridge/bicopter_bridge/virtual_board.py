@@ -32,6 +32,7 @@ import tty
 
 from .board_firmware import LOOP_TIME_US, MultiWiiFirmware
 from .board_msp import responder
+from .realtime import make_realtime
 
 #: MultiWii stops reading MSP while its TX buffer (128 bytes) has less than 50 free.
 TX_BUSY = 128 - 50
@@ -266,6 +267,9 @@ def _parser():
     p.add_argument('--eeprom', metavar='FILE', default=None,
                    help='keep the PID table across restarts in FILE (EEPROM_WRITE)')
     p.add_argument('--duration', type=float, default=None, help='stop after this many seconds')
+    p.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                   help='run the loop at SCHED_FIFO priority N (1-49) where the OS permits, as a '
+                        'board on its own MCU is never starved by the host (0 = normal)')
     return p
 
 
@@ -351,6 +355,8 @@ def main(argv=None):
     name = 'MultiWii 2.4 BI' + (', Betaflight dialect' if args.dialect == 'betaflight' else '')
     print(f'virtual_board: {name} ({args.mode}) on {port.describe()} at '
           f'{args.baud} baud, loop {args.loop_hz:.1f} Hz', flush=True)
+    if args.rt_priority:
+        print(f'virtual_board: loop thread: {make_realtime(args.rt_priority)[1]}', flush=True)
     try:
         proc.run(args.duration)
     finally:

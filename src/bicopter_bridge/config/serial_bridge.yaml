@@ -11,6 +11,7 @@ serial_bridge:
     backoff_min: 0.05
     backoff_max: 0.5
     silence_reopen: 0.0           # >0 reopens a silent port; that resets an Arduino (DTR)!
+    rt_priority: 20               # SCHED_FIFO of the link thread, 0 = normal (CAP_SYS_NICE/rtprio)
     frame_id: imu_link
     acc_per_g: 0.0                # 0: by dialect, API version and BOARD_INFO (see /diagnostics)
     gyro_per_dps: 0.0

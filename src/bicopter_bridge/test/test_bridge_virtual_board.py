@@ -128,6 +128,46 @@ def test_board_vanishes_and_bridge_reconnects(ros_graph, tmp_path):  # noqa: F81
           values['last_reconnect_s'], 's')
 
 
+def test_link_thread_priority_or_its_one_line_notice(ros_graph, tmp_path):  # noqa: F811
+    """Where the OS permits it the link thread runs at SCHED_FIFO and ``link`` on /diagnostics
+    says so; without the permission (CAP_SYS_NICE dropped, or a plain user without an rtprio
+    limit) one warning line says why and how to allow it, and telemetry flows all the same."""
+    import os
+    import shutil
+    import threading
+    from bicopter_bridge.realtime import make_realtime
+    from bicopter_common.testing import node_command
+    got = []
+    probe_thread = threading.Thread(target=lambda: got.append(make_realtime(20)))
+    probe_thread.start()
+    probe_thread.join()
+    path = tmp_path / 'board'
+    start_board(ros_graph, path)
+    probe = ros_graph.probe
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+    imu = probe.collect(Imu, 'imu/data_raw', SENSOR)
+    args = ['--ros-args', '-p', f'port:={path}', '-p', 'rt_priority:=20']
+    if got[0][0]:
+        bridge = start_bridge(ros_graph, path, 'rt_priority:=20')
+        probe.wait_until(lambda: status(diags, 'link') is not None, 60.0, 'link diagnostics')
+        values = {kv.key: kv.value for kv in status(diags, 'link').values}
+        assert values['scheduling'] == 'SCHED_FIFO priority 20'
+        assert bridge.output().count('link thread: SCHED_FIFO priority 20') == 1
+        bridge.stop()
+        if os.geteuid() != 0 or shutil.which('setpriv') is None:
+            return  # permitted without root's capability: the refusal cannot be staged here
+        argv = ['setpriv', '--bounding-set', '-sys_nice'] + node_command(
+            'bicopter_bridge', 'serial_bridge', *args)
+    else:
+        argv = node_command('bicopter_bridge', 'serial_bridge', *args)
+    bridge = ros_graph.start_command(argv, label='serial_bridge_no_rt')
+    n = len(imu)
+    probe.wait_until(lambda: len(imu) >= n + 20, 60.0, 'telemetry from the bridge without RT')
+    lines = [x for x in bridge.output().splitlines() if 'link thread:' in x]
+    assert len(lines) == 1 and '[WARN]' in lines[0], lines
+    assert 'rt_priority 20 not applied (' in lines[0] and 'CAP_SYS_NICE' in lines[0]
+
+
 def free_port():
     """A TCP port on 127.0.0.1 nobody listens on now (picked by the kernel)."""
     import socket
