@@ -1,18 +1,26 @@
 """MSP numbers: parser throughput, poll-plan budgets, and — per dialect, against a real
 ``virtual_board`` process on a pty — planned vs achieved telemetry rates, replies per second, the
 largest gap between RC frames (as the bridge sent them and as the board received them), RX-loss
-flags, gain-write latency and reconnect time.
+flags, gain-write latency and reconnect time; then the recovery after hostile bytes (a fuzzing
+proxy between the bridge and ``virtual_board --tcp``).
 
     .venv/bin/python benchmarks/bench_msp.py [--seconds 5] [--skip-board] [--dialect D]
+        [--busy N] [--rt-priority P] [--board-rt-priority P] [--fuzz-rounds R]
 
-The board side is the bridge's own session (``bicopter_bridge.session``) on its link thread, as
-``serial_bridge`` runs it, without ROS. Prints tables; asserts nothing. Rates depend on the
-machine's load (the board process must get its 357 loops/s); the script prints the board's loop
-rate, the CPU time this process used and the load average next to them.
+The host side is the bridge's own session (``bicopter_bridge.session``) on its link thread, as
+``serial_bridge`` runs it (at ``--rt-priority``, default 20 like the node's ``rt_priority``),
+without ROS. ``--busy N`` starts N busy loops (``python3 -c 'while True: pass'``) beside the run
+and stops them after. The board process runs at ``--board-rt-priority`` (default: the same; 0 =
+normal scheduling): it stands for a board on its own MCU, which no host load slows down. Prints
+tables; asserts nothing. Rates depend on the machine's load; the script prints the board's loop
+rate, the CPU time this process used and the load average next to them. The issue 24 bar: the
+Betaflight personality's default plan with RAW_IMU ≥ 90 % of plan and RC gaps < 100 ms beside 6
+busy loops; the issue 25 bar: RAW_IMU back within 1 s of clean traffic.
 """
 
 import argparse
 from concurrent.futures import Future
+import json
 import os
 from pathlib import Path
 import random
@@ -20,6 +28,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from bicopter_bridge.link import SerialLink
@@ -31,6 +40,40 @@ from bicopter_bridge.msp.plan import PLANS, POLLABLE, budget, plan_refusal
 from bicopter_bridge.session import BridgeSession, Config
 
 DIALECTS = (m.MULTIWII, m.BETAFLIGHT)
+ROOT = Path(__file__).resolve().parents[1]
+#: The parameters of the run, set by main(): link and board real-time priorities.
+RUN = {'rt_priority': 20, 'board_rt_priority': 20}
+
+
+class ProxyProcess:
+    """The test utility ``msp_fuzz_proxy`` (src/bicopter_bridge/test) in a process of its own at
+    the link's real-time priority, driven through its stdin."""
+
+    PATH = ROOT / 'src' / 'bicopter_bridge' / 'test' / 'msp_fuzz_proxy.py'
+
+    def __init__(self, board_port, seed=1):
+        self.proc = subprocess.Popen(
+            [sys.executable, str(self.PATH), '--board', str(board_port), '--seed', str(seed),
+             '--rt-priority', str(RUN['rt_priority'])],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        self.scheduling = ''
+        for line in self.proc.stdout:
+            if line.startswith('fuzz proxy on '):
+                self.port = int(line.split(':')[1].split()[0])
+                break
+            self.scheduling = line.split(': ', 1)[-1].strip()
+        self.n = {}
+
+    def command(self, what):
+        """``hostile``, ``flood`` or ``clean``; returns once the proxy has done it."""
+        self.proc.stdin.write(what + '\n')
+        self.proc.stdin.flush()
+        self.n = json.loads(self.proc.stdout.readline().split(': ', 1)[1])
+
+    def stop(self):
+        self.proc.stdin.write('quit\n')
+        self.proc.stdin.flush()
+        self.proc.wait(10)
 
 
 def bench_parser():
@@ -54,6 +97,13 @@ def bench_parser():
                 frames += len(p.feed(data[i:i + chunk], 0.0))
             dt = time.perf_counter() - t
             print(f'| {name} | {chunk} | {n / dt / 1e6:.2f} | {frames / dt:,.0f} |')
+    p = StreamParser()
+    flood = b'$' * 4_000_000
+    t = time.perf_counter()
+    for i in range(0, len(flood), 16384):  # the link's MAX_READ
+        p.feed(flood[i:i + 16384], 0.0)
+    dt = time.perf_counter() - t
+    print(f'| a run of $ (a flood) | 16384 | {len(flood) / dt / 1e6:.1f} | 0 |')
     print('(115200 baud = 0.0115 MB/s)\n')
 
 
@@ -126,14 +176,19 @@ class RcClock:
         return max((b - a for a, b in zip(t, t[1:])), default=float('nan'))
 
 
+def board_command(where, dialect):
+    return [sys.executable, '-m', 'bicopter_bridge.virtual_board', *where, '--dialect', dialect,
+            '--arm-aux', '1', '--rt-priority', str(RUN['board_rt_priority'])]
+
+
 def start_board(path, dialect):
-    proc = subprocess.Popen([sys.executable, '-m', 'bicopter_bridge.virtual_board', '--pty',
-                             str(path), '--dialect', dialect, '--arm-aux', '1'],
+    proc = subprocess.Popen(board_command(['--pty', str(path)], dialect),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 180  # its imports take seconds of CPU, more under load
     while not path.exists():
         if time.monotonic() > deadline or proc.poll() is not None:
-            raise RuntimeError('virtual_board did not start')
+            proc.kill()
+            raise RuntimeError(f'virtual_board did not start: {proc.communicate()[0]!r}')
         time.sleep(0.01)
     return proc
 
@@ -185,7 +240,8 @@ def bench_dialect(dialect, seconds):
     parser = StreamParser()
     session = BridgeSession(Config(dialect='auto'), sink, parser, clock_start=time.monotonic())
     sink.count(session)
-    link = SerialLink(str(path), session=session, parser=parser)
+    link = SerialLink(str(path), session=session, parser=parser,
+                      rt_priority=RUN['rt_priority'])
     rc = RcClock(link.send)
     session.send = rc
     link.start()
@@ -193,6 +249,7 @@ def bench_dialect(dialect, seconds):
         if not wait(lambda: session.snapshot['ready'] and session.board_gains is not None):
             print('the board did not answer')
             return
+        print(f'link thread: {link.scheduling}\n')
         plans = dict(PLANS[dialect])
         other = m.BETAFLIGHT if dialect == m.MULTIWII else m.MULTIWII
         if dialect == m.BETAFLIGHT:
@@ -224,13 +281,14 @@ def bench_dialect(dialect, seconds):
             planned = budget(rates, dialect, rc_hz=25)['down']
             print(f'| {plan} | bytes from board (RC acks included) | {planned:.0f} B/s | '
                   f'{(link.n["bytes_in"] - b0) / dt:.0f} B/s |')
-            summary.append((plan, replies, timeouts, rc.max_gap(t0), rxloss, status))
+            imu_share = got['raw_imu'] / rates['raw_imu'] if rates.get('raw_imu') else 0.0
+            summary.append((plan, replies, timeouts, rc.max_gap(t0), rxloss, status, imu_share))
         print('\n| plan | replies/s | poll timeouts | largest RC gap as sent | STATUS with '
-              'RXLOSS |')
-        print('|---|---|---|---|---|')
-        for plan, replies, timeouts, gap, rxloss, status in summary:
+              'RXLOSS | RAW_IMU of plan |')
+        print('|---|---|---|---|---|---|')
+        for plan, replies, timeouts, gap, rxloss, status, imu_share in summary:
             print(f'| {plan} | {replies:.1f} | {timeouts} | {1e3 * gap:.0f} ms | '
-                  f'{rxloss} of {status} |')
+                  f'{rxloss} of {status} | {100 * imu_share:.0f} % |')
         session.submit('config', {'plan': 'default'})
         time.sleep(1.0)
         lat = []
@@ -250,9 +308,15 @@ def bench_dialect(dialect, seconds):
         print(f'EEPROM_WRITE: {msg}')
         cpu = time.process_time() - cpu0
         out = stop_board(board)
+        board = None
         elapsed = time.monotonic() - t_board
         print(f'\nboard process: {board_stats(out, elapsed)}; this process used '
               f'{cpu / elapsed:.2f} CPU-s per s')
+        _, _, _, gap, rxloss, status, imu_share = summary[0]
+        print(f'bar (issue 24, default plan): RAW_IMU {100 * imu_share:.0f} % of plan (≥ 90 %), '
+              f'largest RC gap as sent {1e3 * gap:.0f} ms (< 100 ms; as the board received '
+              f'them: its line above, the whole run), STATUS with RXLOSS {rxloss} of {status}; '
+              f'load average {os.getloadavg()[0]:.1f}')
         wait(lambda: not session.snapshot['ready'], 10)
         t_gone = time.monotonic()
         board = start_board(path, dialect)
@@ -267,11 +331,86 @@ def bench_dialect(dialect, seconds):
               f'{t_imu - t_back:.3f} s (backoff ≤ {link.backoff_max} s)\n')
     finally:
         link.stop()
-        stop_board(board)
+        if board is not None:
+            stop_board(board)
         try:
             os.unlink(path)
         except OSError:
             pass
+
+
+def bench_recovery(dialect, rounds):
+    """Hostile bytes, then clean traffic: how long until RAW_IMU flows again."""
+    print(f'## {dialect}: recovery after hostile bytes (virtual_board --tcp, the fuzzing proxy '
+          f'between it and the bridge\'s session; per round 3 s hostile — random bytes, huge '
+          f'length fields, bad checksums, truncated frames, corrupted bytes, dropped connections, '
+          f'floods of $ — then 2 s of nothing but a flood of $, then clean)')
+    board = subprocess.Popen(board_command(['--tcp', '0'], dialect), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    line = board.stdout.readline()
+    port = int(line.split('socket://127.0.0.1:')[1].split()[0])
+    out = []
+    reader = threading.Thread(target=lambda: out.append(board.stdout.read()), daemon=True)
+    reader.start()
+    proxy = ProxyProcess(port)
+    print(f'proxy: {proxy.scheduling or "normal scheduling"}')
+    sink = Sink()
+    parser = StreamParser()
+    session = BridgeSession(Config(dialect='auto'), sink, parser, clock_start=time.monotonic())
+    sink.count(session)
+    link = SerialLink(f'socket://127.0.0.1:{proxy.port}', session=session, parser=parser,
+                      rt_priority=RUN['rt_priority'])
+    session.send = link.send
+    link.start()
+    try:
+        if not wait(lambda: sink.n['raw_imu'] >= 10, 60.0):
+            print('no RAW_IMU through the clean proxy')
+            return
+        print('| round | bytes to the bridge while hostile | reconnects | first RAW_IMU after '
+              'clean | 10th | RAW_IMU Hz in the next 2 s (plan) |')
+        print('|---|---|---|---|---|---|')
+        plan = PLANS[dialect]['default']['raw_imu']
+        firsts = []
+        for r in range(rounds):
+            b0, o0 = link.n['bytes_in'], link.n['opens']
+            proxy.command('hostile')
+            time.sleep(3.0)
+            proxy.command('flood')
+            time.sleep(2.0)
+            n0 = sink.n['raw_imu']
+            proxy.command('clean')
+            t = time.monotonic()
+            first = tenth = float('nan')
+            if wait(lambda: sink.n['raw_imu'] > n0, 30.0):
+                first = time.monotonic() - t
+            if wait(lambda: sink.n['raw_imu'] >= n0 + 10, 30.0):
+                tenth = time.monotonic() - t
+            firsts.append(first)
+            if first != first:  # nan: say where it stands
+                c = session.client
+                print(f'round {r + 1} not recovered: link {link.state} ({link.last_error}), '
+                      f'session {c.state}, in flight {c.poller.in_flight}, parser holds '
+                      f'{parser.pending} bytes, bytes in {link.n["bytes_in"]}, proxy {proxy.n}')
+            n1 = sink.n['raw_imu']
+            time.sleep(2.0)
+            hz = (sink.n['raw_imu'] - n1) / 2.0
+            print(f'| {r + 1} | {(link.n["bytes_in"] - b0) / 1e6:.1f} MB | '
+                  f'{link.n["opens"] - o0} | {first:.2f} s | {tenth:.2f} s | {hz:.1f} ({plan}) |')
+        worst = max(firsts, key=lambda x: float('inf') if x != x else x)
+        print(f'\nbar (issue 25): first RAW_IMU after clean traffic, worst of {rounds}: '
+              f'{worst:.2f} s (≤ 1 s; nan = not within 30 s); parser counted {parser.counts()}; '
+              f'load average {os.getloadavg()[0]:.1f}\n')
+    finally:
+        link.stop()
+        proxy.stop()
+        board.terminate()
+        board.wait(10)
+        reader.join(5)
+
+
+def start_busy(n):
+    """``n`` busy loops beside the run (their Popen objects, to stop them)."""
+    return [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
 
 
 def main():
@@ -279,12 +418,32 @@ def main():
     ap.add_argument('--seconds', type=float, default=5.0)
     ap.add_argument('--skip-board', action='store_true')
     ap.add_argument('--dialect', choices=DIALECTS, default=None, help='one dialect (default both)')
+    ap.add_argument('--busy', type=int, default=0, help='busy loops beside the run')
+    ap.add_argument('--rt-priority', type=int, default=20,
+                    help='SCHED_FIFO priority of the link thread (0 = normal)')
+    ap.add_argument('--board-rt-priority', type=int, default=None,
+                    help='of the board process (default: --rt-priority; 0 = normal)')
+    ap.add_argument('--fuzz-rounds', type=int, default=3, help='recovery rounds (0 = none)')
     a = ap.parse_args()
-    bench_parser()
-    bench_budget()
-    if not a.skip_board:
-        for dialect in ([a.dialect] if a.dialect else DIALECTS):
-            bench_dialect(dialect, a.seconds)
+    RUN['rt_priority'] = a.rt_priority
+    RUN['board_rt_priority'] = a.rt_priority if a.board_rt_priority is None else \
+        a.board_rt_priority
+    busy = start_busy(a.busy)
+    try:
+        print(f'{a.busy} busy loops beside the run; load average {os.getloadavg()[0]:.1f} at the '
+              f'start; link rt_priority {RUN["rt_priority"]}, board rt_priority '
+              f'{RUN["board_rt_priority"]}\n')
+        bench_parser()
+        bench_budget()
+        if not a.skip_board:
+            for dialect in ([a.dialect] if a.dialect else DIALECTS):
+                bench_dialect(dialect, a.seconds)
+                if a.fuzz_rounds:
+                    bench_recovery(dialect, a.fuzz_rounds)
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
     print(f'load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores')
 
 

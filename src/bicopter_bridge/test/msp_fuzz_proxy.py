@@ -24,16 +24,25 @@ Run by hand, between a board and a bridge::
     python src/bicopter_bridge/test/msp_fuzz_proxy.py --board 5762 --listen 5763 --hostile 20
     # then serial_bridge with -p port:=socket://127.0.0.1:5763
 
+Without ``--hostile`` it takes ``hostile``, ``flood``, ``clean`` and ``quit`` on stdin, one a line,
+and answers each with its counters (``benchmarks/bench_msp.py`` drives it so, in a process of
+its own at ``--rt-priority``: beside busy loops a proxy at normal priority delayed the bytes it
+forwarded by 0.2 s).
+
 Only 127.0.0.1 is used.
 """
 
 import argparse
+import json
 import random
 import select
 import socket
 import struct
+import sys
 import threading
 import time
+
+from bicopter_bridge.realtime import make_realtime
 
 LOOPBACK = '127.0.0.1'
 #: Chance per forwarded chunk of an injection, of corrupting a byte of the chunk, and of
@@ -194,7 +203,7 @@ class FuzzProxy:
                         self.n['drops'] += 1
                         break
                 dst.sendall(data)
-        except OSError:
+        except (OSError, ValueError):  # ValueError: the other direction closed the pair
             pass
         _close(*pair)
         with self._lock:
@@ -232,16 +241,32 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--board', type=int, required=True, help='the board\'s TCP port')
     ap.add_argument('--listen', type=int, default=0, help='port for the host (0 = free)')
-    ap.add_argument('--hostile', type=float, default=10.0, help='seconds hostile, then clean')
+    ap.add_argument('--hostile', type=float, default=None,
+                    help='seconds hostile, then clean; without it the proxy takes the commands '
+                         'hostile, flood, clean and quit from stdin, one a line')
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                    help='run at SCHED_FIFO priority N where permitted: a loaded host then does '
+                         'not delay the bytes it forwards (0 = normal)')
     a = ap.parse_args()
+    if a.rt_priority:
+        print(f'fuzz proxy: {make_realtime(a.rt_priority)[1]}', flush=True)  # threads inherit it
     with FuzzProxy(a.board, a.listen, a.seed) as proxy:
         print(f'fuzz proxy on {LOOPBACK}:{proxy.port} → {LOOPBACK}:{a.board}', flush=True)
-        proxy.hostile()
-        time.sleep(a.hostile)
-        proxy.clean()
-        print(f'clean from now on; so far {proxy.n}', flush=True)
         try:
+            if a.hostile is None:
+                for line in sys.stdin:
+                    command = line.strip()
+                    if command == 'quit':
+                        break
+                    if command in ('hostile', 'flood', 'clean'):
+                        getattr(proxy, command)()
+                    print(f'{command}: {json.dumps(proxy.n)}', flush=True)
+                return
+            proxy.hostile()
+            time.sleep(a.hostile)
+            proxy.clean()
+            print(f'clean from now on; so far {proxy.n}', flush=True)
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:
