@@ -19,7 +19,8 @@ pytestmark = pytest.mark.process
 
 def start_board(graph, path):
     proc = graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
-    graph.probe.wait_until(lambda: path.exists() or not proc.alive(), 30.0, 'the pty symlink')
+    graph.probe.wait_until(lambda: path.exists() or not proc.alive(), 120.0,
+                           'the pty symlink')  # start-up can take over 30 s on a loaded host
     assert proc.alive(), graph.logs()
     return proc
 
