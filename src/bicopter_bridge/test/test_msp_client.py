@@ -229,3 +229,19 @@ def test_parser_bound_follows_the_replies_awaited():
     c.transact(123)  # a command of unknown reply size: the dialect's largest reply
     c.tick(1.01)
     assert c.payload_limit() == m.MAX_REPLY[m.MULTIWII]
+
+
+def test_an_acknowledged_keep_alive_in_flight_keeps_the_parser_bound_tight():
+    """Betaflight's RC acknowledgement is empty: awaiting one must not open the parser to the
+    dialect's largest reply."""
+    wire = Wire()
+    c = BoardClient(wire, rates={m.RAW_IMU: 20, m.STATUS: 4})
+    c.on_connect(0.0)
+    c.tick(0.0)
+    feed(c, encode_v1(m.IDENT, b'', ERROR), m.reply(m.ApiVersion(0, 1, 46), m.BETAFLIGHT),
+         m.reply(m.FcVariant('BTFL'), m.BETAFLIGHT))
+    feed(c, m.reply(m.BoardInfo('SITL', target='SITL'), m.BETAFLIGHT))
+    c.set_rc((1500, 1500, 1000, 1500, 1000, 1000, 1000, 1000))
+    c.tick(0.01)
+    assert m.SET_RAW_RC in [cmd for cmd, _, _ in c.poller.in_flight]
+    assert c.payload_limit() == 24  # STATUS, the largest planned or awaited reply

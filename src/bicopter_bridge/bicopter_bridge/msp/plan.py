@@ -22,13 +22,13 @@ V1_OVERHEAD = 6
 
 #: Reply payload sizes (bytes) per dialect. Betaflight's are those of 4.5.2 (the capture in
 #: ``test/data/betaflight_4.5.2_sitl``): STATUS 24 (22 before API 1.46), ALTITUDE 6, RC 36
-#: (18 channels of its MSP receiver), ANALOG 9, PID 15.
+#: (18 channels of its MSP receiver), ANALOG 9, PID 15; SET_RAW_RC's acknowledgement is empty.
 REPLY_PAYLOAD = {
     MULTIWII: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 7, MOTOR: 16, SERVO: 16, RC: 16,
                STATUS: 11, PID: 30, IDENT: 7},
     BETAFLIGHT: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 9, MOTOR: 16, SERVO: 16, RC: 36,
                  STATUS: 24, STATUS_EX: 24, PID: 15, API_VERSION: 3, FC_VARIANT: 4,
-                 FC_VERSION: 3, BOARD_INFO: 57},
+                 FC_VERSION: 3, BOARD_INFO: 57, SET_RAW_RC: 0},
 }
 SET_RAW_RC_PAYLOAD = 16
 
