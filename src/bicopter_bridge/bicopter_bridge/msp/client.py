@@ -244,7 +244,8 @@ class BoardClient:
                 self.n['requests_sent'] += 1
 
     def rc_due(self, now):
-        """Whether the next tick at ``now`` sends an RC frame (so its content is decided now)."""
+        """Whether an RC frame is due at ``now`` (its content is decided while it is; the frame
+        itself may wait for the previous one's acknowledgement, :meth:`.plan.Poller.take_rc`)."""
         return self.state == READY and self.poller.rc_due(now)
 
     def take_rc_gap_window(self):
