@@ -45,6 +45,8 @@ READ_MAX = 65536
 class PtyPort:
     """The board end of a pseudo-terminal, announced through a symlink."""
 
+    connections = 0  # one byte stream for the pty's life (TcpPort counts its clients)
+
     def __init__(self, link):
         self.master, self._slave = os.openpty()
         tty.setraw(self._slave)
@@ -168,7 +170,7 @@ class BoardProcess:
         self.overruns = 0
         self.wall_s = 0.0  # how long run() ran (s), against fw.loops of firmware time
         self.running = True
-        self._connections = getattr(port, 'connections', 0)
+        self._connections = port.connections
 
     def run(self, duration=None):
         period = self.period
@@ -184,7 +186,7 @@ class BoardProcess:
                 now = time.perf_counter()
             self.fw.step()
             data = self.port.read()
-            if getattr(self.port, 'connections', 0) != self._connections:
+            if self.port.connections != self._connections:
                 # a new TCP client: the previous one's half-received request and unsent
                 # replies are not part of its stream
                 self._connections = self.port.connections
