@@ -174,9 +174,9 @@ class Poller:
     keep-alive due while the previous one is still unacknowledged waits for that
     acknowledgement, up to one period: a board slower than ``rc_hz`` then gets RC at its own
     pace instead of a queue of ever older frames, and a lost acknowledgement delays the next
-    frame by one period at most. A late
-    item is sent as soon as a slot is free and never sent twice to catch up. While :attr:`hold`
-    is set (a gain transaction owns the link) no poll is sent; the keep-alive still is.
+    frame by one period at most. A late item is sent as soon as a slot is free and never sent
+    twice to catch up. While :attr:`hold` is set (a gain transaction owns the link) no poll is
+    sent; the keep-alive still is.
     """
 
     def __init__(self, rates, max_in_flight=2, reply_timeout=0.1, rc_hz=0.0, rc_acked=False):
