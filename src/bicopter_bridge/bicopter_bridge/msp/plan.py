@@ -22,13 +22,14 @@ V1_OVERHEAD = 6
 
 #: Reply payload sizes (bytes) per dialect. Betaflight's are those of 4.5.2 (the capture in
 #: ``test/data/betaflight_4.5.2_sitl``): STATUS 24 (22 before API 1.46), ALTITUDE 6, RC 36
-#: (18 channels of its MSP receiver), ANALOG 9, PID 15; SET_RAW_RC's acknowledgement is empty.
+#: (18 channels of its MSP receiver), ANALOG 9, PID 15. Acknowledgements of the v1 SET_*
+#: commands (200–255) are empty.
 REPLY_PAYLOAD = {
     MULTIWII: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 7, MOTOR: 16, SERVO: 16, RC: 16,
                STATUS: 11, PID: 30, IDENT: 7},
     BETAFLIGHT: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 9, MOTOR: 16, SERVO: 16, RC: 36,
                  STATUS: 24, STATUS_EX: 24, PID: 15, API_VERSION: 3, FC_VARIANT: 4,
-                 FC_VERSION: 3, BOARD_INFO: 57, SET_RAW_RC: 0},
+                 FC_VERSION: 3, BOARD_INFO: 57},
 }
 SET_RAW_RC_PAYLOAD = 16
 
@@ -140,9 +141,10 @@ def plan_refusal(rates, dialect=MULTIWII, baud=115200, rc_hz=0.0, max_load=0.9):
 
 def reply_limit(cmds, dialect):
     """Largest payload among replies to ``cmds`` (what the parser need accept while they are
-    awaited); the dialect's largest reply when any of them has no known size."""
+    awaited; a SET_* command's acknowledgement is empty); the dialect's largest reply when any of
+    them has no known size."""
     table = REPLY_PAYLOAD[dialect]
-    sizes = [table.get(c) for c in cmds]
+    sizes = [0 if SET_RAW_RC <= c < 256 else table.get(c) for c in cmds]
     if any(s is None for s in sizes):
         return MAX_REPLY[dialect]
     return max(sizes, default=0)
