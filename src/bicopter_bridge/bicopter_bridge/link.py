@@ -3,25 +3,34 @@
 pyserial's ``serial_for_url`` takes a device path (``/dev/ttyUSB0``, a pty symlink),
 ``socket://127.0.0.1:5761`` (flight-controller simulators) or ``rfc2217://host:port``. The
 thread owns the port: it opens it (retrying with exponential backoff from ``backoff_min`` to
-``backoff_max`` seconds while the device is absent), reads with a short timeout, feeds the
-parser, calls the session's ``tick`` every pass (and once per reopen attempt while the port is
-closed, so the session still answers its callers), and writes what the session sends. A read or
+``backoff_max`` seconds while the device is absent), waits up to ``read_timeout`` for input,
+reads everything waiting (up to :data:`MAX_READ` bytes a pass), feeds the parser, calls the
+session's ``tick`` every pass (and once per reopen attempt while the port is closed, so the
+session still answers its callers), and writes what the session sends. A read or
 write error (device unplugged, pty closed, socket dropped) closes the port and goes back to
 opening it. Nothing here blocks the caller's thread, and nothing raises into it.
 
 No ROS here: the bridge node and the tests drive it with plain callbacks.
 """
 
+import select
 import threading
 import time
 
 import serial
 
 from .msp.parser import StreamParser
+from .realtime import make_realtime
 
 CLOSED = 'closed'
 OPENING = 'opening'
 OPEN = 'open'
+
+#: Most bytes read in one pass. A serial line brings at most baud/10 bytes/s, but a TCP link can
+#: bring megabytes at once (a flood held in the kernel's buffers): read in big chunks, so that
+#: clean traffic behind a flood arrives within a fraction of a second; small enough that one
+#: chunk's parsing does not delay the RC keep-alive.
+MAX_READ = 16384
 
 
 class SerialLink:
@@ -31,12 +40,14 @@ class SerialLink:
     and ``tick(now)``; it writes with the ``send`` function this link passes to it
     (:meth:`send`). ``on_bytes(data, now)`` (optional) sees every chunk as read.
     ``silence_reopen``: seconds without any byte while open after which the port is reopened
-    (0 = never), for USB adapters that hang.
+    (0 = never), for USB adapters that hang. ``rt_priority`` > 0 asks for the thread to run at
+    that ``SCHED_FIFO`` priority (:mod:`.realtime`); :attr:`scheduling` then says whether it
+    does, and ``on_scheduling(applied, text)`` (optional) hears it once, from the thread.
     """
 
     def __init__(self, url, session=None, baud=115200, read_timeout=0.005, write_timeout=0.5,
                  backoff_min=0.05, backoff_max=0.5, parser=None, on_bytes=None,
-                 silence_reopen=0.0, clock=time.monotonic):
+                 silence_reopen=0.0, rt_priority=0, on_scheduling=None, clock=time.monotonic):
         self.url = url
         self.session = session
         self.baud = int(baud)
@@ -47,6 +58,9 @@ class SerialLink:
         self.parser = parser or StreamParser()
         self.on_bytes = on_bytes
         self.silence_reopen = silence_reopen
+        self.rt_priority = rt_priority
+        self.on_scheduling = on_scheduling
+        self.scheduling = 'normal (rt_priority 0)'
         self.clock = clock
         self.state = CLOSED
         self.last_error = ''
@@ -57,6 +71,7 @@ class SerialLink:
         self.last_disconnect = None
         self.last_reconnect_s = None
         self._port = None
+        self._fd = None
         self._out = bytearray()
         self._out_lock = threading.Lock()
         self._stop = threading.Event()
@@ -83,6 +98,10 @@ class SerialLink:
 
     # --- the thread ----------------------------------------------------------------------
     def _run(self):
+        if self.rt_priority > 0:
+            applied, self.scheduling = make_realtime(self.rt_priority)
+            if self.on_scheduling is not None:
+                self._call(self.on_scheduling, applied, self.scheduling)
         backoff = self.backoff_min
         while not self._stop.is_set():
             if self._port is None:
@@ -105,8 +124,11 @@ class SerialLink:
     def _open(self):
         self.state = OPENING
         try:
-            port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=self.read_timeout,
+            port = serial.serial_for_url(self.url, baudrate=self.baud, timeout=0,
                                          write_timeout=self.write_timeout)
+            self._fd = _fileno(port)
+            if self._fd is None:
+                port.timeout = self.read_timeout  # pyserial waits for the first byte itself
         except (serial.SerialException, OSError, ValueError) as exc:
             self.n['open_failures'] += 1
             self.last_error = f'open {self.url}: {exc}'
@@ -133,7 +155,7 @@ class SerialLink:
 
     def _close(self, reason):
         now = self.clock()
-        port, self._port = self._port, None
+        port, self._port, self._fd = self._port, None, None
         try:
             port.close()
         except (serial.SerialException, OSError, ValueError, TypeError):
@@ -175,9 +197,7 @@ class SerialLink:
         if self.session is not None:
             self._call(self.session.tick, now)
         self._flush()
-        port = self._port
-        waiting = port.in_waiting
-        data = port.read(waiting if waiting else 1)
+        data = self._read(self._port)
         now = self.clock()
         if data:
             self._last_rx = now
@@ -193,3 +213,27 @@ class SerialLink:
                 return
         if frames and self.session is not None:
             self._call(self.session.on_frames, frames, now)
+
+    def _read(self, port):
+        """The bytes waiting on ``port``, up to :data:`MAX_READ`, after waiting up to
+        ``read_timeout`` for the first.
+
+        A port with a file descriptor (a device, a pty, ``socket://``) is read without blocking
+        once ``select`` says it has input: pyserial's ``in_waiting`` on a socket is only 0 or 1,
+        so reading that many took one byte a pass (≈ 80 kB/s). Other ports (``rfc2217://``)
+        block in pyserial for the first byte and give what their ``in_waiting`` counts.
+        """
+        if self._fd is None:
+            waiting = port.in_waiting
+            return port.read(min(waiting, MAX_READ) if waiting else 1)
+        if not select.select([self._fd], [], [], self.read_timeout)[0]:
+            return b''
+        return port.read(MAX_READ)
+
+
+def _fileno(port):
+    """The port's file descriptor for ``select``, or None where it has none."""
+    try:
+        return port.fileno()
+    except (AttributeError, OSError, ValueError):  # io.UnsupportedOperation is both
+        return None
