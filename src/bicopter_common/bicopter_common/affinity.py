@@ -20,6 +20,14 @@ beside busy loops at the default nice 0 a runnable loop process then gets ≈ 9/
 (the kernel's CFS weights, 9548 against 1024). A nice below 0 needs root or ``CAP_SYS_NICE``;
 without them the process runs at normal priority and says so in one line. Not a real-time
 policy (SCHED_FIFO/RR): a Python process that spins would own a core outright.
+
+Where the kernel groups processes by session (``CONFIG_SCHED_AUTOGROUP``, on by default in most
+desktop distributions and here: ``/proc/sys/kernel/sched_autogroup_enabled``), the CPU is shared
+between sessions first and a process's nice only weighs within its own session, so a node that
+leads its own session (``bicopter launch`` starts each so) also gives its session group the same
+nice (``/proc/self/autogroup``). A node that shares a terminal's session (``ros2 run``,
+``ros2 launch``) does not: that would renice the user's shell and everything started from it;
+there its nice ranks it only against the other processes of that session.
 """
 
 import os
@@ -29,6 +37,7 @@ from .params import ConfigError
 ENV = 'BICOPTER_CPUS'
 PRIORITY_ENV = 'BICOPTER_PRIORITY'
 LOOP_PRIORITY = 'nice:-10'
+AUTOGROUP = '/proc/self/autogroup'
 SUPPORTED = hasattr(os, 'sched_setaffinity')  # Linux
 
 
@@ -92,6 +101,9 @@ def prioritize_from_env():
         return None
     try:
         os.setpriority(os.PRIO_PROCESS, 0, nice)
+        if os.getsid(0) == os.getpid() and os.path.exists(AUTOGROUP):
+            with open(AUTOGROUP, 'w') as f:
+                f.write(str(nice))
     except (OSError, AttributeError) as exc:
         why = 'needs root or CAP_SYS_NICE' if isinstance(exc, PermissionError) else exc
         return (f'{PRIORITY_ENV} nice:{nice} not applied ({why}): running at normal priority, '

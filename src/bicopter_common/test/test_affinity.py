@@ -124,6 +124,9 @@ def test_a_node_process_takes_its_priority():
         probe.wait_until(lambda: ('setpoint', '/') in probe.node.get_node_names_and_namespaces(),
                          60, 'the setpoint node')
         assert os.getpriority(os.PRIO_PROCESS, proc.pid) == 3
+        group = Path(f'/proc/{proc.pid}/autogroup')
+        if group.exists():  # its own session (start_new_session): its session group too
+            assert group.read_text().split()[-1] == '3', group.read_text()
     finally:
         probe.close()
         os.killpg(proc.pid, 2)
