@@ -480,7 +480,9 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
 
     ``priority``: the loop processes' ``BICOPTER_PRIORITY`` (``settings['priority']``):
     ``'auto'`` = :data:`bicopter_common.affinity.LOOP_PRIORITY`, ``'normal'``, or ``'nice:N'``.
-    ``settings['loop']`` names the loop processes.
+    ``settings['prioritized']`` names the processes that get it: in real time the loop's, in
+    lockstep every one (the loop waits for the setpoint source there, and nothing runs on the
+    wall clock that the priority could starve).
     """
     group_name = _composed_group(composed)
     prof = profile if hasattr(profile, 'nodes') else load_profile(profile)
@@ -527,18 +529,20 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
         name = 'loop' if group_name == 'loop' else 'control_loop'
         commands.append((name, node_command('bicopter_common', 'container', json.dumps(group))))
         pinned.append(name)
-    settings['loop'] = tuple(pinned)
+    settings['prioritized'] = (tuple(pinned) if settings['clock'] == 'realtime'
+                               else tuple(name for name, _ in commands))
     settings['pinned'] = tuple(pinned) if settings['cpus'] else ()
     return prof, settings, commands
 
 
 def _not_prioritized(procs, settings):
-    """Names of the loop processes whose nice (``/proc/<pid>/stat``) is not the planned one."""
+    """Names of the processes to prioritize whose nice (``/proc/<pid>/stat``) is not the planned
+    one."""
     if not settings['priority']:
         return []
     want = affinity.parse_priority(settings['priority'])
     low = []
-    for name in settings['loop']:
+    for name in settings['prioritized']:
         try:
             stat = Path(f'/proc/{procs[name].pid}/stat').read_text().rpartition(')')[2].split()
         except (OSError, KeyError):
@@ -613,7 +617,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                 node_env = dict(env)
                 if name in settings['pinned']:
                     node_env[affinity.ENV] = settings['cpus']
-                if name in settings['loop'] and settings['priority']:
+                if name in settings['prioritized'] and settings['priority']:
                     node_env[affinity.PRIORITY_ENV] = settings['priority']
                 # SIGINT held until the node's entry point takes it (bicopter_common.entry)
                 procs[name] = spawn_blocked(subprocess.Popen, argv, env=node_env, stdout=log,

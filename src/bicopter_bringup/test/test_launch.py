@@ -31,7 +31,7 @@ def test_lockstep_sets_sim_time_everywhere_and_lockstep_on_loop_nodes():
     loop = ('plant', 'imu', 'attitude_estimator', 'pid_roll', 'pid_pitch', 'pid_yaw', 'mixer')
     assert settings == {'clock': 'lockstep', 'wind': 8.0, 'seed': 7, 'duration': 30.0,
                         'cpus': cpus and affinity.format_cpus(cpus),
-                        'pinned': loop if cpus else (), 'loop': loop,
+                        'pinned': loop if cpus else (), 'prioritized': loop + ('setpoint',),
                         'priority': affinity.LOOP_PRIORITY}
     for name, argv in commands:
         assert 'use_sim_time:=true' in argv
@@ -147,10 +147,13 @@ def test_cpu_placement_pins_loop_processes_in_lockstep_only_by_default():
         plan('testbed', cpus='1-0')
 
 
-def test_loop_processes_and_only_they_get_the_loop_priority():
-    _, settings, commands = plan('testbed', record='/tmp/bags', priority='auto')
+def test_the_loop_priority_goes_to_the_loop_in_real_time_and_to_every_process_in_lockstep():
+    _, settings, commands = plan('testbed', clock='realtime', record='/tmp/bags',
+                                 priority='auto')
     assert settings['priority'] == affinity.LOOP_PRIORITY == 'nice:-10'
-    assert set(settings['loop']) == {n for n, _ in commands} - {'setpoint', 'recorder'}
+    assert set(settings['prioritized']) == {n for n, _ in commands} - {'setpoint', 'recorder'}
+    _, settings, commands = plan('testbed', clock='lockstep', record='/tmp/bags')
+    assert set(settings['prioritized']) == {n for n, _ in commands}
     assert plan('testbed', priority='normal')[1]['priority'] is None
     assert plan('testbed', priority='nice:4')[1]['priority'] == 'nice:4'
     with pytest.raises(ConfigError, match="priority 'nice:-30'"):

@@ -32,7 +32,8 @@ def add_arguments(parser):
                              'where a step\'s round trip is fastest without cross-core wake-ups, '
                              'unpinned in real time; all = unpinned; or a list like 1 or 0-1')
     parser.add_argument('--priority', default='auto', metavar='auto|normal|nice:N',
-                        help='priority of the loop processes: auto (default) = nice:-10, ahead '
+                        help='priority of the loop processes (in lockstep: of every process '
+                             'of the run): auto (default) = nice:-10, ahead '
                              'of other work where the OS permits (root or CAP_SYS_NICE; '
                              'otherwise one line says so); normal; or nice:N, N from -20 to 19')
     parser.add_argument('--strict', action='store_true',
@@ -75,7 +76,7 @@ def main(args):
             for name, argv in commands:
                 pin = (f'BICOPTER_CPUS={settings["cpus"]} ' if name in settings['pinned']
                        else '')
-                if name in settings['loop'] and settings['priority']:
+                if name in settings['prioritized'] and settings['priority']:
                     pin += f'BICOPTER_PRIORITY={settings["priority"]} '
 
                 print(f'# {name}\n' + pin + shlex.join(argv))
