@@ -137,11 +137,13 @@ def qos_matching_publishers(infos, depth=100):
 
     Reliable when every publisher is reliable (best effort as soon as one is not, else that one
     would not match); transient-local when every publisher is, so latched data arrives. With no
-    publisher, reliable/volatile. ``depth`` is the history kept while the callback is busy.
+    publisher (not discovered yet), best effort/volatile, which matches whatever publisher comes.
+    ``depth`` is the history kept while the callback is busy.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     profiles = [i.qos_profile for i in infos]
-    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+    reliable = bool(profiles) and all(p.reliability == ReliabilityPolicy.RELIABLE
+                                      for p in profiles)
     transient = bool(profiles) and all(
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
     return QoSProfile(

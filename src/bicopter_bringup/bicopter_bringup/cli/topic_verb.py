@@ -132,6 +132,9 @@ def _echo(cli, args):
     else:
         topic, type_name = resolve_topic(cli, args.topic_name, args.timeout)
         cls = message_class(type_name)
+        # a topic appears with its first endpoint, perhaps a subscription: the QoS is chosen
+        # from the publishers, so wait for one (within the timeout; none: best effort)
+        cli.wait_until(lambda: cli.node.get_publishers_info_by_topic(topic), args.timeout)
     limit = 1 if args.once else args.times
     truncate = None if args.full_length else args.truncate_length
     if args.field:
