@@ -125,7 +125,7 @@ def descendants(pid):
 
 
 def graph(label, env, seconds=8.0):
-    launcher = subprocess.Popen([sys.executable, '-m', 'bicopter_bringup.cli.main', 'launch',
+    launcher = subprocess.Popen([sys.executable, '-m', 'bicopter_cli.main', 'launch',
                                  'testbed', '--duration', str(seconds)], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:

@@ -13,7 +13,7 @@ a held (stale) command and a cut do to the vehicle.
    gaps above 100/250/500/1000 ms, the checks that found the mixer itself late, trips and their
    cause; and the load average and the graph's CPU time per wall second, since the machine's load
    is the condition being measured.
-2. ``--study``: in one process on the real cores (``bicopter_control.closed_loop``), the flight
+2. ``--study``: in one process on the real cores (``bicopter_tools.closed_loop``), the flight
    profile holding 1 m in 8 kn of gusty wind, then from t = 8 s either the command is held for T
    (a stale command: the ESCs keep the last pulse while no PID set arrives) and control resumes,
    or the motors are cut (a failsafe trip, latched). Prints the largest tilt and the lowest
@@ -96,8 +96,8 @@ def graph_phase(args):
 def study():
     """Held command and cut motors in flight, in process (see the module docstring)."""
     from bicopter_control.altitude import AltitudeGains, AltitudeHold
-    from bicopter_control.closed_loop import make_pids, run
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    from bicopter_tools.closed_loop import make_pids, run
 
     t_fault, after, period = 8.0, 3.0, 0.0028
 

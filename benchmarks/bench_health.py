@@ -10,7 +10,7 @@
    rate, latency p99, missed and saturated shares), the share of its periods for which the plant
    received a command, the largest true tilt and the true RMSE, and the load average, since the
    machine's load is the condition being measured.
-2. ``--study``: in one process on the real cores (``bicopter_control.closed_loop``), the test
+2. ``--study``: in one process on the real cores (``bicopter_tools.closed_loop``), the test
    bed at 8 kn (the fan on at 8 s, as the profile) with the paper's gains, first with a share of
    the commands missed at random (the ESC holds the previous pulse for that period, as a sample
    without a command does in the graph), then with every command late by a whole number of IMU
@@ -101,8 +101,8 @@ def study():
     """Missed and late commands on the test bed, in process (see the module docstring)."""
     import numpy as np
 
-    from bicopter_control.closed_loop import make_pids, run
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    from bicopter_tools.closed_loop import make_pids, run
 
     t0, seconds, period = 8.0, 20.0, 0.0028
 

@@ -32,12 +32,12 @@ import threading
 import time
 
 from bicopter_bridge.link import SerialLink
-from bicopter_bridge.msp import gains as gains_mod
-from bicopter_bridge.msp import messages as m
-from bicopter_bridge.msp.codec import FROM_BOARD, encode_v1
-from bicopter_bridge.msp.parser import StreamParser
-from bicopter_bridge.msp.plan import PLANS, POLLABLE, budget, plan_refusal
 from bicopter_bridge.session import BridgeSession, Config
+from bicopter_msp import gains as gains_mod
+from bicopter_msp import payloads as m
+from bicopter_msp.codec import FROM_BOARD, encode_v1
+from bicopter_msp.parser import StreamParser
+from bicopter_msp.plan import PLANS, POLLABLE, budget, plan_refusal
 
 DIALECTS = (m.MULTIWII, m.BETAFLIGHT)
 ROOT = Path(__file__).resolve().parents[1]
@@ -177,8 +177,8 @@ class RcClock:
 
 
 def board_command(where, dialect):
-    return [sys.executable, '-m', 'bicopter_bridge.virtual_board', *where, '--dialect', dialect,
-            '--arm-aux', '1', '--rt-priority', str(RUN['board_rt_priority'])]
+    return [sys.executable, '-m', 'bicopter_virtual_board.virtual_board', *where,
+            '--dialect', dialect, '--arm-aux', '1', '--rt-priority', str(RUN['board_rt_priority'])]
 
 
 def start_board(path, dialect):

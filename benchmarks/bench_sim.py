@@ -13,7 +13,7 @@ may be shared: CPU time is what the code costs, wall time also counts other proc
 - the nodes ``plant`` + ``imu`` as processes (unless ``--no-nodes``);
 - ``--tuning``: objective evaluations (one gain set on winds 8/9/10 kn × 2 seeds) per second on
   1 and 2 cores and the wall time a 200-evaluation tune would take;
-- the whole loop compiled (``bicopter_bringup.tuning.compiled``: 4 plant substeps + MPU6050 +
+- the whole loop compiled (``bicopter_tools.tuning.compiled``: 4 plant substeps + MPU6050 +
   the attitude_estimator node's core + 3 MultiWii PIDs + BI mixer per period, one kernel call per
   chunk of periods) for batches of 1, 64 and 1024 vehicles, vehicle-seconds per second;
 - last lines: the closed loop of one vehicle (test bed, 9 kn, MultiWii test-bed gains, the
@@ -49,17 +49,17 @@ def rate(fn, n):
 COMPILE = '''
 import time
 t = time.process_time()
-from bicopter_sim.simulated_bicopter import SimulatedBicopter
 from bicopter_sim.fleet import Fleet
+from bicopter_sim.simulated_bicopter import SimulatedBicopter
 sim = SimulatedBicopter(wind_knots=9.0, seed=1)
 hp = sim.hover_pwm()
 sim.step((hp, hp, 1500, 1500))
 sim.plant.ideal_imu(sim.plant.step(sim.state, (hp, hp, 1500, 1500), 0.0007))
 Fleet([SimulatedBicopter(sim.params, seed=2)]).run((hp, hp, 1500, 1500), 2)
 plant = time.process_time() - t
-from bicopter_bringup.tuning.compiled import CompiledLoop
-from bicopter_bringup.tuning.gains import GainSet
-from bicopter_bringup.tuning.scenarios import Scenario
+from bicopter_tools.tuning.compiled import CompiledLoop
+from bicopter_tools.tuning.gains import GainSet
+from bicopter_tools.tuning.scenarios import Scenario
 CompiledLoop().evaluate([(GainSet.preset('testbed'), Scenario(duration=0.1, measure_from=0.0))])
 print(plant, time.process_time() - t)
 '''
@@ -163,11 +163,11 @@ def bench_fleet(sizes=(1, 64, 1024), periods=357, vehicle_periods=100_000):
 
 # --------------------------------------------------------------------------- closed loop
 def loop_batch(v, seconds):
-    """A :class:`~bicopter_bringup.tuning.compiled.Batch` of ``v`` vehicles (seeds 1…v) of the
+    """A :class:`~bicopter_tools.tuning.compiled.Batch` of ``v`` vehicles (seeds 1…v) of the
     closed loop of :func:`closed_loop_rate` for ``seconds`` of sim time."""
-    from bicopter_bringup.tuning.compiled import Batch, CompiledLoop
-    from bicopter_bringup.tuning.gains import GainSet
-    from bicopter_bringup.tuning.scenarios import Scenario
+    from bicopter_tools.tuning.compiled import Batch, CompiledLoop
+    from bicopter_tools.tuning.gains import GainSet
+    from bicopter_tools.tuning.scenarios import Scenario
     gains, backend = GainSet.preset('testbed'), CompiledLoop()
     pairs = [(gains, Scenario(wind_knots=9.0, seed=1 + i, duration=seconds, wind_start=2.0,
                               measure_from=2.0, arm_after=1.0)) for i in range(v)]
@@ -203,7 +203,7 @@ def compiled_loop_rate(seconds=100.0, repeats=3):
 def closed_loop_rate(sim_mod, loop_mod, seconds=10.0):
     """Real-time factor per CPU second of one closed-loop run: test bed, 9 kn, MultiWii test-bed
     gains, the attitude_estimator node's core."""
-    from bicopter_control.closed_loop import NodeEstimatorAttitude
+    from bicopter_tools.closed_loop import NodeEstimatorAttitude
     sim = sim_mod.SimulatedBicopter(wind_knots=9.0, seed=1, wind_start=2.0)
     pids = loop_mod.make_pids('multiwii', 'testbed')
     t0 = time.process_time()
@@ -214,10 +214,10 @@ def closed_loop_rate(sim_mod, loop_mod, seconds=10.0):
 def bench_tuning(trials=4):
     """(evaluations per wall second on 1 and 2 workers): one evaluation = one gain set on the
     robust objective's 6 runs (8/9/10 kn × seeds 1, 2) of 14 s."""
-    from bicopter_bringup.tuning.evaluation import Objective
-    from bicopter_bringup.tuning.executors import PoolExecutor, SerialExecutor
-    from bicopter_bringup.tuning.gains import GainSet
-    from bicopter_bringup.tuning.scenarios import paper_winds
+    from bicopter_tools.tuning.evaluation import Objective
+    from bicopter_tools.tuning.gains import GainSet
+    from bicopter_tools.tuning.parallel import PoolExecutor, SerialExecutor
+    from bicopter_tools.tuning.scenarios import paper_winds
     base = GainSet.preset('testbed')
     scenarios = paper_winds()
     gains = [base.replace(label=f'g{i}', **{'pitch.kp': 3.0 + 0.1 * i}) for i in range(trials)]
@@ -322,8 +322,8 @@ def main(argv=None):
     print(f'first compile of the kernels (CPU s from import, empty cache): plant + MPU6050 '
           f'{cold[0]:.1f} s, whole loop {cold[1]:.1f} s; from the cache: {warm[0]:.2f} s / '
           f'{warm[1]:.2f} s; cache {size:.1f} MB')
-    from bicopter_control import closed_loop
     from bicopter_sim import plant, simulated_bicopter, wind
+    from bicopter_tools import closed_loop
     base = None if args.baseline == 'none' else load_baseline(args.baseline)
     if base is None and args.baseline != 'none':
         print(f'(no scalar-Python baseline: git archive {args.baseline} failed)')

@@ -8,7 +8,7 @@ printed beside them.
 
 - one *evaluation* = one gain set on the robust objective's runs: winds 8 / 9 / 10 kn × seeds
   1, 2, 14 s each (``bicopter autotune``'s defaults); each backend of
-  ``bicopter_bringup.tuning.evaluation.BACKENDS`` (or ``--backends``) in this process (1 core)
+  ``bicopter_tools.tuning.evaluation.BACKENDS`` (or ``--backends``) in this process (1 core)
   and on a local pool of 2 processes (2 cores), after a warm-up that starts the workers and
   loads any compiled code;
 - the wall time of a ``--tune-trials`` (200) trial tune: optuna TPE on the MultiWii roll and
@@ -43,7 +43,7 @@ class Counting:
 
 def candidates(n):
     """``n`` different MultiWii gain sets (distinct pitch gains), as a tune would ask."""
-    from bicopter_bringup.tuning.gains import GainSet
+    from bicopter_tools.tuning.gains import GainSet
     base = GainSet.preset('testbed')
     return [base.replace(label=f'g{i}', **{'pitch.kp': (30 + i) / 10,
                                            'pitch.level_kp': (90 + 5 * i) / 10})
@@ -52,8 +52,8 @@ def candidates(n):
 
 def bench_evaluations(backend, workers, n):
     """(evaluations per wall second, per CPU second of the runs) of ``n`` evaluations."""
-    from bicopter_bringup.tuning.executors import PoolExecutor, SerialExecutor
-    from bicopter_bringup.tuning.scenarios import paper_winds
+    from bicopter_tools.tuning.parallel import PoolExecutor, SerialExecutor
+    from bicopter_tools.tuning.scenarios import paper_winds
     scenarios = paper_winds()
     ex = Counting(SerialExecutor(backend) if workers == 1 else PoolExecutor(workers, backend))
     try:
@@ -71,10 +71,10 @@ def bench_evaluations(backend, workers, n):
 
 def bench_tune(backend, workers, trials):
     """(wall s, CPU s of the runs, CPU s of this process: optuna and the study) of a tune."""
-    from bicopter_bringup.tuning.autotune import tune
-    from bicopter_bringup.tuning.executors import make_executor
-    from bicopter_bringup.tuning.gains import GainSet
-    from bicopter_bringup.tuning.scenarios import paper_winds
+    from bicopter_tools.tuning.autotune import tune
+    from bicopter_tools.tuning.gains import GainSet
+    from bicopter_tools.tuning.parallel import make_executor
+    from bicopter_tools.tuning.scenarios import paper_winds
     ex = Counting(make_executor(workers, None, None, backend))
     with tempfile.TemporaryDirectory(prefix='bench_tuning_') as tmp:
         try:
@@ -91,7 +91,7 @@ def bench_tune(backend, workers, trials):
 
 
 def main(argv=None):
-    from bicopter_bringup.tuning.evaluation import BACKENDS, DEFAULT_BACKEND
+    from bicopter_tools.tuning.evaluation import BACKENDS, DEFAULT_BACKEND
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--backends', nargs='+', default=sorted(BACKENDS), choices=sorted(BACKENDS))
     ap.add_argument('--evaluations', type=int, default=8,

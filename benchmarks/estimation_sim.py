@@ -24,8 +24,8 @@ SCENARIOS = {
 
 def simulate(name, seconds=28.0, seed=7, rest=3.0):
     """One scenario as an :class:`ImuRecording` (sensor = base_link, mounting zero)."""
-    from bicopter_control.closed_loop import make_pids, run
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    from bicopter_tools.closed_loop import make_pids, run
 
     kw = SCENARIOS[name]
     hover = SimulatedBicopter('default', kw['mode'], seed=seed, turbulence='none').hover_pwm()

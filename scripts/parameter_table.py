@@ -27,12 +27,12 @@ def node_specs():
     differ there); the serial bridge's poll rates and board gains share one spec each."""
     from bicopter_bags import recorder_node, replay_node
     from bicopter_bridge import bridge_node
-    from bicopter_control import mixer_node, pid_node, setpoint_node
+    from bicopter_control import mixer_node, pid_node, pid_params, setpoint_node
     from bicopter_estimation import estimator_node
     from bicopter_ground_station import ground_station_node
     from bicopter_sim import imu_node, plant_node
-    textbook = {p.name: p for p in pid_node._gain_specs('roll', 'textbook')}
-    multiwii = pid_node._gain_specs('roll', 'multiwii')
+    textbook = {p.name: p for p in pid_params.gain_specs('roll', 'textbook')}
+    multiwii = pid_params.gain_specs('roll', 'multiwii')
     return {
         'plant': list(plant_node.SPECS),
         'imu': list(imu_node.SPECS),
@@ -51,7 +51,7 @@ def node_specs():
 
 def board_options():
     """``{option: (type, low, high, why)}`` of the virtual board's numeric options."""
-    from bicopter_bridge.virtual_board import BOUNDS
+    from bicopter_virtual_board.virtual_board import BOUNDS
     return dict(BOUNDS)
 
 

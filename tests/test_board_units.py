@@ -4,10 +4,10 @@ control, estimation and bridge packages use are the ones of ``bicopter_common.bo
 
 import pytest
 
-from bicopter_bridge.msp import gains, rc, units
 from bicopter_common import board_units
 from bicopter_control import mixer, pid, supervisor
 from bicopter_estimation import multiwii
+from bicopter_msp import gains, rc, units
 
 VALUES = [3.3, 3.33, 0.03, 0.0305, 23, 23.0000001, 23.0001, 25.5, 25.6, 0.255, 230.00000001,
           230.000001, 230.00001, 25.50001, 1e-7, 99.99999999]

@@ -85,7 +85,7 @@ def test_lockstep_outlives_a_stray_sample_and_a_burst(ros_graph):  # noqa: F811
 
 def test_a_lockstep_run_that_stops_advancing_ends_with_one_line(ros_graph):  # noqa: F811
     # an IMU sampling every other plant step leaves every odd step unanswered: a stall for good
-    argv = [sys.executable, '-m', 'bicopter_bringup.cli.main', 'launch', 'testbed',
+    argv = [sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed',
             '--duration', '5', '--set', 'imu.imu_period=0.0056',
             '--set', 'plant.stall_timeout_s=2.0', '--log-dir', str(ros_graph.log_dir / 'run')]
     proc = ros_graph.start_command(argv, label='launch')

@@ -34,7 +34,7 @@ def busy_loops(n):
 
 
 def _launch(graph, label, *args):
-    argv = [sys.executable, '-m', 'bicopter_bringup.cli.main', 'launch', 'testbed', '--strict',
+    argv = [sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed', '--strict',
             '--set', 'attitude_estimator.calibration_time=0.5', '--log-dir',
             str(graph.log_dir / label), *args]
     return graph.start_command(argv, label=label)

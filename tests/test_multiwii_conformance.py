@@ -2,12 +2,13 @@
 
 ``tests/data/multiwii_2.4_golden/`` (README there) holds, for five regimes of 4 000 loop cycles,
 the inputs and outputs of MultiWii 2.4's own code (IMU.cpp, MultiWii.cpp, Output.cpp, built on a
-host). Its inputs drive :class:`bicopter_bridge.board_firmware.FlightLoop` — the loop the virtual
-board runs, on the project's estimator, PID and mixer cores — the way the fixture's harness drove
-the firmware: the RC block when our timing says so (checked against the ``rc_block`` column),
-``rcData`` from the fixture, and its one gyro value fed to both the estimator and the PID. Every
-output column must equal the firmware's on every cycle; a failure lists, per column, the number of
-differing cycles and the first one. ``tests/README.md`` says what this covers and what not.
+host). Its inputs drive :class:`bicopter_virtual_board.board_firmware.FlightLoop` — the loop
+the virtual board runs, on the project's estimator, PID and mixer cores — the way the fixture's
+harness drove the firmware: the RC block when our timing says so (checked against the
+``rc_block`` column), ``rcData`` from the fixture, and its one gyro value fed to both the
+estimator and the PID. Every output column must equal the firmware's on every cycle; a failure
+lists, per column, the number of differing cycles and the first one. ``tests/README.md`` says
+what this covers and what not.
 
 Run as a script to print the per-column match counts: ``python tests/test_multiwii_conformance.py
 [DIR]`` (default: the fixture beside this file).
@@ -20,7 +21,7 @@ import sys
 
 import pytest
 
-from bicopter_bridge.board_firmware import DEFAULT_PID, FlightLoop
+from bicopter_virtual_board.board_firmware import DEFAULT_PID, FlightLoop
 
 DATA = Path(__file__).parent / 'data' / 'multiwii_2.4_golden'
 REGIMES = ('rest', 'slow', 'fast', 'accel', 'sticks')

@@ -27,8 +27,8 @@ EXECUTABLES = {'plant': 'plant', 'imu': 'imu', 'attitude_estimator': 'attitude_e
 def _specs_of(executable, values):
     """The specs a node of ``executable`` declares with these start-up ``values``."""
     if executable == 'pid':
-        from bicopter_control import pid_node
-        return pid_node._structural_specs() + pid_node._gain_specs(
+        from bicopter_control import pid_node, pid_params
+        return pid_node._structural_specs() + pid_params.gain_specs(
             values.get('axis', 'roll'), values.get('form', 'multiwii'))
     return parameter_table.node_specs()[executable]
 
@@ -36,7 +36,7 @@ def _specs_of(executable, values):
 def refusals(executable, values):
     """What the node would refuse of ``values`` at start-up (one line each)."""
     if executable == 'virtual_board':
-        from bicopter_bridge import virtual_board
+        from bicopter_virtual_board import virtual_board
         argv = virtual_board._ros_args_to_options(
             [a for k, v in values.items() for a in ('-p', f'{k}:={v}')])
         try:

@@ -8,10 +8,10 @@ PID outputs forced to zero. The PID must make the body rate move against the err
 
 import pytest
 
-from bicopter_control.closed_loop import EstimatorAttitude, make_pids, run
 from bicopter_control.mixer import FLU_DIRECTIONS, MixerConfig
 from bicopter_control.pid import PidResult
 from bicopter_sim.simulated_bicopter import SimulatedBicopter
+from bicopter_tools.closed_loop import EstimatorAttitude, make_pids, run
 
 AXES = ('roll', 'pitch', 'yaw')
 

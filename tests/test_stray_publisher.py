@@ -18,7 +18,7 @@ PERIOD_NS = 2_800_000
 
 
 def test_a_lockstep_run_with_a_stray_publisher_ends_with_an_error(ros_graph):  # noqa: F811
-    argv = [sys.executable, '-m', 'bicopter_bringup.cli.main', 'launch', 'testbed',
+    argv = [sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed',
             '--duration', '30', '--set', 'attitude_estimator.calibration_time=0.5',
             '--log-dir', str(ros_graph.log_dir / 'run')]
     proc = ros_graph.start_command(argv, label='launch')

@@ -3,30 +3,19 @@
 <package format="3">
   <name>bicopter_bridge</name>
   <version>0.1.0</version>
-  <description>MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge and the virtual_board process.</description>
+  <description>MSP serial bridge to MultiWii/Betaflight flight boards: the serial link, the session, arming and gain writes; node serial_bridge.</description>
   <maintainer email="bicopter@example.com">Bicopter developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>bicopter_common</exec_depend>
-  <exec_depend>bicopter_control</exec_depend>
-  <exec_depend>bicopter_estimation</exec_depend>
-  <exec_depend>bicopter_sim</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>bicopter_msp</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <exec_depend>python3-backports-zstd-pip</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-serial</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
-  <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

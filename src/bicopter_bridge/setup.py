@@ -18,14 +18,13 @@ setup(
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
     description=(
-        'MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; '
-        'node serial_bridge and the virtual_board process.'
+        'MSP serial bridge to MultiWii/Betaflight flight boards: the serial link, the '
+        'session, arming and gain writes; node serial_bridge.'
     ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'serial_bridge = bicopter_bridge.executables:serial_bridge',
-            'virtual_board = bicopter_bridge.executables:virtual_board',
         ],
     },
 )

@@ -19,11 +19,9 @@ setup(
     zip_safe=True,
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
-    description='Launch profiles, shared configuration and the bicopter command-line tool.',
+    description=(
+        'Launch profiles, shared configuration and the launcher: bicopter launch and the ros2 '
+        'launch files.'
+    ),
     license='Apache-2.0',
-    entry_points={
-        'console_scripts': [
-            'bicopter = bicopter_bringup.cli.main:main',
-        ],
-    },
 )

@@ -1,3 +1,3 @@
-"""MSP serial bridge to MultiWii/Betaflight boards, a virtual MultiWii 2.4 board; node serial_bridge
-and the virtual_board process.
+"""MSP serial bridge to MultiWii/Betaflight flight boards: the serial link, the session, arming and
+gain writes; node serial_bridge. The protocol itself is :mod:`bicopter_msp`.
 """

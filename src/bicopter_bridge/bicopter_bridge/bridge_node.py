@@ -39,13 +39,14 @@ from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR
 
+from bicopter_msp import gains as gains_mod
+from bicopter_msp import payloads as m
+from bicopter_msp import units
+from bicopter_msp.parser import StreamParser
+from bicopter_msp.plan import PLAN_NAMES, PLANS, POLLABLE, plan_items, plan_refusal
+from bicopter_msp.rc import check_order
+
 from .link import OPEN, SerialLink
-from .msp import gains as gains_mod
-from .msp import messages as m
-from .msp import units
-from .msp.parser import StreamParser
-from .msp.plan import PLAN_NAMES, PLANS, POLLABLE, plan_items, plan_refusal
-from .msp.rc import check_order
 from .realtime import MAX_PRIORITY
 from .session import INFO, MAX_WAIT, BridgeSession, Config
 

@@ -4,4 +4,3 @@ is honoured while a node's own modules load (:mod:`bicopter_common.entry`)."""
 from bicopter_common.entry import node_main
 
 serial_bridge = node_main('bicopter_bridge.bridge_node', kernels='interpreted')
-virtual_board = node_main('bicopter_bridge.virtual_board', kernels='eager')

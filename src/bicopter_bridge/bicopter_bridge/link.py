@@ -19,7 +19,8 @@ import time
 
 import serial
 
-from .msp.parser import StreamParser
+from bicopter_msp.parser import StreamParser
+
 from .realtime import make_realtime
 
 CLOSED = 'closed'

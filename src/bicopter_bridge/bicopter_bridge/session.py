@@ -2,8 +2,8 @@
 
 ROS-free. :class:`~bicopter_bridge.link.SerialLink` drives a :class:`BridgeSession` with
 ``on_connect``, ``on_disconnect``, ``on_frames`` and ``tick`` (time passed in, s, monotonic);
-everything about the board — the MSP client, the arming state machine (:mod:`.msp.arming`), gain
-writes (:mod:`.msp.gain_write`), setpoints, RC channels, IMU units, counters — is read and written
+everything about the board — the MSP client, the arming state machine (:mod:`.arming`), gain
+writes (:mod:`.gain_write`), setpoints, RC channels, IMU units, counters — is read and written
 on that thread only. Other threads (the ROS shell's callbacks) never touch it: they
 :meth:`~BridgeSession.submit` commands to a queue the link thread applies at its next pass, and
 those that need an answer pass a ``concurrent.futures.Future`` the link thread completes. What the
@@ -20,17 +20,18 @@ from dataclasses import dataclass, field, replace
 import math
 import queue
 
-from .msp import gains as gains_mod
-from .msp import messages as m
-from .msp import units
-from .msp.arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
-from .msp.client import DISCONNECTED, READY, BoardClient, MspRefused
-from .msp.flags import RXLOSS, names as flag_names
-from .msp.gain_write import GainWrite
-from .msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, budget, plan_items,
-                       plan_refusal)
-from .msp.rc import MINCHECK, RcMapper
-from .msp.safety import bench_refusal
+from bicopter_msp import gains as gains_mod
+from bicopter_msp import payloads as m
+from bicopter_msp import units
+from bicopter_msp.client import DISCONNECTED, READY, BoardClient, MspRefused
+from bicopter_msp.flags import RXLOSS, names as flag_names
+from bicopter_msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, budget,
+                               plan_items, plan_refusal)
+from bicopter_msp.rc import MINCHECK, RcMapper
+
+from .arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
+from .gain_write import GainWrite
+from .safety import bench_refusal
 
 #: Seconds between snapshots, and between rate estimates.
 SNAPSHOT_PERIOD = 0.2
@@ -104,8 +105,8 @@ class _Rates:
 
 class BridgeSession:
     """The link-thread half of ``serial_bridge``; ``config`` a :class:`Config`, ``out`` the
-    shell's sink, ``parser`` the link's :class:`~.msp.parser.StreamParser` (its bounds follow
-    the replies awaited)."""
+    shell's sink, ``parser`` the link's :class:`~bicopter_msp.parser.StreamParser` (its bounds
+    follow the replies awaited)."""
 
     def __init__(self, config, out, parser, send=None, clock_start=0.0):
         self.cfg = replace(config)

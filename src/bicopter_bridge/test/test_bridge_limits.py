@@ -1,13 +1,9 @@
 """Unsafe finite values are refused with the reason: the serial bridge's parameters through the
-real parameter services and at start-up, the virtual board's options in one line (issue 25)."""
+real parameter services and at start-up (issue 25)."""
 
 import socket
-import subprocess
-
-import pytest
 
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
-from bicopter_common.testing import node_command
 
 
 def _closed_port():
@@ -39,20 +35,3 @@ def test_the_bridge_refuses_unsafe_values_with_the_reason(ros_graph):  # noqa: F
     lines = [line for line in proc.output().splitlines() if line.strip()]
     assert proc.proc.returncode == 2 and len(lines) == 1, proc.output()
     assert lines[0].startswith('error: parameter setpoint_timeout = 60.0 is above its maximum')
-
-
-@pytest.mark.parametrize('args,words', [
-    (['--loop-hz', '0'], 'argument --loop-hz: 0 is outside 50…1000'),
-    (['--wind-knots', '1e308'], 'argument --wind-knots: 1e308 is outside 0…60'),
-    (['--rc-rate', '300'], 'argument --rc-rate: 300 is outside 0…255'),
-    (['--ros-args', '-p', 'rc_expo:=150'], 'argument --rc-expo: 150 is outside 0…100'),
-    (['--baud', 'fast'], "argument --baud: 'fast' is not an integer"),
-])
-def test_the_virtual_board_refuses_bad_options_in_one_line(args, words):
-    # --tcp 0 and --duration: a board that does start stops by itself and takes no shared path
-    run = subprocess.run(node_command('bicopter_bridge', 'virtual_board', '--tcp', '0',
-                                      '--duration', '5', *args),
-                         capture_output=True, text=True, timeout=120)
-    assert run.returncode == 2, (run.stdout, run.stderr)
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f'virtual_board: error: {words}'), run.stderr

@@ -1,13 +1,9 @@
-"""The launcher's verdicts without a graph run: a degraded loop in the summary and ``--strict``,
-estimates off the plant's timeline, stray publishers named."""
-
-import argparse
+"""The launcher's verdicts without a graph run: a degraded loop in the summary, estimates off the
+plant's timeline, stray publishers named."""
 
 from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import Imu
 
-from bicopter_bringup import launcher
-from bicopter_bringup.cli import launch_verb
 from bicopter_bringup.launcher import RunResult, degraded_line, on_timeline, stray_publishers
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import SENSOR
@@ -30,23 +26,6 @@ def test_a_degraded_loop_is_one_line_with_the_run_figures():
     assert 'latency' not in degraded_line(lockstep)
     r = RunResult('testbed', 'realtime', 8.0, 1, 30.0, samples=10, health=DEGRADED)
     assert r.ok and r.summary().splitlines()[-2] == degraded_line(DEGRADED)
-
-
-def _cli(monkeypatch, result, *argv):
-    monkeypatch.setattr(launcher, 'launch', lambda *a, **k: result)
-    parser = argparse.ArgumentParser()
-    launch_verb.add_arguments(parser)
-    return launch_verb.main(parser.parse_args(['testbed', *argv]))
-
-
-def test_strict_fails_a_degraded_run_and_an_error_fails_every_run(monkeypatch, capsys):
-    healthy = {'values': dict(DEGRADED['values'], worst='OK')}
-    for health, strict, code in ((DEGRADED, False, 0), (DEGRADED, True, 1), (healthy, True, 0)):
-        r = RunResult('testbed', 'realtime', 8.0, 1, 30.0, samples=10, health=health)
-        assert _cli(monkeypatch, r, *(['--strict'] if strict else [])) == code
-    assert 'error: --strict: the loop ran out of plan' in capsys.readouterr().err
-    stray = RunResult('testbed', 'lockstep', 8.0, 1, 30.0, samples=10, error='stray publisher …')
-    assert not stray.ok and _cli(monkeypatch, stray) == 1
 
 
 def test_only_estimates_on_the_plant_timeline_count():

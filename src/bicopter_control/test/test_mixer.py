@@ -6,8 +6,8 @@ import pytest
 
 from bicopter_control.mixer import (FLU_DIRECTIONS, MULTIWII_DIRECTIONS, MixerConfig, mix,
                                     mix_multiwii_int)
+from bicopter_control.pole_placement import from_polynomial, from_zeta_omega, to_microseconds
 from bicopter_control.supervisor import ArmingConfig, StampCombiner, Supervisor
-from bicopter_control.tuning import from_polynomial, from_zeta_omega, to_microseconds
 
 
 def test_multiwii_default_formulas():

@@ -49,7 +49,7 @@ import numpy as np
 
 from bicopter_common.jit import kernel, state_field
 
-from .period import NT, PeriodTracker, period_step
+from .sample_period import NT, PeriodTracker, period_step
 from .quaternion import from_gravity
 
 _KNOWN = math.inf  # value of the motion-learning clock once the bias is known

@@ -25,7 +25,7 @@ import numpy as np
 
 from bicopter_common.jit import kernel, state_field
 
-from .period import NT, PeriodTracker, period_step
+from .sample_period import NT, PeriodTracker, period_step
 
 FIRST, NEXT, REPEAT, BACKWARDS, AHEAD, RESYNC = range(6)
 RESYNC_SAMPLES = 3

@@ -50,7 +50,7 @@ def stream_keys(url, wanted, timeout=60.0):
 
 def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     path = tmp_path / 'board'
-    board = ros_graph.start('bicopter_bridge', 'virtual_board', '--pty', str(path))
+    board = ros_graph.start('bicopter_virtual_board', 'virtual_board', '--pty', str(path))
     ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 30.0, 'the pty')
     # the board's 2 s to confirm an arm or a disarm is a real-time deadline (its own tests are the
     # bridge's); a quiet suite run once saw the disarm confirmed after 2.5 s (cause not found; the

@@ -22,7 +22,7 @@ CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic'
 
 
 def bicopter(*args):
-    return [sys.executable, '-m', 'bicopter_bringup.cli.main', *args]
+    return [sys.executable, '-m', 'bicopter_cli.main', *args]
 
 
 def arm_from_page(page, timeout):

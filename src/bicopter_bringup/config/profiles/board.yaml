@@ -3,9 +3,9 @@ defaults: {clock: realtime, duration: 30.0, wind: 0.0, seed: 1}
 rmse_skip: 4.0          # s: gyro calibration (1.4 s) and stick arming
 nodes:
   - name: virtual_board
-    package: bicopter_bridge
+    package: bicopter_virtual_board
     executable: virtual_board
-    param_files: [bicopter_bridge/virtual_board.yaml]
+    param_files: [bicopter_virtual_board/virtual_board.yaml]
   - name: serial_bridge
     package: bicopter_bridge
     executable: serial_bridge

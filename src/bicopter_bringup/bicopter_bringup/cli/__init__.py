@@ -1,1 +1,0 @@
-"""The ``bicopter`` command: what users need of the ``ros2`` CLI in a plain virtual environment."""

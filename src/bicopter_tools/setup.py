@@ -1,0 +1,22 @@
+from setuptools import find_packages, setup
+
+package_name = 'bicopter_tools'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Bicopter developers',
+    maintainer_email='bicopter@example.com',
+    description=(
+        'Offline tools on the cores and on recorded runs: the in-process and compiled loops, '
+        'tuning at scale (autotune, sweep), analysis of bags, the paper\'s experiments.'
+    ),
+    license='Apache-2.0',
+)
