@@ -21,6 +21,9 @@
   <!-- progress bars of bicopter autotune / sweep -->
   <exec_depend>python3-tqdm-pip</exec_depend>
 
+  <!-- tests that start a virtual board behind serial_bridge -->
+  <test_depend>bicopter_bridge</test_depend>
+  <test_depend>bicopter_virtual_board</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>

@@ -8,8 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>bicopter_common</exec_depend>
-  <exec_depend>bicopter_estimation</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
@@ -18,6 +16,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -8,7 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>bicopter_common</exec_depend>
-  <exec_depend>bicopter_estimation</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -19,7 +18,9 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
-  <test_depend>python3-playwright-pip</test_depend>
+  <!-- tests that start a virtual board behind serial_bridge -->
+  <test_depend>bicopter_bridge</test_depend>
+  <test_depend>bicopter_virtual_board</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

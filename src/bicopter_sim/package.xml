@@ -8,16 +8,13 @@
   <license>Apache-2.0</license>
 
   <exec_depend>bicopter_common</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- the plant and MPU6050 kernels are compiled with numba (no C compiler needed) -->
-  <exec_depend>python3-numba-pip</exec_depend>
 
+  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

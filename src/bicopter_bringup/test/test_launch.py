@@ -121,8 +121,8 @@ def test_composed_loop_plan_puts_every_loop_node_in_one_process():
 
 def test_container_finds_node_classes_and_rejects_bad_lists():
     from bicopter_common.container import node_class, parse
-    from bicopter_sim.plant_node import PlantNode
-    assert node_class('bicopter_sim', 'plant') is PlantNode
+    plant = node_class('bicopter_sim', 'plant')
+    assert (plant.__module__, plant.__name__) == ('bicopter_sim.plant_node', 'PlantNode')
     with pytest.raises(ConfigError, match='has no composable node .nope.*has: imu, plant'):
         node_class('bicopter_sim', 'nope')
     with pytest.raises(ConfigError, match='not found'):
