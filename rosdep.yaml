@@ -4,14 +4,7 @@
 #   echo "yaml file://$PWD/rosdep.yaml" | sudo tee /etc/ros/rosdep/sources.list.d/50-bicopter.list
 #   rosdep update && rosdep install --from-paths src --ignore-src -y
 #
-# pip keys follow rosdistro's naming (python3-<pypi name>-pip); lz4 has a Debian/Ubuntu package.
-python3-backports-zstd-pip:
-  debian:
-    pip:
-      packages: [backports-zstd]
-  ubuntu:
-    pip:
-      packages: [backports-zstd]
+# pip keys follow rosdistro's naming (python3-<pypi name>-pip).
 python3-foxglove-sdk-pip:
   debian:
     pip:
@@ -19,16 +12,6 @@ python3-foxglove-sdk-pip:
   ubuntu:
     pip:
       packages: [foxglove-sdk]
-python3-lz4:
-  debian: [python3-lz4]
-  ubuntu: [python3-lz4]
-python3-playwright-pip:
-  debian:
-    pip:
-      packages: [playwright]
-  ubuntu:
-    pip:
-      packages: [playwright]
 python3-rosbags-pip:
   debian:
     pip:

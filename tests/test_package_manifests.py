@@ -46,9 +46,6 @@ PYTHON_KEYS = {
     'rosbags': 'python3-rosbags-pip',
     'foxglove': 'python3-foxglove-sdk-pip',
     'vqf': 'python3-vqf-pip',
-    'lz4': 'python3-lz4',
-    'backports': 'python3-backports-zstd-pip',
-    'playwright': 'python3-playwright-pip',
     'numba': 'python3-numba-pip',
     'optuna': 'python3-optuna-pip',
     'tqdm': 'python3-tqdm-pip',
@@ -287,6 +284,14 @@ def test_every_python_key_is_one_rosdep_resolves():
     unresolved = sorted(k for k in PYTHON_KEYS.values() if k not in ROSDISTRO_KEYS | set(ours))
     assert not unresolved, f'keys neither in rosdistro nor in rosdep.yaml: {unresolved}'
     assert not set(ours) & ROSDISTRO_KEYS, 'rosdep.yaml redefines a rosdistro key'
+
+
+def test_every_project_rosdep_key_is_one_a_package_declares():
+    """rosdep.yaml defines only keys some package.xml declares (or an optional import's)."""
+    declared_keys = set().union(*(set().union(*declared(pkg)) for pkg in packages()))
+    optional = {PYTHON_KEYS[name] for name in OPTIONAL_IMPORTS}
+    unused = sorted(set(project_rosdep_keys()) - declared_keys - optional)
+    assert not unused, f'rosdep.yaml defines keys no package.xml declares: {unused}'
 
 
 def test_project_rosdep_pip_packages_are_the_locked_ones():
