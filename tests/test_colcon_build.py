@@ -2,14 +2,17 @@
 
 colcon (from PyPI) builds the ament_python packages under src/ into a fresh install space; the
 test checks what `ros2 run` and `ros2 launch` look up there: the executables under
-lib/<package>/, the ament index markers, package.xml, config and launch files.
+lib/<package>/, the ament index markers, package.xml, config and launch files; and that sourcing
+the install space puts `bicopter` on PATH (colcon-core writes a PATH hook for a prefix whose
+bin/ holds a file, and bicopter_cli installs bin/bicopter).
 
 Each package also runs with only what ``colcon build --packages-up-to <package>`` would build
 (:func:`up_to`: the package and, recursively, its run and build dependencies among src/'s
-packages, as colcon selects them): every module of the package imports and one executable starts,
-in an environment holding only those install prefixes (and the virtual environment's third-party
-libraries, without its editable installs of our packages). ament_python packages build without
-reading each other, so that install space is the one a separate ``--packages-up-to`` build gives.
+packages, as colcon selects them): every module of the package imports and its first executable,
+if it has one, starts, in an environment holding only those install prefixes (and the virtual
+environment's third-party libraries, without its editable installs of our packages).
+ament_python packages build without reading each other, so that install space is the one a
+separate ``--packages-up-to`` build gives.
 """
 
 import configparser
@@ -35,8 +38,10 @@ pytestmark = pytest.mark.timeout(1800)
 
 
 def declared_executables(package_dir):
-    """console_scripts of a package's setup.py, in their order."""
+    """console_scripts of a package's setup.py, in their order (none for a library)."""
     text = (package_dir / 'setup.py').read_text()
+    if "'console_scripts'" not in text:
+        return []
     scripts = text.split("'console_scripts'", 1)[1].split(']', 1)[0]
     return re.findall(r"'(\w+) = [\w.]+:\w+'", scripts)
 
@@ -138,9 +143,9 @@ def closure_environment(install, package, domain_id=None):
 @pytest.mark.parametrize('package', source_packages())
 def test_package_runs_with_only_what_packages_up_to_builds(install_space, package, tmp_path):
     """With only its ``--packages-up-to`` install space, every module of the package imports
-    and its first executable starts: a node joins the graph and stops with exit 0 on SIGINT,
-    a command-line tool does its job (exit 0), a node that needs arguments says so in one line
-    (exit 2) — none stops at a missing module."""
+    and its first executable, if it has one, starts: a node joins the graph and stops with exit
+    0 on SIGINT, a command-line tool does its job (exit 0), a node that needs arguments says so
+    in one line (exit 2) — none stops at a missing module."""
     script = tmp_path / 'without_editables.py'
     script.write_text(IMPORT_ALL)
     env = closure_environment(install_space, package)
@@ -149,7 +154,10 @@ def test_package_runs_with_only_what_packages_up_to_builds(install_space, packag
     assert result.returncode == 0, f'{package} with {sorted(up_to(package))}:\n' + (
         result.stdout[-2000:] + result.stderr[-3000:])
 
-    exe = declared_executables(SRC / package)[0]
+    executables = declared_executables(SRC / package)
+    if not executables:
+        return
+    exe = executables[0]
     path = install_space / package / 'lib' / package / exe
     args, status = TOOLS.get(exe, (NODE_ARGS.get(exe, []), None))
     lease = DomainLease()
@@ -182,3 +190,26 @@ def test_package_runs_with_only_what_packages_up_to_builds(install_space, packag
         if probe is not None:
             probe.close()
         lease.release()
+
+
+def test_bicopter_is_on_path_once_the_install_space_is_sourced(install_space):
+    """``source install/setup.bash`` puts ``bicopter`` on PATH: the hooks of the packages
+    ``--packages-up-to bicopter_cli`` builds, sourced in a shell whose PATH had none, find
+    bicopter_cli's bin/bicopter, which runs (``bicopter node list``, exit 0)."""
+    exe = install_space / 'bicopter_cli' / 'bin' / 'bicopter'
+    assert exe.is_file() and os.access(exe, os.X_OK), 'bicopter_cli installs no bin/bicopter'
+    source = ' && '.join(f'. "{install_space / name}/share/{name}/package.sh"'
+                         for name in sorted(up_to('bicopter_cli')))
+    lease = DomainLease()
+    try:
+        env = ros_environment(domain_id=lease.domain_id)
+        env['PATH'] = os.pathsep.join(d for d in env.get('PATH', '').split(os.pathsep)
+                                      if d and not (Path(d) / 'bicopter').exists())
+        done = subprocess.run(['sh', '-c', f'{source} && command -v bicopter && '
+                               'bicopter node list'],
+                              env=env, capture_output=True, text=True, timeout=240)
+    finally:
+        lease.release()
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-3000:]
+    assert done.stdout.splitlines()[0] == str(exe)
+    assert 'Traceback' not in done.stderr, done.stderr[-3000:]
