@@ -62,68 +62,103 @@ def _stick(v):
     return (0x2 if v > MINCHECK else 0) | (0x1 if v < MAXCHECK else 0)
 
 
+def _u16(v):
+    return v & 0xFFFF
+
+
 def pitch_roll_lookup(rc_rate8, rc_expo8):
-    """``lookupPitchRollRC[5]`` (EEPROM.cpp ``readEEPROM``): the roll/pitch stick curve."""
-    return [(1526 + rc_expo8 * (i * i - 15)) * i * rc_rate8 // 1192 for i in range(5)]
+    """``lookupPitchRollRC[5]`` (EEPROM.cpp ``readEEPROM``): the roll/pitch stick curve,
+    ``(1526 + rcExpo8·(i² − 15))·i·rcRate8 / 1192`` with C's division (toward zero: an
+    ``rcExpo8`` above 109 makes the second point negative, and C rounds it up, not down)."""
+    return [int16(cdiv((1526 + rc_expo8 * (i * i - 15)) * i * rc_rate8, 1192)) for i in range(5)]
 
 
 def throttle_lookup(thr_mid8, thr_expo8, minthrottle, maxthrottle):
-    """``lookupThrottleRC[11]`` (EEPROM.cpp ``readEEPROM``): the throttle curve, µs.
+    """``lookupThrottleRC[11]`` (EEPROM.cpp ``readEEPROM``): the throttle curve, µs, in the
+    firmware's types: ``int8_t tmp = 10·i − thrMid8``, ``uint8_t y``, the point stored into a
+    ``uint16_t`` (a ``thrExpo8`` above 100 can make it negative: it wraps to near 65536, as on the
+    board), then scaled to MINTHROTTLE…MAXTHROTTLE in ``uint32_t``.
 
-    ``thr_mid8`` must lie in 1…99 (the firmware divides by it and by 100 − it)."""
-    if not 0 < thr_mid8 < 100:
-        raise ValueError(f'thr_mid8 must be 1…99, not {thr_mid8}')
+    ``thr_mid8`` 0 divides by zero at the first point (``y = thrMid8``): refused (ValueError)."""
+    if not 0 < thr_mid8 < 256:
+        raise ValueError(f'thr_mid8 must be 1…255, not {thr_mid8} (0 divides by zero in '
+                         f'readEEPROM\'s throttle curve)')
     out = []
     for i in range(11):
-        tmp = 10 * i - thr_mid8
-        y = 100 - thr_mid8 if tmp > 0 else thr_mid8
-        v = 100 * thr_mid8 + tmp * (cdiv(thr_expo8 * tmp * tmp, y * y) + 100 - thr_expo8)
-        out.append(minthrottle + ((maxthrottle - minthrottle) & 0xFFFF) * v // 10000)
+        tmp = ((10 * i - thr_mid8 + 128) & 0xFF) - 128
+        y = (100 - thr_mid8) & 0xFF if tmp > 0 else thr_mid8
+        v = _u16(100 * thr_mid8 + tmp * (cdiv(thr_expo8 * tmp * tmp, y * y) + 100 - thr_expo8))
+        out.append(_u16(minthrottle + _u16(maxthrottle - minthrottle) * v // 10000))
     return out
+
+
+def stick_deflection(rc_data, axis):
+    """``annexCode``'s ``tmp = min(|rcData[axis] − MIDRC|, 500)`` (µs of stick, 0…500)."""
+    return min(abs(int16(rc_data[axis] - MIDRC)), 500)
 
 
 def rc_commands(rc_data, roll_pitch_curve, throttle_curve):
     """``annexCode``'s ``rcCommand[4]`` from ``rcData``: roll and pitch through the RC rate/expo
     curve (±500 → ±lookup), yaw ``±min(|yaw − 1500|, 500)``, throttle through the throttle curve
-    over MINCHECK…2000 on a 0…2559 scale."""
+    over MINCHECK…2000 on a 0…2559 scale.
+
+    The interpolations are AVR's: ``tmp`` and the curves' differences are 16-bit ``unsigned``,
+    so their products wrap above 65535 and a falling segment (``rcExpo8`` above 109,
+    ``thrExpo8`` above 100) adds its difference modulo 65536, as the board does (a host build
+    with a 32-bit ``int`` would not)."""
     out = [0, 0, 0, 0]
     for axis in (0, 1, 2):
-        tmp = min(abs(rc_data[axis] - MIDRC), 500)
+        tmp = stick_deflection(rc_data, axis)
         if axis < 2:
             i = tmp >> 7
             lo = roll_pitch_curve[i]
-            tmp = lo + (((tmp - (i << 7)) * (roll_pitch_curve[i + 1] - lo)) >> 7)
-        out[axis] = -tmp if rc_data[axis] < MIDRC else tmp
+            tmp = int16(lo + (_u16((tmp - (i << 7)) * _u16(roll_pitch_curve[i + 1] - lo)) >> 7))
+        out[axis] = int16(-tmp) if rc_data[axis] < MIDRC else tmp
     tmp = min(max(rc_data[3], MINCHECK), 2000)
     tmp = (tmp - MINCHECK) * 2559 // (2000 - MINCHECK)
     i = tmp // 256
     lo = throttle_curve[i]
-    out[3] = lo + (tmp - i * 256) * (throttle_curve[i + 1] - lo) // 256
+    out[3] = int16(_u16(lo + _u16((tmp - i * 256) * _u16(throttle_curve[i + 1] - lo)) // 256))
     return out
 
 
+#: ``conf.rcRate8`` … ``conf.thrExpo8`` in MSP_RC_TUNING's order.
+RC_TUNING_FIELDS = ('rc_rate8', 'rc_expo8', 'roll_pitch_rate', 'yaw_rate', 'dyn_thr_pid',
+                    'thr_mid8', 'thr_expo8')
+
+
 class FlightLoop:
-    """``loop()`` of MultiWii 2.4 for BI in angle mode, from the RC block to ``mixTable``.
+    """``loop()`` of MultiWii 2.4 for BI, from the RC block to ``mixTable``, in angle, horizon or
+    acro mode.
 
     Per loop at ``t_us`` (the firmware's ``micros()``): :meth:`rc_due` says whether the RC block
     runs; if so the caller computes ``rcData`` (receiver, MSP, sticks) and hands it to
-    :meth:`rc_block`; then :meth:`step` with the accelerometer, the estimator's gyro
-    (``gyroADC``) and the PID's gyro (``gyroData``). State, all ints in the firmware's units:
-    ``rc_time`` (uint16), ``rc_data``, ``rc_command``, ``angle``, ``axis_pid``, ``motor[8]``,
-    ``servo[8]``, and the cores ``imu`` and ``pids``.
+    :meth:`rc_block` (and the mode boxes to :meth:`set_boxes`); then :meth:`step` with the
+    accelerometer, the estimator's gyro (``gyroADC``) and the PID's gyro (``gyroData``). State,
+    all ints in the firmware's units: ``rc_time`` (uint16), ``rc_data``, ``rc_command``,
+    ``angle``, ``axis_pid``, ``motor[8]``, ``servo[8]``, the mode flags ``angle_mode`` and
+    ``horizon_mode`` (``f.ANGLE_MODE``, ``f.HORIZON_MODE``), the EEPROM's ``rc_tuning`` bytes
+    (:data:`RC_TUNING_FIELDS`) and their curves, ``horizon_prop``, and the cores ``imu`` and
+    ``pids``.
     """
 
     def __init__(self, pid_table=DEFAULT_PID, rc_rate8=90, rc_expo8=65, thr_mid8=50, thr_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, directions=MULTIWII_DIRECTIONS):
+                 minthrottle=1150, maxthrottle=1850, directions=MULTIWII_DIRECTIONS,
+                 roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, angle_mode=True,
+                 horizon_mode=False):
         self.minthrottle = int(minthrottle)
         self.maxthrottle = int(maxthrottle)
         self.directions = tuple(directions)
-        self.roll_pitch_curve = pitch_roll_lookup(int(rc_rate8), int(rc_expo8))
-        self.throttle_curve = throttle_lookup(int(thr_mid8), int(thr_expo8), self.minthrottle,
-                                              self.maxthrottle)
+        self.rc_tuning = [int(v) & 0xFF for v in (rc_rate8, rc_expo8, roll_pitch_rate, yaw_rate,
+                                                  dyn_thr_pid, thr_mid8, thr_expo8)]
+        reason = self.read_eeprom()
+        if reason:
+            raise ValueError(reason)
         self.imu = MultiWiiIMU()
         self.pid_table = [list(r) for r in pid_table]
-        self.pids = {axis: MultiWiiAnglePid(axis, self._gains(axis))
+        self.angle_mode = bool(angle_mode)
+        self.horizon_mode = bool(horizon_mode)
+        self.pids = {axis: MultiWiiAnglePid(axis, self._gains(axis), mode=self.mode)
                      for axis in ('roll', 'pitch', 'yaw')}
         self.rc_time = 0
         self.previous_t = 0
@@ -131,20 +166,85 @@ class FlightLoop:
         self.rc_command = [0, 0, 0, 0]
         self.angle = (0, 0, 0)
         self.axis_pid = [0, 0, 0]
+        self.horizon_prop = 0
         self.motor = [MINCOMMAND] * 8
         self.servo = [1500, 1500, 1500, 1500, 1500, 1500, 1500, 1000]
+
+    @property
+    def mode(self):
+        """The PID's flight mode: 'horizon' while ``f.HORIZON_MODE``, else 'angle' while
+        ``f.ANGLE_MODE``, else 'acro' (MultiWii.cpp tests them in that order)."""
+        return 'horizon' if self.horizon_mode else 'angle' if self.angle_mode else 'acro'
 
     def _gains(self, axis):
         names = PID_AXES[MULTIWII]
         p8, i8, d8 = self.pid_table[names.index(axis)]
         lp, li, ld = self.pid_table[names.index('level')]
-        return MultiWiiGains(p8, i8, d8, lp, li, ld, 0, self.pid_table[names.index('mag')][0])
+        t = dict(zip(RC_TUNING_FIELDS, self.rc_tuning))
+        return MultiWiiGains(p8, i8, d8, lp, li, ld, t['dyn_thr_pid'],
+                             self.pid_table[names.index('mag')][0], t['roll_pitch_rate'],
+                             t['yaw_rate'])
 
     def set_pid(self, rows):
         """A new PID table (rows of P8, I8, D8, as :data:`DEFAULT_PID`), bumpless."""
         self.pid_table = [[int(v) & 0xFF for v in r] for r in rows[:len(DEFAULT_PID)]]
         for axis, core in self.pids.items():
             core.set_gains(self._gains(axis))
+
+    def set_rc_tuning(self, values):
+        """MSP_SET_RC_TUNING's seven bytes (:data:`RC_TUNING_FIELDS`) into ``conf``:
+        ``rollPitchRate``, ``yawRate`` and ``dynThrPID`` act from the next loop (the PID reads
+        them); the rate, expo and throttle curves are the lookups, recomputed only by
+        :meth:`read_eeprom` (the firmware's ``readEEPROM``, after an EEPROM write)."""
+        self.rc_tuning = [int(v) & 0xFF for v in values[:len(RC_TUNING_FIELDS)]]
+        for axis, core in self.pids.items():
+            core.gains = self._gains(axis)
+
+    def read_eeprom(self):
+        """``readEEPROM``'s lookups from ``rc_tuning``. None, or the reason they were kept as
+        they were (``thrMid8`` 0, where the firmware divides by zero)."""
+        t = dict(zip(RC_TUNING_FIELDS, self.rc_tuning))
+        try:
+            throttle = throttle_lookup(t['thr_mid8'], t['thr_expo8'], self.minthrottle,
+                                       self.maxthrottle)
+        except ValueError as exc:
+            return str(exc)
+        self.roll_pitch_curve = pitch_roll_lookup(t['rc_rate8'], t['rc_expo8'])
+        self.throttle_curve = throttle
+        return None
+
+    def set_boxes(self, angle_box, horizon_box):
+        """The RC block's mode switching from the ANGLE and HORIZON boxes (``rcOptions``),
+        as MultiWii.cpp does it: entering angle or horizon zeroes ``errorAngleI``, leaving either
+        zeroes ``errorGyroI`` (roll and pitch), and the HORIZON box clears ``f.ANGLE_MODE`` (with
+        both boxes on, angle is entered and left again every RC cycle: ``errorAngleI`` is zeroed
+        each time)."""
+        cores = (self.pids['roll'], self.pids['pitch'])
+        if angle_box:
+            if not self.angle_mode:
+                for c in cores:
+                    c.error_angle_i = 0
+                self.angle_mode = True
+        else:
+            if self.angle_mode:
+                for c in cores:
+                    c.error_gyro_i = 0
+            self.angle_mode = False
+        if horizon_box:
+            self.angle_mode = False
+            if not self.horizon_mode:
+                for c in cores:
+                    c.error_angle_i = 0
+                self.horizon_mode = True
+        else:
+            if self.horizon_mode:
+                for c in cores:
+                    c.error_gyro_i = 0
+            self.horizon_mode = False
+        mode = self.mode
+        for c in cores:
+            if c.mode != mode:
+                c.mode = mode
 
     def rc_due(self, t_us):
         """Whether the RC block runs in the loop at ``t_us``: ``(int16_t)(t − rcTime) > 0``, then
@@ -170,13 +270,19 @@ class FlightLoop:
         roll, pitch, heading = self.imu.update(acc, gyro_adc, (t - self.previous_t) & 0xFFFF)
         self.previous_t = t & 0xFFFF
         self.angle = (roll, pitch, heading)
-        cmd = rc_commands(self.rc_data, self.roll_pitch_curve, self.throttle_curve)
+        data = self.rc_data
+        cmd = rc_commands(data, self.roll_pitch_curve, self.throttle_curve)
         self.rc_command = cmd
-        thr = self.rc_data[3]
+        thr = data[3]
+        prop = min(max(abs(cmd[1]), abs(cmd[0])), 512) if self.horizon_mode else 0
+        self.horizon_prop = prop
         pids = self.pids
-        self.axis_pid = [pids['roll'].update(roll, gyro_data[0], cmd[0], thr)[0],
-                         pids['pitch'].update(pitch, gyro_data[1], cmd[1], thr)[0],
-                         pids['yaw'].update(0, gyro_data[2], cmd[2], thr)[0]]
+        self.axis_pid = [
+            pids['roll'].update(roll, gyro_data[0], cmd[0], thr, 0, 0,
+                                stick_deflection(data, 0), prop)[0],
+            pids['pitch'].update(pitch, gyro_data[1], cmd[1], thr, 0, 0,
+                                 stick_deflection(data, 1), prop)[0],
+            pids['yaw'].update(0, gyro_data[2], cmd[2], thr)[0]]
         if mix:
             out = self.axis_pid
             ml, mr, sl, sr = mix_multiwii_int(cmd[3], out[0], out[1], out[2], armed,

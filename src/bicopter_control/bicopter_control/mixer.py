@@ -17,8 +17,9 @@ the throttle stick below ``min_check`` (MultiWii's MINCHECK, 1100 µs), both mot
 motors at ``min_command``, servos at their middle, or still mixed with ``mix_servos_disarmed``
 (MultiWii, which keeps writing them).
 
-:func:`mix_multiwii_int` is the firmware's ``mixTable()`` for BI: the same function with
-MultiWii's rules (no bottom lift, MINCHECK idle, servos mixed while disarmed) on integers.
+:func:`mix_multiwii_int` is the firmware's ``mixTable()`` for BI: the same rules with MultiWii's
+differences (no bottom lift, MINCHECK idle, servos mixed while disarmed) in its integer types
+(``int16_t`` outputs, AVR's 16-bit sums that wrap), the kernel :func:`mix_multiwii_kernel`.
 
 MultiWii's default direction bits give ``LEFT = mid + yaw + pitch``, ``RIGHT = mid + yaw − pitch``
 (:data:`MULTIWII_DIRECTIONS`). On the ROS graph the PID outputs are torque demands in FLU: with the
@@ -28,8 +29,8 @@ uses the yaw bits reversed (:data:`FLU_DIRECTIONS`); MultiWii's yaw gyro is cloc
 which is the same reversal done on the sensor side.
 
 The mix itself is the kernel :func:`mix_kernel` (:mod:`bicopter_common.jit`) on the limits packed
-by :func:`mixer_params`; :func:`mix` and :func:`mix_multiwii_int` are its Python faces, and the
-whole-loop kernel calls it directly.
+by :func:`mixer_params`; :func:`mix` is its Python face, and the whole-loop kernel calls it
+directly.
 """
 
 from dataclasses import dataclass, field
@@ -49,8 +50,6 @@ FLU_DIRECTIONS = (1, -1, -1, -1)
 THROTTLE_RANGE = (1000.0, 2000.0)
 #: Largest PID output the mixer takes (µs): the PIDs' own output clamp goes up to this.
 DEMAND_LIMIT = 1000.0
-#: The firmware's ``axisPID`` are int16: :func:`mix_multiwii_int` takes what they can hold.
-INT16_LIMIT = 32767
 
 
 @dataclass
@@ -191,11 +190,54 @@ def mix(config, throttle, roll, pitch, yaw, armed=True, stick_throttle=None):
                                  0.0 if stick_throttle is None else float(stick_throttle)))
 
 
+@kernel
+def _int16(v):
+    """Two's-complement wrap to int16: the firmware's ``int16_t`` and AVR's 16-bit ``int``."""
+    return ((v + 0x8000) & 0xFFFF) - 0x8000
+
+
+@kernel
+def mix_multiwii_kernel(throttle, roll, pitch, yaw, armed, stick_throttle, pitch_left,
+                        pitch_right, yaw_left, yaw_right, min_throttle, max_throttle, min_command,
+                        servo_min, servo_max, servo_middle, min_check):
+    """Output.cpp's ``mixTable()`` for BI in the firmware's integer types: (motor_left,
+    motor_right, servo_left, servo_right) µs.
+
+    ``motor[]``, ``servo[]`` and ``axisPID[]`` are ``int16_t`` and every sum is AVR's 16-bit
+    ``int``: inputs wrap to int16, ``throttle ± roll``, the top rule's ``motor − (maxMotor −
+    MAXTHROTTLE)`` and ``middle + yaw + pitch`` wrap before their constrain (the firmware's own
+    results: e.g. throttle 1500 with roll −31252 gives the left motor 4882 before the constrain,
+    so 1850, not 1150)."""
+    t = _int16(throttle)
+    r = _int16(roll)
+    p = _int16(pitch)
+    y = _int16(yaw)
+    sl = _int16(servo_middle + yaw_left * y + pitch_left * p)
+    sr = _int16(servo_middle + yaw_right * y + pitch_right * p)
+    sl = servo_min if sl < servo_min else servo_max if sl > servo_max else sl
+    sr = servo_min if sr < servo_min else servo_max if sr > servo_max else sr
+    ml = _int16(t + r)
+    mr = _int16(t - r)
+    top = ml if ml > mr else mr
+    if top > max_throttle:
+        excess = _int16(top - max_throttle)
+        ml = _int16(ml - excess)
+        mr = _int16(mr - excess)
+    ml = min_throttle if ml < min_throttle else max_throttle if ml > max_throttle else ml
+    mr = min_throttle if mr < min_throttle else max_throttle if mr > max_throttle else mr
+    if stick_throttle < min_check:
+        ml = mr = min_throttle
+    if not armed:
+        ml = mr = min_command
+    return ml, mr, sl, sr
+
+
 def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII_DIRECTIONS,
                      min_throttle=MINTHROTTLE, max_throttle=MAXTHROTTLE, min_command=MINCOMMAND,
                      servo_min=1020, servo_max=2000, servo_middle=MIDRC, stick_throttle=None,
                      min_check=MINCHECK):
-    """The firmware's ``mixTable()`` for BI exactly (integers) for the virtual board.
+    """The firmware's ``mixTable()`` for BI exactly (integers) for the virtual board
+    (:func:`mix_multiwii_kernel`).
 
     ``throttle`` is ``rcCommand[THROTTLE]`` (after the throttle curve), ``stick_throttle``
     ``rcData[THROTTLE]`` (the stick, for MINCHECK; None: ``throttle``). Output.cpp: motors
@@ -203,13 +245,12 @@ def mix_multiwii_int(throttle, roll, pitch, yaw, armed=True, directions=MULTIWII
     the stick is below ``min_check``, then ``min_command`` while disarmed; servos mixed and
     constrained, armed or not. Returns (motor_left, motor_right, servo_left, servo_right) ints.
     """
-    cfg = MixerConfig(min_throttle, max_throttle, min_command, servo_min, servo_max,
-                      servo_middle, servo_middle, tuple(directions), keep_authority_low=False,
-                      min_check=min_check, idle_below_min_check=True, mix_servos_disarmed=True,
-                      demand_limit=INT16_LIMIT)
-    r = mix(cfg, int(throttle), int(roll), int(pitch), int(yaw), armed,
-            None if stick_throttle is None else int(stick_throttle))
-    return tuple(int(v) for v in r.as_tuple())
+    pl, pr, yl, yr = (int(d) for d in directions)
+    stick = throttle if stick_throttle is None else stick_throttle
+    return mix_multiwii_kernel(int(throttle), int(roll), int(pitch), int(yaw), bool(armed),
+                               int(stick), pl, pr, yl, yr, int(min_throttle), int(max_throttle),
+                               int(min_command), int(servo_min), int(servo_max),
+                               int(servo_middle), int(min_check))
 
 
 def load_kernels():

@@ -12,10 +12,11 @@ torque about that axis. Terms P, I, D are reported with the same sign and sum to
   (conditional integration), derivative on error, on measurement or from the gyro, a first-order
   derivative low-pass, output clamp, reset, dt from stamps, bumpless gain changes (the integral is
   stored as a term in µs, so a new Ki changes only its future growth), angle wrap for yaw.
-* :class:`MultiWiiAnglePid` is MultiWii 2.4's ``PID_CONTROLLER 1`` in angle mode on the board's
-  integer units (angles in 0.1°, gyro in MPU6050 driver units ≈ 4.1 per °/s, stick ±500 "µs",
-  u8 gains P8/I8/D8, the same shifts and windups, docs/anchors.md). :class:`MultiWiiSI` adapts it to
-  SI inputs for the node.
+* :class:`MultiWiiAnglePid` is MultiWii 2.4's ``PID_CONTROLLER 1`` (angle, horizon and acro
+  mode, ``rollPitchRate``, ``yawRate``, TPA) on the board's integer units (angles in 0.1°, gyro in
+  MPU6050 driver units ≈ 4.1 per °/s, stick ±500 "µs", u8 gains P8/I8/D8, the same shifts,
+  windups and integer types, docs/anchors.md, docs/control.md "Integer edges").
+  :class:`MultiWiiSI` adapts it (angle mode) to SI inputs for the node.
 
 The arithmetic of one update is a kernel (:mod:`bicopter_common.jit`) on explicit arrays —
 :func:`textbook_update`, :func:`multiwii_update`, :func:`multiwii_si_update` — and the classes are
@@ -175,7 +176,7 @@ class TextbookPid:
 
 
 # ----------------------------------------------------------------------------------------------
-# MultiWii 2.4 angle mode, integer units
+# MultiWii 2.4 PID_CONTROLLER 1 (angle, horizon and acro), integer units
 
 
 @kernel
@@ -185,18 +186,32 @@ def _clamp(v, lo, hi):
 
 @kernel
 def _int16(v):
-    """Two's-complement wrap to int16: the firmware's int16 variables (``>>`` on negative ints is
-    arithmetic, as avr-gcc does it)."""
+    """Two's-complement wrap to int16: the firmware's int16 variables and AVR's 16-bit ``int``
+    arithmetic (``>>`` on negative ints is arithmetic, as avr-gcc does it)."""
     return ((v + 0x8000) & 0xFFFF) - 0x8000
+
+
+@kernel
+def _u8(v):
+    """Wrap to uint8 (the firmware's ``uint8_t``)."""
+    return v & 0xFF
+
+
+@kernel
+def _u16(v):
+    """Wrap to uint16 (AVR's 16-bit ``unsigned int`` arithmetic)."""
+    return v & 0xFFFF
 
 
 @dataclass
 class MultiWiiGains:
-    """u8 gains of one axis as MultiWii stores them (its GUI shows P8/10, I8/1000, D8).
+    """u8 settings of one axis as MultiWii stores them (its GUI shows P8/10, I8/1000, D8).
 
-    ``level_*`` are the LEVEL (angle) gains, used by roll and pitch in angle mode; ``dyn_thr_pid``
-    is MultiWii's throttle PID attenuation (0 = none, the default); ``mag_p8`` is the heading-hold
-    gain (PIDMAG P8) used by yaw when heading hold is on.
+    ``level_*`` are the LEVEL (angle) gains, used by roll and pitch in angle and horizon mode;
+    ``dyn_thr_pid`` is MultiWii's throttle PID attenuation (TPA, 0 = none, the default);
+    ``mag_p8`` is the heading-hold gain (PIDMAG P8) used by yaw when heading hold is on;
+    ``roll_pitch_rate`` (``conf.rollPitchRate``) scales roll and pitch's gyro P and D down with
+    the stick's deflection; ``yaw_rate`` (``conf.yawRate``) is yaw's stick rate.
     """
 
     p8: int = 33
@@ -207,6 +222,8 @@ class MultiWiiGains:
     level_d8: int = 100
     dyn_thr_pid: int = 0
     mag_p8: int = 40
+    roll_pitch_rate: int = 0
+    yaw_rate: int = 0
 
 
 #: The paper's test-bed table (= MultiWii 2.4's defaults) and its flight table, per axis.
@@ -238,43 +255,68 @@ def gui_to_u8(kp, ki, kd):
 
 
 AXES = ('roll', 'pitch', 'yaw')
-# MultiWii state (int64): errorGyroI, errorAngleI, errorGyroI_YAW, lastGyro, delta1, delta2
-W_GYRO_I, W_ANGLE_I, W_GYRO_I_YAW, W_LAST_GYRO, W_DELTA1, W_DELTA2 = range(6)
-NW = 6
-# MultiWii gains array (int64): the u8 gains, then the axis (0 roll, 1 pitch, 2 yaw), heading hold
-(WG_P8, WG_I8, WG_D8, WG_LEVEL_P8, WG_LEVEL_I8, WG_LEVEL_D8, WG_DYN_THR_PID, WG_MAG_P8, WG_AXIS,
- WG_HEADING_HOLD) = range(10)
-NWG = 10
+#: Flight modes of roll and pitch: the firmware's ``f.ANGLE_MODE`` (angle), ``f.HORIZON_MODE``
+#: (horizon, which the firmware lets win over angle) and neither (acro).
+MODES = ('angle', 'horizon', 'acro')
+MODE_ANGLE, MODE_HORIZON, MODE_ACRO = range(3)
+# MultiWii state (int64): errorGyroI, errorAngleI, errorGyroI_YAW, lastGyro, delta1, delta2,
+# and this axis's dynP8, dynD8 as annexCode last set them
+(W_GYRO_I, W_ANGLE_I, W_GYRO_I_YAW, W_LAST_GYRO, W_DELTA1, W_DELTA2, W_DYN_P8,
+ W_DYN_D8) = range(8)
+NW = 8
+# MultiWii gains array (int64): the u8 settings, then the axis (0 roll, 1 pitch, 2 yaw), heading
+# hold and the flight mode (MODES)
+(WG_P8, WG_I8, WG_D8, WG_LEVEL_P8, WG_LEVEL_I8, WG_LEVEL_D8, WG_DYN_THR_PID, WG_MAG_P8,
+ WG_ROLL_PITCH_RATE, WG_YAW_RATE, WG_AXIS, WG_HEADING_HOLD, WG_MODE) = range(13)
+NWG = 13
 
 
-def multiwii_params(axis, gains, heading_hold):
+def multiwii_params(axis, gains, heading_hold, mode='angle'):
     """The gains array (NWG,) of one axis."""
     g = gains
     return np.array([g.p8, g.i8, g.d8, g.level_p8, g.level_i8, g.level_d8, g.dyn_thr_pid,
-                     g.mag_p8, AXES.index(axis), int(bool(heading_hold))], dtype=np.int64)
+                     g.mag_p8, g.roll_pitch_rate, g.yaw_rate, AXES.index(axis),
+                     int(bool(heading_hold)), MODES.index(mode)], dtype=np.int64)
 
 
 @kernel
-def _dyn(g, value, throttle):
+def dyn_pd(g, deflection, throttle):
+    """``annexCode``'s ``dynP8``, ``dynD8`` of a roll or pitch axis (uint8 each).
+
+    ``deflection``: ``min(|rcData[axis] − 1500|, 500)``; ``throttle``: ``rcData[THROTTLE]``
+    (µs). TPA: ``prop2 = 128 − dynThrPID·(throttle − 1500) >> 9`` above 1500 µs, ``128 −
+    dynThrPID`` from 2000 µs; ``prop1 = (128 − rollPitchRate·deflection >> 9)·prop2 >> 7``;
+    ``dynP8 = P8·prop1 >> 7``. In the firmware's types: ``prop1``, ``prop2``, ``dynP8`` and
+    ``dynD8`` are ``uint8_t`` (so ``dynThrPID`` or ``rollPitchRate`` above 128 wrap them), and
+    the ``(uint16_t)`` products are AVR's 16-bit ``unsigned int`` (they wrap above 65535, e.g.
+    ``dynThrPID`` 132 at 1999 µs)."""
     prop2 = 128
     if throttle > 1500:
         if throttle < 2000:
-            prop2 -= (g[WG_DYN_THR_PID] * (throttle - 1500)) >> 9
+            prop2 = _u8(prop2 - (_u16(g[WG_DYN_THR_PID] * (throttle - 1500)) >> 9))
         else:
-            prop2 -= g[WG_DYN_THR_PID]
-    return (value * prop2) >> 7
+            prop2 = _u8(prop2 - g[WG_DYN_THR_PID])
+    prop1 = _u8(128 - (_u16(g[WG_ROLL_PITCH_RATE] * deflection) >> 9))
+    prop1 = _u8((prop1 * prop2) >> 7)
+    return _u8((g[WG_P8] * prop1) >> 7), _u8((g[WG_D8] * prop1) >> 7)
 
 
 @kernel
-def multiwii_update(st, g, angle, gyro, stick, throttle, trim, heading_error):
+def multiwii_update(st, g, angle, gyro, stick, throttle, trim, heading_error, deflection,
+                    prop):
     """One loop of :class:`MultiWiiAnglePid` on its state ``st`` (NW, int64) with gains ``g``
-    (NWG, int64), all ints: returns (output, PTerm, ITerm, −DTerm)."""
+    (NWG, int64), all ints: returns (output, PTerm, ITerm, −DTerm).
+
+    ``deflection`` is this axis's stick deflection for ``dynP8``/``dynD8`` (:func:`dyn_pd`);
+    ``prop`` the horizon blend (``min(max(|rcCommand[PITCH]|, |rcCommand[ROLL]|), 512)`` in
+    horizon mode, else 0). The arithmetic is the firmware's (MultiWii.cpp, ``PID_CONTROLLER 1``)
+    in its types, with AVR's 16-bit ``int`` where an expression is ``int``."""
     if g[WG_AXIS] == 2:
         if g[WG_HEADING_HOLD]:
             dif = heading_error
             dif = (dif + 180) % 360 - 180
             stick -= (dif * g[WG_MAG_P8]) >> 5
-        rc = _int16((stick * (2 * 0 + 30)) >> 5)  # conf.yawRate = 0
+        rc = _int16((stick * (2 * g[WG_YAW_RATE] + 30)) >> 5)
         error = _int16(rc - gyro)
         st[W_GYRO_I_YAW] = _clamp(st[W_GYRO_I_YAW] + error * g[WG_I8], 2 - (1 << 28),
                                   -2 + (1 << 28))
@@ -284,48 +326,61 @@ def multiwii_update(st, g, angle, gyro, stick, throttle, trim, heading_error):
         i_term = _clamp(_int16(st[W_GYRO_I_YAW] >> 13), -250, 250)
         return _int16(p_term + i_term), p_term, i_term, 0
 
+    dyn_p8, dyn_d8 = dyn_pd(g, deflection, throttle)
+    st[W_DYN_P8] = dyn_p8
+    st[W_DYN_D8] = dyn_d8
     rc = _int16(stick << 1)
     error = _int16(rc - gyro)
-    st[W_GYRO_I] = _clamp(st[W_GYRO_I] + error, -16000, 16000)
+    st[W_GYRO_I] = _clamp(_int16(st[W_GYRO_I] + error), -16000, 16000)
     if abs(gyro) > 640:
         st[W_GYRO_I] = 0
-    error_angle = _int16(_clamp(rc, -500, 500) - angle + trim)
-    st[W_ANGLE_I] = _clamp(st[W_ANGLE_I] + error_angle, -10000, 10000)
-    p_term = _int16((error_angle * g[WG_LEVEL_P8]) >> 7)
-    limit = g[WG_LEVEL_D8] * 5
-    p_term = _clamp(p_term, -limit, limit)
-    i_term = _int16((st[W_ANGLE_I] * g[WG_LEVEL_I8]) >> 12)
-    p_term = _int16(p_term - ((gyro * _dyn(g, g[WG_P8], throttle)) >> 6))
+    i_term = _int16(((st[W_GYRO_I] >> 7) * g[WG_I8]) >> 6)
+    p_term = _int16((rc * g[WG_P8]) >> 6)
+    if g[WG_MODE] != MODE_ACRO:
+        error_angle = _int16(_clamp(rc, -500, 500) - angle + trim)
+        st[W_ANGLE_I] = _clamp(_int16(st[W_ANGLE_I] + error_angle), -10000, 10000)
+        p_acc = _int16((error_angle * g[WG_LEVEL_P8]) >> 7)
+        limit = _int16(g[WG_LEVEL_D8] * 5)
+        p_acc = _clamp(p_acc, -limit, limit)
+        i_acc = _int16((st[W_ANGLE_I] * g[WG_LEVEL_I8]) >> 12)
+        i_term = _int16(i_acc + ((_int16(i_term - i_acc) * prop) >> 9))
+        p_term = _int16(p_acc + ((_int16(p_term - p_acc) * prop) >> 9))
+    p_term = _int16(p_term - ((gyro * dyn_p8) >> 6))
     delta = _int16(gyro - st[W_LAST_GYRO])
     st[W_LAST_GYRO] = gyro
     d_sum = _int16(st[W_DELTA1] + st[W_DELTA2] + delta)  # int16: wraps on three big steps
     st[W_DELTA2] = st[W_DELTA1]
     st[W_DELTA1] = delta
-    d_term = _int16((d_sum * _dyn(g, g[WG_D8], throttle)) >> 5)
+    d_term = _int16((d_sum * dyn_d8) >> 5)
     return _int16(p_term + i_term - d_term), p_term, i_term, -d_term
 
 
 class MultiWiiAnglePid:
-    """One axis of MultiWii 2.4 ``PID_CONTROLLER 1`` in angle mode, in the board's integer units.
+    """One axis of MultiWii 2.4 ``PID_CONTROLLER 1``, in the board's integer units.
 
-    ``axis`` is 'roll', 'pitch' (angle mode: LEVEL P/I on the angle error, minus the axis P on the
-    gyro, minus D on three gyro differences) or 'yaw' (rate loop; with ``heading_hold`` the
-    MultiWii MAG mode turns a heading error into a rate command). Call :meth:`update` once per loop
-    (2.8 ms on the board; MultiWii ignores dt). The Python face of :func:`multiwii_update`
-    (``state`` (NW,), ``params`` the gains array).
+    ``axis`` is 'roll', 'pitch' or 'yaw'. Roll and pitch fly in ``mode`` (:data:`MODES`):
+    'angle' (LEVEL P/I on the angle error, minus the axis P on the gyro, minus D on three gyro
+    differences), 'acro' (the rate loop: P and I on stick rate − gyro, minus the same gyro P and
+    D) or 'horizon' (the two blended by the stick deflection: angle at centre, acro at full
+    stick). Yaw is a rate loop; with ``heading_hold`` the MultiWii MAG mode turns a heading error
+    into a rate command. Call :meth:`update` once per loop (2.8 ms on the board; MultiWii ignores
+    dt). The Python face of :func:`multiwii_update` (``state`` (NW,), ``params`` the gains array).
     """
 
-    def __init__(self, axis, gains=None, heading_hold=False):
+    def __init__(self, axis, gains=None, heading_hold=False, mode='angle'):
         if axis not in AXES:
             raise ValueError(f'axis must be roll, pitch or yaw, not {axis!r}')
+        if mode not in MODES:
+            raise ValueError(f'mode must be angle, horizon or acro, not {mode!r}')
         self.axis = axis
         self.state = np.zeros(NW, dtype=np.int64)
         self._gains = gains or MultiWiiGains()
         self._heading_hold = bool(heading_hold)
+        self._mode = mode
         self._pack()
 
     def _pack(self):
-        self.params = multiwii_params(self.axis, self._gains, self._heading_hold)
+        self.params = multiwii_params(self.axis, self._gains, self._heading_hold, self._mode)
 
     error_gyro_i = state_field(W_GYRO_I, int)
     error_angle_i = state_field(W_ANGLE_I, int)
@@ -333,6 +388,8 @@ class MultiWiiAnglePid:
     last_gyro = state_field(W_LAST_GYRO, int)
     delta1 = state_field(W_DELTA1, int)
     delta2 = state_field(W_DELTA2, int)
+    dyn_p8 = state_field(W_DYN_P8, int)
+    dyn_d8 = state_field(W_DYN_D8, int)
 
     @property
     def gains(self):
@@ -350,6 +407,20 @@ class MultiWiiAnglePid:
     @heading_hold.setter
     def heading_hold(self, on):
         self._heading_hold = bool(on)
+        self._pack()
+
+    @property
+    def mode(self):
+        """'angle', 'horizon' or 'acro' (:data:`MODES`); the firmware's mode flags. A change
+        keeps the integrators: the firmware's RC block zeroes them itself
+        (``bicopter_bridge.board_firmware.FlightLoop.set_boxes``)."""
+        return self._mode
+
+    @mode.setter
+    def mode(self, mode):
+        if mode not in MODES:
+            raise ValueError(f'mode must be angle, horizon or acro, not {mode!r}')
+        self._mode = mode
         self._pack()
 
     def reset(self):
@@ -371,16 +442,20 @@ class MultiWiiAnglePid:
             self.error_gyro_i_yaw = self.error_gyro_i_yaw * old.i8 // gains.i8
         self.gains = gains
 
-    def update(self, angle, gyro, stick=0, throttle=1000, trim=0, heading_error=0):
+    def update(self, angle, gyro, stick=0, throttle=1000, trim=0, heading_error=0, deflection=0,
+               prop=0):
         """One loop; returns (output, PTerm, ITerm, −DTerm) as ints (µs).
 
         ``angle``: this axis's attitude in 0.1° (roll/pitch); ``gyro``: rate in driver units;
-        ``stick``: rcCommand (±500; angle setpoint = 2·stick in 0.1°, or a yaw rate command);
+        ``stick``: rcCommand (±500; angle setpoint = 2·stick in 0.1°, or a rate command);
         ``throttle``: rcData[THROTTLE] µs for the TPA; ``trim``: angle trim in 0.1°;
-        ``heading_error``: heading − hold heading in degrees (yaw with heading hold).
+        ``heading_error``: heading − hold heading in degrees (yaw with heading hold);
+        ``deflection``: ``min(|rcData[axis] − 1500|, 500)`` for ``rollPitchRate``; ``prop``:
+        the horizon blend, 0…512 (:func:`multiwii_update`).
         """
         return multiwii_update(self.state, self.params, int(angle), int(gyro), int(stick),
-                               int(throttle), int(trim), int(heading_error))
+                               int(throttle), int(trim), int(heading_error), int(deflection),
+                               int(prop))
 
 
 @kernel
@@ -392,12 +467,12 @@ def multiwii_si_update(st, g, out_limit, measured, setpoint, rate, throttle):
     if g[WG_AXIS] == 2:
         error = wrap_pi(measured - setpoint)
         out, p, i, d = multiwii_update(st, g, 0, gyro, 0, int(throttle), 0,
-                                       round(error * deg))
+                                       round(error * deg), 0, 0)
     else:
         error = measured - setpoint
         angle = round(measured * deg * MULTIWII_ANGLE_PER_DEG)
         stick = round(setpoint * deg * MULTIWII_ANGLE_PER_DEG / 2.0)
-        out, p, i, d = multiwii_update(st, g, angle, gyro, stick, int(throttle), 0, 0)
+        out, p, i, d = multiwii_update(st, g, angle, gyro, stick, int(throttle), 0, 0, 0, 0)
     saturated = abs(out) > out_limit
     o = min(max(float(out), -out_limit), out_limit)
     return o, float(p), float(i), float(d), error, saturated
