@@ -2,11 +2,12 @@
 
 Two layers:
 
-- :class:`FlightLoop` is ``loop()`` of MultiWii.cpp for BI in angle mode on the firmware's integer
-  state: the RC block's timing (``(int16_t)(t − rcTime) > 0``, then ``rcTime = t + 20000``: every
-  8 loops at 2 800 µs) and its I-term reset at low throttle, ``getEstimatedAttitude``
-  (``bicopter_estimation.multiwii.MultiWiiIMU``), ``annexCode``'s ``rcCommand`` (RC rate/expo
-  and the ``lookupThrottleRC`` curve), ``PID_CONTROLLER 1`` (``bicopter_control.pid.
+- :class:`FlightLoop` is ``loop()`` of MultiWii.cpp for BI (angle, horizon or acro mode) on the
+  firmware's integer state: the RC block's timing (``(int16_t)(t − rcTime) > 0``, then
+  ``rcTime = t + 20000``: every 8 loops at 2 800 µs), its I-term reset at low throttle and its
+  mode switching, ``getEstimatedAttitude`` (``bicopter_estimation.multiwii.MultiWiiIMU``),
+  ``annexCode``'s ``rcCommand`` (RC rate/expo and the ``lookupThrottleRC`` curve) and
+  ``dynP8``/``dynD8`` (``rollPitchRate``, TPA), ``PID_CONTROLLER 1`` (``bicopter_control.pid.
   MultiWiiAnglePid``) and the BI ``mixTable`` (``bicopter_control.mixer.mix_multiwii_int``). The
   caller hands it ``rcData`` and the sensor values; ``tests/test_multiwii_conformance.py`` drives
   it with the golden firmware outputs' inputs and requires every output, every cycle, to match.
@@ -17,7 +18,8 @@ Two layers:
   layout of ``bicopter_estimation.multiwii``); ``GYRO_Common`` calibrates the gyro (512 reads,
   ``(Σ + 256) >> 9``, reads zeroed meanwhile) and limits each read to ±800 of the previous one;
   ``computeRC`` takes the MSP override (``rcSerial``/``rcSerialCount``); stick arming and
-  disarming; servos are written while armed or once calibration is over (``writeServos``).
+  disarming; the mode boxes (``conf.activate`` against ``auxState``) switch angle and horizon mode;
+  servos are written while armed or once calibration is over (``writeServos``).
 
 ``computeIMU`` reads the gyro twice per loop, ≥ 650 µs apart: the estimator uses the previous
 loop's second read (``gyroADC``), the PID ``gyroData`` = (r1 + r2 + (r1 + r2)ₖ₋₁ >> 1) / 3
@@ -27,8 +29,9 @@ reads of a loop return that reading (r1 = r2; on the hardware they are 650 µs a
 the motion and noise in between). What the PID sees is then (2·rₖ + rₖ₋₁) / 3, the IMU rₖ₋₁.
 
 Simplifications, stated: there is no receiver, so when the MSP override lapses the sticks read
-centred with throttle at 1000 µs; angle mode is always on (as with the ANGLE box permanently
-active); no barometer, magnetometer or GPS; no accelerometer calibration (zero offsets).
+centred with throttle at 1000 µs; arming is stick arming or ``arm_aux`` (MSP_SET_BOX sets only
+the mode boxes); the MAG box is listed but has no effect; no barometer, magnetometer or GPS; no
+accelerometer calibration (zero offsets).
 """
 
 import json
@@ -49,12 +52,29 @@ GYRO_CALIBRATION_READS = 512
 DEFAULT_PID = ((33, 30, 23), (33, 30, 23), (68, 45, 0), (64, 25, 24), (11, 0, 0), (20, 8, 45),
                (14, 20, 80), (90, 10, 100), (40, 0, 0), (0, 0, 0))
 
-BOXARM = 0
-BOXANGLE = 1
+#: The boxes of a BI build with an accelerometer and no barometer (MultiWii.cpp ``boxnames``,
+#: ``boxids``; types.h ``enum box``): their STATUS bits and ``conf.activate`` slots, in order.
+BOX_NAMES = ('ARM', 'ANGLE', 'HORIZON', 'MAG')
+BOX_IDS = (0, 1, 2, 5)
+BOXARM, BOXANGLE, BOXHORIZON, BOXMAG = range(4)
+#: A box active whatever the four AUX channels read: every low/mid/high bit of each.
+EVERY_AUX_STATE = 0x0FFF
+#: ``--flight-mode`` → the box made active with :data:`EVERY_AUX_STATE` (acro: none).
+FLIGHT_MODE_BOX = {'angle': BOXANGLE, 'horizon': BOXHORIZON, 'acro': None}
 #: IDENT capability bits: DYNBAL << 2.
 CAP_DYNBAL = 1 << 2
 
 _LO, _CE, _HI = 1, 3, 2
+
+
+def aux_state(rc_data):
+    """The RC block's ``auxState``: for AUX1…4, bit 3i below 1300 µs, 3i+1 strictly between 1300
+    and 1700, 3i+2 above 1700 (a channel at exactly 1300 or 1700 sets none)."""
+    state = 0
+    for i in range(4):
+        v = rc_data[4 + i]
+        state |= (v < 1300) << 3 * i | (1300 < v < 1700) << 3 * i + 1 | (v > 1700) << 3 * i + 2
+    return state
 
 
 def _stick(v):
@@ -299,17 +319,24 @@ class MultiWiiFirmware:
     behave as a DYNBALANCE build (SET_MOTOR drives the motors, no flight mixer, no arming).
     ``arm_aux``: AUX channel 1–4 that arms (BOXARM), 0 for stick arming only. ``rc_rate8``,
     ``rc_expo8``: roll/pitch stick curve (100/0 = linear, 1 µs of stick → 1 unit of rcCommand;
-    MultiWii's default is 90/65). ``eeprom``: JSON file holding the PID table across restarts.
-    ``vbat``: battery in 0.1 V reported by ANALOG. The gyro calibrates on its first 512 reads
-    (``calibratingG``; two reads per loop: 0.72 s).
+    MultiWii's default is 90/65); ``thr_mid8``, ``thr_expo8``: the throttle curve (50/0, linear);
+    ``roll_pitch_rate``, ``yaw_rate``, ``dyn_thr_pid``: the rest of MSP_RC_TUNING (0 by default).
+    ``flight_mode``: 'angle', 'horizon' or 'acro', the mode box made active whatever the AUX
+    channels read (:data:`FLIGHT_MODE_BOX`; MSP_SET_BOX changes the boxes). ``eeprom``: JSON file
+    holding the PID table, the RC tuning and the mode boxes across restarts (what it holds wins
+    over the arguments, as an EEPROM does). ``vbat``: battery in 0.1 V reported by ANALOG. The
+    gyro calibrates on its first 512 reads (``calibratingG``; two reads per loop: 0.72 s).
     """
 
     def __init__(self, sim, dynbalance=False, arm_aux=0, rc_rate8=100, rc_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111):
+                 minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111, thr_mid8=50,
+                 thr_expo8=0, roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, flight_mode='angle'):
         cfg = sim.imu.config
         if cfg.accel_afs_sel != 2 or cfg.gyro_fs_sel != 3:
             raise ValueError('the board\'s MPU6050 must run at MultiWii\'s registers '
                              '(gyro ±2000 °/s, accelerometer ±8 g)')
+        if flight_mode not in FLIGHT_MODE_BOX:
+            raise ValueError(f'flight_mode must be angle, horizon or acro, not {flight_mode!r}')
         self.sim = sim
         self.dynbalance = bool(dynbalance)
         self.arm_aux = int(arm_aux)
@@ -321,11 +348,19 @@ class MultiWiiFirmware:
         self.sensors = 1  # ACC
         self.setting = 0
         self.cycle_time_us = LOOP_TIME_US
+        box = FLIGHT_MODE_BOX[flight_mode]
+        self.activate = [EVERY_AUX_STATE if i == box else 0 for i in range(len(BOX_NAMES))]
+        self.eeprom_error = ''  # why the last readEEPROM kept its curves
         pid = [list(r) for r in DEFAULT_PID]
+        tuning = [rc_rate8, rc_expo8, roll_pitch_rate, yaw_rate, dyn_thr_pid, thr_mid8,
+                  thr_expo8]
         if self.eeprom_path is not None and self.eeprom_path.exists():
-            pid = self._load_eeprom(pid)
-        self.loop = FlightLoop(pid, rc_rate8, rc_expo8, minthrottle=minthrottle,
-                               maxthrottle=maxthrottle)
+            pid, tuning = self._load_eeprom(pid, tuning)
+        self.loop = FlightLoop(pid, *tuning[:2], thr_mid8=tuning[5], thr_expo8=tuning[6],
+                               minthrottle=minthrottle, maxthrottle=maxthrottle,
+                               roll_pitch_rate=tuning[2], yaw_rate=tuning[3],
+                               dyn_thr_pid=tuning[4], angle_mode=bool(self.activate[BOXANGLE]),
+                               horizon_mode=bool(self.activate[BOXHORIZON]))
         self.gyro = GyroInterleave()
         self.eeprom_writes = 0
         self.rc_serial = [0] * 8
@@ -396,7 +431,30 @@ class MultiWiiFirmware:
         return self._calibrating > 0
 
     def mode_flags(self):
-        return (1 << BOXARM if self.armed else 0) | (1 << BOXANGLE)
+        """STATUS's box bits: ARM, ANGLE and HORIZON as the firmware's flags are."""
+        loop = self.loop
+        return ((1 << BOXARM if self.armed else 0) | (1 << BOXANGLE if loop.angle_mode else 0)
+                | (1 << BOXHORIZON if loop.horizon_mode else 0))
+
+    @property
+    def rc_tuning(self):
+        """``conf.rcRate8`` … ``conf.thrExpo8`` (:data:`RC_TUNING_FIELDS`)."""
+        return self.loop.rc_tuning
+
+    def set_rc_tuning(self, values):
+        self.loop.set_rc_tuning(values)
+
+    def boxes(self):
+        """``conf.activate`` as MSP_BOX reports it; the ARM slot follows ``arm_aux`` (the high
+        position of that AUX channel)."""
+        arm = 1 << 3 * (self.arm_aux - 1) + 2 if self.arm_aux else 0
+        return [arm] + self.activate[1:]
+
+    def set_boxes(self, values):
+        """MSP_SET_BOX: the mode boxes' ``conf.activate`` (the ARM slot is ignored: arming
+        stays ``arm_aux``'s); they act from the next RC cycle."""
+        v = [int(x) & 0xFFFF for x in values[:len(BOX_NAMES)]]
+        self.activate[1:len(v)] = v[1:]
 
     def attitude(self):
         return self.loop.angle
@@ -420,18 +478,34 @@ class MultiWiiFirmware:
             self._motor_test_loops = int(duration_loops)
 
     def eeprom_write(self):
+        """``writeParams``: store the settings, then ``readEEPROM`` (the RC tuning's curves
+        change here, not at MSP_SET_RC_TUNING)."""
         self.eeprom_writes += 1
         if self.eeprom_path is not None:
-            self.eeprom_path.write_text(json.dumps({'pid': self.pid}))
+            self.eeprom_path.write_text(json.dumps({'pid': self.pid, 'rc_tuning': self.rc_tuning,
+                                                    'activate': self.activate}))
+        self.eeprom_error = self.loop.read_eeprom() or ''
 
-    def _load_eeprom(self, default):
+    def _load_eeprom(self, pid, tuning):
+        """The stored PID table and RC tuning (and mode boxes), each kept as given where the
+        image lacks it or is corrupt (the firmware's checksum loads its defaults)."""
         try:
-            rows = json.loads(self.eeprom_path.read_text())['pid']
-            if len(rows) == len(DEFAULT_PID) and all(len(r) == 3 for r in rows):
-                return [[int(v) & 0xFF for v in r] for r in rows]
-        except (OSError, ValueError, KeyError, TypeError):
-            pass  # a corrupt EEPROM image loads the defaults, as the firmware's checksum does
-        return default
+            image = json.loads(self.eeprom_path.read_text())
+        except (OSError, ValueError):
+            return pid, tuning
+        if not isinstance(image, dict):
+            return pid, tuning
+        rows = image.get('pid')
+        if isinstance(rows, list) and len(rows) == len(DEFAULT_PID) and \
+                all(isinstance(r, list) and len(r) == 3 for r in rows):
+            pid = [[int(v) & 0xFF for v in r] for r in rows]
+        stored = image.get('rc_tuning')
+        if isinstance(stored, list) and len(stored) == len(RC_TUNING_FIELDS) and stored[5] != 0:
+            tuning = [int(v) & 0xFF for v in stored]
+        boxes = image.get('activate')
+        if isinstance(boxes, list) and len(boxes) == len(BOX_NAMES):
+            self.activate = [int(v) & 0xFFFF for v in boxes]
+        return pid, tuning
 
     # --- the loop ------------------------------------------------------------------------
     def pwm(self):
@@ -504,7 +578,8 @@ class MultiWiiFirmware:
         else:
             self._rc_delay = 0
         self._rc_sticks = sticks
-        self.loop.rc_block(data)
+        loop = self.loop
+        loop.rc_block(data)
         thr_low = data[3] <= MINCHECK
         if self.arm_aux:
             aux = data[3 + self.arm_aux]
@@ -518,6 +593,8 @@ class MultiWiiFirmware:
                 self.armed = False
             elif not self.armed and (roll_s, pitch_s, yaw_s) == (_CE, _CE, _HI):
                 self._go_arming()
+        state = aux_state(data)
+        loop.set_boxes(state & self.activate[BOXANGLE], state & self.activate[BOXHORIZON])
 
     def _go_arming(self):
         if self.dynbalance or self._calibrating > 0 or not self.loop.imu.small_angles_25 or (

@@ -7,7 +7,8 @@ oversize frame dropped silently, no v2), and answers at most one frame per firmw
 firmware's ``serialCom`` handles one MSP frame per port per loop. Replies carry the firmware's
 state in its units. Commands it does not know get ``$M!`` with the command number, as MultiWii's
 ``headSerialError`` does; docs/anchors.md's acknowledgements (empty replies) are sent for SET_PID,
-SET_MOTOR (dynamic-balance build only) and EEPROM_WRITE; SET_RAW_RC gets no reply.
+SET_RC_TUNING, SET_BOX, SET_MOTOR (dynamic-balance build only) and EEPROM_WRITE; SET_RAW_RC gets
+no reply. RC_TUNING, BOX, BOXNAMES and BOXIDS answer with the flight loop's settings and boxes.
 
 :class:`BetaflightResponder` answers as Betaflight 4.5.2 does (``msp.c``, ``msp_serial.c``,
 checked against the simulator capture in ``test/data/betaflight_4.5.2_sitl``), see its docstring.
@@ -21,7 +22,7 @@ SET commands.
 
 from collections import deque
 
-from .board_firmware import LOOP_TIME_US
+from .board_firmware import BOX_IDS, BOX_NAMES, LOOP_TIME_US
 from .msp import flags as bf_flags
 from .msp import messages as m
 from .msp import units
@@ -135,6 +136,22 @@ class MspResponder:
             msg = m.Analog(fw.vbat, 0, 0, fw.amperage)
         elif cmd == m.PID:
             msg = m.Pid(tuple(tuple(r) for r in fw.pid))
+        elif cmd == m.RC_TUNING:
+            msg = m.RcTuning(*fw.rc_tuning)
+        elif cmd == m.BOX:
+            msg = m.Box(tuple(fw.boxes()))
+        elif cmd == m.BOXNAMES:
+            msg = m.BoxNames(BOX_NAMES)
+        elif cmd == m.BOXIDS:
+            msg = m.BoxIds(BOX_IDS)
+        elif cmd == m.SET_RC_TUNING:
+            if len(f.payload) >= 7:
+                fw.set_rc_tuning(m.SetRcTuning.from_payload(f.payload).values())
+            return encode_v1(cmd, b'', FROM_BOARD)
+        elif cmd == m.SET_BOX:
+            if len(f.payload) >= 2 * len(BOX_NAMES):
+                fw.set_boxes(m.SetBox.from_payload(f.payload[:2 * len(BOX_NAMES)]).activate)
+            return encode_v1(cmd, b'', FROM_BOARD)
         elif cmd == m.SET_RAW_RC:
             if len(f.payload) >= 16:
                 channels = m.SetRawRc.from_payload(f.payload[:16]).channels
@@ -183,9 +200,13 @@ class BetaflightResponder(MspResponder):
       (roll, pitch, yaw, level, mag); SET_MOTOR (motor test) only while disarmed; RC replies
       with 18 channels; ALTITUDE 6 bytes; EEPROM_WRITE acknowledged.
 
+    - ``servos`` False: a build without ``USE_SERVOS`` (a stock simulator build, or a quad's),
+      which answers SERVO with ``$M!``.
+
     Not modelled: its parser's loss of a frame right after a stray ``$`` (this parser
     resynchronises), its failsafe stages (the MultiWii loop's own override lapse applies),
-    BOOTGRACE and the other flags.
+    BOOTGRACE and the other flags; its RC_TUNING and mode-box messages, whose layouts differ from
+    MultiWii's (answered ``$M!``: the bridge asks neither of a Betaflight board).
     """
 
     _ROWS = tuple(m.PID_AXES[MW].index(a) for a in m.PID_AXES[BF])
@@ -194,8 +215,12 @@ class BetaflightResponder(MspResponder):
     RX_RECOVERY_US = 500000
     MIN_CHECK = 1050
 
-    def __init__(self, firmware, acc_1g=2048):
+    #: MultiWii-only messages this personality does not answer (:class:`BetaflightResponder`).
+    UNANSWERED = (m.IDENT, m.RC_TUNING, m.SET_RC_TUNING, m.BOX, m.SET_BOX, m.BOXNAMES, m.BOXIDS)
+
+    def __init__(self, firmware, acc_1g=2048, servos=True):
         super().__init__(firmware)
+        self.servos = bool(servos)
         self.parser = StreamParser(max_payload=m.MAX_PAYLOAD[BF], timeout=None, accept_v2=True)
         self.scale = units.ImuScale(float(acc_1g), units.BETAFLIGHT_GYRO_PER_DPS, units.FLU_AXES)
         self._mw_scale = units.imu_scale(MW)
@@ -318,7 +343,7 @@ class BetaflightResponder(MspResponder):
             if len(f.payload) >= 16 and not fw.armed:
                 fw.motor_test(m.SetMotor.from_payload(f.payload[:16]).values)
             return encode_v1(cmd, b'', FROM_BOARD)
-        elif cmd == m.IDENT:
+        elif cmd in self.UNANSWERED or (cmd == m.SERVO and not self.servos):
             self.n['unknown'] += 1
             return encode_v1(cmd, b'', ERROR)
         if msg is not None:
@@ -326,9 +351,9 @@ class BetaflightResponder(MspResponder):
         return super().answer(f)
 
 
-def responder(firmware, dialect=MW, acc_1g=2048):
+def responder(firmware, dialect=MW, acc_1g=2048, servos=True):
     """The MSP responder of ``dialect`` for ``firmware`` (``acc_1g``: Betaflight's
-    accelerometer counts per g)."""
+    accelerometer counts per g; ``servos`` False: a Betaflight build without servos)."""
     if dialect == BF:
-        return BetaflightResponder(firmware, acc_1g)
+        return BetaflightResponder(firmware, acc_1g, servos)
     return MspResponder(firmware)

@@ -158,10 +158,10 @@ class BoardProcess:
     """The real-time loop: firmware step, MSP in, one frame answered, bytes out at the baud."""
 
     def __init__(self, port, firmware, baud=115200, loop_hz=1e6 / LOOP_TIME_US,
-                 dialect='multiwii', acc_1g=2048, echo=False):
+                 dialect='multiwii', acc_1g=2048, echo=False, servos=True):
         self.port = port
         self.fw = firmware
-        self.msp = responder(firmware, dialect, acc_1g)
+        self.msp = responder(firmware, dialect, acc_1g, servos)
         self.echo = echo
         self.baud = baud
         self.period = 1.0 / loop_hz
@@ -246,9 +246,18 @@ BOUNDS = {
     'wind_knots': (float, 0.0, 60.0, 'up to 60 kn (31 m/s, a storm no 0.7 kg bicopter flies '
                    'in), as the plant\'s wind_speed_knots'),
     'seed': (int, 0, 2**63 - 1, 'any non-negative integer (numpy\'s seeds are non-negative)'),
-    'rc_rate': (int, 0, 255, 'rcRate8 is a u8 in MultiWii\'s EEPROM (MSP_SET_RC_TUNING sends a '
-                'byte); 100 = 1 µs of stick per unit of rcCommand'),
-    'rc_expo': (int, 0, 100, 'rcExpo8 in hundredths: 0 = linear to 100 = full expo'),
+    'rc_rate': (int, 0, 250, 'rcRate8 in hundredths, as MultiWii\'s configurator sets it (RC '
+                'RATE 0–2.50); 100 = 1 µs of stick per unit of rcCommand'),
+    'rc_expo': (int, 0, 100, 'rcExpo8 in hundredths: 0 = linear to 100 = full expo (the '
+                'configurator\'s range; above 109 the curve\'s second point turns negative)'),
+    'thr_mid': (int, 1, 100, 'thrMid8 in hundredths of the throttle range (the configurator\'s '
+                'T MID; 0 divides by zero in the firmware\'s throttle curve)'),
+    'thr_expo': (int, 0, 100, 'thrExpo8 in hundredths (the configurator\'s T EXPO; above 100 the '
+                 'curve falls and its points wrap in uint16)'),
+    'roll_pitch_rate': (int, 0, 100, 'rollPitchRate in hundredths (the configurator\'s 0–1.00)'),
+    'yaw_rate': (int, 0, 100, 'yawRate in hundredths (the configurator\'s 0–1.00)'),
+    'dyn_thr_pid': (int, 0, 100, 'dynThrPID (TPA) in hundredths (the configurator\'s 0–1.00; '
+                    'above 128 the firmware\'s uint8 prop2 wraps)'),
     'duration': (float, 0.01, 1e9, 'a run of at least 10 ms'),
     'rt_priority': (int, 0, 49, '0 = normal scheduling; 1–49, below the kernel\'s interrupt '
                     'threads (50)'),
@@ -312,6 +321,20 @@ def _parser():
                    help='rcRate8 (MultiWii default 90)')
     p.add_argument('--rc-expo', type=_bounded('rc_expo'), default=0,
                    help='rcExpo8 (MultiWii default 65)')
+    p.add_argument('--thr-mid', type=_bounded('thr_mid'), default=50, help='thrMid8 (50)')
+    p.add_argument('--thr-expo', type=_bounded('thr_expo'), default=0, help='thrExpo8 (0)')
+    p.add_argument('--roll-pitch-rate', type=_bounded('roll_pitch_rate'), default=0,
+                   help='rollPitchRate: roll/pitch gyro P and D scaled down with the stick (0)')
+    p.add_argument('--yaw-rate', type=_bounded('yaw_rate'), default=0,
+                   help='yawRate: the yaw stick rate (0)')
+    p.add_argument('--dyn-thr-pid', type=_bounded('dyn_thr_pid'), default=0,
+                   help='dynThrPID: throttle PID attenuation above 1500 µs (0)')
+    p.add_argument('--flight-mode', choices=('angle', 'horizon', 'acro'), default='angle',
+                   help='the mode box active whatever the AUX channels read (angle); MSP_SET_BOX '
+                        'changes the boxes')
+    p.add_argument('--no-servos', action='store_true',
+                   help='Betaflight dialect: a build without servos (SERVO answers $M!), as a '
+                        'stock simulator build or a quad')
     p.add_argument('--eeprom', metavar='FILE', default=None,
                    help='keep the PID table across restarts in FILE (EEPROM_WRITE)')
     p.add_argument('--duration', type=_bounded('duration'), default=None,
@@ -389,14 +412,17 @@ def main(argv=None):
                                 wind_knots=args.wind_knots, seed=args.seed,
                                 imu_period=LOOP_TIME_US * 1e-6)
         fw = MultiWiiFirmware(sim, dynbalance=args.dynbalance, arm_aux=args.arm_aux,
-                              rc_rate8=args.rc_rate, rc_expo8=args.rc_expo, eeprom=args.eeprom)
+                              rc_rate8=args.rc_rate, rc_expo8=args.rc_expo, eeprom=args.eeprom,
+                              thr_mid8=args.thr_mid, thr_expo8=args.thr_expo,
+                              roll_pitch_rate=args.roll_pitch_rate, yaw_rate=args.yaw_rate,
+                              dyn_thr_pid=args.dyn_thr_pid, flight_mode=args.flight_mode)
         port = (TcpPort(args.tcp) if args.tcp is not None
                 else PtyPort(args.pty or '/tmp/bicopter_board'))
     except (OSError, ValueError, KeyError) as exc:
         print(f'virtual_board: error: {exc}', file=sys.stderr)
         return 2
     proc = BoardProcess(port, fw, baud=args.baud, loop_hz=args.loop_hz, dialect=args.dialect,
-                        acc_1g=args.acc_1g, echo=True)
+                        acc_1g=args.acc_1g, echo=True, servos=not args.no_servos)
     board['proc'] = proc
     if board.get('stopped'):  # interrupted while starting
         port.close()

@@ -44,8 +44,11 @@ def test_the_bridge_refuses_unsafe_values_with_the_reason(ros_graph):  # noqa: F
 @pytest.mark.parametrize('args,words', [
     (['--loop-hz', '0'], 'argument --loop-hz: 0 is outside 50…1000'),
     (['--wind-knots', '1e308'], 'argument --wind-knots: 1e308 is outside 0…60'),
-    (['--rc-rate', '300'], 'argument --rc-rate: 300 is outside 0…255'),
+    (['--rc-rate', '251'], 'argument --rc-rate: 251 is outside 0…250'),
     (['--ros-args', '-p', 'rc_expo:=150'], 'argument --rc-expo: 150 is outside 0…100'),
+    (['--thr-mid', '0'], 'argument --thr-mid: 0 is outside 1…100'),
+    (['--thr-expo', '101'], 'argument --thr-expo: 101 is outside 0…100'),
+    (['--dyn-thr-pid', '129'], 'argument --dyn-thr-pid: 129 is outside 0…100'),
     (['--baud', 'fast'], "argument --baud: 'fast' is not an integer"),
 ])
 def test_the_virtual_board_refuses_bad_options_in_one_line(args, words):

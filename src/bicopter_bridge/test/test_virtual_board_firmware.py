@@ -194,9 +194,9 @@ BF_IDLE = (1500, 1500, 1000, 1500, 1000, 1000, 1000, 1000)  # AETR, throttle low
 BF_ARM = (1500, 1500, 1000, 1500, 1900, 1000, 1000, 1000)  # AUX1 high
 
 
-def bf_board(arm_aux=1, acc_1g=2048, **kw):
+def bf_board(arm_aux=1, acc_1g=2048, servos=True, **kw):
     from bicopter_bridge.board_msp import BetaflightResponder
-    return BetaflightResponder(board(arm_aux=arm_aux, **kw), acc_1g)
+    return BetaflightResponder(board(arm_aux=arm_aux, **kw), acc_1g, servos)
 
 
 def bf_run(r, loops, rc=None, every=9, ask=b''):
@@ -272,3 +272,85 @@ def test_betaflight_arm_switch_must_be_cycled_after_boot():
     assert 'armed' in r.take_events()
     bf_run(r, 40, BF_IDLE)
     assert not bf_status(r)[0]
+
+
+def test_rc_tuning_over_msp_rates_at_once_curves_at_the_eeprom_write():
+    fw = board()
+    r = MspResponder(fw)
+    [tuning] = ask(r, m.request(m.RC_TUNING))
+    assert m.RcTuning.from_payload(tuning.payload) == m.RcTuning(100, 0, 0, 0, 0, 50, 0)
+    new = m.SetRcTuning(90, 65, 50, 40, 60, 50, 0)
+    [ack, back] = ask(r, m.command(new) + m.request(m.RC_TUNING))
+    assert ack.cmd == m.SET_RC_TUNING and ack.payload == b''
+    assert m.RcTuning.from_payload(back.payload).values() == new.values()
+    # rollPitchRate, yawRate and dynThrPID reach the PID at once (the firmware reads conf) …
+    roll, yaw = fw.pids['roll'].gains, fw.pids['yaw'].gains
+    assert (roll.roll_pitch_rate, roll.dyn_thr_pid, yaw.yaw_rate) == (50, 60, 40)
+    # … the stick curve only with readEEPROM, after EEPROM_WRITE (writeParams)
+    assert fw.loop.roll_pitch_curve == [0, 128, 256, 384, 512]  # rcRate8 100, rcExpo8 0
+    ask(r, m.request(m.EEPROM_WRITE))
+    assert fw.loop.roll_pitch_curve == [0, 46, 122, 257, 480]  # 90/65: LoadDefaults' table
+
+
+def test_mode_boxes_switch_angle_horizon_and_acro_like_the_rc_block():
+    fw = board(flight_mode='acro')
+    r = MspResponder(fw)
+    [names, ids, boxes] = ask(r, m.request(m.BOXNAMES) + m.request(m.BOXIDS) + m.request(m.BOX))
+    assert m.BoxNames.from_payload(names.payload).names == ('ARM', 'ANGLE', 'HORIZON', 'MAG')
+    assert m.BoxIds.from_payload(ids.payload).ids == (0, 1, 2, 5)
+    assert m.Box.from_payload(boxes.payload).activate == (0, 0, 0, 0)
+    run(fw, 16)
+    assert fw.loop.mode == 'acro' and fw.mode_flags() == 0
+    # ANGLE on AUX1 high, HORIZON on AUX1 mid (bits 3i+2, 3i+1 of AUX i+1)
+    ask(r, m.command(m.SetBox((0, 0b100, 0b010, 0))))
+    aux_high = (1500, 1500, 1500, 1000, 1900, 1000, 1000, 1000)
+    roll = fw.pids['roll']
+    run(fw, 16, aux_high)
+    assert fw.loop.mode == 'angle' and fw.mode_flags() == 1 << 1
+    roll.error_angle_i, roll.error_gyro_i = 777, 555
+    run(fw, 16, aux_high[:4] + (1500,) + aux_high[5:])  # AUX1 mid: horizon
+    assert fw.loop.mode == 'horizon' and fw.mode_flags() == 1 << 2
+    assert roll.error_gyro_i != 555  # leaving angle zeroed errorGyroI (then it integrated again)
+    assert fw.pids['roll'].mode == fw.pids['pitch'].mode == 'horizon'
+    run(fw, 16, aux_high[:4] + (1000,) + aux_high[5:])  # AUX1 low: acro
+    assert fw.loop.mode == 'acro'
+    [boxes] = ask(r, m.request(m.BOX))
+    assert m.Box.from_payload(boxes.payload).activate == (0, 0b100, 0b010, 0)
+
+
+def test_both_boxes_on_zero_the_angle_integrator_every_rc_cycle():
+    fw = board()
+    loop = fw.loop
+    roll = loop.pids['roll']
+    loop.set_boxes(True, True)
+    assert loop.mode == 'horizon'
+    roll.error_angle_i = 500
+    loop.set_boxes(True, True)  # angle entered (errorAngleI = 0), then left for horizon
+    assert roll.error_angle_i == 0 and loop.mode == 'horizon'
+
+
+def test_eeprom_keeps_rc_tuning_and_boxes_across_restart(tmp_path):
+    path = tmp_path / 'eeprom.json'
+    fw = board(eeprom=path)
+    r = MspResponder(fw)
+    ask(r, m.command(m.SetRcTuning(120, 30, 80, 40, 0, 50, 0)) +
+        m.command(m.SetBox((0, 0, 0b111, 0))) + m.request(m.EEPROM_WRITE))
+    again = board(eeprom=path, rc_rate8=100)  # what the EEPROM holds wins
+    assert again.rc_tuning == [120, 30, 80, 40, 0, 50, 0]
+    assert again.loop.roll_pitch_curve == [0, 111, 240, 406, 626]
+    assert again.boxes() == [0, 0, 0b111, 0] and again.loop.mode == 'horizon'
+
+
+def test_thr_mid_zero_is_kept_out_of_the_throttle_curve():
+    fw = board()
+    r = MspResponder(fw)
+    before = list(fw.loop.throttle_curve)
+    ask(r, m.command(m.SetRcTuning(100, 0, 0, 0, 0, 0, 0)) + m.request(m.EEPROM_WRITE))
+    assert fw.loop.throttle_curve == before and 'divides by zero' in fw.eeprom_error
+
+
+def test_betaflight_build_without_servos_answers_servo_with_an_error():
+    [reply] = bf_run(bf_board(servos=False), 10, ask=m.request(m.SERVO))
+    assert reply.cmd == m.SERVO and reply.is_error
+    [reply] = bf_run(bf_board(), 10, ask=m.request(m.SERVO))
+    assert not reply.is_error and len(reply.payload) == 16

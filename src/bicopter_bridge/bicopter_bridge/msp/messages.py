@@ -27,18 +27,25 @@ RC = 105
 ATTITUDE = 108
 ALTITUDE = 109
 ANALOG = 110
+RC_TUNING = 111
 PID = 112
+BOX = 113
+BOXNAMES = 116
+BOXIDS = 119
 STATUS_EX = 150
 SET_RAW_RC = 200
 SET_PID = 202
+SET_BOX = 203
+SET_RC_TUNING = 204
 SET_MOTOR = 214
 EEPROM_WRITE = 250
 
 NAMES = {API_VERSION: 'API_VERSION', FC_VARIANT: 'FC_VARIANT', FC_VERSION: 'FC_VERSION',
          BOARD_INFO: 'BOARD_INFO', STATUS_EX: 'STATUS_EX', IDENT: 'IDENT', STATUS: 'STATUS',
          RAW_IMU: 'RAW_IMU', SERVO: 'SERVO', MOTOR: 'MOTOR', RC: 'RC', ATTITUDE: 'ATTITUDE',
-         ALTITUDE: 'ALTITUDE', ANALOG: 'ANALOG', PID: 'PID',
-         SET_RAW_RC: 'SET_RAW_RC', SET_PID: 'SET_PID', SET_MOTOR: 'SET_MOTOR',
+         ALTITUDE: 'ALTITUDE', ANALOG: 'ANALOG', RC_TUNING: 'RC_TUNING', PID: 'PID', BOX: 'BOX',
+         BOXNAMES: 'BOXNAMES', BOXIDS: 'BOXIDS', SET_RAW_RC: 'SET_RAW_RC', SET_PID: 'SET_PID',
+         SET_BOX: 'SET_BOX', SET_RC_TUNING: 'SET_RC_TUNING', SET_MOTOR: 'SET_MOTOR',
          EEPROM_WRITE: 'EEPROM_WRITE'}
 
 #: PID table rows, in payload order.
@@ -468,6 +475,100 @@ class SetPid(Pid):
 
 
 @dataclass(frozen=True)
+class RcTuning:
+    """MultiWii 2.4 RC_TUNING: ``conf.rcRate8``, ``rcExpo8``, ``rollPitchRate``, ``yawRate``,
+    ``dynThrPID``, ``thrMid8``, ``thrExpo8`` — seven u8 in hundredths (MultiWii's GUI shows them
+    /100: RC rate 0.90, expo 0.65, throttle mid 0.50). Betaflight's RC_TUNING has another
+    layout and is not read by the bridge."""
+
+    CMD = RC_TUNING
+    rc_rate8: int = 90
+    rc_expo8: int = 65
+    roll_pitch_rate: int = 0
+    yaw_rate: int = 0
+    dyn_thr_pid: int = 0
+    thr_mid8: int = 50
+    thr_expo8: int = 0
+
+    FIELDS = ('rc_rate8', 'rc_expo8', 'roll_pitch_rate', 'yaw_rate', 'dyn_thr_pid', 'thr_mid8',
+              'thr_expo8')
+
+    def to_payload(self, dialect=MULTIWII):
+        return bytes(getattr(self, f) for f in self.FIELDS)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        _need(payload, 7, 'RC_TUNING')
+        return cls(*payload[:7])
+
+    def values(self):
+        """The seven bytes in payload order."""
+        return tuple(getattr(self, f) for f in self.FIELDS)
+
+
+@dataclass(frozen=True)
+class SetRcTuning(RcTuning):
+    """SET_RC_TUNING: same layout as RC_TUNING; RAM until EEPROM_WRITE, and MultiWii recomputes
+    its stick and throttle curves only then (``readEEPROM``). Empty acknowledgement."""
+
+    CMD = SET_RC_TUNING
+
+
+@dataclass(frozen=True)
+class Box:
+    """MultiWii BOX: ``conf.activate`` of each box (u16; bit 3i / 3i+1 / 3i+2 = AUX(i+1) low /
+    mid / high turns the box on), in the board's box order (BOXNAMES)."""
+
+    CMD = BOX
+    activate: tuple = ()
+
+    def to_payload(self, dialect=MULTIWII):
+        return struct.pack(f'<{len(self.activate)}H', *self.activate)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(_u16_list(payload, 'BOX'))
+
+
+@dataclass(frozen=True)
+class SetBox(Box):
+    """SET_BOX: same layout as BOX. Empty acknowledgement."""
+
+    CMD = SET_BOX
+
+
+@dataclass(frozen=True)
+class BoxNames:
+    """BOXNAMES: the board's box names, ``;``-terminated ASCII (``ARM;ANGLE;HORIZON;MAG;``)."""
+
+    CMD = BOXNAMES
+    names: tuple = ()
+
+    def to_payload(self, dialect=MULTIWII):
+        return ''.join(f'{n};' for n in self.names).encode('ascii')
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(tuple(n for n in bytes(payload).decode('ascii', 'replace').split(';') if n))
+
+
+@dataclass(frozen=True)
+class BoxIds:
+    """BOXIDS: the permanent id of each box, one byte per box in BOXNAMES' order (ARM 0, ANGLE 1,
+    HORIZON 2, MAG 5, …)."""
+
+    CMD = BOXIDS
+    ids: tuple = ()
+
+    def to_payload(self, dialect=MULTIWII):
+        return bytes(self.ids)
+
+    @classmethod
+    def from_payload(cls, payload, dialect=MULTIWII):
+        return cls(tuple(payload))
+
+
+@dataclass(frozen=True)
 class SetRawRc:
     """SET_RAW_RC: channel pulses (µs), MultiWii order roll, pitch, yaw, throttle, aux1–4.
     MultiWii sends no reply; the override lapses without refresh. Betaflight maps the channels
@@ -516,7 +617,8 @@ class EepromWrite:
 
 MESSAGES = {cls.CMD: cls for cls in (
     Ident, ApiVersion, FcVariant, FcVersion, BoardInfo, Status, RawImu, Servo, Motor, Rc,
-    Attitude, Altitude, Analog, Pid, SetPid, SetRawRc, SetMotor, EepromWrite)}
+    Attitude, Altitude, Analog, RcTuning, Pid, Box, BoxNames, BoxIds, SetPid, SetBox,
+    SetRcTuning, SetRawRc, SetMotor, EepromWrite)}
 
 
 MESSAGES[STATUS_EX] = Status
