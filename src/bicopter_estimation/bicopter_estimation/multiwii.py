@@ -122,10 +122,19 @@ _INVSQRT_B = _f32(0.703952253)
 
 
 @kernel
+def cabs32(v):
+    """C's ``abs`` of an int32 (Arduino's macro ``x > 0 ? x : -x``): ``abs(INT_MIN)`` wraps to
+    ``INT_MIN``, a negative number."""
+    return int32(-v) if v < 0 else v
+
+
+@kernel
 def mw_atan2(y, x):
-    """MultiWii's ``_atan2(int32 y, int32 x)``: angle in 0.1° (int16), max error ≈ 0.3°."""
+    """MultiWii's ``_atan2(int32 y, int32 x)``: angle in 0.1° (int16), max error ≈ 0.3°. Its
+    ``abs(y) < abs(x)`` is C's (:func:`cabs32`): an ``INT_MIN`` argument (the heading's divisor
+    out of int32 range, after ``EstM`` has grown) compares as negative, as on the board."""
     z = f32(float(y))
-    c = abs(y) < abs(x)
+    c = cabs32(y) < cabs32(x)
     if c:
         z = f32(z / f32(float(x)))
     elif z == 0.0:  # y = x = 0: 0/0 is NaN, which the host converts to INT_MIN, int16 0
