@@ -15,7 +15,9 @@ from ANALOG), ``board/raw`` (UInt8MultiArray, the bytes as read) and ``/diagnost
 mode only, ``actuators/command`` (→ SET_MOTOR). Services ``serial_bridge/arm``
 (std_srvs/SetBool) and ``serial_bridge/save_eeprom`` (std_srvs/Trigger). Board PID gains are the
 parameters ``<axis>.kp|ki|kd`` in the GUI's units; setting one sends SET_PID and reads PID back
-before the set is accepted.
+before the set is accepted, and a value beyond the dialect's own limits is refused with the limit
+(:data:`.msp.gains.LIMITS`). MultiWii's RC tuning is the parameters ``rates.*`` (hundredths, as
+its configurator shows them, within its ranges), written with SET_RC_TUNING and read back.
 """
 
 from collections import deque
@@ -42,6 +44,7 @@ from bicopter_common.qos import RELIABLE, SENSOR
 from .link import OPEN, SerialLink
 from .msp import gains as gains_mod
 from .msp import messages as m
+from .msp import rates as rates_mod
 from .msp import units
 from .msp.parser import StreamParser
 from .msp.plan import PLAN_NAMES, PLANS, POLLABLE, plan_items, plan_refusal
@@ -61,8 +64,10 @@ _ACC_STD = math.hypot(400e-6 * math.sqrt(260.0),
 #: Why the poll and gain ranges are what they are (shown in the descriptors and refusals).
 POLL = ('0 = off; up to 1000 Hz: what the link and the board answer is checked against the '
         'dialect\'s budget (docs/bridge.md)')
-BOARD_GAIN = ('a board holds u8 gains (0–255): MultiWii\'s GUI units stop at 25.5, 0.255 and '
-              '255, each checked to be an exact step; Betaflight\'s CLI at 250')
+BOARD_GAIN = ('a board holds u8 gains (0–255: MultiWii\'s GUI units 25.5, 0.255 and 255, each '
+              'checked to be an exact step); a write is held to the dialect\'s own limits, named '
+              'in the refusal: MultiWii\'s configurator P 20, I 0.250, D 100; Betaflight\'s '
+              'settings 250, level 200 / 100 / 10–200')
 #: SCHED_FIFO priority of the link thread by default: above every normally scheduled thread of
 #: the host, below the interrupt threads.
 DEFAULT_RT_PRIORITY = 20
@@ -182,6 +187,10 @@ def _specs():
             specs.append(Param(f'{axis}.{term}', value, f'board {axis} {term} in the GUI\'s units '
                                '(MultiWii: P8/10, I8/1000, D8; Betaflight: integers)', min=0.0,
                                max=255.0, why=BOARD_GAIN))
+    for name, (field, lo, hi, why) in rates_mod.RANGES.items():
+        specs.append(Param(rates_mod.PREFIX + name, rates_mod.DEFAULTS[name],
+                           f'MultiWii board {field} as its configurator shows it (/100); '
+                           'SET_RC_TUNING + read-back', min=lo, max=hi, why=why))
     return specs
 
 
@@ -261,6 +270,7 @@ class SerialBridge(Node):
         cfg = Config(**{k: p[k] for k in fields if k not in ('custom', 'gains')})
         cfg.custom = {item: p[f'poll.{item}'] for item in POLLABLE}
         cfg.gains = {n: p[n] for n in gains_mod.names()}
+        cfg.rates = {n: p[n] for n in rates_mod.names()}
         return cfg
 
     # --- the session's sink (link thread) -------------------------------------------------
@@ -401,21 +411,25 @@ class SerialBridge(Node):
         reason = self._plan_reason(values, dialect)
         if reason or not self._ready or self._mirroring:
             return reason
-        changed = {n: values[n] for n in gains_mod.names()
-                   if abs(values[n] - self.params[n]) > 1e-12}
-        if not changed:
-            return None
-        if self.link.state != OPEN:
-            # the session answers for an open port (it may be identifying the board); the
-            # snapshot is up to SNAPSHOT_PERIOD old, too old to refuse a board just connected
-            return 'board not connected: gains are read from the board on connect'
-        reason = gains_mod.reasons(values, dialect)
-        if reason:
-            return reason
-        fut = Future()
-        self.session.submit('gains', {n: values[n] for n in gains_mod.names()}, fut)
-        ok, message = self._wait(fut, MAX_WAIT + 2.0)
-        return None if ok else message
+        for kind, module in (('gains', gains_mod), ('rates', rates_mod)):
+            changed = {n: values[n] for n in module.names()
+                       if abs(values[n] - self.params[n]) > 1e-12}
+            if not changed:
+                continue
+            if self.link.state != OPEN:
+                # the session answers for an open port (it may be identifying the board); the
+                # snapshot is up to SNAPSHOT_PERIOD old, too old to refuse a board just connected
+                return f'board not connected: {kind} are read from the board on connect'
+            reason = (gains_mod.reasons(changed, dialect) if module is gains_mod
+                      else rates_mod.reasons(changed))
+            if reason:
+                return reason
+            fut = Future()
+            self.session.submit(kind, {n: values[n] for n in module.names()}, fut)
+            ok, message = self._wait(fut, MAX_WAIT + 2.0)
+            if not ok:
+                return message
+        return None
 
     @staticmethod
     def _plan_reason(values, dialect):
@@ -428,12 +442,14 @@ class SerialBridge(Node):
         return f'poll plan {plan}: {reason}' if reason else None
 
     def _mirror_gains(self):
-        """Put a PID table read from the board into the gain parameters (one atomic set)."""
-        board = self.session.board_gains
-        if board is None or board[0] == self._mirrored:
+        """Put a PID table or an RC tuning read from the board into the gain or rate parameters
+        (one atomic set)."""
+        boards = [b for b in (self.session.board_gains, self.session.board_rates)
+                  if b is not None and b[0] > self._mirrored]
+        if not boards:
             return
-        self._mirrored, values = board
-        changed = [Parameter(n, value=v) for n, v in values.items()
+        self._mirrored = max(b[0] for b in boards)
+        changed = [Parameter(n, value=v) for _, values in boards for n, v in values.items()
                    if abs(self.params[n] - v) > 1e-9]
         if not changed:
             return
@@ -476,6 +492,9 @@ class SerialBridge(Node):
                   'last_decode_error': snap['last_decode_error'],
                   'rtt_min_ms': _ms(snap['rtt_min_s']), 'rtt_p90_ms': _ms(snap['rtt_p90_s'])}
         bad = pc['bad_checksum'] + pc['oversize'] + pc['timeouts']
+        if snap['refusal']:
+            values['refusal'] = snap['refusal']
+            return ERROR, snap['refusal'], values
         if not snap['ready']:
             return ERROR if self.link.state != OPEN else WARN, snap['state'], values
         if bad or snap['client']['decode_errors']:
@@ -488,9 +507,10 @@ class SerialBridge(Node):
         rates, want = snap['rates'], snap['planned']
         values = {f'{k}_hz': f'{v:.1f}' for k, v in sorted(rates.items())}
         values.update({f'{k}_planned_hz': v for k, v in want.items() if v})
+        unsupported = ', '.join(snap['unsupported'])
         values.update(plan=snap['plan'], budget=snap['budget'],
                       imu_scale=snap['imu_scale'], imu_scale_reason=snap['imu_scale_reason'],
-                      imu_scale_check=snap['imu_scale_check'])
+                      imu_scale_check=snap['imu_scale_check'], unsupported=unsupported)
         if not snap['ready']:
             return STALE, 'no board', values
         problems = []
@@ -503,6 +523,8 @@ class SerialBridge(Node):
             problems.append('below plan: ' + ', '.join(low))
         if problems:
             return WARN, '; '.join(problems), values
+        if unsupported:
+            return OK, f'at plan; not answered by this board, left out: {unsupported}', values
         return OK, 'at plan', values
 
     def _diag_control(self):

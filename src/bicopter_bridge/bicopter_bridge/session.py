@@ -22,13 +22,14 @@ import queue
 
 from .msp import gains as gains_mod
 from .msp import messages as m
+from .msp import rates as rates_mod
 from .msp import units
 from .msp.arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
-from .msp.client import DISCONNECTED, READY, BoardClient, MspRefused
+from .msp.client import DISCONNECTED, READY, UNSUPPORTED, BoardClient, MspRefused
 from .msp.flags import RXLOSS, names as flag_names
 from .msp.gain_write import GainWrite
-from .msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, budget, plan_items,
-                       plan_refusal)
+from .msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, UNSUPPORTED_AFTER,
+                       budget, plan_items, plan_refusal)
 from .msp.rc import MINCHECK, RcMapper
 from .msp.safety import bench_refusal
 
@@ -53,7 +54,8 @@ WARNING = 'warning'
 @dataclass
 class Config:
     """The parameters the session uses (names as the node's parameters; ``custom`` = the
-    ``poll.*`` rates, ``gains`` = the ``<axis>.k*`` values)."""
+    ``poll.*`` rates, ``gains`` = the ``<axis>.k*`` values, ``rates`` = the ``rates.*``
+    values)."""
 
     dialect: str = 'auto'
     plan: str = 'default'
@@ -80,6 +82,7 @@ class Config:
     push_gains_on_connect: bool = False
     gain_timeout: float = 0.5
     gains: dict = field(default_factory=dict)
+    rates: dict = field(default_factory=dict)
 
 
 class _Rates:
@@ -128,6 +131,7 @@ class BridgeSession:
         self.sp_thr = None
         self.sp_time = None
         self.board_gains = None  # (version, {name: GUI value}) of the last PID table read
+        self.board_rates = None  # (version, {name: GUI value}) of the last RC tuning read
         self._gains_version = 0
         self._pushed = False
         self._gain = None  # the open GainWrite
@@ -163,8 +167,8 @@ class BridgeSession:
     def submit(self, kind, *args):
         """Queue a command for the link thread: ``('attitude', (roll, pitch), t)``,
         ``('throttle', us, t)``, ``('arm', bool, future, check_throttle)``, ``('gains', values,
-        future)``, ``('save', future)``, ``('motors', pulses)``, ``('motors_refused', reason)``,
-        ``('config', changes)``.
+        future)``, ``('rates', values, future)``, ``('save', future)``, ``('motors', pulses)``,
+        ``('motors_refused', reason)``, ``('config', changes)``.
         Futures get ``(ok, message)``."""
         self._queue.put((kind, args))
 
@@ -224,6 +228,9 @@ class BridgeSession:
 
     # --- client listener (link thread) -------------------------------------------------------
     def on_state(self, state, info):
+        if state == UNSUPPORTED:
+            self.out.log(WARNING, self.client.refusal)
+            return
         if state != READY:
             return
         self._connections += 1
@@ -275,8 +282,18 @@ class BridgeSession:
         elif isinstance(msg, m.Pid):
             self.rates.add('pid')
             self._on_pid(msg)
+        elif isinstance(msg, m.RcTuning):
+            self._gains_version += 1
+            self.board_rates = (self._gains_version, rates_mod.values_of(msg))
         else:
             self.rates.add(type(msg).__name__.lower())
+
+    def on_unsupported(self, cmd):
+        """The board answered a polled command only with error replies: it has left the plan."""
+        name = next((k for k, c in POLLABLE.items() if c == cmd), m.NAMES.get(cmd, str(cmd)))
+        self.out.log(WARNING, f'board does not answer {m.NAMES.get(cmd, cmd)} '
+                              f'({UNSUPPORTED_AFTER} error replies in a row): {name} is left out '
+                              f'of the poll plan, its share of the link goes to the rest')
 
     # --- commands ---------------------------------------------------------------------------
     def _apply_queue(self, now):
@@ -299,14 +316,19 @@ class BridgeSession:
 
     def _cmd_arm(self, now, arm, future, check_throttle=True):
         refusal = None
-        if arm and not self.cfg.rc_override:
+        if arm and self.client.state == UNSUPPORTED:
+            refusal = self.client.refusal
+        elif arm and not self.cfg.rc_override:
             refusal = 'rc_override is off: the board is armed from its own receiver'
         elif arm and check_throttle and self.sp_thr is not None and self.sp_thr > MINCHECK:
             refusal = f'throttle setpoint {self.sp_thr:.0f} µs is not low (≤ {MINCHECK})'
         self.arming.request(arm, now, future, refusal)
 
     def _cmd_gains(self, now, values, future):
-        self._gain_queue.append((values, future, now + TABLE_WAIT))
+        self._gain_queue.append(('pid', values, future, now + TABLE_WAIT))
+
+    def _cmd_rates(self, now, values, future):
+        self._gain_queue.append(('rates', values, future, now + TABLE_WAIT))
 
     def _cmd_save(self, now, future):
         if self.client.state != READY:
@@ -344,6 +366,8 @@ class BridgeSession:
                 cfg.custom = {**cfg.custom, k[5:]: v}
             elif k in gains_mod.names():
                 cfg.gains = {**cfg.gains, k: v}
+            elif k in rates_mod.names():
+                cfg.rates = {**cfg.rates, k: v}
             elif hasattr(cfg, k):
                 setattr(cfg, k, v)
         c = self.client
@@ -460,12 +484,14 @@ class BridgeSession:
         if self.cfg.push_gains_on_connect:
             if not self._pushed and self.cfg.gains:
                 self._pushed = True  # once per connection, after this board's table
-                self._gain_queue.append((dict(self.cfg.gains), 'push', self._now))
+                self._gain_queue.append(('pid', dict(self.cfg.gains), 'push', self._now))
             return
         self._gains_version += 1
         self.board_gains = (self._gains_version, gains_mod.values_of(pid, self.client.dialect))
 
     def _gain_tick(self, now):
+        """The open settings write, or the next queued one: a PID table (SET_PID + PID) or
+        MultiWii's RC tuning (SET_RC_TUNING + RC_TUNING)."""
         g = self._gain
         if g is not None:
             g.tick(now)
@@ -475,12 +501,19 @@ class BridgeSession:
         if not self._gain_queue or self._eeprom is not None:
             return
         c = self.client
-        if c.state != DISCONNECTED and c.pid is None and now < self._gain_queue[0][2]:
+        kind = self._gain_queue[0][0]
+        table = c.pid if kind == 'pid' else c.rc_tuning
+        if c.state not in (DISCONNECTED, UNSUPPORTED) and table is None and \
+                now < self._gain_queue[0][3] and (kind == 'pid' or c.dialect == m.MULTIWII):
             return  # the port is open: the board's identification and table are on their way
-        values, token, _ = self._gain_queue.pop(0)
+        kind, values, token, _ = self._gain_queue.pop(0)
+        if c.state == UNSUPPORTED:
+            return self._gain_answer(token, False, c.refusal)
         if c.state != READY:
             return self._gain_answer(token, False, 'board not connected: gains are read from '
                                                    'the board on connect')
+        if kind == 'rates':
+            return self._start_rates(now, values, token)
         if c.pid is None:
             return self._gain_answer(token, False, f'board PID table not read within '
                                                    f'{TABLE_WAIT:.1f} s of the change')
@@ -489,11 +522,33 @@ class BridgeSession:
             return self._gain_answer(token, False, reason)
         if table.gains == c.pid.gains:
             return self._gain_answer(token, True, 'board already holds these gains')
+        self._start_write(now, table, m.SetPid(table.gains), m.PID, token)
+
+    def _start_rates(self, now, values, token):
+        c = self.client
+        if c.dialect != m.MULTIWII:
+            return self._gain_answer(token, False, 'the rates.* parameters are MultiWii 2.4\'s '
+                                                   'RC_TUNING: Betaflight\'s has another '
+                                                   'layout, set its rates in its configurator')
+        if c.rc_tuning is None:
+            return self._gain_answer(token, False, f'board RC tuning not read within '
+                                                   f'{TABLE_WAIT:.1f} s of the change')
+        tuning, reason = rates_mod.tuning_with(c.rc_tuning, {**self.cfg.rates, **values})
+        if reason:
+            return self._gain_answer(token, False, reason)
+        if tuning.values() == c.rc_tuning.values():
+            return self._gain_answer(token, True, 'board already holds these rates')
+        self._start_write(now, tuning, m.SetRcTuning(*tuning.values()), m.RC_TUNING, token)
+
+    def _start_write(self, now, table, command, read, token):
+        """SET_* ``command`` then the ``read`` request, the telemetry polls held meanwhile."""
+        c = self.client
         wait = min(MAX_WAIT, c.timing.wait(self.cfg.gain_timeout))
-        g = self._gain = GainWrite(table, now, wait, token)
+        g = self._gain = GainWrite(table, now, wait, token,
+                                   (m.NAMES[command.CMD], m.NAMES[read]))
         c.poller.hold = True
-        ack = c.transact(m.SetPid(table.gains), expect=True, timeout=wait)
-        back = c.transact(m.PID, timeout=wait)
+        ack = c.transact(command, expect=True, timeout=wait)
+        back = c.transact(read, timeout=wait)
         ack.add_done_callback(lambda f: self._gain_ack(g, f))
         back.add_done_callback(lambda f: self._gain_back(g, f))
 
@@ -509,8 +564,9 @@ class BridgeSession:
     def _gain_back(self, g, fut):
         exc = fut.exception()
         if exc is None:
+            kind = m.Pid if isinstance(g.table, m.Pid) else m.RcTuning
             try:
-                g.on_readback(m.Pid.from_payload(fut.result().payload, self.client.dialect),
+                g.on_readback(kind.from_payload(fut.result().payload, self.client.dialect),
                               self._now)
             except m.PayloadError:
                 pass  # the deadline decides
@@ -520,14 +576,18 @@ class BridgeSession:
     def _end_gain(self, g):
         self._gain = None
         self.client.poller.hold = self._eeprom is not None
+        pid = isinstance(g.table, m.Pid)
         if g.ok:
             self.n['gain_sets'] += 1
-            self.cfg.gains = {**self.cfg.gains,
-                              **gains_mod.values_of(g.table, self.client.dialect)}
+            if pid:
+                self.cfg.gains = {**self.cfg.gains,
+                                  **gains_mod.values_of(g.table, self.client.dialect)}
+            else:
+                self.cfg.rates = {**self.cfg.rates, **rates_mod.values_of(g.table)}
         else:
             self.n['gain_refusals'] += 1
         if g.reread and self.client.state == READY:
-            self.client.transact(m.PID, timeout=0.5)
+            self.client.transact(m.PID if pid else m.RC_TUNING, timeout=0.5)
         self.last_gain = f'{"ok" if g.ok else "refused"}: {g.message}'
         self._gain_answer(g.token, g.ok, g.message)
 
@@ -566,7 +626,7 @@ class BridgeSession:
         if g is not None and g.done:
             self._end_gain(g)
         while self._gain_queue:
-            _, token, _ = self._gain_queue.pop(0)
+            _, _, token, _ = self._gain_queue.pop(0)
             self._gain_answer(token, False, 'link lost')
 
     # --- actuators ----------------------------------------------------------------------------
@@ -575,8 +635,15 @@ class BridgeSession:
 
     # --- plan and snapshot --------------------------------------------------------------------
     def _plan_items(self, dialect=None):
+        """The plan's items and rates, less the commands this board does not answer."""
         d = dialect or self.client.dialect
-        return plan_items(self.cfg.plan, d, self.cfg.custom)
+        gone = self.client.poller.unsupported
+        return {k: hz for k, hz in plan_items(self.cfg.plan, d, self.cfg.custom).items()
+                if POLLABLE[k] not in gone}
+
+    def _unsupported_items(self):
+        gone = self.client.poller.unsupported
+        return sorted(k for k, cmd in POLLABLE.items() if cmd in gone)
 
     def _plan_rates(self, dialect):
         return {POLLABLE[k]: hz for k, hz in self._plan_items(dialect).items() if hz > 0}
@@ -623,6 +690,7 @@ class BridgeSession:
             'imu_scale_reason': self.scale.reason if self.scale else '',
             'imu_scale_ok': scale_ok, 'imu_scale_check': scale_text,
             'last_gain': self.last_gain, 'gain_open': self._gain is not None,
+            'unsupported': self._unsupported_items(), 'refusal': c.refusal,
         }
 
 

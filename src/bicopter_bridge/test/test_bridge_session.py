@@ -9,6 +9,7 @@ from bicopter_bridge.board_firmware import DEFAULT_PID, MultiWiiFirmware
 from bicopter_bridge.board_msp import responder
 from bicopter_bridge.msp import gains as gains_mod
 from bicopter_bridge.msp import messages as m
+from bicopter_bridge.msp import rates as rates_mod
 from bicopter_bridge.msp.arming import ARMED, DISARMED
 from bicopter_bridge.msp.parser import StreamParser
 from bicopter_bridge.session import BridgeSession, Config
@@ -41,8 +42,9 @@ class Sink:
 class Bench:
     """A session wired to a simulated board; :meth:`reboot` swaps in a fresh board."""
 
-    def __init__(self, dialect=m.MULTIWII, arm_aux=0, acc_1g=2048, seed=1, **cfg):
+    def __init__(self, dialect=m.MULTIWII, arm_aux=0, acc_1g=2048, seed=1, servos=True, **cfg):
         self.dialect, self.arm_aux, self.acc_1g, self.seed = dialect, arm_aux, acc_1g, seed
+        self.servos = servos
         self.parser = StreamParser()
         self.out = Sink()
         self.sent = []
@@ -53,7 +55,7 @@ class Bench:
     def _new_board(self):
         self.fw = MultiWiiFirmware(SimulatedBicopter(mode='testbed', seed=self.seed),
                                    arm_aux=self.arm_aux)
-        self.board = responder(self.fw, self.dialect, self.acc_1g)
+        self.board = responder(self.fw, self.dialect, self.acc_1g, self.servos)
         self.session.on_connect(self.t)
 
     def _send(self, data):
@@ -250,3 +252,66 @@ def test_requests_are_answered_while_the_link_is_down():
     b.session.submit('gains', dict(b.session.cfg.gains), fut)
     b.session.tick(b.t + 0.4)
     assert fut.result(0)[0] is False and 'not connected' in fut.result(0)[1]
+
+
+def _gains(b):
+    return dict(b.session.board_gains[1])
+
+
+def test_gain_writes_are_held_to_each_dialects_own_limits():
+    bf = Bench(m.BETAFLIGHT, arm_aux=1)
+    bf.run(until=lambda: bf.session.board_gains is not None)
+    ok, msg = bf.ask('gains', dict(_gains(bf), **{'roll.kp': 255}))
+    assert not ok and msg == ("roll.kp: 255 is above the limit: 0…250 (Betaflight's p_roll, "
+                              "PID_GAIN_MAX)")
+    ok, msg = bf.ask('gains', dict(_gains(bf), **{'level.kd': 5}))
+    assert not ok and '10…200' in msg and 'horizon_limit_sticks' in msg
+    ok, msg = bf.ask('gains', dict(_gains(bf), **{'roll.kp': 250}))
+    assert ok and bf.fw.pid[0][0] == 250
+    mw = Bench(m.MULTIWII)
+    mw.run(until=lambda: mw.session.board_gains is not None)
+    ok, msg = mw.ask('gains', dict(_gains(mw), **{'roll.kp': 25.5}))
+    assert not ok and msg.startswith('roll.kp: 25.5 is above the limit: 0…20 (MultiWiiConf')
+    mw.fw.set_pid([[255, 30, 23]] + mw.fw.pid[1:])  # a board holding more than its GUI sets
+    mw.session.client.transact(m.PID)
+    mw.run(until=lambda: _gains(mw)['roll.kp'] == 25.5, limit=2.0)
+    ok, msg = mw.ask('gains', dict(_gains(mw), **{'pitch.kp': 4.0}))
+    assert ok and mw.fw.pid[0][0] == 255 and mw.fw.pid[1][0] == 40  # what it holds passes
+
+
+def test_rate_writes_take_multiwiis_rc_tuning_within_the_configurators_ranges():
+    b = Bench(m.MULTIWII)
+    b.run(until=lambda: b.session.board_rates is not None)
+    rates = dict(b.session.board_rates[1])
+    assert rates['rates.rc_rate'] == 1.0 and rates['rates.thr_mid'] == 0.5
+    ok, msg = b.ask('rates', dict(rates, **{'rates.roll_pitch_rate': 0.5,
+                                            'rates.dyn_thr_pid': 0.6}))
+    assert ok and 'board holds the new settings' in msg, msg
+    assert b.fw.rc_tuning == [100, 0, 50, 0, 60, 50, 0]
+    assert b.fw.pids['roll'].gains.dyn_thr_pid == 60
+    for name, value, words in (('rates.rc_expo', 1.2, 'outside 0…1 (MultiWiiConf\'s RC EXPO'),
+                               ('rates.thr_mid', 0.0, 'outside 0.01…1'),
+                               ('rates.rc_rate', 0.905, 'not a step')):
+        ok, msg = b.ask('rates', dict(rates, **{name: value}))
+        assert not ok and msg.startswith(f'{name}: ') and words in msg, msg
+    assert b.fw.rc_tuning == [100, 0, 50, 0, 60, 50, 0]
+    bf = Bench(m.BETAFLIGHT, arm_aux=1)
+    bf.run(until=lambda: bf.session.snapshot['ready'])
+    ok, msg = bf.ask('rates', {n: 0.5 for n in rates_mod.names()})
+    assert not ok and 'Betaflight' in msg
+
+
+def test_a_command_the_board_lacks_leaves_the_plan_once_and_frees_its_share():
+    b = Bench(m.BETAFLIGHT, arm_aux=1, servos=False)
+    b.run(until=lambda: b.session.snapshot['ready'])
+    b.run(6.0)
+    snap = b.session.snapshot
+    assert snap['unsupported'] == ['servo'] and 'servo' not in snap['planned']
+    warned = [t for _, t in b.out.logs if 'does not answer SERVO' in t]
+    assert len(warned) == 1 and 'left out of the poll plan' in warned[0]
+    assert b.session.client.poller.sent[m.SERVO] == 3  # three error replies, then never again
+    for item, hz in snap['planned'].items():
+        assert snap['rates'].get(item, 0.0) == pytest.approx(hz, rel=0.2), item
+    b.reboot()  # another board on the port may have servos: asked again
+    b.run(until=lambda: b.session.snapshot['ready'])
+    assert b.session.snapshot['unsupported'] == [] and m.SERVO in b.session.client.poller.commands

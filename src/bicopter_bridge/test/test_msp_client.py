@@ -245,3 +245,50 @@ def test_an_acknowledged_keep_alive_in_flight_keeps_the_parser_bound_tight():
     c.tick(0.01)
     assert m.SET_RAW_RC in [cmd for cmd, _, _ in c.poller.in_flight]
     assert c.payload_limit() == 24  # STATUS, the largest planned or awaited reply
+
+
+class Listener:
+    def __init__(self):
+        self.unsupported = []
+
+    def on_unsupported(self, cmd):
+        self.unsupported.append(cmd)
+
+
+def test_a_poll_answered_only_with_errors_leaves_the_plan_after_three():
+    wire = Wire()
+    heard = Listener()
+    c = ready(wire, rates={m.SERVO: 50, m.RAW_IMU: 50}, listener=heard)
+    t = 0.0
+    errors = 0
+    while t < 2.0:
+        t += 0.005
+        c.tick(t)
+        for f in wire.frames():
+            if f.cmd == m.SERVO:
+                errors += 1
+                feed(c, encode_v1(m.SERVO, b'', ERROR), now=t)
+            elif f.cmd == m.RAW_IMU:
+                feed(c, m.reply(m.RawImu()), now=t)
+    assert errors == 3 and heard.unsupported == [m.SERVO]
+    assert c.poller.unsupported == {m.SERVO} and m.SERVO not in c.poller.commands
+    c.set_rates({m.SERVO: 50, m.RAW_IMU: 100})  # a new plan keeps it out for this board
+    c.tick(t + 0.01)
+    assert m.SERVO not in c.poller.commands and m.RAW_IMU in c.poller.commands
+    c.on_connect(t)  # another board: asked again
+    assert m.SERVO in c.poller.commands and not c.poller.unsupported
+
+
+def test_an_answer_between_error_replies_starts_the_count_again():
+    wire = Wire()
+    heard = Listener()
+    c = ready(wire, rates={m.SERVO: 50}, listener=heard)
+    t = 0.0
+    replies = [encode_v1(m.SERVO, b'', ERROR)] * 2 + [m.reply(m.Servo())] + \
+        [encode_v1(m.SERVO, b'', ERROR)] * 2
+    while replies:
+        t += 0.005
+        c.tick(t)
+        if any(f.cmd == m.SERVO for f in wire.frames()):
+            feed(c, replies.pop(0), now=t)
+    assert heard.unsupported == [] and m.SERVO in c.poller.commands

@@ -3,7 +3,7 @@ GUI-unit tables it writes."""
 
 import pytest
 
-from bicopter_bridge.msp import gains, messages as m
+from bicopter_bridge.msp import gains, messages as m, rates
 from bicopter_bridge.msp.gain_write import GainWrite
 from bicopter_bridge.msp.timing import ReplyTiming
 
@@ -78,3 +78,43 @@ def test_tables_from_gui_values_per_dialect():
     table, reason = gains.table_with(bf, {n: 50 for n in gains.names()}, m.BETAFLIGHT)
     assert reason is None and len(table.gains) == 5 and table.axis('level', m.BETAFLIGHT) == (
         50, 50, 50)
+
+
+def test_each_dialect_refuses_gains_beyond_its_own_tools_with_the_limit_named():
+    assert gains.reasons({'roll.kp': 255}, m.BETAFLIGHT) == (
+        "roll.kp: 255 is above the limit: 0…250 (Betaflight's p_roll, PID_GAIN_MAX)")
+    assert gains.reasons({'roll.kp': 250, 'level.ki': 100}, m.BETAFLIGHT) is None
+    assert 'horizon_level_strength' in gains.reasons({'level.ki': 101}, m.BETAFLIGHT)
+    assert gains.reasons({'yaw.kd': 101}, m.MULTIWII) == (
+        'yaw.kd: 101 is above the limit: 0…100 (MultiWiiConf: its D box stops at 100)')
+    assert gains.reasons({'roll.ki': 0.251}, m.MULTIWII).startswith('roll.ki: 0.251 is above')
+    held = OLD.with_axis('yaw', (255, 30, 0))  # more than the GUI sets, held by the board
+    values = dict(gains.values_of(held, m.MULTIWII), **{'roll.kp': 4.0})
+    table, reason = gains.table_with(held, values, m.MULTIWII)
+    assert reason is None and table.axis('yaw') == (255, 30, 0)
+
+
+def test_rates_in_hundredths_within_the_configurators_ranges():
+    values = {f'rates.{n}': v for n, v in rates.DEFAULTS.items()}
+    tuning, reason = rates.tuning_with(m.RcTuning(), dict(values, **{'rates.yaw_rate': 0.4}))
+    assert reason is None and tuning == m.RcTuning(90, 65, 0, 40, 0, 50, 0)
+    assert rates.values_of(tuning)['rates.yaw_rate'] == pytest.approx(0.4)
+    assert rates.reasons({'rates.rc_rate': 2.51}).startswith(
+        "rates.rc_rate: 2.51 is outside 0…2.5 (MultiWiiConf's RC RATE")
+    assert 'divides by zero' in rates.reasons({'rates.thr_mid': 0.0})
+    assert 'uint8 wraps' in rates.reasons({'rates.dyn_thr_pid': 1.29})
+    held = m.RcTuning(90, 120, 0, 0, 0, 50, 0)  # an expo beyond the GUI's, held by the board
+    tuning, reason = rates.tuning_with(held, dict(rates.values_of(held), **{'rates.rc_rate': 1}))
+    assert reason is None and tuning.rc_expo8 == 120 and tuning.rc_rate8 == 100
+
+
+def test_a_settings_write_of_rc_tuning_names_its_messages():
+    g = GainWrite(m.RcTuning(100, 0, 0, 0, 0, 50, 0), 1.0, 0.5,
+                  names=('SET_RC_TUNING', 'RC_TUNING'))
+    g.on_ack(1.01)
+    g.on_readback(m.RcTuning(90, 65, 0, 0, 0, 50, 0), 1.02)
+    assert g.done and not g.ok and 'acknowledged SET_RC_TUNING but holds other settings' in \
+        g.message
+    g = GainWrite(m.RcTuning(), 1.0, 0.5, names=('SET_RC_TUNING', 'RC_TUNING'))
+    g.tick(1.6)
+    assert not g.ok and 'no answer to SET_RC_TUNING or RC_TUNING' in g.message

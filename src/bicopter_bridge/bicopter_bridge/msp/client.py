@@ -8,12 +8,20 @@ those only queue work under a lock, applied by the link thread at its next tick,
 once (``transact`` a ``concurrent.futures.Future``).
 
 Identification: IDENT (MultiWii) and API_VERSION + FC_VARIANT (Betaflight) are all asked; the one
-the board answers (the other gets ``$M!``) fixes the dialect unless it was given. A Betaflight
-board is also asked BOARD_INFO (its identifier tells the simulator, whose accelerometer has its
-own scale). Then the PID table is read (asked again every :data:`PID_RETRY` s until it
-arrives: a lost reply must not leave the session without a table) and polling starts. A new
-connection forgets everything about the previous board (PID table, identity, round trips) before
-anything can use it.
+the board answers (the other gets ``$M!``) fixes the dialect unless it was given. A board that
+answers API_VERSION is Betaflight only when its FC_VARIANT is ``BTFL``: any other variant (iNav's
+``INAV``, or none) is refused at once (state :data:`UNSUPPORTED`, :attr:`BoardClient.refusal`
+says what was found and the dialects spoken), since its messages are not Betaflight's. A
+Betaflight board is also asked BOARD_INFO (its identifier tells the simulator, whose
+accelerometer has its own scale). Then the PID table is read, and once it is in, on MultiWii the
+RC tuning (each asked again every :data:`PID_RETRY` s until it arrives: a lost reply must not
+leave the session without a table; a board that answers RC_TUNING with ``$M!`` is not asked
+again); polling starts with the PID read. A new connection forgets everything about the previous
+board (PID table, identity, round trips, commands it lacked) before anything can use it.
+
+A polled command the board answers with :data:`~.plan.UNSUPPORTED_AFTER` error replies in a row
+leaves the plan (:meth:`.plan.Poller.on_error`); the listener's ``on_unsupported(cmd)`` hears it
+once.
 
 Each pass sends, in this order: the SET_RAW_RC keep-alive when due (on its own cadence, never
 behind polls), queued transactions, then polls up to ``max_in_flight`` outstanding, RAW_IMU
@@ -37,6 +45,11 @@ PID_RETRY = 1.0
 DISCONNECTED = 'disconnected'
 IDENTIFYING = 'identifying'
 READY = 'ready'
+UNSUPPORTED = 'unsupported'
+#: FC_VARIANT of the one API_VERSION dialect spoken.
+BETAFLIGHT_VARIANT = 'BTFL'
+SPOKEN = ('MultiWii 2.4 (answers IDENT) and Betaflight (FC_VARIANT BTFL); iNav and other '
+          'variants are not read: their messages are not Betaflight\'s')
 
 
 _HANDSHAKE = (m.IDENT, m.API_VERSION, m.FC_VARIANT, m.BOARD_INFO)
@@ -62,6 +75,9 @@ class BoardInfo:
     board: object = None
 
     def describe(self):
+        if self.dialect == UNSUPPORTED:
+            api = f' API {self.api.major}.{self.api.minor}' if self.api is not None else ''
+            return f'{self.variant or "no FC_VARIANT"}{api} (unsupported)'
         if self.dialect == m.MULTIWII and self.ident is not None:
             v = self.ident.version
             return f'MultiWii {v // 100}.{v % 100} multitype {self.ident.multitype}'
@@ -111,6 +127,10 @@ class BoardClient:
         self.state = DISCONNECTED
         self.info = None
         self.pid = None
+        self.rc_tuning = None  # MultiWii's RC_TUNING as last read
+        self.refusal = ''  # why an identified board is not spoken to (state UNSUPPORTED)
+        self._tuning_next = 0.0
+        self._tuning_refused = False
         self._lock = threading.Lock()
         self._queue = []
         self._new_rates = None
@@ -131,7 +151,9 @@ class BoardClient:
 
     @property
     def dialect(self):
-        if self.info is not None:
+        """The board's dialect; before identification, and for a board refused, the one asked
+        for (MultiWii's when ``auto``), whose limits and tables apply meanwhile."""
+        if self.info is not None and self.info.dialect != UNSUPPORTED:
             return self.info.dialect
         return m.MULTIWII if self.requested_dialect == 'auto' else self.requested_dialect
 
@@ -189,6 +211,9 @@ class BoardClient:
         self.timing.reset()
         self.info = None
         self.pid = None
+        self.rc_tuning = None
+        self.refusal = ''
+        self._tuning_refused = False
         self._rc_last = None
         self.rc_gap_max = self.rc_gap_window = 0.0
         self._hs_answers = {}
@@ -205,6 +230,7 @@ class BoardClient:
                 txn.future.set_exception(ConnectionError('link lost'))
         self.poller.reset()
         self.pid = None
+        self.rc_tuning = None
         self._set_state(DISCONNECTED)
 
     def tick(self, now):
@@ -214,6 +240,9 @@ class BoardClient:
             self._handshake(now)
         if self.state == READY and self.pid is None and now >= self._pid_next:
             self._read_pid(now)
+        if self.state == READY and self.dialect == m.MULTIWII and self.pid is not None and \
+                self.rc_tuning is None and not self._tuning_refused and now >= self._tuning_next:
+            self._read_rc_tuning(now)
         with self._lock:
             queue, self._queue = self._queue, []
             rc = self._rc
@@ -260,7 +289,8 @@ class BoardClient:
         if self.state != READY:
             return m.MAX_REPLY[m.BETAFLIGHT]
         cmds = ({c for c, _, _ in self.poller.in_flight} | set(self.poller.commands) |
-                {t.expect for t in self._pending} | {m.PID})
+                {t.expect for t in self._pending} | {m.PID} |
+                ({m.RC_TUNING} if self.dialect == m.MULTIWII else set()))
         return reply_limit(cmds, self.dialect)
 
     def on_frames(self, frames, now):
@@ -320,8 +350,14 @@ class BoardClient:
             if txn is not None:
                 txn.future.set_exception(MspRefused(
                     f'board refused {m.NAMES.get(f.cmd, f.cmd)} (error reply)'))
+            elif sent is not None and self.poller.on_error(f.cmd):
+                cb = getattr(self.listener, 'on_unsupported', None)
+                if cb is not None:
+                    cb(f.cmd)
             return
         self.n['replies'] += 1
+        if sent is not None:
+            self.poller.on_ok(f.cmd)
         stamp = now if sent is None else self.timing.on_reply(sent, now)
         if txn is not None:
             txn.future.set_result(f)
@@ -343,6 +379,8 @@ class BoardClient:
             return
         if isinstance(msg, m.Pid):
             self.pid = msg
+        elif isinstance(msg, m.RcTuning):
+            self.rc_tuning = msg
         cb = getattr(self.listener, 'on_message', None)
         if cb is not None:
             cb(msg, now, stamp)
@@ -360,14 +398,16 @@ class BoardClient:
                 variant = self._hs_answers.get(m.FC_VARIANT)
                 if variant is None and self.requested_dialect != m.MULTIWII:
                     return  # wait for FC_VARIANT
+                name = ('' if variant is None or variant.is_error
+                        else m.FcVariant.from_payload(variant.payload).identifier)
+                if name != BETAFLIGHT_VARIANT:
+                    return self._refuse(m.ApiVersion.from_payload(api.payload), name)
                 if f.cmd == m.FC_VARIANT or (f.cmd == m.API_VERSION and variant is not None):
                     self._send(m.request(m.BOARD_INFO))
                     return  # wait for BOARD_INFO (or its error reply)
                 board = self._hs_answers.get(m.BOARD_INFO)
                 if board is None:
                     return
-                name = ('' if variant is None or variant.is_error
-                        else m.FcVariant.from_payload(variant.payload).identifier)
                 self.info = BoardInfo(m.BETAFLIGHT, api=m.ApiVersion.from_payload(api.payload),
                                       variant=name, board=None if board.is_error else
                                       m.BoardInfo.from_payload(board.payload))
@@ -386,7 +426,23 @@ class BoardClient:
         self._set_state(READY)
         self._read_pid(now)
 
+    def _refuse(self, api, variant):
+        """An API_VERSION board that is not Betaflight: identified, never spoken to."""
+        found = (f'FC_VARIANT {variant!r}' if variant else 'no FC_VARIANT (error reply)')
+        self.info = BoardInfo(UNSUPPORTED, api=api, variant=variant)
+        self.refusal = (f'board answers MSP API {api.major}.{api.minor} with {found}: not a '
+                        f'dialect the bridge speaks, which are {SPOKEN}')
+        self._set_state(UNSUPPORTED)
+
     def _read_pid(self, now):
         self.n['pid_reads'] += 1
         self._pid_next = now + PID_RETRY
         self.transact(m.PID, timeout=0.5)
+
+    def _read_rc_tuning(self, now):
+        self._tuning_next = now + PID_RETRY
+        self.transact(m.RC_TUNING, timeout=0.5).add_done_callback(self._rc_tuning_answer)
+
+    def _rc_tuning_answer(self, fut):
+        if isinstance(fut.exception(), MspRefused):
+            self._tuning_refused = True  # a build without RC_TUNING: never asked again

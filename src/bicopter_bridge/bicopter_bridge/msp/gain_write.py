@@ -1,4 +1,5 @@
-"""One gain write: SET_PID, its acknowledgement and the PID read-back. ROS-free, time passed in.
+"""One settings write: SET_PID (or SET_RC_TUNING), its acknowledgement and the read-back. ROS-free,
+time passed in.
 
 The board's answers decide the outcome; the session feeds them in and, while a write is open,
 holds its telemetry polls so the two frames do not queue behind them (on Betaflight every queued
@@ -19,11 +20,14 @@ The wait (``timeout``) is chosen by the caller from the measured reply latency
 
 class GainWrite:
     """The state of one SET_PID + PID transaction, started at ``now`` for ``table``
-    (:class:`~.messages.Pid`), with ``timeout`` s for both answers. ``token`` is the caller's."""
+    (:class:`~.messages.Pid`), with ``timeout`` s for both answers. ``token`` is the caller's.
+    ``names``: the write and the read-back as messages name them (SET_RC_TUNING and RC_TUNING for
+    an :class:`~.messages.RcTuning`)."""
 
-    def __init__(self, table, now, timeout, token=None):
+    def __init__(self, table, now, timeout, token=None, names=('SET_PID', 'PID')):
         self.table = table
         self.token = token
+        self.set_name, self.get_name = names
         self.started = now
         self.deadline = now + timeout
         self.timeout = timeout
@@ -43,25 +47,35 @@ class GainWrite:
             self.ack_latency = now - self.started
 
     def on_refused(self, now):
-        """SET_PID got an error reply."""
-        self._end(False, 'board refused SET_PID (error reply: it does not take gains over MSP)')
+        """The write got an error reply."""
+        self._end(False, f'board refused {self.set_name} (error reply: it does not take it over '
+                         f'MSP)')
 
     def on_readback(self, pid, now):
-        """The PID table read after the write."""
+        """The table read after the write (a :class:`~.messages.Pid` or an
+        :class:`~.messages.RcTuning`)."""
         if self.done:
             return
         self.readback = pid
         self.readback_latency = now - self.started
         timing = self._timing()
-        if pid.gains == self.table.gains:
-            self._end(True, f'board holds the new gains ({timing})')
-        else:
+        acked = f'acknowledged {self.set_name} but ' if self.acked else ''
+        if pid.to_payload() == self.table.to_payload():
+            self._end(True, f'board holds the new {self._what} ({timing})')
+        elif hasattr(pid, 'gains'):
             diff = [(i, a, b) for i, (a, b) in enumerate(zip(self.table.gains, pid.gains))
                     if a != b]
             i, sent, back = diff[0] if diff else (0, (), ())
-            acked = 'acknowledged SET_PID but ' if self.acked else ''
             self._end(False, f'board {acked}holds other gains: row {i} read back {back}, sent '
                              f'{sent} ({timing})')
+        else:
+            self._end(False, f'board {acked}holds other settings: read back '
+                             f'{tuple(pid.to_payload())}, sent {tuple(self.table.to_payload())} '
+                             f'({timing})')
+
+    @property
+    def _what(self):
+        return 'gains' if hasattr(self.table, 'gains') else 'settings'
 
     def on_lost(self, now):
         """The link went down before the transaction ended."""
@@ -69,11 +83,11 @@ class GainWrite:
             return
         if self.acked:
             self.reread = True
-            self._end(True, f'board acknowledged SET_PID after {1e3 * self.ack_latency:.0f} ms; '
-                            f'the link was lost before the read-back, the gains are read again '
-                            f'on reconnect')
+            self._end(True, f'board acknowledged {self.set_name} after '
+                            f'{1e3 * self.ack_latency:.0f} ms; the link was lost before the '
+                            f'read-back, the {self._what} are read again on reconnect')
         else:
-            self._end(False, 'link lost before the board answered SET_PID')
+            self._end(False, f'link lost before the board answered {self.set_name}')
 
     def tick(self, now):
         """Apply the deadline."""
@@ -81,12 +95,13 @@ class GainWrite:
             return
         self.reread = True
         if self.acked:
-            self._end(True, f'board acknowledged SET_PID after {1e3 * self.ack_latency:.0f} ms; '
-                            f'no PID read-back within {self.timeout:.2f} s, the gains are read '
-                            f'again')
+            self._end(True, f'board acknowledged {self.set_name} after '
+                            f'{1e3 * self.ack_latency:.0f} ms; no {self.get_name} read-back within '
+                            f'{self.timeout:.2f} s, the {self._what} are read again')
         else:
-            self._end(False, f'no answer to SET_PID or PID within {self.timeout:.2f} s (the gains '
-                             f'are read again to see what the board holds)')
+            self._end(False, f'no answer to {self.set_name} or {self.get_name} within '
+                             f'{self.timeout:.2f} s (the {self._what} are read again to see what '
+                             f'the board holds)')
 
     def _timing(self):
         ack = (f'acknowledged after {1e3 * self.ack_latency:.0f} ms' if self.acked

@@ -16,7 +16,7 @@ its own named plans, sized to leave a margin.
 
 from .messages import (ALTITUDE, ANALOG, API_VERSION, ATTITUDE, BETAFLIGHT, BOARD_INFO,
                        FC_VARIANT, FC_VERSION, IDENT, MAX_REPLY, MOTOR, MULTIWII, PID, RAW_IMU,
-                       RC, SERVO, SET_RAW_RC, STATUS, STATUS_EX)
+                       RC, RC_TUNING, SERVO, SET_RAW_RC, STATUS, STATUS_EX)
 
 V1_OVERHEAD = 6
 
@@ -26,7 +26,7 @@ V1_OVERHEAD = 6
 #: commands (200–255) are empty.
 REPLY_PAYLOAD = {
     MULTIWII: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 7, MOTOR: 16, SERVO: 16, RC: 16,
-               STATUS: 11, PID: 30, IDENT: 7},
+               STATUS: 11, PID: 30, IDENT: 7, RC_TUNING: 7},
     BETAFLIGHT: {RAW_IMU: 18, ATTITUDE: 6, ALTITUDE: 6, ANALOG: 9, MOTOR: 16, SERVO: 16, RC: 36,
                  STATUS: 24, STATUS_EX: 24, PID: 15, API_VERSION: 3, FC_VARIANT: 4,
                  FC_VERSION: 3, BOARD_INFO: 57},
@@ -155,6 +155,10 @@ def reply_limit(cmds, dialect):
 #: telemetry. (The RC keep-alive comes before all of them.)
 FIRST = (RAW_IMU, STATUS)
 _RANK = {cmd: i for i, cmd in enumerate(FIRST)}
+#: Error replies in a row after which a polled command is one the board does not have (a build
+#: without servos answers SERVO with ``$M!``): it leaves the plan. A few, not one, so that a reply
+#: corrupted into an error frame does not drop an item the board has.
+UNSUPPORTED_AFTER = 3
 
 
 class Poller:
@@ -178,7 +182,9 @@ class Poller:
     pace instead of a queue of ever older frames, and a lost acknowledgement delays the next
     frame by one period at most. A late item is sent as soon as a slot is free and never sent
     twice to catch up. While :attr:`hold` is set (a gain transaction owns the link) no poll is
-    sent; the keep-alive still is.
+    sent; the keep-alive still is. A command answered with :data:`UNSUPPORTED_AFTER` error replies
+    in a row leaves the plan for this board (:attr:`unsupported`; :meth:`reset` forgets it): its
+    slots and bytes go to the others.
     """
 
     def __init__(self, rates, max_in_flight=2, reply_timeout=0.1, rc_hz=0.0, rc_acked=False):
@@ -191,12 +197,18 @@ class Poller:
         self.sent = {}
         self.received = {}
         self.timeouts = {}
+        self.unsupported = set()
+        self._errors = {}  # error replies in a row, per command
+        self._dropped_hz = {}  # plan rate of each unsupported command, back on reset
         self._rc_next = 0.0
         self.set_rates(rates)
 
     def set_rates(self, rates):
-        """A new plan ``{cmd: Hz}``; counters of known commands are kept."""
-        self._period = {cmd: 1.0 / hz for cmd, hz in rates.items() if hz > 0}
+        """A new plan ``{cmd: Hz}`` (commands the board lacks stay out); counters of known
+        commands are kept."""
+        live = {cmd: hz for cmd, hz in rates.items() if hz > 0}
+        self._dropped_hz = {cmd: live.pop(cmd) for cmd in self.unsupported if cmd in live}
+        self._period = {cmd: 1.0 / hz for cmd, hz in live.items()}
         self._due = dict.fromkeys(self._period, 0.0)
         for cmd in self._period:
             for counter in (self.sent, self.received, self.timeouts):
@@ -208,12 +220,17 @@ class Poller:
         return tuple(self._period)
 
     def reset(self):
-        """Forget requests in flight (after a reconnect)."""
+        """Forget requests in flight and the commands the board lacked (after a reconnect: it
+        may be another board)."""
         self.in_flight.clear()
         self.hold = False
         self._rc_next = 0.0
-        for cmd in self._due:
-            self._due[cmd] = 0.0
+        self._errors.clear()
+        for cmd, hz in self._dropped_hz.items():
+            self._period[cmd] = 1.0 / hz
+        self._dropped_hz = {}
+        self.unsupported.clear()
+        self._due = dict.fromkeys(self._period, 0.0)
 
     def expire(self, now):
         """Drop requests older than the reply timeout; return their commands."""
@@ -277,3 +294,19 @@ class Poller:
                     self.received[c] += 1
                 return sent
         return None
+
+    def on_ok(self, cmd):
+        """A poll of ``cmd`` was answered (not with an error): its error count starts again."""
+        self._errors.pop(cmd, None)
+
+    def on_error(self, cmd):
+        """A poll of ``cmd`` got an error reply; True when that makes it unsupported (once)."""
+        if cmd not in self._period:
+            return False
+        self._errors[cmd] = self._errors.get(cmd, 0) + 1
+        if self._errors[cmd] < UNSUPPORTED_AFTER:
+            return False
+        self.unsupported.add(cmd)
+        self._dropped_hz[cmd] = 1.0 / self._period.pop(cmd)
+        self._due.pop(cmd, None)
+        return True
