@@ -267,7 +267,7 @@ class SerialBridge(Node):
     def _config(self):
         p = self.params
         fields = Config.__dataclass_fields__
-        cfg = Config(**{k: p[k] for k in fields if k not in ('custom', 'gains')})
+        cfg = Config(**{k: p[k] for k in fields if k not in ('custom', 'gains', 'rates')})
         cfg.custom = {item: p[f'poll.{item}'] for item in POLLABLE}
         cfg.gains = {n: p[n] for n in gains_mod.names()}
         cfg.rates = {n: p[n] for n in rates_mod.names()}

@@ -82,6 +82,14 @@ def test_telemetry_gains_and_arming(ros_graph, tmp_path):  # noqa: F811
     assert got == {'roll.kp': pytest.approx(4.0), 'yaw.ki': pytest.approx(0.05)}
     [(ok, reason)] = probe.set_parameters('serial_bridge', {'roll.kp': 3.33})
     assert not ok and 'step' in reason
+    [(ok, reason)] = probe.set_parameters('serial_bridge', {'roll.kp': 25.5})
+    assert not ok and 'roll.kp: 25.5 is above the limit: 0…20 (MultiWiiConf' in reason, reason
+    # the RC tuning: mirrored (the board's 1.00 / 0), written with SET_RC_TUNING and read back
+    probe.wait_until(lambda: probe.get_parameters('serial_bridge', ['rates.rc_rate']) ==
+                     {'rates.rc_rate': pytest.approx(1.0)}, 30.0, 'the board rates mirrored')
+    assert probe.set_parameters('serial_bridge', {'rates.roll_pitch_rate': 0.5}) == [(True, '')]
+    [(ok, reason)] = probe.set_parameters('serial_bridge', {'rates.rc_expo': 1.2})
+    assert not ok and 'above its maximum 1' in reason and 'RC EXPO' in reason, reason
 
     # arming through RC sticks, as the MultiWii GUI's user would with a transmitter; the board
     # refuses while it calibrates its gyro after power-up, so ask until it arms
@@ -268,3 +276,102 @@ def test_arming_never_comes_back_after_board_restarts(ros_graph):  # noqa: F811
                                'ten arm-kill-restart rounds of both dialects')
     for c in chains:
         print(f'{c.dialect}: {len(c.answers)} arm calls for {c.ROUNDS} arms')
+
+
+def test_a_board_without_servos_leaves_them_out_and_telemetry_stays_ok(ros_graph):  # noqa: F811
+    """A Betaflight build without servos answers SERVO with ``$M!``: after three such replies the
+    bridge stops asking, says so once in its log, and ``telemetry`` is OK (not WARN "below plan:
+    servo") with the item named."""
+    port = free_port()
+    ros_graph.start('bicopter_bridge', 'virtual_board', '--tcp', str(port), '--dialect',
+                    'betaflight', '--arm-aux', '1', '--no-servos')
+    bridge = ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p',
+                             f'port:=socket://127.0.0.1:{port}')
+    probe = ros_graph.probe
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+
+    def telemetry_ok():
+        s = status(diags, 'telemetry')
+        return s is not None and s.level == DiagnosticStatus.OK and 'servo' in s.message
+    probe.wait_until(telemetry_ok, 120.0, 'telemetry OK with servo left out')
+    s = status(diags, 'telemetry')
+    values = {kv.key: kv.value for kv in s.values}
+    assert values['unsupported'] == 'servo' and 'servo_planned_hz' not in values, values
+    assert s.message == 'at plan; not answered by this board, left out: servo'
+    n = len(diags)
+    probe.wait_until(lambda: len(diags) >= n + 3, 60.0, 'three more diagnostics')
+    assert level(diags, 'telemetry') == DiagnosticStatus.OK
+    assert bridge.output().count('board does not answer SERVO') == 1, bridge.output()
+
+
+class CaptureBoard:
+    """A TCP board on 127.0.0.1 answering each request with the reply a capture holds for its
+    command (``$M!`` for the rest): an iNav SITL as the bridge sees it."""
+
+    def __init__(self, directory):
+        import json
+        import socket
+        import threading
+        from bicopter_bridge.msp.codec import encode_v1, ERROR
+        self.replies = {}
+        for line in (directory / 'frames.jsonl').read_text().splitlines():
+            rec = json.loads(line)
+            if rec['dir'] == 'from_board' and rec['phase'] != 'errors':
+                self.replies.setdefault(rec['cmd'], bytes.fromhex(rec['hex']))
+        self._error = lambda cmd: encode_v1(cmd, b'', ERROR)
+        self.server = socket.create_server(('127.0.0.1', 0))
+        self.port = self.server.getsockname()[1]
+        self.server.settimeout(0.2)
+        self.running = True
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        import socket
+        while self.running:
+            try:
+                conn, _ = self.server.accept()
+            except socket.timeout:
+                continue
+            parser = StreamParser(timeout=None)
+            conn.settimeout(0.2)
+            with conn:
+                while self.running:
+                    try:
+                        data = conn.recv(4096)
+                    except socket.timeout:
+                        continue
+                    if not data:
+                        break
+                    for f in parser.feed(data, 0.0):
+                        conn.sendall(self.replies.get(f.cmd) or self._error(f.cmd))
+
+    def close(self):
+        self.running = False
+        self.thread.join(5)
+        self.server.close()
+
+
+def test_an_inav_board_is_refused_at_connect_in_one_line(ros_graph):  # noqa: F811
+    """Against a board answering as the iNav 9.1.0 capture does, the bridge names what it found
+    and the dialects it speaks, once, and ``protocol`` on /diagnostics is ERROR with that line;
+    it polls nothing and sends no RC."""
+    from pathlib import Path
+    board = CaptureBoard(Path(__file__).parent / 'data' / 'inav_9.1.0_sitl')
+    try:
+        bridge = ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p',
+                                 f'port:=socket://127.0.0.1:{board.port}')
+        probe = ros_graph.probe
+        diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
+        probe.wait_until(lambda: level(diags, 'protocol') == DiagnosticStatus.ERROR and
+                         'INAV' in status(diags, 'protocol').message, 120.0,
+                         'the refusal on /diagnostics')
+        line = status(diags, 'protocol').message
+        assert "FC_VARIANT 'INAV'" in line and 'MultiWii 2.4' in line and 'BTFL' in line
+        n = len(diags)
+        probe.wait_until(lambda: len(diags) >= n + 3, 60.0, 'three more diagnostics')
+        logged = [x for x in bridge.output().splitlines() if "FC_VARIANT 'INAV'" in x]
+        assert len(logged) == 1 and '[WARN]' in logged[0], bridge.output()
+        assert level(diags, 'telemetry') == DiagnosticStatus.STALE
+    finally:
+        board.close()
