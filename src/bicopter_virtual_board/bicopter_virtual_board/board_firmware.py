@@ -2,11 +2,12 @@
 
 Two layers:
 
-- :class:`FlightLoop` is ``loop()`` of MultiWii.cpp for BI in angle mode on the firmware's integer
-  state: the RC block's timing (``(int16_t)(t − rcTime) > 0``, then ``rcTime = t + 20000``: every
-  8 loops at 2 800 µs) and its I-term reset at low throttle, ``getEstimatedAttitude``
-  (``bicopter_estimation.multiwii.MultiWiiIMU``), ``annexCode``'s ``rcCommand`` (RC rate/expo
-  and the ``lookupThrottleRC`` curve), ``PID_CONTROLLER 1`` (``bicopter_control.pid.
+- :class:`FlightLoop` is ``loop()`` of MultiWii.cpp for BI (angle, horizon or acro mode) on the
+  firmware's integer state: the RC block's timing (``(int16_t)(t − rcTime) > 0``, then
+  ``rcTime = t + 20000``: every 8 loops at 2 800 µs), its I-term reset at low throttle and its
+  mode switching, ``getEstimatedAttitude`` (``bicopter_estimation.multiwii.MultiWiiIMU``),
+  ``annexCode``'s ``rcCommand`` (RC rate/expo and the ``lookupThrottleRC`` curve) and
+  ``dynP8``/``dynD8`` (``rollPitchRate``, TPA), ``PID_CONTROLLER 1`` (``bicopter_control.pid.
   MultiWiiAnglePid``) and the BI ``mixTable`` (``bicopter_control.mixer.mix_multiwii_int``). The
   caller hands it ``rcData`` and the sensor values; ``tests/test_multiwii_conformance.py`` drives
   it with the golden firmware outputs' inputs and requires every output, every cycle, to match.
@@ -17,7 +18,8 @@ Two layers:
   layout of ``bicopter_estimation.multiwii``); ``GYRO_Common`` calibrates the gyro (512 reads,
   ``(Σ + 256) >> 9``, reads zeroed meanwhile) and limits each read to ±800 of the previous one;
   ``computeRC`` takes the MSP override (``rcSerial``/``rcSerialCount``); stick arming and
-  disarming; servos are written while armed or once calibration is over (``writeServos``).
+  disarming; the mode boxes (``conf.activate`` against ``auxState``) switch angle and horizon mode;
+  servos are written while armed or once calibration is over (``writeServos``).
 
 ``computeIMU`` reads the gyro twice per loop, ≥ 650 µs apart: the estimator uses the previous
 loop's second read (``gyroADC``), the PID ``gyroData`` = (r1 + r2 + (r1 + r2)ₖ₋₁ >> 1) / 3
@@ -27,8 +29,9 @@ reads of a loop return that reading (r1 = r2; on the hardware they are 650 µs a
 the motion and noise in between). What the PID sees is then (2·rₖ + rₖ₋₁) / 3, the IMU rₖ₋₁.
 
 Simplifications, stated: there is no receiver, so when the MSP override lapses the sticks read
-centred with throttle at 1000 µs; angle mode is always on (as with the ANGLE box permanently
-active); no barometer, magnetometer or GPS; no accelerometer calibration (zero offsets).
+centred with throttle at 1000 µs; arming is stick arming or ``arm_aux`` (MSP_SET_BOX sets only
+the mode boxes); the MAG box is listed but has no effect; no barometer, magnetometer or GPS; no
+accelerometer calibration (zero offsets).
 """
 
 import json
@@ -48,12 +51,29 @@ GYRO_CALIBRATION_READS = 512
 DEFAULT_PID = ((33, 30, 23), (33, 30, 23), (68, 45, 0), (64, 25, 24), (11, 0, 0), (20, 8, 45),
                (14, 20, 80), (90, 10, 100), (40, 0, 0), (0, 0, 0))
 
-BOXARM = 0
-BOXANGLE = 1
+#: The boxes of a BI build with an accelerometer and no barometer (MultiWii.cpp ``boxnames``,
+#: ``boxids``; types.h ``enum box``): their STATUS bits and ``conf.activate`` slots, in order.
+BOX_NAMES = ('ARM', 'ANGLE', 'HORIZON', 'MAG')
+BOX_IDS = (0, 1, 2, 5)
+BOXARM, BOXANGLE, BOXHORIZON, BOXMAG = range(4)
+#: A box active whatever the four AUX channels read: every low/mid/high bit of each.
+EVERY_AUX_STATE = 0x0FFF
+#: ``--flight-mode`` → the box made active with :data:`EVERY_AUX_STATE` (acro: none).
+FLIGHT_MODE_BOX = {'angle': BOXANGLE, 'horizon': BOXHORIZON, 'acro': None}
 #: IDENT capability bits: DYNBAL << 2.
 CAP_DYNBAL = 1 << 2
 
 _LO, _CE, _HI = 1, 3, 2
+
+
+def aux_state(rc_data):
+    """The RC block's ``auxState``: for AUX1…4, bit 3i below 1300 µs, 3i+1 strictly between 1300
+    and 1700, 3i+2 above 1700 (a channel at exactly 1300 or 1700 sets none)."""
+    state = 0
+    for i in range(4):
+        v = rc_data[4 + i]
+        state |= (v < 1300) << 3 * i | (1300 < v < 1700) << 3 * i + 1 | (v > 1700) << 3 * i + 2
+    return state
 
 
 def _stick(v):
@@ -61,68 +81,103 @@ def _stick(v):
     return (0x2 if v > MINCHECK else 0) | (0x1 if v < MAXCHECK else 0)
 
 
+def _u16(v):
+    return v & 0xFFFF
+
+
 def pitch_roll_lookup(rc_rate8, rc_expo8):
-    """``lookupPitchRollRC[5]`` (EEPROM.cpp ``readEEPROM``): the roll/pitch stick curve."""
-    return [(1526 + rc_expo8 * (i * i - 15)) * i * rc_rate8 // 1192 for i in range(5)]
+    """``lookupPitchRollRC[5]`` (EEPROM.cpp ``readEEPROM``): the roll/pitch stick curve,
+    ``(1526 + rcExpo8·(i² − 15))·i·rcRate8 / 1192`` with C's division (toward zero: an
+    ``rcExpo8`` above 109 makes the second point negative, and C rounds it up, not down)."""
+    return [int16(cdiv((1526 + rc_expo8 * (i * i - 15)) * i * rc_rate8, 1192)) for i in range(5)]
 
 
 def throttle_lookup(thr_mid8, thr_expo8, minthrottle, maxthrottle):
-    """``lookupThrottleRC[11]`` (EEPROM.cpp ``readEEPROM``): the throttle curve, µs.
+    """``lookupThrottleRC[11]`` (EEPROM.cpp ``readEEPROM``): the throttle curve, µs, in the
+    firmware's types: ``int8_t tmp = 10·i − thrMid8``, ``uint8_t y``, the point stored into a
+    ``uint16_t`` (a ``thrExpo8`` above 100 can make it negative: it wraps to near 65536, as on the
+    board), then scaled to MINTHROTTLE…MAXTHROTTLE in ``uint32_t``.
 
-    ``thr_mid8`` must lie in 1…99 (the firmware divides by it and by 100 − it)."""
-    if not 0 < thr_mid8 < 100:
-        raise ValueError(f'thr_mid8 must be 1…99, not {thr_mid8}')
+    ``thr_mid8`` 0 divides by zero at the first point (``y = thrMid8``): refused (ValueError)."""
+    if not 0 < thr_mid8 < 256:
+        raise ValueError(f'thr_mid8 must be 1…255, not {thr_mid8} (0 divides by zero in '
+                         f'readEEPROM\'s throttle curve)')
     out = []
     for i in range(11):
-        tmp = 10 * i - thr_mid8
-        y = 100 - thr_mid8 if tmp > 0 else thr_mid8
-        v = 100 * thr_mid8 + tmp * (cdiv(thr_expo8 * tmp * tmp, y * y) + 100 - thr_expo8)
-        out.append(minthrottle + ((maxthrottle - minthrottle) & 0xFFFF) * v // 10000)
+        tmp = ((10 * i - thr_mid8 + 128) & 0xFF) - 128
+        y = (100 - thr_mid8) & 0xFF if tmp > 0 else thr_mid8
+        v = _u16(100 * thr_mid8 + tmp * (cdiv(thr_expo8 * tmp * tmp, y * y) + 100 - thr_expo8))
+        out.append(_u16(minthrottle + _u16(maxthrottle - minthrottle) * v // 10000))
     return out
+
+
+def stick_deflection(rc_data, axis):
+    """``annexCode``'s ``tmp = min(|rcData[axis] − MIDRC|, 500)`` (µs of stick, 0…500)."""
+    return min(abs(int16(rc_data[axis] - MIDRC)), 500)
 
 
 def rc_commands(rc_data, roll_pitch_curve, throttle_curve):
     """``annexCode``'s ``rcCommand[4]`` from ``rcData``: roll and pitch through the RC rate/expo
     curve (±500 → ±lookup), yaw ``±min(|yaw − 1500|, 500)``, throttle through the throttle curve
-    over MINCHECK…2000 on a 0…2559 scale."""
+    over MINCHECK…2000 on a 0…2559 scale.
+
+    The interpolations are AVR's: ``tmp`` and the curves' differences are 16-bit ``unsigned``,
+    so their products wrap above 65535 and a falling segment (``rcExpo8`` above 109,
+    ``thrExpo8`` above 100) adds its difference modulo 65536, as the board does (a host build
+    with a 32-bit ``int`` would not)."""
     out = [0, 0, 0, 0]
     for axis in (0, 1, 2):
-        tmp = min(abs(rc_data[axis] - MIDRC), 500)
+        tmp = stick_deflection(rc_data, axis)
         if axis < 2:
             i = tmp >> 7
             lo = roll_pitch_curve[i]
-            tmp = lo + (((tmp - (i << 7)) * (roll_pitch_curve[i + 1] - lo)) >> 7)
-        out[axis] = -tmp if rc_data[axis] < MIDRC else tmp
+            tmp = int16(lo + (_u16((tmp - (i << 7)) * _u16(roll_pitch_curve[i + 1] - lo)) >> 7))
+        out[axis] = int16(-tmp) if rc_data[axis] < MIDRC else tmp
     tmp = min(max(rc_data[3], MINCHECK), 2000)
     tmp = (tmp - MINCHECK) * 2559 // (2000 - MINCHECK)
     i = tmp // 256
     lo = throttle_curve[i]
-    out[3] = lo + (tmp - i * 256) * (throttle_curve[i + 1] - lo) // 256
+    out[3] = int16(_u16(lo + _u16((tmp - i * 256) * _u16(throttle_curve[i + 1] - lo)) // 256))
     return out
 
 
+#: ``conf.rcRate8`` … ``conf.thrExpo8`` in MSP_RC_TUNING's order.
+RC_TUNING_FIELDS = ('rc_rate8', 'rc_expo8', 'roll_pitch_rate', 'yaw_rate', 'dyn_thr_pid',
+                    'thr_mid8', 'thr_expo8')
+
+
 class FlightLoop:
-    """``loop()`` of MultiWii 2.4 for BI in angle mode, from the RC block to ``mixTable``.
+    """``loop()`` of MultiWii 2.4 for BI, from the RC block to ``mixTable``, in angle, horizon or
+    acro mode.
 
     Per loop at ``t_us`` (the firmware's ``micros()``): :meth:`rc_due` says whether the RC block
     runs; if so the caller computes ``rcData`` (receiver, MSP, sticks) and hands it to
-    :meth:`rc_block`; then :meth:`step` with the accelerometer, the estimator's gyro
-    (``gyroADC``) and the PID's gyro (``gyroData``). State, all ints in the firmware's units:
-    ``rc_time`` (uint16), ``rc_data``, ``rc_command``, ``angle``, ``axis_pid``, ``motor[8]``,
-    ``servo[8]``, and the cores ``imu`` and ``pids``.
+    :meth:`rc_block` (and the mode boxes to :meth:`set_boxes`); then :meth:`step` with the
+    accelerometer, the estimator's gyro (``gyroADC``) and the PID's gyro (``gyroData``). State,
+    all ints in the firmware's units: ``rc_time`` (uint16), ``rc_data``, ``rc_command``,
+    ``angle``, ``axis_pid``, ``motor[8]``, ``servo[8]``, the mode flags ``angle_mode`` and
+    ``horizon_mode`` (``f.ANGLE_MODE``, ``f.HORIZON_MODE``), the EEPROM's ``rc_tuning`` bytes
+    (:data:`RC_TUNING_FIELDS`) and their curves, ``horizon_prop``, and the cores ``imu`` and
+    ``pids``.
     """
 
     def __init__(self, pid_table=DEFAULT_PID, rc_rate8=90, rc_expo8=65, thr_mid8=50, thr_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, directions=MULTIWII_DIRECTIONS):
+                 minthrottle=1150, maxthrottle=1850, directions=MULTIWII_DIRECTIONS,
+                 roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, angle_mode=True,
+                 horizon_mode=False):
         self.minthrottle = int(minthrottle)
         self.maxthrottle = int(maxthrottle)
         self.directions = tuple(directions)
-        self.roll_pitch_curve = pitch_roll_lookup(int(rc_rate8), int(rc_expo8))
-        self.throttle_curve = throttle_lookup(int(thr_mid8), int(thr_expo8), self.minthrottle,
-                                              self.maxthrottle)
+        self.rc_tuning = [int(v) & 0xFF for v in (rc_rate8, rc_expo8, roll_pitch_rate, yaw_rate,
+                                                  dyn_thr_pid, thr_mid8, thr_expo8)]
+        reason = self.read_eeprom()
+        if reason:
+            raise ValueError(reason)
         self.imu = MultiWiiIMU()
         self.pid_table = [list(r) for r in pid_table]
-        self.pids = {axis: MultiWiiAnglePid(axis, self._gains(axis))
+        self.angle_mode = bool(angle_mode)
+        self.horizon_mode = bool(horizon_mode)
+        self.pids = {axis: MultiWiiAnglePid(axis, self._gains(axis), mode=self.mode)
                      for axis in ('roll', 'pitch', 'yaw')}
         self.rc_time = 0
         self.previous_t = 0
@@ -130,20 +185,85 @@ class FlightLoop:
         self.rc_command = [0, 0, 0, 0]
         self.angle = (0, 0, 0)
         self.axis_pid = [0, 0, 0]
+        self.horizon_prop = 0
         self.motor = [MINCOMMAND] * 8
         self.servo = [1500, 1500, 1500, 1500, 1500, 1500, 1500, 1000]
+
+    @property
+    def mode(self):
+        """The PID's flight mode: 'horizon' while ``f.HORIZON_MODE``, else 'angle' while
+        ``f.ANGLE_MODE``, else 'acro' (MultiWii.cpp tests them in that order)."""
+        return 'horizon' if self.horizon_mode else 'angle' if self.angle_mode else 'acro'
 
     def _gains(self, axis):
         names = PID_AXES[MULTIWII]
         p8, i8, d8 = self.pid_table[names.index(axis)]
         lp, li, ld = self.pid_table[names.index('level')]
-        return MultiWiiGains(p8, i8, d8, lp, li, ld, 0, self.pid_table[names.index('mag')][0])
+        t = dict(zip(RC_TUNING_FIELDS, self.rc_tuning))
+        return MultiWiiGains(p8, i8, d8, lp, li, ld, t['dyn_thr_pid'],
+                             self.pid_table[names.index('mag')][0], t['roll_pitch_rate'],
+                             t['yaw_rate'])
 
     def set_pid(self, rows):
         """A new PID table (rows of P8, I8, D8, as :data:`DEFAULT_PID`), bumpless."""
         self.pid_table = [[int(v) & 0xFF for v in r] for r in rows[:len(DEFAULT_PID)]]
         for axis, core in self.pids.items():
             core.set_gains(self._gains(axis))
+
+    def set_rc_tuning(self, values):
+        """MSP_SET_RC_TUNING's seven bytes (:data:`RC_TUNING_FIELDS`) into ``conf``:
+        ``rollPitchRate``, ``yawRate`` and ``dynThrPID`` act from the next loop (the PID reads
+        them); the rate, expo and throttle curves are the lookups, recomputed only by
+        :meth:`read_eeprom` (the firmware's ``readEEPROM``, after an EEPROM write)."""
+        self.rc_tuning = [int(v) & 0xFF for v in values[:len(RC_TUNING_FIELDS)]]
+        for axis, core in self.pids.items():
+            core.gains = self._gains(axis)
+
+    def read_eeprom(self):
+        """``readEEPROM``'s lookups from ``rc_tuning``. None, or the reason they were kept as
+        they were (``thrMid8`` 0, where the firmware divides by zero)."""
+        t = dict(zip(RC_TUNING_FIELDS, self.rc_tuning))
+        try:
+            throttle = throttle_lookup(t['thr_mid8'], t['thr_expo8'], self.minthrottle,
+                                       self.maxthrottle)
+        except ValueError as exc:
+            return str(exc)
+        self.roll_pitch_curve = pitch_roll_lookup(t['rc_rate8'], t['rc_expo8'])
+        self.throttle_curve = throttle
+        return None
+
+    def set_boxes(self, angle_box, horizon_box):
+        """The RC block's mode switching from the ANGLE and HORIZON boxes (``rcOptions``),
+        as MultiWii.cpp does it: entering angle or horizon zeroes ``errorAngleI``, leaving either
+        zeroes ``errorGyroI`` (roll and pitch), and the HORIZON box clears ``f.ANGLE_MODE`` (with
+        both boxes on, angle is entered and left again every RC cycle: ``errorAngleI`` is zeroed
+        each time)."""
+        cores = (self.pids['roll'], self.pids['pitch'])
+        if angle_box:
+            if not self.angle_mode:
+                for c in cores:
+                    c.error_angle_i = 0
+                self.angle_mode = True
+        else:
+            if self.angle_mode:
+                for c in cores:
+                    c.error_gyro_i = 0
+            self.angle_mode = False
+        if horizon_box:
+            self.angle_mode = False
+            if not self.horizon_mode:
+                for c in cores:
+                    c.error_angle_i = 0
+                self.horizon_mode = True
+        else:
+            if self.horizon_mode:
+                for c in cores:
+                    c.error_gyro_i = 0
+            self.horizon_mode = False
+        mode = self.mode
+        for c in cores:
+            if c.mode != mode:
+                c.mode = mode
 
     def rc_due(self, t_us):
         """Whether the RC block runs in the loop at ``t_us``: ``(int16_t)(t − rcTime) > 0``, then
@@ -169,13 +289,19 @@ class FlightLoop:
         roll, pitch, heading = self.imu.update(acc, gyro_adc, (t - self.previous_t) & 0xFFFF)
         self.previous_t = t & 0xFFFF
         self.angle = (roll, pitch, heading)
-        cmd = rc_commands(self.rc_data, self.roll_pitch_curve, self.throttle_curve)
+        data = self.rc_data
+        cmd = rc_commands(data, self.roll_pitch_curve, self.throttle_curve)
         self.rc_command = cmd
-        thr = self.rc_data[3]
+        thr = data[3]
+        prop = min(max(abs(cmd[1]), abs(cmd[0])), 512) if self.horizon_mode else 0
+        self.horizon_prop = prop
         pids = self.pids
-        self.axis_pid = [pids['roll'].update(roll, gyro_data[0], cmd[0], thr)[0],
-                         pids['pitch'].update(pitch, gyro_data[1], cmd[1], thr)[0],
-                         pids['yaw'].update(0, gyro_data[2], cmd[2], thr)[0]]
+        self.axis_pid = [
+            pids['roll'].update(roll, gyro_data[0], cmd[0], thr, 0, 0,
+                                stick_deflection(data, 0), prop)[0],
+            pids['pitch'].update(pitch, gyro_data[1], cmd[1], thr, 0, 0,
+                                 stick_deflection(data, 1), prop)[0],
+            pids['yaw'].update(0, gyro_data[2], cmd[2], thr)[0]]
         if mix:
             out = self.axis_pid
             ml, mr, sl, sr = mix_multiwii_int(cmd[3], out[0], out[1], out[2], armed,
@@ -192,17 +318,24 @@ class MultiWiiFirmware:
     behave as a DYNBALANCE build (SET_MOTOR drives the motors, no flight mixer, no arming).
     ``arm_aux``: AUX channel 1–4 that arms (BOXARM), 0 for stick arming only. ``rc_rate8``,
     ``rc_expo8``: roll/pitch stick curve (100/0 = linear, 1 µs of stick → 1 unit of rcCommand;
-    MultiWii's default is 90/65). ``eeprom``: JSON file holding the PID table across restarts.
-    ``vbat``: battery in 0.1 V reported by ANALOG. The gyro calibrates on its first 512 reads
-    (``calibratingG``; two reads per loop: 0.72 s).
+    MultiWii's default is 90/65); ``thr_mid8``, ``thr_expo8``: the throttle curve (50/0, linear);
+    ``roll_pitch_rate``, ``yaw_rate``, ``dyn_thr_pid``: the rest of MSP_RC_TUNING (0 by default).
+    ``flight_mode``: 'angle', 'horizon' or 'acro', the mode box made active whatever the AUX
+    channels read (:data:`FLIGHT_MODE_BOX`; MSP_SET_BOX changes the boxes). ``eeprom``: JSON file
+    holding the PID table, the RC tuning and the mode boxes across restarts (what it holds wins
+    over the arguments, as an EEPROM does). ``vbat``: battery in 0.1 V reported by ANALOG. The
+    gyro calibrates on its first 512 reads (``calibratingG``; two reads per loop: 0.72 s).
     """
 
     def __init__(self, sim, dynbalance=False, arm_aux=0, rc_rate8=100, rc_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111):
+                 minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111, thr_mid8=50,
+                 thr_expo8=0, roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, flight_mode='angle'):
         cfg = sim.imu.config
         if cfg.accel_afs_sel != 2 or cfg.gyro_fs_sel != 3:
             raise ValueError('the board\'s MPU6050 must run at MultiWii\'s registers '
                              '(gyro ±2000 °/s, accelerometer ±8 g)')
+        if flight_mode not in FLIGHT_MODE_BOX:
+            raise ValueError(f'flight_mode must be angle, horizon or acro, not {flight_mode!r}')
         self.sim = sim
         self.dynbalance = bool(dynbalance)
         self.arm_aux = int(arm_aux)
@@ -214,11 +347,19 @@ class MultiWiiFirmware:
         self.sensors = 1  # ACC
         self.setting = 0
         self.cycle_time_us = LOOP_TIME_US
+        box = FLIGHT_MODE_BOX[flight_mode]
+        self.activate = [EVERY_AUX_STATE if i == box else 0 for i in range(len(BOX_NAMES))]
+        self.eeprom_error = ''  # why the last readEEPROM kept its curves
         pid = [list(r) for r in DEFAULT_PID]
+        tuning = [rc_rate8, rc_expo8, roll_pitch_rate, yaw_rate, dyn_thr_pid, thr_mid8,
+                  thr_expo8]
         if self.eeprom_path is not None and self.eeprom_path.exists():
-            pid = self._load_eeprom(pid)
-        self.loop = FlightLoop(pid, rc_rate8, rc_expo8, minthrottle=minthrottle,
-                               maxthrottle=maxthrottle)
+            pid, tuning = self._load_eeprom(pid, tuning)
+        self.loop = FlightLoop(pid, *tuning[:2], thr_mid8=tuning[5], thr_expo8=tuning[6],
+                               minthrottle=minthrottle, maxthrottle=maxthrottle,
+                               roll_pitch_rate=tuning[2], yaw_rate=tuning[3],
+                               dyn_thr_pid=tuning[4], angle_mode=bool(self.activate[BOXANGLE]),
+                               horizon_mode=bool(self.activate[BOXHORIZON]))
         self.gyro = GyroInterleave()
         self.eeprom_writes = 0
         self.rc_serial = [0] * 8
@@ -289,7 +430,30 @@ class MultiWiiFirmware:
         return self._calibrating > 0
 
     def mode_flags(self):
-        return (1 << BOXARM if self.armed else 0) | (1 << BOXANGLE)
+        """STATUS's box bits: ARM, ANGLE and HORIZON as the firmware's flags are."""
+        loop = self.loop
+        return ((1 << BOXARM if self.armed else 0) | (1 << BOXANGLE if loop.angle_mode else 0)
+                | (1 << BOXHORIZON if loop.horizon_mode else 0))
+
+    @property
+    def rc_tuning(self):
+        """``conf.rcRate8`` … ``conf.thrExpo8`` (:data:`RC_TUNING_FIELDS`)."""
+        return self.loop.rc_tuning
+
+    def set_rc_tuning(self, values):
+        self.loop.set_rc_tuning(values)
+
+    def boxes(self):
+        """``conf.activate`` as MSP_BOX reports it; the ARM slot follows ``arm_aux`` (the high
+        position of that AUX channel)."""
+        arm = 1 << 3 * (self.arm_aux - 1) + 2 if self.arm_aux else 0
+        return [arm] + self.activate[1:]
+
+    def set_boxes(self, values):
+        """MSP_SET_BOX: the mode boxes' ``conf.activate`` (the ARM slot is ignored: arming
+        stays ``arm_aux``'s); they act from the next RC cycle."""
+        v = [int(x) & 0xFFFF for x in values[:len(BOX_NAMES)]]
+        self.activate[1:len(v)] = v[1:]
 
     def attitude(self):
         return self.loop.angle
@@ -313,18 +477,34 @@ class MultiWiiFirmware:
             self._motor_test_loops = int(duration_loops)
 
     def eeprom_write(self):
+        """``writeParams``: store the settings, then ``readEEPROM`` (the RC tuning's curves
+        change here, not at MSP_SET_RC_TUNING)."""
         self.eeprom_writes += 1
         if self.eeprom_path is not None:
-            self.eeprom_path.write_text(json.dumps({'pid': self.pid}))
+            self.eeprom_path.write_text(json.dumps({'pid': self.pid, 'rc_tuning': self.rc_tuning,
+                                                    'activate': self.activate}))
+        self.eeprom_error = self.loop.read_eeprom() or ''
 
-    def _load_eeprom(self, default):
+    def _load_eeprom(self, pid, tuning):
+        """The stored PID table and RC tuning (and mode boxes), each kept as given where the
+        image lacks it or is corrupt (the firmware's checksum loads its defaults)."""
         try:
-            rows = json.loads(self.eeprom_path.read_text())['pid']
-            if len(rows) == len(DEFAULT_PID) and all(len(r) == 3 for r in rows):
-                return [[int(v) & 0xFF for v in r] for r in rows]
-        except (OSError, ValueError, KeyError, TypeError):
-            pass  # a corrupt EEPROM image loads the defaults, as the firmware's checksum does
-        return default
+            image = json.loads(self.eeprom_path.read_text())
+        except (OSError, ValueError):
+            return pid, tuning
+        if not isinstance(image, dict):
+            return pid, tuning
+        rows = image.get('pid')
+        if isinstance(rows, list) and len(rows) == len(DEFAULT_PID) and \
+                all(isinstance(r, list) and len(r) == 3 for r in rows):
+            pid = [[int(v) & 0xFF for v in r] for r in rows]
+        stored = image.get('rc_tuning')
+        if isinstance(stored, list) and len(stored) == len(RC_TUNING_FIELDS) and stored[5] != 0:
+            tuning = [int(v) & 0xFF for v in stored]
+        boxes = image.get('activate')
+        if isinstance(boxes, list) and len(boxes) == len(BOX_NAMES):
+            self.activate = [int(v) & 0xFFFF for v in boxes]
+        return pid, tuning
 
     # --- the loop ------------------------------------------------------------------------
     def pwm(self):
@@ -397,7 +577,8 @@ class MultiWiiFirmware:
         else:
             self._rc_delay = 0
         self._rc_sticks = sticks
-        self.loop.rc_block(data)
+        loop = self.loop
+        loop.rc_block(data)
         thr_low = data[3] <= MINCHECK
         if self.arm_aux:
             aux = data[3 + self.arm_aux]
@@ -411,6 +592,8 @@ class MultiWiiFirmware:
                 self.armed = False
             elif not self.armed and (roll_s, pitch_s, yaw_s) == (_CE, _CE, _HI):
                 self._go_arming()
+        state = aux_state(data)
+        loop.set_boxes(state & self.activate[BOXANGLE], state & self.activate[BOXHORIZON])
 
     def _go_arming(self):
         if self.dynbalance or self._calibrating > 0 or not self.loop.imu.small_angles_25 or (
