@@ -1,13 +1,14 @@
 """Node ``setpoint``: publishes ``setpoint/attitude`` (rad, FLU) and ``setpoint/throttle`` (µs).
 
 ``mode``: ``constant``, ``steps`` (square wave on ``axis``), ``sine`` (linear chirp on ``axis``
-from ``f0`` to ``f1`` over ``sweep_duration``), or ``joy`` (a gamepad on ``joy``,
-sensor_msgs/Joy). Real time: publishes at ``rate`` Hz, the value at the node's clock since its
-first tick, stamped now. Lockstep (``lockstep:=true``): publishes the values of sim times 0,
-1/rate, 2/rate… up to ``LEAD_SAMPLES`` ahead of ``/clock``, each stamped with its time; the PIDs
-apply them by stamp, so when they arrive does not change the run (docs/lockstep.md). While sim
-time stands still (the plant paused or waiting) the window is sent again every ``RESEND_S`` of
-wall time, for a node that subscribed after it went out.
+from ``f0`` to ``f1`` over ``sweep_duration``), ``excite`` (the bounded multisine on roll, pitch,
+yaw and optionally the throttle that ``bicopter identify`` needs: ``setpoints.Excitation``), or
+``joy`` (a gamepad on ``joy``, sensor_msgs/Joy). Real time: publishes at ``rate`` Hz, the
+value at the node's clock since its first tick, stamped now. Lockstep (``lockstep:=true``):
+publishes the values of sim times 0, 1/rate, 2/rate… up to ``LEAD_SAMPLES`` ahead of ``/clock``,
+each stamped with its time; the PIDs apply them by stamp, so when they arrive does not change the
+run (docs/lockstep.md). While sim time stands still (the plant paused or waiting) the window is
+sent again every ``RESEND_S`` of wall time, for a node that subscribed after it went out.
 """
 
 from collections import deque
@@ -41,12 +42,21 @@ RATE = ('setpoints per second: up to 1000 Hz, above the 357 Hz loop that takes t
 FREQUENCY = ('a chirp frequency: up to 100 Hz, below the 178 Hz Nyquist frequency of the 357 Hz '
              'loop and far beyond the attitude loop\'s few hertz')
 DURATION = 'a time of at most an hour'
+EXCITE_ANGLE = ('half the test bed\'s ±30° end stops, so an excursion with a tracking error on '
+                'top stays off them')
+EXCITE_YAW = 'yaw is free on the rig; ±45° keeps the cables and the fan\'s jet where they were'
+EXCITE_THROTTLE = ('±150 µs around the test bed\'s 1650 µs keeps both rotors within 1500–1800 '
+                   'µs, with thrust left either way for the attitude loop')
+EXCITE_RATE = ('up to 300 °/s, a brisk stick movement, half the MG90S servo\'s 600 °/s and far '
+               'inside the gyro\'s ±2000 °/s')
+EXCITE_PERIOD = ('from 1 s to 10 min: the multisine\'s frequency resolution is 1/period, and a '
+                 'run holds at least one period')
 
 
 def _specs():
     return [
-        Param('mode', 'constant', 'setpoint source', choices=('constant', 'steps', 'sine', 'joy'),
-              read_only=True),
+        Param('mode', 'constant', 'setpoint source',
+              choices=('constant', 'steps', 'sine', 'excite', 'joy'), read_only=True),
         Param('roll', 0.0, 'roll setpoint (base of steps/sine)', 'rad', min=-MAX_ANGLE,
               max=MAX_ANGLE, why=ANGLE),
         Param('pitch', 0.0, 'pitch setpoint (base of steps/sine)', 'rad', min=-MAX_ANGLE,
@@ -59,10 +69,27 @@ def _specs():
         Param('amplitude', math.radians(5.0), 'steps/sine amplitude', 'rad', min=0.0,
               max=MAX_ANGLE, why=ANGLE + '; on roll and pitch the base ± amplitude too'),
         Param('period', 4.0, 'steps period', 's', min=0.01, max=3600.0, why=DURATION),
-        Param('f0', 0.1, 'sine sweep start frequency', 'Hz', min=0.0, max=100.0, why=FREQUENCY),
-        Param('f1', 2.0, 'sine sweep end frequency', 'Hz', min=0.0, max=100.0, why=FREQUENCY),
+        Param('f0', 0.1, 'sine sweep start frequency; excite: lowest harmonic', 'Hz', min=0.0,
+              max=100.0, why=FREQUENCY),
+        Param('f1', 2.0, 'sine sweep end frequency; excite: highest harmonic', 'Hz', min=0.0,
+              max=100.0, why=FREQUENCY),
         Param('sweep_duration', 20.0, 'sine sweep length (then repeats)', 's', min=0.1,
               max=3600.0, why=DURATION),
+        Param('excite_angle', math.radians(5.0), 'excite: peak of the roll and the pitch '
+              'multisine around their base', 'rad', min=0.0, max=math.radians(15.0),
+              why=EXCITE_ANGLE),
+        Param('excite_yaw_angle', math.radians(10.0), 'excite: peak of the yaw multisine', 'rad',
+              min=0.0, max=math.radians(45.0), why=EXCITE_YAW),
+        Param('excite_throttle', 0.0, 'excite: peak of the throttle multisine around throttle',
+              'µs', min=0.0, max=150.0, why=EXCITE_THROTTLE),
+        Param('excite_max_rate', math.radians(120.0), 'excite: fastest change of a roll, pitch '
+              'or yaw setpoint (the throttle in proportion)', 'rad/s', min=0.0,
+              max=math.radians(300.0), why=EXCITE_RATE),
+        Param('excite_period', 20.0, 'excite: period of the multisine (harmonics k/period in '
+              'f0…f1)', 's', min=1.0, max=600.0, why=EXCITE_PERIOD),
+        Param('excite_start', 4.0, 'excite: time (since the first setpoint; lockstep: sim time) '
+              'at which the excitation starts, faded in over 1 s', 's', min=0.0, max=3600.0,
+              why=DURATION),
         Param('rate', 50.0, 'publish rate (real time: of the wall clock; lockstep: setpoints '
               'per second of sim time)', 'Hz', min=0.1, max=1000.0, why=RATE),
         Param('lockstep', False, 'lockstep clock mode: setpoints on a grid of sim time, stamped '
@@ -77,12 +104,29 @@ def _specs():
 
 def _cross_check(values):
     """Steps and sweeps move the base by ± amplitude: on roll and pitch both ends stay inside
-    the angle the PIDs take."""
+    the angle the PIDs take; the excitation's throttle stays an RC pulse and has a band."""
     if values['mode'] in ('steps', 'sine') and values['axis'] in ('roll', 'pitch'):
         reach = abs(values[values['axis']]) + values['amplitude']
         if reach > MAX_ANGLE + 1e-12:
             return (f'{values["axis"]} ± amplitude reaches {math.degrees(reach):.1f}°: at most '
                     f'50° ({ANGLE})')
+    if values['mode'] == 'excite':
+        for axis in ('roll', 'pitch'):
+            reach = abs(values[axis]) + values['excite_angle']
+            if reach > MAX_ANGLE + 1e-12:
+                return (f'{axis} ± excite_angle reaches {math.degrees(reach):.1f}°: at most 50° '
+                        f'({ANGLE})')
+        lo = values['throttle'] - values['excite_throttle']
+        hi = values['throttle'] + values['excite_throttle']
+        if lo < 1000.0 or hi > 2000.0:
+            return (f'throttle ± excite_throttle spans {lo:g}…{hi:g} µs: a throttle is an RC '
+                    'pulse of 1000–2000 µs')
+        period = values['excite_period']
+        if math.floor(values['f1'] * period + 1e-9) < max(1, math.ceil(values['f0'] * period
+                                                                       - 1e-9)):
+            return (f'excite: no harmonic k/excite_period in f0…f1 = {values["f0"]:g}…'
+                    f'{values["f1"]:g} Hz with excite_period {values["excite_period"]:g} s; '
+                    'raise f1 or excite_period')
     return None
 
 
@@ -99,6 +143,7 @@ class SetpointNode(Node):
         self.sent = deque(maxlen=LEAD_SAMPLES + 2)  # lockstep: (stamp ns, Setpoint) sent last
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._progress = (None, 0)  # lockstep: (sim time ns seen, wall ns when it changed)
+        self._excite_key = self._excite = None
         self.joy_sp = None
         self.joy_count = 0
         self.bad = 0
@@ -129,7 +174,21 @@ class SetpointNode(Node):
         if self.mode == 'sine':
             return setpoints.sine_sweep(self._base(), p['axis'], p['amplitude'], p['f0'], p['f1'],
                                         p['sweep_duration'])
+        if self.mode == 'excite':
+            return self._excitation()
         return setpoints.constant(self._base())
+
+    def _excitation(self):
+        """The excitation's source; its harmonics are computed once per setting."""
+        p = self.params
+        key = tuple(p[k] for k in ('excite_angle', 'excite_yaw_angle', 'excite_throttle',
+                                   'excite_max_rate', 'f0', 'f1', 'excite_period',
+                                   'excite_start'))
+        base = self._base()
+        if self._excite_key != (key, base):
+            self._excite_key = (key, base)
+            self._excite = setpoints.Excitation(*key).source(base)
+        return self._excite
 
     def _on_joy(self, msg):
         now = self.get_clock().now().nanoseconds * 1e-9

@@ -1,4 +1,5 @@
-"""Setpoint sources, ROS-free: constant, steps, sine sweep, and a gamepad (``sensor_msgs/Joy``).
+"""Setpoint sources, ROS-free: constant, steps, sine sweep, the identification's multisine
+excitation, and a gamepad (``sensor_msgs/Joy``).
 
 Every source maps time ``t`` (s since start) to ``(roll, pitch, yaw)`` in rad (FLU) and a throttle
 in µs, or, for :class:`JoyMapping`, axes values to the same.
@@ -39,6 +40,97 @@ def sine_sweep(base, axis, amplitude, f0, f1, duration):
         phase = 2.0 * math.pi * (f0 * tt + 0.5 * (f1 - f0) / duration * tt * tt)
         return _with(base, axis, getattr(base, axis) + amplitude * math.sin(phase))
     return f
+
+
+EXCITE_CHANNELS = ('roll', 'pitch', 'yaw', 'throttle')
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A multisine excitation for system identification (``bicopter identify``), bounded.
+
+    Each channel of :data:`EXCITE_CHANNELS` gets its own share of the harmonics k/``period`` Hz
+    that lie in [``f0``, ``f1``] (every fourth one, interleaved, so the channels are uncorrelated
+    over a period) with equal amplitudes and Schroeder phases (a flat spectrum at a low crest
+    factor). Each channel is scaled so that over a period its peak is at most its bound —
+    ``angle`` (rad) for roll and pitch, ``yaw_angle`` (rad) for yaw, ``throttle`` (µs) — and its
+    rate of change at most ``max_rate`` (rad/s; for the throttle ``max_rate``·``throttle``/
+    ``angle`` µs/s), both found on a fine grid with a 1 % margin; the value is also clamped to
+    its bound, so no rounding can exceed it. A zero bound leaves the channel at its base. It starts
+    at ``start`` s, faded in over ``fade`` s (a cosine ramp, so neither angle nor rate jumps),
+    and repeats with ``period``.
+    """
+
+    angle: float = math.radians(5.0)
+    yaw_angle: float = math.radians(10.0)
+    throttle: float = 0.0
+    max_rate: float = math.radians(120.0)
+    f0: float = 0.2
+    f1: float = 5.0
+    period: float = 20.0
+    start: float = 0.0
+    fade: float = 1.0
+
+    def harmonics(self):
+        """``{channel: (frequencies Hz, amplitudes, phases rad)}`` of the multisine."""
+        k0 = max(1, math.ceil(self.f0 * self.period - 1e-9))
+        k1 = math.floor(self.f1 * self.period + 1e-9)
+        ks = list(range(k0, k1 + 1))
+        bounds = {'roll': self.angle, 'pitch': self.angle, 'yaw': self.yaw_angle,
+                  'throttle': self.throttle}
+        out = {}
+        for j, channel in enumerate(EXCITE_CHANNELS):
+            mine = ks[j::len(EXCITE_CHANNELS)]
+            bound = bounds[channel]
+            if not mine or bound <= 0:
+                out[channel] = ((), (), ())
+                continue
+            n = len(mine)
+            freqs = tuple(k / self.period for k in mine)
+            phases = tuple(-math.pi * i * (i + 1) / n for i in range(n))  # Schroeder
+            peak, rate = _peak_and_rate(freqs, phases, self.period)
+            # throttle: its rate bound is max_rate in the same proportion to its peak bound
+            rate_bound = self.max_rate * (bound / self.angle if channel == 'throttle'
+                                          and self.angle > 0 else 1.0)
+            scale = bound / peak
+            if channel != 'throttle' or self.angle > 0:
+                scale = min(scale, rate_bound / rate)
+            out[channel] = (freqs, (scale,) * n, phases)
+        return out
+
+    def source(self, base):
+        """``t`` (s) → :class:`Setpoint`: ``base`` plus the excitation."""
+        parts = self.harmonics()
+        bounds = {'roll': self.angle, 'pitch': self.angle, 'yaw': self.yaw_angle,
+                  'throttle': self.throttle}
+
+        def f(t):
+            if t < self.start:
+                return base
+            tt = t - self.start
+            ramp = 1.0 if tt >= self.fade else 0.5 - 0.5 * math.cos(math.pi * tt / self.fade)
+            values = {}
+            for channel, (freqs, amps, phases) in parts.items():
+                x = ramp * sum(a * math.sin(2.0 * math.pi * fk * tt + ph)
+                               for fk, a, ph in zip(freqs, amps, phases))
+                bound = bounds[channel]
+                values[channel] = getattr(base, channel) + min(max(x, -bound), bound)
+            return Setpoint(values['roll'], values['pitch'], values['yaw'], values['throttle'])
+        return f
+
+
+def _peak_and_rate(freqs, phases, period):
+    """Largest |Σ sin(2π f t + φ)| and |d/dt| of it over one period for unit amplitudes, found
+    on a grid of 50 points per period of the highest frequency and raised by 1 % for what falls
+    between the grid points."""
+    import numpy as np
+    n = max(2000, int(50 * max(freqs) * period))
+    t = np.linspace(0.0, period, n, endpoint=False)
+    f = np.asarray(freqs)[:, None]
+    arg = 2.0 * np.pi * f * t + np.asarray(phases)[:, None]
+    peak = float(np.max(np.abs(np.sin(arg).sum(axis=0))))
+    rate = float(np.max(np.abs((2.0 * np.pi * f * np.cos(arg)).sum(axis=0))))
+    return peak * 1.01, rate * 1.01
 
 
 def _with(base, axis, value):

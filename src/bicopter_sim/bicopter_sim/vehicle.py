@@ -14,6 +14,8 @@ from dataclasses import MISSING, dataclass, fields, replace
 import math
 from pathlib import Path
 
+import yaml
+
 from bicopter_common.config import config_file, load_yaml
 from bicopter_common.params import ConfigError
 
@@ -159,30 +161,56 @@ _TUPLES = {'inertia', 'drag_area', 'centre_of_pressure', 'rig_pivot', 'rig_visco
            'rig_coulomb', 'rig_limits'}
 
 
-def _profile_data(name, seen=()):
-    if not isinstance(name, str) or not name.replace('_', '').isalnum():
-        raise ConfigError(f'vehicle profile name {name!r} must be letters, digits and _')
-    path = config_file('bicopter_sim', f'vehicle_{name}.yaml')
+def is_profile_path(spec):
+    """Whether a profile ``spec`` names a file (ends in ``.yaml``/``.yml``) rather than an
+    installed profile ``config/vehicle_<name>.yaml``."""
+    return isinstance(spec, str) and spec.endswith(('.yaml', '.yml'))
+
+
+def _profile_path(spec, relative_to=None):
+    if is_profile_path(spec):
+        path = Path(spec).expanduser()
+        if not path.is_absolute() and relative_to is not None and not path.exists():
+            path = Path(relative_to) / path
+        if not path.exists():
+            raise ConfigError(f'no vehicle profile file {spec} ({path} does not exist)')
+        return path
+    if not isinstance(spec, str) or not spec.replace('_', '').isalnum():
+        raise ConfigError(f'vehicle profile name {spec!r} must be letters, digits and _ (or a '
+                          'path ending in .yaml)')
+    path = config_file('bicopter_sim', f'vehicle_{spec}.yaml')
     if not Path(path).exists():
-        raise ConfigError(f'no vehicle profile {name!r} ({path} does not exist)')
+        raise ConfigError(f'no vehicle profile {spec!r} ({path} does not exist)')
+    return path
+
+
+def _profile_data(spec, seen=(), relative_to=None):
+    path = _profile_path(spec, relative_to)
     try:
         data = load_yaml(path)
     except Exception as exc:  # malformed YAML is a user's mistake
-        raise ConfigError(f'{path}: {exc}') from None
+        raise ConfigError(f'{path}: {str(exc).splitlines()[0]}') from None
     if not isinstance(data, dict):
         raise ConfigError(f'{path}: expected a mapping')
     base = data.pop('base', None)
     if base is not None:
-        if base in seen:
+        if base in seen or base == spec:
             raise ConfigError(f'{path}: profile base cycle through {base!r}')
-        merged = _profile_data(base, seen + (name,))
+        merged = _profile_data(base, seen + (spec,), Path(path).parent)
         merged.update(data)
         data = merged
     return data
 
 
+def profile_name(spec):
+    """The name a profile ``spec`` gives its vehicle: the name, or a file's stem."""
+    return Path(spec).stem if is_profile_path(spec) else spec
+
+
 def load_profile(name='default'):
-    """The :class:`VehicleParams` of ``config/vehicle_<name>.yaml``.
+    """The :class:`VehicleParams` of ``config/vehicle_<name>.yaml``, or of the file ``name``
+    when it ends in ``.yaml`` (e.g. what ``bicopter identify`` wrote; its ``base`` may be an
+    installed profile or a path, relative to the file's directory).
 
     A ``mass_items`` list (see :func:`inertia_from_items`) gives mass and inertia unless the file
     sets ``mass``/``inertia`` itself. Raises :class:`ConfigError` with one line on a missing file,
@@ -194,7 +222,7 @@ def load_profile(name='default'):
         mass, _, inertia = inertia_from_items(items)
         data.setdefault('mass', mass)
         data.setdefault('inertia', inertia)
-    data['name'] = name
+    data['name'] = profile_name(name)
     known = {f.name for f in fields(VehicleParams)}
     unknown = set(data) - known
     if unknown:
@@ -216,6 +244,42 @@ def load_profile(name='default'):
     if reason:
         raise ConfigError(f'vehicle profile {name!r}: {reason}')
     return params
+
+
+def _yaml_scalar(value):
+    """A field's value as one line of YAML (flow style; floats as YAML 1.1 reads them back, the
+    shortest repr with a dot: ``6.0e-05``, not ``6e-05``, which PyYAML takes for a string)."""
+    if isinstance(value, (tuple, list)):
+        return '[' + ', '.join(_yaml_scalar(v) for v in value) + ']'
+    return yaml.safe_dump(value, default_flow_style=True).splitlines()[0]
+
+
+def profile_text(params, header='', comments=None, order=()):
+    """The YAML of a complete profile holding every field of ``params`` (no ``base``): what
+    :func:`load_profile` reads back as the same :class:`VehicleParams`.
+
+    ``header``: comment lines at the top; ``comments``: ``{field: text}`` written beside a field;
+    ``order``: fields to write first (e.g. the fitted ones), the rest in declaration order.
+    """
+    comments = comments or {}
+    names = [f.name for f in fields(VehicleParams) if f.name != 'name']
+    names = [n for n in order if n in names] + [n for n in names if n not in order]
+    lines = [f'# {line}'.rstrip() for line in header.splitlines()]
+    for n in names:
+        line = f'{n}: {_yaml_scalar(getattr(params, n))}'
+        if n in comments:
+            line += f'  # {comments[n]}'
+        lines.append(line)
+    return '\n'.join(lines) + '\n'
+
+
+def write_profile(params, path, header='', comments=None, order=()):
+    """Write :func:`profile_text` to ``path`` (a ``.yaml`` file ``-p profile:=PATH`` takes)."""
+    path = Path(path)
+    if path.suffix not in ('.yaml', '.yml'):
+        raise ConfigError(f'a vehicle profile file must end in .yaml, got {path}')
+    path.write_text(profile_text(params, header, comments, order), encoding='utf-8')
+    return path
 
 
 def check_params(p):
