@@ -1,0 +1,75 @@
+"""A recorded run made in process, without ROS: the test bed flown with the MultiWii test-bed
+gains under the identification's excitation, on the same cores the graph's nodes run
+(``SimulatedBicopter``, the attitude_estimator's core, the MultiWii PIDs, the BI mixer) and in the
+lockstep graph's order (the command computed from sample k drives period k+1).
+
+For the unit tests and the method measurements of ``benchmarks/bench_identify.py``, which need
+many recordings fast; the recovery bar itself is measured on runs recorded through the ROS graph.
+"""
+
+import numpy as np
+
+from bicopter_common.rotations import quat_to_rpy
+
+from .recording import Recording
+
+
+def record(vehicle, seconds, excitation, seed=0, throttle=1650.0, arm_after=2.5,
+           imu_config=None, wind_knots=0.0, wind_start=0.0):
+    """A :class:`~.recording.Recording` of ``seconds`` of sim time on the rig.
+
+    ``vehicle``: :class:`~bicopter_sim.vehicle.VehicleParams` (or a profile name);
+    ``excitation``: :class:`bicopter_control.setpoints.Excitation` (its ``start`` in sim time);
+    yaw holds the excited heading (MultiWii's heading hold). ``throttle`` µs; the mixer arms at
+    ``arm_after`` s. The estimator's attitude is the recording's attitude, the simulator's truth
+    its truth.
+    """
+    from bicopter_control.closed_loop import NodeEstimatorAttitude, make_pids
+    from bicopter_control.mixer import MixerConfig, mix
+    from bicopter_control.setpoints import Setpoint
+    from bicopter_sim.simulated_bicopter import SimulatedBicopter
+    sim = SimulatedBicopter(vehicle, 'testbed', wind_knots=wind_knots, seed=seed,
+                            imu_config=imu_config, wind_start=wind_start)
+    attitude = NodeEstimatorAttitude()
+    pids = make_pids('multiwii', 'testbed', heading_hold=True)
+    mixer = MixerConfig()
+    setpoint = excitation.source(Setpoint(0.0, 0.0, 0.0, throttle))
+    n = int(round(seconds / sim.imu_period))
+    rest = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
+    rows = {'command': [rest], 'gyro': [], 'accel': [], 'attitude': [], 'truth': []}
+    first = sim.imu.read()  # sample 0: the initial state, before any period
+    s0 = sim.state
+    rows['gyro'].append(first[1])
+    rows['accel'].append(first[0])
+    rows['truth'].append(quat_to_rpy(*s0.quaternion))
+    rpy, rates = attitude(_Reading(0.0, first))
+    rows['attitude'].append(rpy)
+    cmd = _control(pids, mixer, setpoint(0.0), rpy, rates, arm_after, 0.0, mix)
+    for _ in range(n):
+        rows['command'].append(cmd)
+        s = sim.step(cmd)
+        rpy, rates = attitude(s)
+        rows['gyro'].append(s.gyro)
+        rows['accel'].append(s.acc)
+        rows['attitude'].append(rpy)
+        rows['truth'].append(s.rpy)
+        cmd = _control(pids, mixer, setpoint(s.time), rpy, rates, arm_after, s.time, mix)
+    t = np.arange(n + 1) * sim.imu_period
+    arrays = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    return Recording('synthetic', 0.0, t, np.full(n + 1, sim.imu_period), arrays['command'],
+                     arrays['gyro'], arrays['accel'], arrays['attitude'], arrays['truth'],
+                     'actuators/command', 'attitude')
+
+
+class _Reading:
+    """The attitude source's view of sample 0 (the chip's first reading)."""
+
+    def __init__(self, time, reading):
+        self.time = time
+        self.acc, self.gyro = reading
+
+
+def _control(pids, mixer, sp, rpy, rates, arm_after, t, mix):
+    out = [pids[a].update(rpy[i], getattr(sp, a), rates[i], sp.throttle).output
+           for i, a in enumerate(('roll', 'pitch', 'yaw'))]
+    return mix(mixer, sp.throttle, out[0], out[1], out[2], t >= arm_after).as_tuple()
