@@ -32,6 +32,8 @@ Z95 = 1.959963984540054  # two-sided 95 % of the normal
 #: the fit took ~90 iterations to creep to the minimum, with 1 % about 20 (benchmarks/
 #: bench_identify.py --methods).
 FD_STEP = 1e-2
+#: Residual RMS over gyro noise beyond which nothing counts as identified (:func:`fit`).
+MAX_MISFIT = 2.0
 
 
 @dataclass
@@ -148,12 +150,13 @@ def covariance(J, r, clusters):
 
 
 def fit(segmented, base, names=params_mod.DEFAULT_FIT, tolerance=0.05, max_correlation=0.95,
-        progress=None):
+        max_misfit=MAX_MISFIT, progress=None):
     """Fit ``names`` of the ``base`` vehicle to the prepared recordings; a :class:`FitResult`.
 
     ``tolerance``: largest relative 95 % half-width of an identified parameter;
     ``max_correlation``: largest |correlation| it may have with another fitted parameter;
-    ``progress(text)`` gets a line per stage.
+    ``max_misfit``: largest ratio of the fitted residual's RMS to the gyro noise on any axis for
+    anything to count as identified; ``progress(text)`` gets a line per stage.
 
     A parameter whose 10 % change moves the weighted residual by less than one noise σ in all
     is set aside first and keeps its start value (the data does not depend on it: a servo rate
@@ -161,7 +164,10 @@ def fit(segmented, base, names=params_mod.DEFAULT_FIT, tolerance=0.05, max_corre
     interval is within ``tolerance`` and it is not correlated beyond ``max_correlation`` with
     another; a fitted parameter that is not keeps its fitted value (the model needs it: fixed at
     a wrong start value it would bias the identified ones) and is reported as not identified,
-    with its interval or the parameter it cannot be told apart from.
+    with its interval or the parameter it cannot be told apart from. When the fitted model
+    still leaves more than ``max_misfit`` times the noise, the intervals do not hold (a parameter
+    fixed at a wrong value, or dynamics the model lacks, biases the fit beyond them) and nothing
+    is reported as identified.
     """
     import time
 
@@ -215,7 +221,14 @@ def fit(segmented, base, names=params_mod.DEFAULT_FIT, tolerance=0.05, max_corre
         values_now = problem.start * np.exp(sol.x)
         fitted = dict(zip(active, zip(values_now, sd, relative)))
         cost, nfev = float(sol.cost), int(sol.nfev)
+        misfit = _rms(segmented, r_end) / _noise(segmented)
+        worst = int(np.argmax(misfit))
         for i, name in enumerate(active):
+            if misfit[worst] > max_misfit:
+                reasons[name] = (f'the fitted model leaves {misfit[worst]:.2g}× the gyro noise on '
+                                 f'{"xyz"[worst]}: a parameter fixed at a wrong value or dynamics '
+                                 'the model lacks bias the fit (an effective value)')
+                continue
             partners = [(corr[i, j], active[j]) for j in range(len(active))
                         if j != i and abs(corr[i, j]) > max_correlation]
             if partners:
@@ -242,6 +255,13 @@ def fit(segmented, base, names=params_mod.DEFAULT_FIT, tolerance=0.05, max_corre
     return FitResult(vehicle, estimates, active, corr, singular, _rms(segmented, r_start),
                      _rms(segmented, r_end), evaluations, 1, time.process_time() - t_cpu,
                      [{'fitted': list(active), 'cost': cost, 'nfev': nfev}])
+
+
+def _noise(segmented):
+    """Per-axis gyro noise σ (rad/s) the residuals are weighted by, pooled over recordings."""
+    w = np.array([s.weights for s in segmented])
+    n = np.array([s.window.sum() for s in segmented], dtype=float)
+    return np.sqrt((n[:, None] / w ** 2).sum(axis=0) / n.sum())
 
 
 def _rms(segmented, r):

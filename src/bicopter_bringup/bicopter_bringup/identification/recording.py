@@ -7,8 +7,9 @@ seconds after its stamp; period k runs under the last command acting at or befor
 lockstep the mixer stamps a command with the IMU sample it was computed from and the plant applies
 it from that sample on: ``delay`` = 0, the default. A real-time graph adds its latency (a few
 ms, rounded up to the plant's next period); a board's polled outputs are stamped when they
-arrive, after they acted (a negative delay). The attitude at t_k is the vehicle's own estimate (``attitude``, or ``board/attitude``),
-interpolated by stamp; it only starts the segments of the replay. The ground truth
+arrive, after they acted (a negative delay). The attitude at t_k is the vehicle's own estimate
+(``attitude``, or ``board/attitude``), interpolated by stamp; it only starts the segments of the
+replay. The ground truth
 (``sim/state``) of a simulated run is read for the report, never for the fit.
 
 Bad input is answered in one line (:class:`~bicopter_bags.errors.BagError`): a missing topic,
