@@ -63,3 +63,31 @@ def test_rate_set_at_run_time_changes_the_publish_rate(ros_graph):
     assert min(gaps) > 1.0, gaps
     [(ok, reason)] = probe.set_parameters('setpoint', {'throttle': 2500.0})
     assert not ok and 'RC pulse' in reason, reason
+
+
+def test_excite_mode_publishes_the_bounded_multisine_by_stamp(ros_graph):
+    from bicopter_control.setpoints import Excitation
+    ros_graph.start('bicopter_control', 'setpoint', '--ros-args', '-p', 'lockstep:=true',
+                    '-p', 'use_sim_time:=true', '-p', 'mode:=excite', '-p', 'excite_start:=0.0',
+                    '-p', 'throttle:=1650.0', '-p', 'excite_throttle:=40.0', '-p', 'f1:=5.0')
+    probe = ros_graph.probe
+    box = probe.collect(Vector3Stamped, 'setpoint/attitude', RELIABLE)
+    clock = probe.node.create_publisher(Clock, '/clock', RELIABLE)
+    now = 60 * STEP_NS
+    probe.wait_until(lambda: clock.publish(Clock(clock=from_ns(now))) or
+                     max((to_ns(m.header.stamp) for m in box), default=0) >= 68 * STEP_NS, 60,
+                     'setpoints up to /clock + the lead')
+    expect = Excitation(f0=0.1, f1=5.0, throttle=40.0, start=0.0).source(Setpoint(throttle=1650.0))
+    moved = 0
+    for m in box:
+        sp = expect(to_ns(m.header.stamp) * 1e-9)
+        assert math.isclose(m.vector.x, sp.roll, abs_tol=1e-12)
+        assert math.isclose(m.vector.y, sp.pitch, abs_tol=1e-12)
+        assert math.isclose(m.vector.z, sp.yaw, abs_tol=1e-12)
+        moved += abs(m.vector.x) > 1e-3
+    assert moved > 10
+    # the throttle's excitation must stay an RC pulse: refused with the reason
+    [(ok, reason)] = probe.set_parameters('setpoint', {'throttle': 1980.0})
+    assert not ok and 'excite_throttle' in reason and 'RC pulse' in reason, reason
+    [(ok, reason)] = probe.set_parameters('setpoint', {'excite_angle': 0.5})
+    assert not ok and 'end stops' in reason, reason

@@ -101,3 +101,37 @@ def test_schedule_says_when_the_value_at_a_stamp_is_final():
     assert s.covers(10) and s.at(10) == 1.0  # nothing stamped ≤ 10 can come any more
     s.add(20, 2.0)  # a re-send moves nothing
     assert s.horizon_ns == 20 and not s.covers(21)
+
+
+def test_excitation_stays_within_its_bounds_and_starts_from_the_base():
+    import numpy as np
+    from bicopter_control.setpoints import Excitation
+    e = Excitation(angle=math.radians(8.0), yaw_angle=math.radians(20.0), throttle=60.0,
+                   max_rate=math.radians(150.0), f0=0.2, f1=6.0, period=10.0, start=2.0)
+    base = Setpoint(0.1, -0.05, 0.3, 1650.0)
+    f = e.source(base)
+    assert f(0.0) == base and f(2.0) == base  # before the start, and at it (fade from zero)
+    t = np.arange(0.0, 25.0, 1e-4)  # a finer grid than the one the bounds were found on
+    v = np.array([[getattr(f(x), c) for c in ('roll', 'pitch', 'yaw', 'throttle')] for x in t])
+    d = v - [base.roll, base.pitch, base.yaw, base.throttle]
+    assert np.abs(d[:, :2]).max() <= e.angle + 1e-12
+    assert np.abs(d[:, 2]).max() <= e.yaw_angle + 1e-12
+    assert np.abs(d[:, 3]).max() <= e.throttle + 1e-9
+    rate = np.abs(np.diff(v, axis=0)) / 1e-4
+    assert rate[:, :3].max() <= e.max_rate
+    assert rate[:, 3].max() <= e.max_rate * e.throttle / e.angle
+    # every channel moves, each on its own harmonics (uncorrelated over a period)
+    h = e.harmonics()
+    freqs = [set(h[c][0]) for c in ('roll', 'pitch', 'yaw', 'throttle')]
+    assert all(freqs) and sum(len(s) for s in freqs) == len(set().union(*freqs))
+    assert min(min(s) for s in freqs) >= 0.2 and max(max(s) for s in freqs) <= 6.0
+    w = (t >= 2.0 + e.fade) & (t < 2.0 + e.fade + 10.0)
+    c = np.corrcoef(d[w].T)
+    assert np.all(np.abs(c[np.triu_indices(4, 1)]) < 0.05)
+
+
+def test_excitation_with_a_zero_bound_leaves_that_channel_at_its_base():
+    from bicopter_control.setpoints import Excitation
+    f = Excitation(yaw_angle=0.0, throttle=0.0, start=0.0).source(Setpoint(0, 0, 0.2, 1600))
+    assert all(f(x).yaw == 0.2 and f(x).throttle == 1600 for x in (0.5, 3.3, 17.0))
+    assert any(abs(f(x).roll) > 1e-3 for x in (0.5, 3.3, 17.0))

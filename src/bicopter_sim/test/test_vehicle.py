@@ -64,3 +64,24 @@ def test_bad_profiles_give_one_line_errors(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match='triangle'):
         load_profile('tri')
     assert math.isfinite(load_profile('default').mass)
+
+
+def test_a_profile_from_a_path_round_trips_what_write_profile_writes(tmp_path):
+    from dataclasses import replace
+    from bicopter_sim.vehicle import write_profile
+    p = replace(load_profile('default'), inertia=(0.012, 0.0011, 0.0125), rotor_inertia=6e-05)
+    path = write_profile(p, tmp_path / 'mine.yaml', header='identified\nfrom two bags',
+                         comments={'inertia': 'identified'}, order=('inertia',))
+    text = path.read_text()
+    assert text.startswith('# identified\n# from two bags\ninertia: [')
+    q = load_profile(str(path))
+    assert q.name == 'mine' and replace(q, name=p.name) == p
+    # a short file over a base: an installed name, or a path relative to the file
+    (tmp_path / 'tweak.yaml').write_text('base: mine.yaml\nmass: 0.8\n')
+    assert load_profile(str(tmp_path / 'tweak.yaml')).inertia == p.inertia
+    (tmp_path / 'tweak2.yaml').write_text('base: default\nrig_viscous: [0.003, 0.003, 0.003]\n')
+    assert load_profile(str(tmp_path / 'tweak2.yaml')).rig_viscous == (0.003,) * 3
+    with pytest.raises(ConfigError, match='no vehicle profile file'):
+        load_profile(str(tmp_path / 'missing.yaml'))
+    with pytest.raises(ConfigError, match='ends? in .yaml'):
+        write_profile(p, tmp_path / 'mine.txt')
