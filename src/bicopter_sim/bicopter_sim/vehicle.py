@@ -251,6 +251,8 @@ def _yaml_scalar(value):
     shortest repr with a dot: ``6.0e-05``, not ``6e-05``, which PyYAML takes for a string)."""
     if isinstance(value, (tuple, list)):
         return '[' + ', '.join(_yaml_scalar(v) for v in value) + ']'
+    if hasattr(value, 'item'):  # a numpy scalar
+        value = value.item()
     return yaml.safe_dump(value, default_flow_style=True).splitlines()[0]
 
 
