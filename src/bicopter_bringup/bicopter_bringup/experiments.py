@@ -27,15 +27,25 @@ from .analysis.series import load_run
 PAPER_SAMPLE_WINDOW_S = 28.0
 
 
+#: The fan-jet disturbance model (``bicopter_sim.wind``, turbulence 'jet') with the hubs' turbulence
+#: intensity fitted so that the 8-kn run's roll RMSE is the paper's 1.8868° (in process,
+#: ``bicopter_control.closed_loop``, seed 1: 0.35 gave 2.02°, 0.45 gave 2.53°, linear in between;
+#: docs/simulator.md); at 9 and 10 kn the same model predicts.
+JET_INTENSITY = 0.33
+JET = {'plant.turbulence': 'jet', 'plant.jet_intensity': JET_INTENSITY}
+
+
 @dataclass(frozen=True)
 class PaperRun:
-    """One of the paper's experiments and the RMSE (deg) it reports."""
+    """One of the paper's experiments and the RMSE (deg) it reports; ``overrides`` are node
+    parameters of this run (``{'node.parameter': value}``)."""
 
     name: str
     profile: str
     wind_knots: float
     paper_rmse_deg: dict
     note: str = ''
+    overrides: dict = field(default_factory=dict)
 
 
 PAPER_RUNS = (
@@ -44,6 +54,15 @@ PAPER_RUNS = (
     PaperRun('testbed_10kn', 'testbed', 10.0, {'roll': 3.9183, 'pitch': 9.9868}),
     PaperRun('flight', 'flight', 0.0, {'roll': 2.3728, 'pitch': 4.4219},
              note='paper: yaw oscillates about ±35° in flight'),
+)
+#: The test-bed runs again with the fan-jet model (:data:`JET`): the rows beside the old.
+JET_RUNS = (
+    PaperRun('testbed_8kn_jet', 'testbed', 8.0, {'roll': 1.8868, 'pitch': 3.6764},
+             note='fan jet: its hub intensity fitted here, on roll', overrides=JET),
+    PaperRun('testbed_9kn_jet', 'testbed', 9.0, {'roll': 2.7628, 'pitch': 4.2332},
+             note='fan jet: predicted', overrides=JET),
+    PaperRun('testbed_10kn_jet', 'testbed', 10.0, {'roll': 3.9183, 'pitch': 9.9868},
+             note='fan jet: predicted', overrides=JET),
 )
 
 
@@ -107,11 +126,12 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
         from .launcher import launch as launch_fn
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    runs = [r for r in PAPER_RUNS if not only or r.name in only]
-    unknown = sorted(set(only or ()) - {r.name for r in PAPER_RUNS})
+    every = PAPER_RUNS + JET_RUNS
+    runs = [r for r in every if not only or r.name in only]
+    unknown = sorted(set(only or ()) - {r.name for r in every})
     if unknown:
         raise ValueError(f'unknown run {", ".join(unknown)}; runs: '
-                         f'{", ".join(r.name for r in PAPER_RUNS)}')
+                         f'{", ".join(r.name for r in every)}')
     outcomes = []
     say = progress or (lambda done, total, text: None)
     for i, run in enumerate(runs):
@@ -124,7 +144,8 @@ def run_paper(out_dir, duration=PAPER_SAMPLE_WINDOW_S, seed=1, only=None, skip=N
         t_wall = time.monotonic()
         result = launch_fn(run_profile, wind_knots=run.wind_knots, duration=run_skip + duration,
                            seed=seed, clock=clock, record=str(out),
-                           overrides={**(overrides or {}), 'recorder.bag_name': run.name},
+                           overrides={**run.overrides, **(overrides or {}),
+                                      'recorder.bag_name': run.name},
                            domain_id=domain_id, rmse_skip=run_skip, **(launch_kwargs or {}))
         outcome = RunOutcome(run, str(bag), False, wall_s=time.monotonic() - t_wall)
         if getattr(result, 'failed_node', ''):
@@ -172,9 +193,15 @@ def markdown_table(outcomes, duration):
                      f'{_f(t.get("roll"))} | {_f(p.get("pitch"))} | {_f(e.get("pitch"))} | '
                      f'{_f(t.get("pitch"))} | {_f(d.get("roll"))} | {_f(d.get("pitch"))} |')
     for o in outcomes:
-        if o.run.note and o.ok:
+        if o.run.name == 'flight' and o.ok:
             lines.append(f'\n{o.run.name}: true yaw amplitude ±{o.yaw_amplitude_deg:.1f}° '
                          f'({o.run.note}).')
+    jet = [o for o in outcomes if o.run.overrides.get('plant.turbulence') == 'jet']
+    if jet:
+        lines.append(f'\n`_jet` rows: the fan-jet disturbance model (hub turbulence intensity '
+                     f'{JET_INTENSITY:g}, fitted on the 8-kn roll RMSE); the 9 and 10 kn jet rows '
+                     'are its predictions. The other test-bed rows: the uniform head wind with '
+                     'Dryden turbulence.')
         if not o.ok:
             lines.append(f'\n{o.run.name}: FAILED — {o.message}')
     return '\n'.join(lines) + '\n'

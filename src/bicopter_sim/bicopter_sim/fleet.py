@@ -12,6 +12,7 @@ import numpy as np
 
 from . import period_kernel
 from .layout import X_OMEGA, X_QUAT
+from .plant import wind_normals
 
 NOISE_PERIODS = 256  # periods of random numbers drawn per refill
 
@@ -90,7 +91,10 @@ class Fleet:
         self.S = np.stack([s.imu.s for s in sims])
         self.Q = np.stack([s.imu.q for s in sims])
         n = self.substeps
-        self._plant_noise = NoiseRows([s.plant.noise for s in sims], 3 * n * NOISE_PERIODS)
+        # normals per physics step: the most any vehicle reads (3 Dryden, 5 with the fan jet)
+        self._per_step = max([wind_normals(s.plant.p) for s in sims] + [3])
+        self._plant_noise = NoiseRows([s.plant.noise for s in sims],
+                                      self._per_step * n * NOISE_PERIODS)
         self._imu_noise = NoiseRows([s.imu.noise for s in sims], (6 * n + 6) * NOISE_PERIODS)
         self.counts = np.zeros((len(sims), 2), dtype=np.int64)
         self.k = first.k
@@ -108,7 +112,7 @@ class Fleet:
     def reserve(self, periods):
         """Make sure every vehicle has the random numbers of ``periods`` more periods drawn."""
         n = self.substeps
-        self._plant_noise.reserve(3 * n * periods)
+        self._plant_noise.reserve(self._per_step * n * periods)
         self._imu_noise.reserve((6 * n + 6) * periods)
 
     def step(self, pwm):

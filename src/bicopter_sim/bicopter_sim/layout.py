@@ -10,7 +10,8 @@ Plant state ``x`` (SI, frames as in :mod:`.plant`):
     t (s) · position (3, world m) · velocity (3, world m/s) · quaternion (4, [w, x, y, z]
     body→world) · omega (3, body rad/s) · rotor speed (2, left/right rad/s) · tilt (2, rad) ·
     pwm (4, last applied command µs, CHANNELS order) · gust (5, turbulence filter) · ḣ_r (3, body
-    N·m, rotor momentum rate of the last step).
+    N·m, rotor momentum rate of the last step) · jet (2, the fan jet's span-differential
+    along-wind and vertical gusts at the rotor hubs, m/s; :mod:`.wind`).
 
 Plant parameters ``p``: the vehicle (:class:`~bicopter_sim.vehicle.VehicleParams`), the mode and
 what is derived from them once (inertia about the pivot and its inverse, k_T, k_Q, contact
@@ -28,7 +29,8 @@ X_TILT = 16
 X_PWM = 18
 X_GUST = 22
 X_HDOT = 27
-NX = 30
+X_JET = 30
+NX = 32
 
 # ------------------------------------------------------------------ parameters
 MAX_CONTACTS = 16
@@ -84,7 +86,12 @@ P_WIND_LENGTH = P_WIND_SPEED + 4
 P_WIND_ONSET = P_WIND_SPEED + 5
 P_WIND_TURBULENT = P_WIND_SPEED + 6            # 1.0 when the Dryden filter runs
 P_RIG_NEAR_COS = P_WIND_SPEED + 7              # cos(min(roll, pitch limit, π)): stops near below
-NP = P_WIND_SPEED + 8
+P_JET = P_WIND_SPEED + 8                       # 1.0 when the fan jet's hub gusts run
+P_JET_SIGMA = P_WIND_SPEED + 9                 # σ of each span-differential gust, m/s
+P_JET_MEAN = P_WIND_SPEED + 10                 # steady half-difference of the hubs' speeds, m/s
+P_GUST_EDGEWISE = P_WIND_SPEED + 11            # thrust per (rad/s · m/s) of in-plane gust
+P_GUST_AXIAL = P_WIND_SPEED + 12               # thrust per (rad/s · m/s) of axial (upward) gust
+NP = P_WIND_SPEED + 13
 
 # ------------------------------------------------------------------ MPU6050 state
 # DLPF states (12: accel pole 1, pole 2 per axis, then gyro), biases (imu_link, SI), the time

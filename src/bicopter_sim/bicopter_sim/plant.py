@@ -51,6 +51,7 @@ from .layout import (P_ARM, P_ESC_MAX, P_ESC_MIN, P_FLAPPING, P_FLIGHT, P_GRAVIT
                      P_ROTOR_J, P_ROTOR_TAU, P_SERVO_CENTER, P_SERVO_DEADBAND, P_SERVO_MAX,
                      P_SERVO_MIN, P_SERVO_RANGE, P_SERVO_RATE, P_SERVO_TAU, P_SERVO_US_PER_RAD,
                      P_SPIN_L, P_SPIN_R)
+from .layout import (P_GUST_AXIAL, P_GUST_EDGEWISE, P_JET, P_JET_MEAN, P_JET_SIGMA, X_JET)
 from .noise import NormalStream
 from .testbed import inertia_matrix, invert3, near_stop_cosine
 from .wind import Wind
@@ -66,7 +67,7 @@ class PlantState(NamedTuple):
     quaternion: [w, x, y, z] body→world. omega: body rates (rad/s). rotor_speed: (left, right)
     rad/s. tilt: (left, right) rad. pwm: the last applied (sanitised) command, µs, in
     ``CHANNELS`` order. gust: turbulence filter state. rotor_momentum_rate: ḣ_r of the last step,
-    body (N·m).
+    body (N·m). jet: the fan jet's span-differential gusts (u_d, w_d) at the hubs (m/s).
     """
 
     t: float
@@ -79,6 +80,7 @@ class PlantState(NamedTuple):
     pwm: tuple
     gust: tuple
     rotor_momentum_rate: tuple = (0.0, 0.0, 0.0)
+    jet: tuple = (0.0, 0.0)
 
 
 def pack_state(state, out=None):
@@ -94,6 +96,7 @@ def pack_state(state, out=None):
     x[X_PWM:X_PWM + 4] = state.pwm
     x[X_GUST:X_GUST + 5] = state.gust
     x[X_HDOT:X_HDOT + 3] = state.rotor_momentum_rate
+    x[X_JET:X_JET + 2] = state.jet
     return x
 
 
@@ -104,7 +107,7 @@ def unpack_state(x):
                       tuple(v[X_QUAT:X_QUAT + 4]), tuple(v[X_OMEGA:X_OMEGA + 3]),
                       tuple(v[X_ROTOR:X_ROTOR + 2]), tuple(v[X_TILT:X_TILT + 2]),
                       tuple(v[X_PWM:X_PWM + 4]), tuple(v[X_GUST:X_GUST + 5]),
-                      tuple(v[X_HDOT:X_HDOT + 3]))
+                      tuple(v[X_HDOT:X_HDOT + 3]), tuple(v[X_JET:X_JET + 2]))
 
 
 def plant_params(params, mode, wind):
@@ -129,7 +132,8 @@ def plant_params(params, mode, wind):
         P_SERVO_TAU: p.servo_time_constant, P_SERVO_DEADBAND: p.servo_deadband_us,
         P_SERVO_DIR_L: p.servo_dir_left, P_SERVO_DIR_R: p.servo_dir_right,
         P_RHO: p.air_density, P_ROTOR_DRAG: p.rotor_drag_coefficient,
-        P_FLAPPING: p.flapping_coefficient, P_RIG_STOP_K: p.rig_stop_stiffness,
+        P_FLAPPING: p.flapping_coefficient, P_GUST_EDGEWISE: p.thrust_gust_edgewise,
+        P_GUST_AXIAL: p.thrust_gust_axial, P_RIG_STOP_K: p.rig_stop_stiffness,
         P_RIG_STOP_C: p.rig_stop_damping, P_GROUND_K: p.ground_stiffness,
         P_GROUND_C: p.ground_damping, P_GROUND_MU: p.ground_friction,
         P_FLIGHT: 1.0 if flight else 0.0,
@@ -159,6 +163,17 @@ def set_wind(p, wind):
     p[P_WIND_LENGTH] = wind.length_scale
     p[P_WIND_ONSET] = wind.onset
     p[P_WIND_TURBULENT] = 1.0 if wind.turbulent else 0.0
+    p[P_JET] = 1.0 if wind.jet else 0.0
+    p[P_JET_SIGMA] = wind.jet_sigma(p[P_ARM]) if wind.jet else 0.0
+    p[P_JET_MEAN] = wind.jet_mean(p[P_ARM])
+
+
+def wind_normals(p):
+    """Standard normals one physics step reads with the parameter array ``p``: 3 for the
+    Dryden turbulence, 2 more for the jet's hub gusts, none in a steady wind."""
+    if p[P_WIND_TURBULENT] == 0.0:
+        return 0
+    return 5 if p[P_JET] != 0.0 else 3
 
 
 class Plant:
@@ -242,9 +257,11 @@ class Plant:
             position = self._rig_position(q)
             vel = (0.0, 0.0, 0.0)
         gust = self.wind.initial_state(self.rng)
+        jet = self.wind.jet_state(p.arm_length, self.rng)
         return PlantState(0.0, tuple(float(v) for v in position), vel, q,
                           tuple(float(v) for v in omega), tuple(float(v) for v in rotor_speed),
-                          tuple(float(v) for v in tilt), tuple(float(v) for v in pwm), gust)
+                          tuple(float(v) for v in tilt), tuple(float(v) for v in pwm), gust,
+                          (0.0, 0.0, 0.0), jet)
 
     def _rig_position(self, q):
         R = quat_to_matrix(*q)
@@ -256,7 +273,7 @@ class Plant:
         """(buffer, index) of the turbulence normals ``n_steps`` physics steps need."""
         if self.noise is None or self.p[P_WIND_TURBULENT] == 0.0:
             return _NO_NOISE, 0
-        return self.noise.reserve(3 * n_steps)
+        return self.noise.reserve(wind_normals(self.p) * n_steps)
 
     def step(self, state, pwm, dt):
         """Advance ``state`` by ``dt`` seconds under the command ``pwm`` (4 × µs); new state.

@@ -21,6 +21,7 @@ from .layout import (P_ARM, P_COP, P_CONTACTS, P_DRAG_AREA, P_ESC_MAX, P_ESC_MIN
                      P_SPIN_L, P_SPIN_R, P_WIND_COS, P_WIND_INTENSITY, P_WIND_LENGTH,
                      P_WIND_ONSET, P_WIND_SIN, P_WIND_SPEED, P_WIND_TURBULENT, X_GUST, X_HDOT,
                      X_OMEGA, X_POS, X_PWM, X_QUAT, X_ROTOR, X_T, X_TILT, X_VEL)
+from .layout import P_GUST_AXIAL, P_GUST_EDGEWISE, P_JET, P_JET_MEAN, P_JET_SIGMA, X_JET
 from bicopter_common.rotations import quat_normalize, quat_to_matrix, rotate, rotate_t
 
 from .rigid_body import cross, quat_derivative
@@ -60,15 +61,28 @@ def rotor_momentum(p, wl, wr, trig):
 
 
 @kernel
-def inputs(p, wl, wr, trig, hd0, hd1, hd2):
+def jet_thrust(p, ud, wd, wl, wr, t):
+    """(ΔT_left, ΔT_right) (N): the rotors' thrust response to the fan jet's span-differential
+    gusts ``ud`` (along-wind) and ``wd`` (upward) (m/s) and its mean speed difference, at rotor
+    speeds ``wl``, ``wr`` (rad/s): the left hub sees +, the right hub −, each rotor's response
+    ω·(k_edgewise·Δu + k_axial·Δw). Zero without the jet or before the fan's onset."""
+    if p[P_JET] == 0.0 or t < p[P_WIND_ONSET]:
+        return 0.0, 0.0
+    g = p[P_GUST_EDGEWISE] * (p[P_JET_MEAN] + ud) + p[P_GUST_AXIAL] * wd
+    return wl * g, -wr * g
+
+
+@kernel
+def inputs(p, wl, wr, trig, hd0, hd1, hd2, dtl, dtr):
     """Everything the rigid-body derivative holds constant over one step: rotor force (x, z),
     moments, rotor momentum, rotor speeds and tilt sines/cosines (a 14-tuple); ``trig`` =
-    :func:`tilt_trig` of the tilts."""
+    :func:`tilt_trig` of the tilts; ``dtl``, ``dtr`` (N): the thrust the wind adds to each rotor
+    (:func:`jet_thrust`)."""
     L, h = p[P_ARM], p[P_HEIGHT]
     kT, kQ = p[P_KT], p[P_KQ]
     spl, spr = p[P_SPIN_L], p[P_SPIN_R]
     sl, cl, sr, cr = trig
-    TL, TR = kT * wl * wl, kT * wr * wr
+    TL, TR = kT * wl * wl + dtl, kT * wr * wr + dtr
     QL, QR = kQ * wl * wl, kQ * wr * wr
     fx = TL * sl + TR * sr
     fz = TL * cl + TR * cr
@@ -353,12 +367,19 @@ def advance(x, p, m0, m1, s0, s1, dt, coefficients, noise, i, out, trig0, rig0):
     hd0, hd1, hd2 = (h1[0] - h0[0]) / dt, (h1[1] - h0[1]) / dt, (h1[2] - h0[2]) / dt
     u, av, bv, aw, bw = (x[X_GUST], x[X_GUST + 1], x[X_GUST + 2], x[X_GUST + 3],
                          x[X_GUST + 4])
+    ud, wd = x[X_JET], x[X_JET + 1]
     if p[P_WIND_TURBULENT] != 0.0:
         u, av, bv, aw, bw = dryden_advance(u, av, bv, aw, bw, gust, noise[i], noise[i + 1],
                                            noise[i + 2])
         i += 3
+        if p[P_JET] != 0.0:  # the along-wind Dryden decay and kick, with the jet's σ
+            phi, kick = gust[2], gust[3] * p[P_JET_SIGMA]
+            ud = phi * ud + kick * noise[i]
+            wd = phi * wd + kick * noise[i + 1]
+            i += 2
     t = x[X_T]
-    inp = inputs(p, wl, wr, trig, hd0, hd1, hd2)
+    dtl, dtr = jet_thrust(p, ud, wd, wl, wr, t)
+    inp = inputs(p, wl, wr, trig, hd0, hd1, hd2, dtl, dtr)
     y = rk4(p, body(x), inp, wind_at(p, u, av, bv, aw, bw, t), dt, rig0)
     qw, qx, qy, qz = quat_normalize(y[6], y[7], y[8], y[9])
     out[X_T] = t + dt
@@ -379,6 +400,7 @@ def advance(x, p, m0, m1, s0, s1, dt, coefficients, noise, i, out, trig0, rig0):
     out[X_GUST], out[X_GUST + 1], out[X_GUST + 2] = u, av, bv
     out[X_GUST + 3], out[X_GUST + 4] = aw, bw
     out[X_HDOT], out[X_HDOT + 1], out[X_HDOT + 2] = hd0, hd1, hd2
+    out[X_JET], out[X_JET + 1] = ud, wd
     return i, inp, trig
 
 
@@ -393,9 +415,11 @@ def step_command(x, p, cmd, dt, noise, i, out):
 
 @kernel
 def held_inputs(x, p):
-    """The :func:`inputs` stored in the state ``x`` (its actuator states and ḣ_r)."""
-    return inputs(p, x[X_ROTOR], x[X_ROTOR + 1], tilt_trig(x[X_TILT], x[X_TILT + 1]), x[X_HDOT],
-                  x[X_HDOT + 1], x[X_HDOT + 2])
+    """The :func:`inputs` stored in the state ``x`` (its actuator states, ḣ_r and jet gusts)."""
+    wl, wr = x[X_ROTOR], x[X_ROTOR + 1]
+    dtl, dtr = jet_thrust(p, x[X_JET], x[X_JET + 1], wl, wr, x[X_T] - 1e-12)
+    return inputs(p, wl, wr, tilt_trig(x[X_TILT], x[X_TILT + 1]), x[X_HDOT], x[X_HDOT + 1],
+                  x[X_HDOT + 2], dtl, dtr)
 
 
 @kernel

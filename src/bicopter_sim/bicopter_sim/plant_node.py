@@ -66,8 +66,8 @@ def _stall_check(values):
 
 
 SPECS = [
-    Param('profile', 'default', 'vehicle profile: config/vehicle_<name>.yaml of bicopter_sim',
-          read_only=True),
+    Param('profile', 'default', 'vehicle profile: config/vehicle_<name>.yaml of bicopter_sim, '
+          'or a path ending in .yaml (e.g. what bicopter identify wrote)', read_only=True),
     Param('mode', 'testbed', 'testbed (rig: rotation only) or flight (6-DOF, ground contact)',
           choices=MODES, read_only=True),
     Param('imu_period', 0.0028, 'IMU / control period P; one step = one period', 's',
@@ -89,6 +89,15 @@ SPECS = [
     Param('turbulence_length_scale', 0.5, 'Dryden length scale (eddy size)', 'm',
           min=0.01, max=1000.0, why='from eddies far smaller than the 0.225 m arms to beyond '
           'MIL-F-8785C\'s 533 m (1750 ft) high-altitude scale'),
+    Param('jet_offset', 0.0, 'turbulence jet: the vehicle\'s distance from the fan jet\'s axis '
+          '(world +y)', 'm', min=-1.0, max=1.0, why='within a metre of the axis: a desk fan\'s '
+          'jet is a few tenths of a metre wide at the rig'),
+    Param('jet_half_width', 0.3, 'turbulence jet: radius at which the jet\'s speed is half its '
+          'axis\'s', 'm', min=0.05, max=5.0, why='from a 10-cm fan close up to a jet 5 m wide'),
+    Param('jet_intensity', -1.0, 'turbulence jet: turbulence standard deviation / mean speed '
+          'where the rotor hubs are, in the jet\'s shear layer (-1: turbulence_intensity)', '',
+          min=-1.0, max=1.0, why='-1 (the centre\'s) or a ratio up to 1, as '
+          'turbulence_intensity'),
     Param('seed', 0, 'seed of the turbulence random numbers', min=0, read_only=True, why=SEED),
     Param('servo_dir_left', 1, 'left servo direction: +1 = PWM above centre tilts forward',
           check=_direction, why='+1 or -1: a servo\'s sense'),
@@ -196,10 +205,12 @@ class PlantNode(Node):
         prm = self.params
         return Wind(speed_knots=prm['wind_speed_knots'], direction=prm['wind_direction'],
                     turbulence=prm['turbulence'], intensity=prm['turbulence_intensity'],
-                    length_scale=prm['turbulence_length_scale'], onset=prm['wind_start_s'])
+                    length_scale=prm['turbulence_length_scale'], onset=prm['wind_start_s'],
+                    offset=prm['jet_offset'], half_width=prm['jet_half_width'],
+                    jet_intensity=None if prm['jet_intensity'] < 0 else prm['jet_intensity'])
 
     def _on_change(self, changed):
-        if any(k.startswith(('wind', 'turbulence')) for k in changed):
+        if any(k.startswith(('wind', 'turbulence', 'jet')) for k in changed):
             self.plant.set_wind(self._wind())
         if 'servo_dir_left' in changed or 'servo_dir_right' in changed:
             self.vehicle = self.vehicle.with_servo_dirs(self.params['servo_dir_left'],

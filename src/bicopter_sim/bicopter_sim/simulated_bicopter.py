@@ -57,18 +57,20 @@ class SimulatedBicopter:
     for everything (plant turbulence and sensor get independent streams spawned from it).
     imu_period (s) and substeps (physics dt = imu_period/substeps). imu_config:
     :class:`~bicopter_sim.mpu6050.Mpu6050Config` (or a dict of its fields). initial: keyword
-    arguments of :meth:`Plant.initial_state` (e.g. ``rpy=(0.1, 0, 0)``).
+    arguments of :meth:`Plant.initial_state` (e.g. ``rpy=(0.1, 0, 0)``). wind: a
+    :class:`~bicopter_sim.wind.Wind` instead of the wind arguments (intensity, the fan jet).
     """
 
     def __init__(self, profile='default', mode='testbed', wind_knots=0.0, wind_direction=0.0,
                  turbulence='dryden', seed=0, imu_period=0.0028, substeps=4, imu_config=None,
-                 initial=None, wind_start=0.0):
+                 initial=None, wind_start=0.0, wind=None):
         params = load_profile(profile) if isinstance(profile, str) else profile
         if substeps < 1 or imu_period <= 0:
             raise ValueError('need substeps ≥ 1 and imu_period > 0')
         plant_seq, imu_seq = np.random.SeedSequence(seed).spawn(2)
-        wind = Wind(speed_knots=wind_knots, direction=wind_direction, turbulence=turbulence,
-                    onset=wind_start)
+        if wind is None:
+            wind = Wind(speed_knots=wind_knots, direction=wind_direction,
+                        turbulence=turbulence, onset=wind_start)
         self.plant = Plant(params, mode=mode, wind=wind, rng=np.random.default_rng(plant_seq))
         if isinstance(imu_config, dict):
             imu_config = Mpu6050Config(**imu_config)

@@ -44,7 +44,11 @@ class VehicleParams:
     Aerodynamics: ``drag_area`` = C_d·A per body axis (m²) at ``centre_of_pressure`` (body, m);
         rotor drag (H-force) F = −rotor_drag_coefficient·ω·v⊥ at each hub, blade-flapping moment
         M = −flapping_coefficient·ω·(a × v⊥), with v⊥ the hub's in-plane velocity relative to the
-        air and a the thrust axis.
+        air and a the thrust axis. A gust at a hub changes its rotor's thrust by
+        ω·(``thrust_gust_edgewise``·Δu + ``thrust_gust_axial``·Δw), N per (rad/s·m/s), Δu the
+        change of the in-plane (edgewise) air speed and Δw of the air's speed up through the
+        disc: translational lift and the inflow change of blade-element momentum theory, used
+        for the fan jet's gusts that differ between the hubs (:mod:`.wind`).
     Test-bed rig: pivot at ``rig_pivot`` (body, m, relative to the CoG); viscous ``rig_viscous``
         (N·m·s/rad) and Coulomb ``rig_coulomb`` (N·m) friction per body axis; end stops at
         ``rig_limits`` (roll, pitch, yaw; rad, ``inf`` = free) with ``rig_stop_stiffness``
@@ -96,6 +100,8 @@ class VehicleParams:
     ground_damping: float
     ground_friction: float
     gravity: float = G
+    thrust_gust_edgewise: float = 0.0  # N per (rad/s · m/s)
+    thrust_gust_axial: float = 0.0  # N per (rad/s · m/s)
 
     @property
     def k_thrust(self):

@@ -11,6 +11,22 @@ deviation σ = intensity·V and length scale L, time constant T = L/V:
 Realised exactly per step: u is an Ornstein–Uhlenbeck process; v and w are √3·a + (1 − √3)·b
 with a an OU process of variance σ²/2 and b = a/(1 + T s), which gives variance σ² and the Dryden
 spectrum. 8, 9 and 10 knots are the paper's fan settings (``tab:RMSE static noise``).
+
+The fan's jet (``turbulence='jet'``): the Dryden turbulence above, which the whole vehicle sees
+at its centre, plus what a real jet adds across the 2L span between the rotor hubs, where a
+uniform wind has nothing: the jet's turbulence is only partly correlated over that span, and
+the vehicle sits ``offset`` (m, world +y) off the jet's axis in a profile of ``half_width`` (m,
+Gaussian, U(r) = U_c·2^(−r²/b²)), so its hubs also see different mean speeds. Each hub's gust
+differs from the centre's by ± a span-differential along-wind gust u_d and vertical gust w_d,
+each an Ornstein–Uhlenbeck process of the Dryden time constant T = L/V and standard deviation
+σ_j·√((1 − g(2L))/2), σ_j = ``jet_intensity``·V the turbulence in the jet's shear layer where
+the hubs are (the ``intensity`` at the centre unless given), with g(r) = (1 − r/2L)·e^(−r/L)
+the lateral correlation of isotropic turbulence (the Dryden transverse form); the mean
+half-difference is
+V·(2^(−((y₀+L)² − y₀²)/b²) − 2^(−((y₀−L)² − y₀²)/b²))/2, taken at yaw 0. The plant turns them
+into a thrust difference through the rotors' gust sensitivities (``VehicleParams.
+thrust_gust_edgewise``, ``thrust_gust_axial``): a rolling moment a uniform wind cannot make.
+docs/simulator.md has the sources of the numbers.
 """
 
 from dataclasses import dataclass
@@ -21,7 +37,8 @@ from bicopter_common.jit import kernel
 from .vehicle import KNOT
 
 SQRT3 = math.sqrt(3.0)
-TURBULENCE_MODELS = ('none', 'dryden')
+TURBULENCE_MODELS = ('none', 'dryden', 'jet')
+LN2 = math.log(2.0)
 
 
 @dataclass(frozen=True)
@@ -29,7 +46,10 @@ class Wind:
     """Wind settings. ``speed_knots`` mean speed (kn), ``direction`` from-direction (rad, world),
     ``turbulence`` 'dryden' or 'none', ``intensity`` σ/V (dimensionless), ``length_scale`` L (m),
     ``onset`` the sim time (s) at which the fan is switched on: still air before it (the paper's
-    fan starts while the bicopter already holds its attitude).
+    fan starts while the bicopter already holds its attitude). With ``turbulence='jet'``:
+    ``offset`` (m) of the vehicle's centre from the jet's axis (world +y), the jet's
+    ``half_width`` (m, where its speed is half the axis's) and ``jet_intensity`` (σ/V at the
+    hubs; None: ``intensity``), module docstring.
 
     The defaults describe a desk fan's jet: 15 % turbulence with eddies of its diameter.
     """
@@ -40,6 +60,9 @@ class Wind:
     intensity: float = 0.15
     length_scale: float = 0.5
     onset: float = 0.0
+    offset: float = 0.0
+    half_width: float = 0.3
+    jet_intensity: float = None
 
     def __post_init__(self):
         if self.turbulence not in TURBULENCE_MODELS:
@@ -51,6 +74,14 @@ class Wind:
                 raise ValueError(f'wind {name} must be a finite number ≥ 0, got {v}')
         if self.length_scale == 0:
             raise ValueError('wind length_scale must be > 0')
+        if self.jet_intensity is not None and not (math.isfinite(self.jet_intensity)
+                                                   and self.jet_intensity >= 0):
+            raise ValueError(f'wind jet_intensity must be a finite number ≥ 0, got '
+                             f'{self.jet_intensity}')
+        if not (math.isfinite(self.offset) and math.isfinite(self.half_width)
+                and self.half_width > 0):
+            raise ValueError('wind offset must be finite and half_width > 0, got '
+                             f'{self.offset}, {self.half_width}')
 
     @property
     def speed(self):
@@ -59,7 +90,37 @@ class Wind:
 
     @property
     def turbulent(self):
-        return self.turbulence == 'dryden' and self.speed > 0 and self.intensity > 0
+        return self.turbulence in ('dryden', 'jet') and self.speed > 0 and self.intensity > 0
+
+    @property
+    def jet(self):
+        """Whether the hubs see the jet's span-differential gusts (module docstring)."""
+        return self.turbulent and self.turbulence == 'jet'
+
+    def jet_sigma(self, arm_length):
+        """σ (m/s) of each span-differential gust for hubs ``arm_length`` (m) either side."""
+        hub = self.intensity if self.jet_intensity is None else self.jet_intensity
+        return hub * self.speed * math.sqrt(
+            (1.0 - lateral_correlation(2.0 * arm_length, self.length_scale)) / 2.0)
+
+    def jet_mean(self, arm_length):
+        """Steady half-difference (m/s) of the left and the right hub's mean speeds in the jet's
+        profile (left = +y), at yaw 0."""
+        if self.turbulence != 'jet':
+            return 0.0
+        b2, y0, L = self.half_width ** 2, self.offset, arm_length
+        left = 2.0 ** (-((y0 + L) ** 2 - y0 * y0) / b2)
+        right = 2.0 ** (-((y0 - L) ** 2 - y0 * y0) / b2)
+        return self.speed * (left - right) / 2.0
+
+    def jet_state(self, arm_length, rng=None):
+        """The span-differential gusts (u_d, w_d) drawn from their stationary law (zeros without
+        the jet)."""
+        if not self.jet or rng is None:
+            return (0.0, 0.0)
+        s = self.jet_sigma(arm_length)
+        n = rng.standard_normal(2)
+        return (s * float(n[0]), s * float(n[1]))
 
     def initial_state(self, rng=None):
         """Turbulence filter state (u, a_v, b_v, a_w, b_w), drawn from the stationary law."""
@@ -117,6 +178,13 @@ def dryden_advance(u, av, bv, aw, bw, coefficients, n0, n1, n2):
     av = phi * av + a_sd * kick * n1
     aw = phi * aw + a_sd * kick * n2
     return (u, av, bv, aw, bw)
+
+
+def lateral_correlation(r, length_scale):
+    """g(r): correlation of a velocity component at two points ``r`` (m) apart across it, for
+    isotropic turbulence of integral ``length_scale`` (m) with an exponential longitudinal
+    correlation (the Dryden form)."""
+    return (1.0 - r / (2.0 * length_scale)) * math.exp(-r / length_scale)
 
 
 @kernel

@@ -42,6 +42,11 @@ drag_area: [0.010, 0.012, 0.030]
 centre_of_pressure: [0.0, 0.0, 0.01]
 rotor_drag_coefficient: 1.0e-4
 flapping_coefficient: 2.5e-6    # fitted: 8 kn head wind holds ~5 deg nose-up with the paper's gains (docs/simulator.md)
+# thrust change per (rad/s of rotor speed * m/s of gust) at a hub, from blade-element momentum
+# theory for this rotor at hover in 8-10 kn (docs/simulator.md): in-plane (translational lift)
+# and axial (air flowing up through the disc)
+thrust_gust_edgewise: 2.6e-4
+thrust_gust_axial: 5.2e-4
 rig_pivot: [0.0, 0.0, 0.0]
 rig_viscous: [0.002, 0.002, 0.002]
 rig_coulomb: [0.001, 0.001, 0.001]

@@ -105,15 +105,15 @@ class Replay:
         turbulent wind."""
         from bicopter_sim.layout import NS, S_COEF_DT
         from bicopter_sim.mpu6050 import sensor_params
-        from bicopter_sim.plant import Plant, pack_state
+        from bicopter_sim.plant import Plant, pack_state, wind_normals
         xs, ps, rows = [], [], []
         turbulent = wind is not None and wind.turbulent
-        width = int(3 * self.subs.sum()) if turbulent else 1
         for i, vp in enumerate(vehicles):
             rng = np.random.default_rng(seeds[i] if seeds is not None else 0)
             plant = Plant(vp, 'testbed', wind, rng if turbulent else None)
             xs.append(pack_state(plant.initial_state()))
             ps.append(plant.p)
+            width = max(1, int(wind_normals(plant.p) * self.subs.sum()))
             rows.append(rng.standard_normal(width) if turbulent else np.zeros(width))
         V = len(vehicles)
         S = np.zeros((V, NS))
