@@ -172,3 +172,21 @@ def test_a_subset_fitted_against_wrong_fixed_values_is_not_reported_identified(e
     result = fit.fit([seg], BASE, ('inertia_y', 'servo_time_constant'))
     assert not any(e.identifiable for e in result.estimates)
     assert all('noise' in e.reason for e in result.estimates)
+
+
+def test_the_fan_jets_intensities_come_back_from_a_fan_on_run(tmp_path):
+    from bicopter_sim.wind import Wind
+    wind = Wind(speed_knots=8.0, turbulence='jet', intensity=0.15, jet_intensity=0.33, onset=4.0)
+    still = write_bag(synthetic.record(BASE, 16.0, Excitation(start=4.0), seed=4), tmp_path / 's')
+    fan = write_bag(synthetic.record(BASE, 24.0, Excitation(angle=0.0, yaw_angle=0.0), seed=3,
+                                     wind=wind), tmp_path / 'f')
+    out = tmp_path / 'v.yaml'
+    assert cli_main(['identify', str(still), '-o', str(out), '--fan', str(fan), '--fan-knots',
+                     '8', '--fan-start', '4', '--quiet', '--report', str(tmp_path / 'r')]) == 0
+    import yaml
+    plant = yaml.safe_load((tmp_path / 'v.plant.yaml').read_text())['plant']['ros__parameters']
+    assert plant['turbulence'] == 'jet'
+    assert abs(plant['jet_intensity'] / 0.33 - 1) < 0.15
+    assert abs(plant['turbulence_intensity'] / 0.15 - 1) < 0.25
+    assert 'The disturbance (fan on)' in (tmp_path / 'r' / 'identification.md').read_text()
+    assert cli_main(['identify', str(still), '-o', str(out), '--fan', str(fan)]) == 2

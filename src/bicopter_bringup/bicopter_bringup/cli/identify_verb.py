@@ -36,6 +36,18 @@ def add_arguments(parser):
     parser.add_argument('--tolerance', type=float, default=0.05,
                         help='largest relative 95 %% half-width of an identified parameter '
                              '(default %(default)s)')
+    g = parser.add_argument_group('the disturbance: a run with the fan on')
+    g.add_argument('--fan', nargs='+', default=[], metavar='BAG',
+                   help='bags of the same vehicle with the fan on (no excitation needed): fit '
+                        'the fan jet\'s intensity at the hubs (roll) and at the centre (pitch, '
+                        'yaw); writes VEHICLE.plant.yaml')
+    g.add_argument('--fan-knots', type=float, default=None, metavar='KN',
+                   help='the fan\'s speed in those bags (required with --fan)')
+    g.add_argument('--fan-start', type=float, default=None, metavar='S',
+                   help='when the fan came on, s from the first IMU sample (required with '
+                        '--fan)')
+    g.add_argument('--fan-offset', type=float, default=0.0, metavar='M',
+                   help='the vehicle\'s distance from the jet\'s axis (default 0)')
     parser.add_argument('--report', default=None, metavar='DIR',
                         help='write DIR/identification.md with plots')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
@@ -47,7 +59,8 @@ def main(args):
     from bicopter_sim.vehicle import check_params, write_profile
     import yaml
 
-    from ..identification.identify import identify, imu_parameters, profile_comments
+    from ..identification.identify import (identify, identify_disturbance, imu_parameters,
+                                           plant_parameters, profile_comments)
     from ..identification.report import parameter_table, write_report
     out = Path(args.output)
     if out.suffix not in ('.yaml', '.yml'):
@@ -58,10 +71,16 @@ def main(args):
         if not low <= value <= high:
             print(f'error: {name} {value:g} is outside {low:g}…{high:g}', file=sys.stderr)
             return 2
+    if args.fan and (args.fan_knots is None or args.fan_start is None):
+        print('error: --fan needs --fan-knots and --fan-start', file=sys.stderr)
+        return 2
     say = (lambda text: None) if args.quiet else (lambda text: print(text, flush=True))
     try:
         ident = identify(args.bags, args.base, args.fit, args.segment, args.tolerance,
                          delay=args.delay, start_s=args.start, end_s=args.end, progress=say)
+        if args.fan:
+            identify_disturbance(ident, args.fan, args.fan_knots, args.fan_start,
+                                 args.fan_offset, delay=args.delay, progress=say)
     except (BagError, ConfigError, ValueError) as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1
@@ -77,6 +96,17 @@ def main(args):
     imu_path.write_text('# bicopter identify: the MPU6050\'s noise at rest (imu node '
                         'parameters)\n' + yaml.safe_dump(imu_parameters(ident),
                                                          sort_keys=False))
+    plant = plant_parameters(ident)
+    if plant is not None:
+        plant_path = out.with_name(f'{out.stem}.plant.yaml')
+        plant_path.write_text('# bicopter identify: the fan jet\'s intensities (plant node '
+                              'parameters; docs/identification.md)\n'
+                              + yaml.safe_dump(plant, sort_keys=False))
+        d = ident.disturbance
+        print(f'fan at {d.wind_knots:g} kn: jet intensity at the hubs {d.jet_intensity:.3f} '
+              f'(95 % {d.interval["jet_intensity"][0]:.3f}…{d.interval["jet_intensity"][1]:.3f}), '
+              f'at the centre {d.intensity:.3f} ({d.interval["intensity"][0]:.3f}…'
+              f'{d.interval["intensity"][1]:.3f}); wrote {plant_path}')
     print(parameter_table(ident))
     identified = [e.name for e in ident.fit.estimates if e.identifiable]
     print(f'identified {len(identified)} of {len(ident.fit.estimates)}: '

@@ -6,7 +6,8 @@ servo's rate limit and the rig's viscous and Coulomb friction, all from the gyro
 the recorded commands; the IMU's gyro bias and the gyro and accelerometer noise from the samples
 at rest before the motors start. Everything else — the thrust and torque coefficients, the
 geometry, the mass, the actuator ranges — comes from the base profile unchanged: the fit needs a
-scale (the thrust), and the rig cannot weigh the vehicle.
+scale (the thrust), and the rig cannot weigh the vehicle. A run with the fan on gives the
+disturbance's intensity per axis (:mod:`.disturbance`).
 """
 
 from dataclasses import dataclass, field
@@ -50,6 +51,7 @@ class Identification:
     rests: list
     imu_config: object
     options: dict = field(default_factory=dict)
+    disturbance: object = None
 
 
 def identify(paths, base='default', names=params_mod.DEFAULT_FIT, segment_s=1.0,
@@ -160,3 +162,42 @@ def imu_parameters(ident):
     """The ``imu`` node's noise parameters found at rest, as a ros2 params mapping."""
     values = {e.name: float(e.value) for e in ident.sensor if e.name.endswith('noise_density')}
     return {'imu': {'ros__parameters': values}}
+
+
+DISTURBANCE_SEGMENT_S = 0.1  # s: short, so the open-loop replay stays near the measured motion
+
+
+def identify_disturbance(ident, paths, wind_knots, onset, offset=0.0, half_width=0.3,
+                         delay=0.0, progress=None):
+    """Fit the fan jet's intensities to the fan-on bags at ``paths`` (one fit per bag; the first
+    is kept on ``ident.disturbance``, every one returned) for the identified vehicle; the fan ran
+    at ``wind_knots`` from ``onset`` s of each bag, the jet's geometry ``offset``,
+    ``half_width`` (m) as documented in docs/simulator.md."""
+    from bicopter_sim.wind import Wind
+
+    from .disturbance import fit_disturbance
+    wind = Wind(speed_knots=wind_knots, turbulence='jet', onset=onset, offset=offset,
+                half_width=half_width)
+    fits = []
+    for path in paths:
+        rec = load(path, delay=delay)
+        rest = rest_of(rec)
+        seg = segment(rec, ident.imu_config, rest, DISTURBANCE_SEGMENT_S,
+                      start_s=max(onset + 1.0, 0.0))
+        fits.append(fit_disturbance(seg, rest, ident.vehicle, wind, progress))
+    ident.disturbance = fits[0] if fits else None
+    ident.options['fan'] = {'paths': [str(p) for p in paths], 'wind_knots': wind_knots,
+                            'onset': onset, 'offset': offset, 'half_width': half_width}
+    return fits
+
+
+def plant_parameters(ident):
+    """The plant node's disturbance parameters found with the fan on, as a ros2 params
+    mapping (None without a fan-on fit)."""
+    d, fan = ident.disturbance, ident.options.get('fan')
+    if d is None:
+        return None
+    return {'plant': {'ros__parameters': {
+        'turbulence': 'jet', 'turbulence_intensity': round(d.intensity, 4),
+        'jet_intensity': round(d.jet_intensity, 4), 'jet_offset': fan['offset'],
+        'jet_half_width': fan['half_width']}}}

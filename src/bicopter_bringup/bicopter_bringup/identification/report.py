@@ -88,13 +88,31 @@ def write_report(ident, out_dir, profile_path=None):
         + ', '.join(f'{v:.3g}' for v in fit.singular_values) + '.', '',
         _correlation_table(fit), '',
         '## The IMU at rest', '', sensor_table(ident), '',
-    ]
+    ] + _disturbance_lines(ident)
     for path, series, spectra in plots:
         lines += [f'## {path}', '', f'![measured and re-simulated gyro]({series.name})', '',
                   f'![residual spectra]({spectra.name})', '']
     md = out / 'identification.md'
     md.write_text('\n'.join(lines))
     return md
+
+
+def _disturbance_lines(ident):
+    d = ident.disturbance
+    if d is None:
+        return []
+    fan = ident.options['fan']
+    rows = [f'| {a} | {1e6 * m:.4g} | {1e6 * f:.4g} | {1e6 * n:.3g} |'
+            for a, m, f, n in zip(AXES, d.measured, d.modelled, d.noise)]
+    return ['## The disturbance (fan on)', '',
+            f'Bags {", ".join(fan["paths"])}, fan {d.wind_knots:g} kn from {fan["onset"]:g} s, '
+            f'the vehicle {fan["offset"]:g} m off the jet\'s axis. Fitted: the jet\'s turbulence '
+            f'intensity at the hubs **{d.jet_intensity:.3f}** (95 % '
+            f'{d.interval["jet_intensity"][0]:.3f}…{d.interval["jet_intensity"][1]:.3f}) and at '
+            f'its centre **{d.intensity:.3f}** ({d.interval["intensity"][0]:.3f}…'
+            f'{d.interval["intensity"][1]:.3f}), from the mean square of what the still-air '
+            'replay leaves, per axis ((mrad/s)²):', '',
+            '| axis | measured | model | of it, gyro noise |', '|---|---|---|---|', *rows, '']
 
 
 def _correlation_table(fit):

@@ -15,21 +15,20 @@ from .recording import Recording
 
 
 def record(vehicle, seconds, excitation, seed=0, throttle=1650.0, arm_after=2.5,
-           imu_config=None, wind_knots=0.0, wind_start=0.0):
+           imu_config=None, wind=None):
     """A :class:`~.recording.Recording` of ``seconds`` of sim time on the rig.
 
     ``vehicle``: :class:`~bicopter_sim.vehicle.VehicleParams` (or a profile name);
     ``excitation``: :class:`bicopter_control.setpoints.Excitation` (its ``start`` in sim time);
     yaw holds the excited heading (MultiWii's heading hold). ``throttle`` µs; the mixer arms at
     ``arm_after`` s. The estimator's attitude is the recording's attitude, the simulator's truth
-    its truth.
+    its truth. ``wind``: a :class:`~bicopter_sim.wind.Wind` (still air if None).
     """
     from bicopter_control.closed_loop import NodeEstimatorAttitude, make_pids
     from bicopter_control.mixer import MixerConfig, mix
     from bicopter_control.setpoints import Setpoint
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
-    sim = SimulatedBicopter(vehicle, 'testbed', wind_knots=wind_knots, seed=seed,
-                            imu_config=imu_config, wind_start=wind_start)
+    sim = SimulatedBicopter(vehicle, 'testbed', seed=seed, imu_config=imu_config, wind=wind)
     attitude = NodeEstimatorAttitude()
     pids = make_pids('multiwii', 'testbed', heading_hold=True)
     mixer = MixerConfig()
