@@ -15,6 +15,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <!-- the plant and MPU6050 kernels are compiled with numba (no C compiler needed) -->
   <exec_depend>python3-numba-pip</exec_depend>
 
