@@ -13,6 +13,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>

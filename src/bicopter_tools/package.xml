@@ -15,6 +15,7 @@
   <exec_depend>bicopter_sim</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- bicopter autotune / sweep: optuna (+ cmaes for its CMA-ES sampler); ray optional -->
   <exec_depend>python3-optuna-pip</exec_depend>

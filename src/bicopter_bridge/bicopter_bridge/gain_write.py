@@ -20,9 +20,9 @@ The wait (``timeout``) is chosen by the caller from the measured reply latency
 
 class GainWrite:
     """The state of one SET_PID + PID transaction, started at ``now`` for ``table``
-    (:class:`~bicopter_msp.payloads.Pid`), with ``timeout`` s for both answers. ``token`` is the caller's.
-    ``names``: the write and the read-back as messages name them (SET_RC_TUNING and RC_TUNING for
-    an :class:`~bicopter_msp.payloads.RcTuning`)."""
+    (:class:`~bicopter_msp.payloads.Pid`), with ``timeout`` s for both answers. ``token`` is
+    the caller's. ``names``: the write and the read-back as messages name them (SET_RC_TUNING
+    and RC_TUNING for an :class:`~bicopter_msp.payloads.RcTuning`)."""
 
     def __init__(self, table, now, timeout, token=None, names=('SET_PID', 'PID')):
         self.table = table

@@ -355,3 +355,18 @@ def test_betaflight_build_without_servos_answers_servo_with_an_error():
     assert reply.cmd == m.SERVO and reply.is_error
     [reply] = bf_run(bf_board(), 10, ask=m.request(m.SERVO))
     assert not reply.is_error and len(reply.payload) == 16
+
+
+def test_imu_units_invert_the_virtual_boards_conversion():
+    f = (0.7, -1.3, 9.5)
+    w = (0.2, -0.4, 0.6)
+    acc, gyro = si_to_driver(*w, *f)
+    scale = units.imu_scale(m.MULTIWII)
+    f2, w2 = units.imu_to_flu(m.RawImu(acc, gyro, (0, 0, 0)), scale)
+    assert f2 == pytest.approx(f, abs=units.G / 512)
+    assert w2 == pytest.approx(w, abs=math.radians(1 / 4.1))
+    # the board's integers survive a round trip through SI
+    bf = units.imu_scale(m.BETAFLIGHT, (1, 46))
+    f, w = units.imu_to_flu(m.RawImu((100, -200, 2048), (164, -328, 16)), bf)
+    acc, gyro = si_to_driver(*w, *f)
+    assert units.flu_to_imu(*units.imu_to_flu(m.RawImu(acc, gyro), scale), scale) == (acc, gyro)
