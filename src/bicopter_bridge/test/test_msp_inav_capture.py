@@ -16,7 +16,7 @@ import struct
 
 import pytest
 
-from bicopter_msp import messages as m
+from bicopter_msp import payloads as m
 from bicopter_msp.client import UNSUPPORTED, BoardClient
 from bicopter_msp.codec import FROM_BOARD, TO_BOARD, V2
 from bicopter_msp.parser import StreamParser
