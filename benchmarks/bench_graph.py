@@ -10,16 +10,18 @@ Phases on one private ROS domain, one after the other (``--phases`` picks a subs
 2. ``graph``: the real graph of the profile in real time at 357 Hz, every node its own process;
    ``composed``: the same with the PIDs and the mixer in one process (``--composed control``);
    ``loop``: every loop node, plant to mixer, in one process (``--composed loop``);
-3. ``lockstep``: the real graph in lockstep, separate (loop processes on one CPU, as
-   ``bicopter launch`` places them, and unpinned, ``--cpus all``), ``control`` and ``loop``
-   composed: simulated seconds per wall second.
+3. ``lockstep``: the real graph in lockstep, every node its own process, ``control`` and
+   ``loop`` composed, each with the loop processes on one CPU (``--cpus 1``) and unpinned
+   (``--cpus all``): simulated seconds per wall second after start-up, with the load average
+   before each run.
 
 For 1 and 2 a probe in this process subscribes ``imu/data_raw`` and ``actuators/command`` (sensor
 QoS, like the plant) and prints the end-to-end latency (command receive time − the IMU sample's
 stamp: p50, p99, max), the share of IMU samples whose command never arrived, and CPU per node
 (% of one core, from /proc), and the largest gaps between successive commands (the margin of the
 mixer's 0.25 s failsafe timeout). Bars (issue 4): graph p50 and p99 within 1.5× of the stand-in's,
-< 0.5 % missed; lockstep ≥ 1× real time.
+< 0.5 % missed; lockstep (issue 24) ≥ 1.5× real time with one process per node and ≥ 4× with
+the loop composed, on a quiet machine.
 """
 
 import argparse
@@ -203,8 +205,11 @@ def _report(label, r):
 
 PHASES = ('standin', 'graph', 'composed', 'loop', 'lockstep')
 COMPOSITION = {'graph': None, 'composed': 'control', 'loop': 'loop'}
-LOCKSTEP_RUNS = {'graph': (None, 'auto'), 'unpinned': (None, 'all'),
-                 'composed': ('control', 'auto'), 'loop': ('loop', 'auto')}
+LOCKSTEP_RUNS = {f'{layout} {where}': (composed, cpus)
+                 for layout, composed in (('separate', None), ('control composed', 'control'),
+                                          ('loop composed', 'loop'))
+                 for where, cpus in (('one CPU', '1'), ('unpinned', 'all'))}
+LOCKSTEP_BARS = {'separate': 1.5, 'control composed': None, 'loop composed': 4.0}
 
 
 def main(argv=None):
@@ -262,13 +267,15 @@ def main(argv=None):
 
     if 'lockstep' in phases:
         for key, (composed, cpus) in LOCKSTEP_RUNS.items():
+            load = os.getloadavg()[0]
             r = launch(args.profile, clock='lockstep', duration=args.lockstep_seconds,
-                       domain_id=lease.domain_id, log_dir=Path(log_dir) / f'lockstep_{key}',
+                       domain_id=lease.domain_id,
+                       log_dir=Path(log_dir) / f'lockstep_{key.replace(" ", "_")}',
                        composed=composed, cpus=cpus)
-            lock[key] = r.sim_per_wall
-            where = f'loop processes on CPU {r.cpus}' if r.cpus else 'unpinned'
-            print(f'\nlockstep ({args.profile}, {key}, {where}): {r.sim_time:.1f} s simulated, '
-                  f'{r.sim_per_wall:.2f} sim s per wall s after start-up ({r.stopped_by})')
+            lock[key] = (r.sim_per_wall, load)
+            print(f'\nlockstep ({args.profile}, {key}, load {load:.1f}): {r.sim_time:.1f} s '
+                  f'simulated, {r.sim_per_wall:.2f} sim s per wall s after start-up '
+                  f'({r.stopped_by})')
     lease.release()
 
     if results:
@@ -287,9 +294,11 @@ def main(argv=None):
                   f'p99 {g["p99"] / s["p99"]:.2f}× (bar 1.5×); '
                   f'missed {100 * g["missed"]:.2f} % (bar 0.5 %)')
     if lock:
-        print(f'lockstep {lock["graph"]:.2f}× real time ({lock["unpinned"]:.2f}× unpinned), '
-              f'control composed {lock["composed"]:.2f}×, loop composed {lock["loop"]:.2f}× '
-              '(bar 1×)')
+        print('\nlockstep, sim s per wall s   one CPU   unpinned   bar (quiet machine)')
+        for layout, bar in LOCKSTEP_BARS.items():
+            one, free = lock.get(f'{layout} one CPU'), lock.get(f'{layout} unpinned')
+            cells = [f'{x[0]:6.2f}× (load {x[1]:4.1f})' if x else '        –' for x in (one, free)]
+            print(f'{layout:28s} {cells[0]}  {cells[1]}   ' + (f'≥ {bar}×' if bar else '–'))
     print(f'logs: {log_dir}')
     return 0
 

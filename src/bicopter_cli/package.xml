@@ -13,6 +13,7 @@
   <exec_depend>bicopter_control</exec_depend>
   <exec_depend>bicopter_ground_station</exec_depend>
   <exec_depend>bicopter_msp</exec_depend>
+  <exec_depend>bicopter_sim</exec_depend>
   <exec_depend>bicopter_tools</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>

@@ -13,6 +13,9 @@
   <exec_depend>bicopter_control</exec_depend>
   <exec_depend>bicopter_estimation</exec_depend>
   <exec_depend>bicopter_sim</exec_depend>
+  <!-- identification writes bags of these types (message definitions by name) -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
@@ -21,10 +24,8 @@
   <exec_depend>python3-optuna-pip</exec_depend>
   <exec_depend>python3-cmaes-pip</exec_depend>
 
-  <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>rclpy</test_depend>
-  <test_depend>sensor_msgs</test_depend>
   <test_depend>std_srvs</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -16,7 +16,7 @@ Every refusal is one line naming the node and the reason; nothing is half-applie
 
 from dataclasses import dataclass
 
-from .gains import AXES
+from bicopter_tools.tuning.gains import AXES
 
 BOARD_NODE = 'serial_bridge'
 BOARD_TERMS = ('kp', 'ki', 'kd')
