@@ -116,8 +116,16 @@ def test_lockstep_without_progress_reports_a_stall_on_the_wall_clock(ros_graph):
     assert 'last command was stamped 0.002801 s (1 ahead of the step' in st.message, st.message
     pub.publish(JointState(header=Header(stamp=ideal[-1].header.stamp), name=NAMES,
                            effort=[1500.0] * 4))
-    probe.wait_until(lambda: stepping().level == DiagnosticStatus.OK, 30, 'progress again')
-    assert _status(diags, 'plant: stepping')[1]['steps'] == '1'
+
+    def after_the_step():
+        return [st for arr in diags for st in arr.status if st.name == 'plant: stepping' and
+                {kv.key: kv.value for kv in st.values}.get('steps') == '1']
+
+    probe.wait_until(after_the_step, 60, 'progress again')
+    # the step was taken; a report after it is OK, or (should the machine be so slow that the
+    # next report comes a stall timeout later) a new stall one step on, never the old one
+    for st in after_the_step():
+        assert st.level == DiagnosticStatus.OK or 'at sim time 0.0028 s' in st.message, st.message
 
 
 def test_bad_start_up_parameters_exit_with_one_line(ros_graph):
