@@ -8,6 +8,7 @@ Verbs follow ``ros2``'s syntax where ``ros2`` has the verb (``run``, ``param``, 
 """
 
 import argparse
+import ast
 import importlib
 from pathlib import Path
 import sys
@@ -15,19 +16,35 @@ import sys
 from bicopter_common.env import apply_ros_environment
 
 
-
 def verbs():
-    """``{verb: module name}`` of every ``*_verb.py`` beside this file."""
+    """``{verb: module name}`` of every ``*_verb.py`` beside this file (none is imported)."""
     here = Path(__file__).parent
     return {p.stem[:-len('_verb')]: f'{__package__}.{p.stem}'
             for p in sorted(here.glob('*_verb.py'))}
 
 
-def build_parser():
+def verb_help(module_name):
+    """A verb module's ``HELP`` line, read from its source: listing the verbs imports none of
+    them (several pull in numpy, rclpy or the tuning stack, seconds of start-up)."""
+    source = Path(__file__).with_name(module_name.rpartition('.')[2] + '.py')
+    for statement in ast.parse(source.read_text(encoding='utf-8')).body:
+        if isinstance(statement, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == 'HELP' for t in statement.targets):
+            return ast.literal_eval(statement.value)
+    return ''
+
+
+def build_parser(argv=None):
+    """The ``bicopter`` parser. With ``argv``, only the verb it names (its first word) gets its
+    arguments, so only that verb's module is imported; without, every verb does."""
     parser = argparse.ArgumentParser(
         prog='bicopter', description='Bicopter node graph tools (ros2-style verbs).')
     sub = parser.add_subparsers(dest='verb', metavar='VERB')
+    chosen = argv[0] if argv else None
     for name, module_name in verbs().items():
+        if argv is not None and name != chosen:
+            sub.add_parser(name, help=verb_help(module_name))
+            continue
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         p.set_defaults(_module=module_name)
@@ -41,7 +58,7 @@ def main(argv=None):
     if argv and argv[0] == 'run':  # everything after PKG EXE belongs to the node, as in ros2 run
         from . import run_verb
         return run_verb.run(argv[1:])
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not args.verb:
         parser.print_help()

@@ -9,8 +9,6 @@ a rejection prints the node's reason.
 
 import sys
 
-import yaml
-
 from bicopter_common import services
 
 from .node_verb import CliNode, absolute
@@ -81,6 +79,7 @@ def describe_value(pv):
 
 def parse_value(text):
     """What the user typed, read as YAML (``3`` int, ``3.0`` float, ``true``, ``[1, 2]``)."""
+    import yaml
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -289,6 +288,7 @@ def dump_parameters(client):
 
 
 def _dump(client, args):
+    import yaml
     text = yaml.safe_dump(dump_parameters(client), default_flow_style=False, sort_keys=True)
     if args.output:
         with open(args.output, 'w', encoding='utf-8') as f:
@@ -330,6 +330,7 @@ def file_parameters(data, node_name, use_wildcard=True):
 
 
 def _load(client, args):
+    import yaml
     try:
         with open(args.parameter_file, encoding='utf-8') as f:
             data = yaml.safe_load(f)

@@ -11,7 +11,6 @@ import time
 
 from bicopter_common.msgtypes import message_class, qos_matching_publishers
 
-from .introspection import field_of, message_to_yaml, value_to_yaml
 from .node_verb import DEFAULT_SPIN_TIME, CliNode, absolute
 
 HELP = 'list, inspect, print or time the topics of the running graph (`ros2 topic`)'
@@ -125,6 +124,7 @@ def subscription_qos(cli, topic, reliability=None, depth=10):
 
 
 def _echo(cli, args):
+    from .introspection import field_of, message_to_yaml, value_to_yaml  # numpy, yaml
     if args.message_type:
         topic = absolute(args.topic_name)
         cls = message_class(args.message_type)
