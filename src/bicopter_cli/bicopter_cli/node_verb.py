@@ -11,7 +11,16 @@ import time
 
 HELP = 'list the running nodes or show one (`ros2 node list|info`)'
 
-DEFAULT_SPIN_TIME = 1.0
+#: The most seconds a graph verb waits, after its participant is up, for the graph to settle.
+DEFAULT_SPIN_TIME = 10.0
+#: The graph unchanged for this long (s) and for this share of the discovery time so far counts
+#: as settled (:meth:`CliNode.settle`).
+SETTLE_S = 0.3
+SETTLE_SHARE = 0.5
+#: How long (s) an empty graph (no node but this one) must stay empty to count as settled.
+EMPTY_S = 3.0
+#: rmw's node name of an endpoint whose participant's node list has not arrived yet.
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
 
 
 class CliNode:
@@ -44,11 +53,6 @@ class CliNode:
     def spin(self, seconds=0.05):
         self.executor.spin_once(timeout_sec=seconds)
 
-    def spin_for(self, seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.spin(min(0.05, max(0.0, end - time.monotonic())))
-
     def wait_until(self, predicate, timeout):
         """Spin until ``predicate()`` is truthy (return it) or ``timeout`` s pass (return None)."""
         end = time.monotonic() + timeout
@@ -58,23 +62,60 @@ class CliNode:
                 return value or None
             self.spin(0.02)
 
-    def discover(self, spin_time=DEFAULT_SPIN_TIME, settle=0.5):
-        """Give discovery ``spin_time`` s since start-up, then until the graph is unchanged
-        for ``settle`` s (at most another ``2·spin_time``): endpoints trickle in after nodes."""
-        left = spin_time - (time.monotonic() - self._started)
-        if left > 0:
-            self.spin_for(left)
-        end = time.monotonic() + 2 * spin_time
-        last, since = self._snapshot(), time.monotonic()
-        while time.monotonic() < end and time.monotonic() - since < settle:
-            self.spin(0.05)
-            now = self._snapshot()
-            if now != last:
-                last, since = now, time.monotonic()
+    def settle(self, bound=DEFAULT_SPIN_TIME, wanted=None):
+        """Spin until the graph is settled, at most ``bound`` s after start-up; True if it did.
+
+        A fresh participant learns the graph piece by piece (participants, then their nodes,
+        then their endpoints), slower the busier the machine; there is no daemon holding it. The
+        graph counts as settled when nothing changed (nodes, topics, services, endpoints) for
+        :data:`SETTLE_S` and for :data:`SETTLE_SHARE` of the time discovery has taken so far
+        (so the wait grows with the load), no endpoint belongs to a node not yet known, and, if
+        no other node was seen, for :data:`EMPTY_S`. With ``wanted`` (a predicate), a settled
+        graph where ``wanted()`` is false keeps being watched until the bound.
+        """
+        watch = _Watch(self)
+        while True:
+            settled = watch.settled()
+            if settled and (wanted is None or wanted()):
+                return True
+            if time.monotonic() >= self._started + bound:
+                return settled
+            watch.step()
+
+    def appear(self, predicate, timeout):
+        """Spin until ``predicate()`` is truthy (return its value), or None once the graph has
+        settled without it (an empty graph does not count: it may be starting) or ``timeout`` s
+        passed."""
+        watch = _Watch(self)
+        end = time.monotonic() + timeout
+        while True:
+            value = predicate()
+            if value:
+                return value
+            if time.monotonic() >= end or (watch.last[0] and watch.settled()):
+                return None
+            watch.step()
 
     def _snapshot(self):
-        return (tuple(sorted(self.node.get_node_names_and_namespaces())),
-                tuple(sorted((n, tuple(t)) for n, t in self.node.get_topic_names_and_types())))
+        node = self.node
+        topics = tuple(sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types()))
+        endpoints = tuple(
+            (n, tuple(sorted((i.node_namespace, i.node_name, i.endpoint_type.name)
+                             for i in node.get_publishers_info_by_topic(n)
+                             + node.get_subscriptions_info_by_topic(n))))
+            for n, _ in topics)
+        return (tuple(sorted(set(self.node_names(True)))), topics, endpoints,
+                tuple(sorted((n, tuple(t)) for n, t in node.get_service_names_and_types())))
+
+    def _consistent(self):
+        """No endpoint whose node is still unknown (its participant's node list not received)."""
+        node = self.node
+        for topic, _ in node.get_topic_names_and_types():
+            for info in (node.get_publishers_info_by_topic(topic)
+                         + node.get_subscriptions_info_by_topic(topic)):
+                if info.node_name == UNKNOWN_NODE:
+                    return False
+        return True
 
     # graph -------------------------------------------------------------------------------------
     def node_names(self, include_hidden=False):
@@ -90,15 +131,48 @@ class CliNode:
         return sorted(names)
 
     def find_node(self, name, timeout):
-        """Wait up to ``timeout`` s for the node ``name``; return its full name or None."""
+        """The full name of node ``name`` once it is in the graph (within ``timeout`` s); a
+        LookupError naming the nodes like it once the graph settled without it."""
         full = absolute(name)
-        return self.wait_until(lambda: full if full in self.node_names(True) else None, timeout)
+        if self.appear(lambda: full in self.node_names(True), timeout):
+            return full
+        raise LookupError(not_found('Node not found', full, self.node_names()))
 
     def topics(self, include_hidden=False):
         """``{topic: [types]}`` of the graph."""
         from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
         return {name: types for name, types in self.node.get_topic_names_and_types()
                 if include_hidden or not topic_or_service_is_hidden(name)}
+
+
+class _Watch:
+    """The graph as a participant sees it, and since when it has not changed."""
+
+    def __init__(self, cli):
+        self.cli = cli
+        self.last, self.changed = cli._snapshot(), time.monotonic()
+
+    def step(self):
+        self.cli.spin(0.05)
+        snapshot = self.cli._snapshot()
+        if snapshot != self.last:
+            self.last, self.changed = snapshot, time.monotonic()
+
+    def settled(self):
+        quiet = max(SETTLE_S, SETTLE_SHARE * (self.changed - self.cli._started))
+        if not self.last[0]:
+            quiet = max(quiet, EMPTY_S)
+        return time.monotonic() - self.changed >= quiet and self.cli._consistent()
+
+
+def not_found(what, name, names):
+    """``Node not found: /pid_rol (like it: /pid_roll, /pid_yaw)``, or all ``names`` if none is
+    alike."""
+    import difflib
+    near = difflib.get_close_matches(name, names, n=3, cutoff=0.6)
+    if near:
+        return f'{what}: {name} (like it: {", ".join(near)})'
+    return f'{what}: {name} (there are: {", ".join(names) or "none"})'
 
 
 def absolute(name):
@@ -118,11 +192,14 @@ def add_arguments(parser):
     p.add_argument('-a', '--all', action='store_true', help='include hidden nodes')
     p.add_argument('-c', '--count-nodes', action='store_true', help='print only the count')
     p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME,
-                   help='seconds to wait for discovery (default %(default)s)')
+                   help='at most this many seconds waiting for the graph to settle '
+                        '(default %(default)s)')
     p = sub.add_parser('info', help='publishers, subscribers and services of a node')
     p.add_argument('node_name')
     p.add_argument('--include-hidden', action='store_true')
-    p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME)
+    p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME,
+                   help='at most this many seconds waiting for the node and the graph to '
+                        'settle (default %(default)s)')
 
 
 def main(args):
@@ -130,8 +207,8 @@ def main(args):
         print('usage: bicopter node {list,info} …', file=sys.stderr)
         return 2
     with CliNode() as cli:
-        cli.discover(args.spin_time)
         if args.node_verb == 'list':
+            cli.settle(args.spin_time)
             names = cli.node_names(args.all)
             if args.count_nodes:
                 print(len(names))
@@ -144,11 +221,12 @@ def main(args):
 
 def _info(cli, args):
     from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
-    full = cli.find_node(args.node_name, args.spin_time + 2.0)
-    if full is None:
-        print(f'Unable to find node \'{args.node_name}\'; nodes: '
-              f'{", ".join(cli.node_names()) or "none"}', file=sys.stderr)
+    try:
+        full = cli.find_node(args.node_name, args.spin_time)
+    except LookupError as exc:
+        print(exc, file=sys.stderr)
         return 1
+    cli.settle(args.spin_time)  # its endpoints arrive after the node itself
     name, ns = split_node_name(full)
     node = cli.node
     sections = [

@@ -15,7 +15,8 @@ from .node_verb import CliNode, absolute
 
 HELP = 'get, set, list, describe, dump or load parameters of a running node (`ros2 param`)'
 
-TIMEOUT = 5.0
+#: Seconds to wait for the node and its answer.
+TIMEOUT = 10.0
 
 
 def add_arguments(parser):
@@ -128,19 +129,35 @@ class ParamClient:
         self.cli = cli
         self.node_name = absolute(node_name)
         self.timeout = timeout
+        self._clients = {}
+
+    def prepare(self):
+        """Create the service clients now, so they match the node's servers while the CLI
+        looks for the node."""
+        from rcl_interfaces.srv import (DescribeParameters, GetParameters, ListParameters,
+                                        SetParameters)
+        for srv_type, service in ((GetParameters, 'get_parameters'),
+                                  (SetParameters, 'set_parameters'),
+                                  (ListParameters, 'list_parameters'),
+                                  (DescribeParameters, 'describe_parameters')):
+            self._client(srv_type, service)
+
+    def _client(self, srv_type, service):
+        if service not in self._clients:
+            self._clients[service] = self.cli.node.create_client(
+                srv_type, f'{self.node_name}/{service}')
+        return self._clients[service]
 
     def _call(self, srv_type, service, request):
-        client = self.cli.node.create_client(srv_type, f'{self.node_name}/{service}')
-        try:
-            if not self.cli.wait_until(client.service_is_ready, self.timeout):
-                raise LookupError(f'Node not found: {self.node_name}')
-            response = services.call(client, request, self.cli.wait_until, self.timeout)
-            if response is None:
-                raise TimeoutError(f'{self.node_name}/{service} did not answer in '
-                                   f'{self.timeout:g} s')
-            return response
-        finally:
-            self.cli.node.destroy_client(client)
+        client = self._client(srv_type, service)
+        if not self.cli.wait_until(client.service_is_ready, self.timeout):
+            raise LookupError(f'{self.node_name} offers no {service} service '
+                              f'(waited {self.timeout:g} s)')
+        response = services.call(client, request, self.cli.wait_until, self.timeout)
+        if response is None:
+            raise TimeoutError(f'{self.node_name}/{service} did not answer in '
+                               f'{self.timeout:g} s')
+        return response
 
     def get(self, names):
         from rcl_interfaces.srv import GetParameters
@@ -175,6 +192,8 @@ def main(args):
             if args.param_verb == 'list' and not args.node_name:
                 return _list_all(cli, args)
             client = ParamClient(cli, args.node_name, args.timeout)
+            client.prepare()
+            cli.find_node(client.node_name, args.timeout)
             return globals()[f'_{args.param_verb}'](client, args)
         except (LookupError, TimeoutError, ValueError, OSError) as exc:
             print(exc, file=sys.stderr)
@@ -235,7 +254,7 @@ def _list(client, args):
 
 
 def _list_all(cli, args):
-    cli.discover()
+    cli.settle(args.timeout)
     services = dict(cli.node.get_service_names_and_types())
     for full in cli.node_names():
         if f'{full}/list_parameters' not in services:

@@ -11,9 +11,13 @@ import time
 
 from bicopter_common.msgtypes import message_class, qos_matching_publishers
 
-from .node_verb import DEFAULT_SPIN_TIME, CliNode, absolute
+from .node_verb import DEFAULT_SPIN_TIME, CliNode, absolute, not_found
 
 HELP = 'list, inspect, print or time the topics of the running graph (`ros2 topic`)'
+
+#: Seconds ``echo`` and ``hz`` wait for a publisher: a graph starting on a busy machine takes
+#: tens of seconds (ros2 waits until Ctrl-C). A topic absent from a settled graph answers sooner.
+TOPIC_TIMEOUT = 30.0
 
 
 def add_arguments(parser):
@@ -23,11 +27,14 @@ def add_arguments(parser):
     p.add_argument('-c', '--count-topics', action='store_true', help='print only the count')
     p.add_argument('-a', '--include-hidden-topics', action='store_true')
     p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME,
-                   help='seconds to wait for discovery (default %(default)s)')
+                   help='at most this many seconds waiting for the graph to settle '
+                        '(default %(default)s)')
     p = sub.add_parser('info', help='type and publisher/subscriber counts of a topic')
     p.add_argument('topic_name')
     p.add_argument('-v', '--verbose', action='store_true', help='list every endpoint and QoS')
-    p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME)
+    p.add_argument('--spin-time', type=float, default=DEFAULT_SPIN_TIME,
+                   help='at most this many seconds waiting for the topic and the graph to '
+                        'settle (default %(default)s)')
     p = sub.add_parser('echo', help='print the messages of a topic as YAML')
     p.add_argument('topic_name')
     p.add_argument('message_type', nargs='?', help='e.g. sensor_msgs/msg/Imu (default: from '
@@ -43,16 +50,16 @@ def add_arguments(parser):
     p.add_argument('--flow-style', action='store_true', help='YAML flow style')
     p.add_argument('--qos-reliability', choices=['reliable', 'best_effort'],
                    help='override the QoS chosen from the publishers')
-    p.add_argument('--timeout', type=float, default=5.0,
-                   help='seconds to wait for the topic to appear (default %(default)s)')
+    p.add_argument('--timeout', type=float, default=TOPIC_TIMEOUT,
+                   help='seconds to wait for a publisher of the topic (default %(default)s)')
     p = sub.add_parser('hz', help='print the publishing rate of a topic')
     p.add_argument('topic_name')
     p.add_argument('-w', '--window', type=int, default=10000,
                    help='number of intervals to average over (default %(default)s)')
     p.add_argument('--duration', type=float,
                    help='stop after this many seconds (default: until Ctrl-C)')
-    p.add_argument('--timeout', type=float, default=5.0,
-                   help='seconds to wait for the topic to appear (default %(default)s)')
+    p.add_argument('--timeout', type=float, default=TOPIC_TIMEOUT,
+                   help='seconds to wait for a publisher of the topic (default %(default)s)')
 
 
 def main(args):
@@ -68,7 +75,7 @@ def main(args):
 
 
 def _list(cli, args):
-    cli.discover(args.spin_time)
+    cli.settle(args.spin_time)
     topics = cli.topics(args.include_hidden_topics)
     if args.count_topics:
         print(len(topics))
@@ -78,13 +85,21 @@ def _list(cli, args):
     return 0
 
 
-def resolve_topic(cli, name, timeout):
-    """``(absolute name, type name)`` once the topic appears; LookupError listing what exists."""
+def resolve_topic(cli, name, timeout, publisher=True):
+    """``(absolute name, type name)`` once the topic has a publisher (with ``publisher``, else
+    any endpoint), within ``timeout`` s; a LookupError listing what exists once the graph
+    settled without it. A topic appears with its first endpoint, perhaps a subscription, and
+    echo and hz choose their QoS from the publishers."""
     topic = absolute(name)
-    types = cli.wait_until(lambda: cli.topics(True).get(topic), timeout)
+    if publisher:
+        found = cli.appear(lambda: cli.node.get_publishers_info_by_topic(topic), timeout)
+    else:
+        found = cli.appear(lambda: cli.topics(True).get(topic), timeout)
+    types = cli.topics(True).get(topic)
     if not types:
-        have = ', '.join(sorted(cli.topics())) or 'none'
-        raise LookupError(f"Unknown topic '{topic}'. Topics: {have}")
+        raise LookupError(not_found('Unknown topic', topic, sorted(cli.topics())))
+    if not found:
+        raise LookupError(f"Topic '{topic}' has no publisher (waited {timeout:g} s)")
     if len(types) > 1:
         raise LookupError(f"Topic '{topic}' has several types ({', '.join(types)}); "
                           'give one as the message_type argument')
@@ -92,7 +107,8 @@ def resolve_topic(cli, name, timeout):
 
 
 def _info(cli, args):
-    topic, type_name = resolve_topic(cli, args.topic_name, args.spin_time + 2.0)
+    topic, type_name = resolve_topic(cli, args.topic_name, args.spin_time, publisher=False)
+    cli.settle(args.spin_time)  # count the endpoints once every one is known
     pubs = cli.node.get_publishers_info_by_topic(topic)
     subs = cli.node.get_subscriptions_info_by_topic(topic)
     print(f'Type: {type_name}')
@@ -132,9 +148,6 @@ def _echo(cli, args):
     else:
         topic, type_name = resolve_topic(cli, args.topic_name, args.timeout)
         cls = message_class(type_name)
-        # a topic appears with its first endpoint, perhaps a subscription: the QoS is chosen
-        # from the publishers, so wait for one (within the timeout; none: best effort)
-        cli.wait_until(lambda: cli.node.get_publishers_info_by_topic(topic), args.timeout)
     limit = 1 if args.once else args.times
     truncate = None if args.full_length else args.truncate_length
     if args.field:

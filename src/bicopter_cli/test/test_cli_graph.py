@@ -12,6 +12,7 @@ import yaml
 
 from bicopter_cli.introspection import message_class, message_to_yaml
 from bicopter_cli.main import main as cli_main
+from bicopter_cli.node_verb import not_found
 from bicopter_cli.param_verb import coerce, file_parameters
 from bicopter_cli.topic_verb import RateMeter
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
@@ -111,6 +112,9 @@ def test_param_verbs(talker, capsys, tmp_path):
     assert run(capsys, 'param', 'get', 'talker', 'pid.kp', *WAIT)[1] == 'Double value is: 4.0\n'
     rc, _, err = run(capsys, 'param', 'get', 'nobody', 'x', '--timeout', '1')
     assert rc == 1 and 'Node not found' in err
+    # a misspelt node: answered once the graph settled without it, naming the near ones
+    rc, _, err = run(capsys, 'param', 'get', 'talkr', 'gain', *WAIT)
+    assert rc == 1 and err == 'Node not found: /talkr (like it: /talker)\n', err
 
 
 def test_topic_and_node_verbs(talker, capsys):
@@ -130,7 +134,16 @@ def test_topic_and_node_verbs(talker, capsys):
                 '--duration', '2', *WAIT)
     assert 'std dev:' in out and float(out.split('average rate:')[-1].split()[0]) > 0
     rc, _, err = run(capsys, 'topic', 'echo', 'no_such_topic', '--timeout', '3')
-    assert rc == 1 and "Unknown topic '/no_such_topic'" in err and '/chatter' in err
+    assert rc == 1 and 'Unknown topic: /no_such_topic' in err and '/chatter' in err
+
+
+def test_not_found_names_the_near_names_or_all():
+    names = ['/pid_pitch', '/pid_roll', '/pid_yaw', '/plant']
+    assert not_found('Node not found', '/pid_rol', names) == \
+        'Node not found: /pid_rol (like it: /pid_roll, /pid_yaw)'
+    assert not_found('Node not found', '/x', names) == \
+        'Node not found: /x (there are: /pid_pitch, /pid_roll, /pid_yaw, /plant)'
+    assert not_found('Unknown topic', '/x', []) == 'Unknown topic: /x (there are: none)'
 
 
 def test_coerce_never_loses_information():

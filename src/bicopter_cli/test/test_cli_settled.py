@@ -1,0 +1,77 @@
+"""The graph verbs give the same answer call after call on a loaded machine.
+
+Each ``bicopter`` call is a fresh participant that learns the graph piece by piece; on a busy
+machine a verb that answers after a fixed spin prints part of the graph. Here the testbed graph
+runs beside two busy loops (on top of whatever else loads the machine), and every call must give
+the graph's real node and topic set.
+"""
+
+from contextlib import contextmanager
+import subprocess
+import sys
+
+import pytest
+
+from bicopter_common.env import ros_environment
+from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+
+LAUNCHED = {'/plant', '/imu', '/attitude_estimator', '/pid_roll', '/pid_pitch', '/pid_yaw',
+            '/mixer', '/setpoint', '/launch_monitor'}
+CALLS = 3
+
+
+@contextmanager
+def busy_loops(n=2):
+    loops = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
+    try:
+        yield
+    finally:
+        for p in loops:
+            p.kill()
+            p.wait()
+
+
+def bicopter(domain_id, *argv):
+    """``bicopter ARGV…`` in its own process on the test's domain: (exit status, out, err)."""
+    done = subprocess.run([sys.executable, '-m', 'bicopter_cli.main', *argv],
+                          env=ros_environment(domain_id=domain_id), capture_output=True,
+                          text=True, timeout=900)
+    return done.returncode, done.stdout, done.stderr
+
+
+def launch_testbed(ros_graph):  # noqa: F811
+    return ros_graph.start_command(
+        [sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed', '--clock', 'realtime',
+         '--duration', '1800', '--priority', 'normal', '--cpus', 'all'], label='launch')
+
+
+@pytest.mark.process
+@pytest.mark.timeout(2400)
+def test_graph_verbs_under_load(ros_graph):  # noqa: F811
+    domain = ros_graph.domain_id
+    with busy_loops():
+        launch_testbed(ros_graph)
+        # during start-up: hz waits for the publisher (the topic may first appear through the
+        # estimator's subscription) and answers
+        rc, out, err = bicopter(domain, 'topic', 'hz', 'imu/data_raw', '--duration', '3',
+                                '--timeout', '600')
+        assert rc == 0 and 'average rate:' in out, (rc, out, err, ros_graph.logs())
+
+        probe = ros_graph.probe
+        probe.wait_until(lambda: LAUNCHED <= {'/' + n for n in probe.node.get_node_names()},
+                         timeout=600, what='the testbed nodes')
+        nodes = [bicopter(domain, 'node', 'list') for _ in range(CALLS)]
+        topics = [bicopter(domain, 'topic', 'list') for _ in range(CALLS)]
+        infos = [bicopter(domain, 'topic', 'info', '/attitude') for _ in range(CALLS)]
+        typo = bicopter(domain, 'param', 'get', 'pid_rol', 'kp')
+
+        real_nodes = sorted({'/' + n for n in probe.node.get_node_names()})
+        real_topics = sorted(n for n, _ in probe.node.get_topic_names_and_types()
+                             if not n.startswith('/_') and '/_' not in n)
+    assert [n[1].split() for n in nodes] == [real_nodes] * CALLS, nodes
+    assert [t[1].split() for t in topics] == [real_topics] * CALLS, topics
+    for rc, out, err in infos:
+        assert rc == 0 and 'Publisher count: 1\n' in out, (out, err)
+    rc, _, err = typo
+    assert rc == 1 and err.startswith('Node not found: /pid_rol') and '/pid_roll' in err, err
+    assert 'Traceback' not in err
