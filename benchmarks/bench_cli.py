@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/bench_cli.py [--runs 5] [--busy 0]
 
-Starts ``bicopter launch testbed`` (real-time clock) on a domain of its own, waits until
+Starts the testbed profile's nodes (real-time clock, each its own process, as ``bicopter launch
+testbed --clock realtime`` plans them) on a domain of its own, waits until
 ``/pid_roll`` answers a parameter request, then runs each command ``--runs`` times in a row, each
 call a fresh process as a user's would be, and prints the median wall time and the median CPU
 time (user + system of the call's process tree) of ``bicopter --help``, ``node list``,
@@ -23,6 +24,7 @@ import sys
 import tempfile
 import time
 
+from bicopter_bringup.launcher import plan
 from bicopter_common.env import ros_environment
 from bicopter_common.testing import DomainLease, RosProcess
 
@@ -68,19 +70,21 @@ def main():
     lease = DomainLease()
     env = ros_environment(domain_id=lease.domain_id)
     cli = bicopter()
-    busy = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
-            for _ in range(args.busy)]
+    busy = []
     with tempfile.TemporaryDirectory() as logs:
-        graph = RosProcess([sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed',
-                            '--clock', 'realtime', '--duration', '3600', '--priority', 'normal',
-                            '--cpus', 'all'], lease.domain_id, Path(logs) / 'launch.log')
+        _, _, commands = plan('testbed', clock='realtime', cpus='all', priority='normal')
+        graph = [RosProcess(argv, lease.domain_id, Path(logs) / f'{name}.log')
+                 for name, argv in commands]
         try:
-            print(f'graph: bicopter launch testbed on ROS_DOMAIN_ID {lease.domain_id}; '
+            busy = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                    for _ in range(args.busy)]
+            print(f'graph: the testbed nodes on ROS_DOMAIN_ID {lease.domain_id}; '
                   f'{args.busy} busy loops; {len(COMMANDS)} commands × {args.runs} calls')
             deadline = time.monotonic() + 600
             while timed(cli + ['param', 'get', '/pid_roll', 'kp'], env)[2] != 0:
-                if time.monotonic() > deadline or not graph.alive():
-                    sys.exit(f'the graph did not come up:\n{graph.output()[-2000:]}')
+                if time.monotonic() > deadline or not all(p.alive() for p in graph):
+                    sys.exit('the graph did not come up:\n'
+                             + '\n'.join(p.output()[-500:] for p in graph))
             print(f'load average before: {load()}')
             slowest = 0.0
             for command in COMMANDS:
@@ -94,7 +98,8 @@ def main():
                       f'  CPU {cpu:5.2f} s' + (f'  {failed} failed' if failed else ''))
             print(f'load average after: {load()}')
         finally:
-            graph.stop()
+            for p in reversed(graph):
+                p.stop()
             for p in busy:
                 p.kill()
                 p.wait()

@@ -16,8 +16,8 @@ from .node_verb import DEFAULT_SPIN_TIME, CliNode, absolute, not_found
 HELP = 'list, inspect, print or time the topics of the running graph (`ros2 topic`)'
 
 #: Seconds ``echo`` and ``hz`` wait for a publisher: a graph starting on a busy machine takes
-#: tens of seconds (ros2 waits until Ctrl-C). A topic absent from a settled graph answers sooner.
-TOPIC_TIMEOUT = 30.0
+#: tens of seconds (ros2 waits until Ctrl-C).
+TOPIC_TIMEOUT = 60.0
 
 
 def add_arguments(parser):
@@ -57,9 +57,11 @@ def add_arguments(parser):
     p.add_argument('-w', '--window', type=int, default=10000,
                    help='number of intervals to average over (default %(default)s)')
     p.add_argument('--duration', type=float,
-                   help='stop after this many seconds (default: until Ctrl-C)')
+                   help='stop this many seconds after the first message (default: until '
+                        'Ctrl-C)')
     p.add_argument('--timeout', type=float, default=TOPIC_TIMEOUT,
-                   help='seconds to wait for a publisher of the topic (default %(default)s)')
+                   help='seconds to wait for a publisher of the topic, and again for its first '
+                        'message (default %(default)s)')
 
 
 def main(args):
@@ -87,18 +89,28 @@ def _list(cli, args):
 
 def resolve_topic(cli, name, timeout, publisher=True):
     """``(absolute name, type name)`` once the topic has a publisher (with ``publisher``, else
-    any endpoint), within ``timeout`` s; a LookupError listing what exists once the graph
-    settled without it. A topic appears with its first endpoint, perhaps a subscription, and
-    echo and hz choose their QoS from the publishers."""
+    any endpoint), waiting up to ``timeout`` s; a LookupError listing what exists after that. A
+    topic appears with its first endpoint, perhaps a subscription, and echo and hz choose their
+    QoS from the publishers. A graph that settles without the topic may still be starting, so
+    that only prints one line (the topics like it) and the wait goes on."""
     topic = absolute(name)
+    end = time.monotonic() + timeout
     if publisher:
-        found = cli.appear(lambda: cli.node.get_publishers_info_by_topic(topic), timeout)
+        def present():
+            return cli.node.get_publishers_info_by_topic(topic)
     else:
-        found = cli.appear(lambda: cli.topics(True).get(topic), timeout)
+        def present():
+            return cli.topics(True).get(topic)
+    if not cli.appear(present, timeout):
+        left = end - time.monotonic()
+        if left > 0:
+            print(not_found(f'Waiting up to {left:.0f} s for', topic, sorted(cli.topics())),
+                  file=sys.stderr, flush=True)
+            cli.wait_until(present, left)
     types = cli.topics(True).get(topic)
     if not types:
         raise LookupError(not_found('Unknown topic', topic, sorted(cli.topics())))
-    if not found:
+    if not present():
         raise LookupError(f"Topic '{topic}' has no publisher (waited {timeout:g} s)")
     if len(types) > 1:
         raise LookupError(f"Topic '{topic}' has several types ({', '.join(types)}); "
@@ -205,6 +217,9 @@ def _hz(cli, args):
     cli.node.create_subscription(message_class(type_name), topic,
                                  lambda _raw: meter.tick(time.monotonic()),
                                  subscription_qos(cli, topic, depth=100), raw=True)
+    # a publisher of a starting graph may not send yet: the duration runs from the first message
+    if not cli.wait_until(lambda: meter.last is not None, args.timeout):
+        raise LookupError(f"No message on '{topic}' in {args.timeout:g} s")
     start = time.monotonic()
     next_report = start + 1.0
     while args.duration is None or time.monotonic() - start < args.duration:

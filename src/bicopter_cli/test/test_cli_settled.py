@@ -16,7 +16,7 @@ from bicopter_common.env import ros_environment
 from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 
 LAUNCHED = {'/plant', '/imu', '/attitude_estimator', '/pid_roll', '/pid_pitch', '/pid_yaw',
-            '/mixer', '/setpoint', '/launch_monitor'}
+            '/mixer', '/setpoint'}
 CALLS = 3
 
 
@@ -39,10 +39,13 @@ def bicopter(domain_id, *argv):
     return done.returncode, done.stdout, done.stderr
 
 
-def launch_testbed(ros_graph):  # noqa: F811
-    return ros_graph.start_command(
-        [sys.executable, '-m', 'bicopter_cli.main', 'launch', 'testbed', '--clock', 'realtime',
-         '--duration', '1800', '--priority', 'normal', '--cpus', 'all'], label='launch')
+def start_testbed(ros_graph):  # noqa: F811
+    """The testbed profile's nodes in real time, each a process of the harness (the launcher
+    gives up on a graph that takes over a minute to start; these stay up until stopped)."""
+    from bicopter_bringup.launcher import plan
+    _, _, commands = plan('testbed', clock='realtime', cpus='all', priority='normal')
+    for name, argv in commands:
+        ros_graph.start_command(argv, label=name)
 
 
 @pytest.mark.process
@@ -50,11 +53,10 @@ def launch_testbed(ros_graph):  # noqa: F811
 def test_graph_verbs_under_load(ros_graph):  # noqa: F811
     domain = ros_graph.domain_id
     with busy_loops():
-        launch_testbed(ros_graph)
-        # during start-up: hz waits for the publisher (the topic may first appear through the
-        # estimator's subscription) and answers
-        rc, out, err = bicopter(domain, 'topic', 'hz', 'imu/data_raw', '--duration', '3',
-                                '--timeout', '600')
+        start_testbed(ros_graph)
+        # during start-up, with the default --timeout: hz waits for the publisher (the topic may
+        # first appear through the estimator's subscription) and its first message, and answers
+        rc, out, err = bicopter(domain, 'topic', 'hz', 'imu/data_raw', '--duration', '3')
         assert rc == 0 and 'average rate:' in out, (rc, out, err, ros_graph.logs())
 
         probe = ros_graph.probe
