@@ -15,7 +15,7 @@ HELP = 'list the running nodes or show one (`ros2 node list|info`)'
 DEFAULT_SPIN_TIME = 10.0
 #: The graph unchanged for this long (s) and for this share of the discovery time so far counts
 #: as settled (:meth:`CliNode.settle`).
-SETTLE_S = 0.3
+SETTLE_S = 0.4
 SETTLE_SHARE = 0.5
 #: How long (s) an empty graph (no node but this one) must stay empty to count as settled.
 EMPTY_S = 3.0
@@ -34,13 +34,15 @@ class CliNode:
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
+        # discovery runs from the participant's creation, which itself takes the longer the
+        # busier the machine: settling counts from here
+        self._started = time.monotonic()
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(self.name, context=self.context, start_parameter_services=False,
                          enable_rosout=False)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self._started = time.monotonic()
         return self
 
     def __exit__(self, *exc):
@@ -63,15 +65,17 @@ class CliNode:
             self.spin(0.02)
 
     def settle(self, bound=DEFAULT_SPIN_TIME, wanted=None):
-        """Spin until the graph is settled, at most ``bound`` s after start-up; True if it did.
+        """Spin until the graph is settled, at most ``bound`` s after the participant's creation
+        began; True if it did.
 
         A fresh participant learns the graph piece by piece (participants, then their nodes,
         then their endpoints), slower the busier the machine; there is no daemon holding it. The
         graph counts as settled when nothing changed (nodes, topics, services, endpoints) for
-        :data:`SETTLE_S` and for :data:`SETTLE_SHARE` of the time discovery has taken so far
-        (so the wait grows with the load), no endpoint belongs to a node not yet known, and, if
-        no other node was seen, for :data:`EMPTY_S`. With ``wanted`` (a predicate), a settled
-        graph where ``wanted()`` is false keeps being watched until the bound.
+        :data:`SETTLE_S` and for :data:`SETTLE_SHARE` of the time discovery has taken so far,
+        counted from the participant's creation (so the wait grows with the load), no endpoint
+        belongs to a node not yet known, and, if no other node was seen, for :data:`EMPTY_S`.
+        With ``wanted`` (a predicate), a settled graph where ``wanted()`` is false keeps being
+        watched until the bound.
         """
         watch = _Watch(self)
         while True:

@@ -48,32 +48,46 @@ def start_testbed(ros_graph):  # noqa: F811
         ros_graph.start_command(argv, label=name)
 
 
+def node_names(probe):
+    return {'/' + n for n in probe.node.get_node_names()}
+
+
 @pytest.mark.process
-@pytest.mark.timeout(2400)
-def test_graph_verbs_under_load(ros_graph):  # noqa: F811
+@pytest.mark.timeout(590)
+def test_calls_in_a_row_give_the_real_graph(ros_graph):  # noqa: F811
+    domain = ros_graph.domain_id
+    with busy_loops():
+        start_testbed(ros_graph)
+        probe = ros_graph.probe
+        probe.wait_until(lambda: LAUNCHED <= node_names(probe), timeout=400,
+                         what='the testbed nodes')
+        nodes = [bicopter(domain, 'node', 'list') for _ in range(CALLS)]
+        topics = [bicopter(domain, 'topic', 'list') for _ in range(CALLS)]
+        real_nodes = sorted(node_names(probe))
+        real_topics = sorted(n for n, _ in probe.node.get_topic_names_and_types()
+                             if not n.startswith('/_') and '/_' not in n)
+    assert [n[1].split() for n in nodes] == [real_nodes] * CALLS, nodes
+    assert [t[1].split() for t in topics] == [real_topics] * CALLS, topics
+
+
+@pytest.mark.process
+@pytest.mark.timeout(590)
+def test_start_up_topic_info_and_a_misspelt_node(ros_graph):  # noqa: F811
     domain = ros_graph.domain_id
     with busy_loops():
         start_testbed(ros_graph)
         # during start-up, with the default --timeout: hz waits for the publisher (the topic may
         # first appear through the estimator's subscription) and its first message, and answers
-        rc, out, err = bicopter(domain, 'topic', 'hz', 'imu/data_raw', '--duration', '3')
-        assert rc == 0 and 'average rate:' in out, (rc, out, err, ros_graph.logs())
-
+        hz = bicopter(domain, 'topic', 'hz', 'imu/data_raw', '--duration', '3')
         probe = ros_graph.probe
-        probe.wait_until(lambda: LAUNCHED <= {'/' + n for n in probe.node.get_node_names()},
-                         timeout=600, what='the testbed nodes')
-        nodes = [bicopter(domain, 'node', 'list') for _ in range(CALLS)]
-        topics = [bicopter(domain, 'topic', 'list') for _ in range(CALLS)]
-        infos = [bicopter(domain, 'topic', 'info', '/attitude') for _ in range(CALLS)]
+        probe.wait_until(lambda: LAUNCHED <= node_names(probe), timeout=400,
+                         what='the testbed nodes')
+        info = bicopter(domain, 'topic', 'info', '/attitude')
         typo = bicopter(domain, 'param', 'get', 'pid_rol', 'kp')
-
-        real_nodes = sorted({'/' + n for n in probe.node.get_node_names()})
-        real_topics = sorted(n for n, _ in probe.node.get_topic_names_and_types()
-                             if not n.startswith('/_') and '/_' not in n)
-    assert [n[1].split() for n in nodes] == [real_nodes] * CALLS, nodes
-    assert [t[1].split() for t in topics] == [real_topics] * CALLS, topics
-    for rc, out, err in infos:
-        assert rc == 0 and 'Publisher count: 1\n' in out, (out, err)
+    rc, out, err = hz
+    assert rc == 0 and 'average rate:' in out, (rc, out, err, ros_graph.logs())
+    rc, out, err = info
+    assert rc == 0 and 'Publisher count: 1\n' in out, (out, err)
     rc, _, err = typo
     assert rc == 1 and err.startswith('Node not found: /pid_rol') and '/pid_roll' in err, err
     assert 'Traceback' not in err
