@@ -19,6 +19,10 @@ SETTLE_S = 0.4
 SETTLE_SHARE = 0.5
 #: How long (s) an empty graph (no node but this one) must stay empty to count as settled.
 EMPTY_S = 3.0
+#: The earliest (s after the participant's creation began) a settled graph without a wanted
+#: node or topic answers: participants are not all discovered at the same pace (one in the same
+#: process is seen at once).
+MISSING_S = 3.0
 #: rmw's node name of an endpoint whose participant's node list has not arrived yet.
 UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
 
@@ -88,15 +92,16 @@ class CliNode:
 
     def appear(self, predicate, timeout):
         """Spin until ``predicate()`` is truthy (return its value), or None once the graph has
-        settled without it (an empty graph does not count: it may be starting) or ``timeout`` s
-        passed."""
+        settled without it, :data:`MISSING_S` at the earliest (an empty graph does not count: it
+        may be starting), or ``timeout`` s passed."""
         watch = _Watch(self)
         end = time.monotonic() + timeout
         while True:
             value = predicate()
             if value:
                 return value
-            if time.monotonic() >= end or (watch.last[0] and watch.settled()):
+            if time.monotonic() >= end or (watch.last[0] and watch.settled()
+                                           and time.monotonic() - self._started >= MISSING_S):
                 return None
             watch.step()
 

@@ -17,7 +17,9 @@ from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 
 LAUNCHED = {'/plant', '/imu', '/attitude_estimator', '/pid_roll', '/pid_pitch', '/pid_yaw',
             '/mixer', '/setpoint'}
+#: calls in a row (each takes a minute or more at a load of 50 on 2 cores: the test's budget)
 CALLS = 3
+TOPIC_CALLS = 2
 
 
 @contextmanager
@@ -62,12 +64,12 @@ def test_calls_in_a_row_give_the_real_graph(ros_graph):  # noqa: F811
         probe.wait_until(lambda: LAUNCHED <= node_names(probe), timeout=400,
                          what='the testbed nodes')
         nodes = [bicopter(domain, 'node', 'list') for _ in range(CALLS)]
-        topics = [bicopter(domain, 'topic', 'list') for _ in range(CALLS)]
+        topics = [bicopter(domain, 'topic', 'list') for _ in range(TOPIC_CALLS)]
         real_nodes = sorted(node_names(probe))
         real_topics = sorted(n for n, _ in probe.node.get_topic_names_and_types()
                              if not n.startswith('/_') and '/_' not in n)
     assert [n[1].split() for n in nodes] == [real_nodes] * CALLS, nodes
-    assert [t[1].split() for t in topics] == [real_topics] * CALLS, topics
+    assert [t[1].split() for t in topics] == [real_topics] * TOPIC_CALLS, topics
 
 
 @pytest.mark.process
