@@ -18,7 +18,7 @@ from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
 LAUNCHED = {'/plant', '/imu', '/attitude_estimator', '/pid_roll', '/pid_pitch', '/pid_yaw',
             '/mixer', '/setpoint'}
 #: calls in a row (each takes a minute or more at a load of 50 on 2 cores: the test's budget)
-CALLS = 3
+CALLS = 2
 TOPIC_CALLS = 2
 
 
