@@ -19,9 +19,11 @@ class FakeBackend:
         self.calls = []
         self.version = 1
         self.frames = 0
+        self.asked = []  # the thread of each frame() call, and the test's markers
 
     def frame(self, seen, signs):
         self.frames += 1
+        self.asked.append(threading.current_thread())
         self.signs = signs
         return {'series': {'attitude': [self.frames * 0.01, 1.0, 2.0, 3.0]}, 'values': {},
                 'rates': {'attitude': 357.0}}
@@ -95,11 +97,18 @@ def test_stream_sends_state_then_frames_and_a_closed_tab_ends_its_thread(server)
     frame = json.loads(events[1][1][len(b'data: '):])
     assert frame['series']['attitude'][1:] == [1.0, 2.0, 3.0]
     assert srv.clients == 1
+    [first] = set(backend.asked)
     sock.close()
     wait_until(lambda: srv.clients == 0, 30, what='the stream thread to end')
-    frames = backend.frames
-    time.sleep(0.2)  # no client: the backend is not asked for frames any more
-    assert backend.frames == frames
+    backend.asked.append('closed')
+    # a second tab's frames after the marker: the closed tab's thread asked for none of them
+    with socket.create_connection(srv.address, timeout=10) as second:
+        second.sendall(f'GET /events?rate=50 HTTP/1.1\r\nHost: {host}:{port}\r\n\r\n'.encode())
+        data = b''
+        while data.count(b'event: frame') < 3:
+            data += second.recv(65536)
+    after = backend.asked[backend.asked.index('closed') + 1:]
+    assert len(after) >= 3 and first not in after
 
 
 def test_bad_display_rate_is_refused_with_a_reason(server):
