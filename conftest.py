@@ -6,4 +6,5 @@ from bicopter_common.env import apply_ros_environment
 
 apply_ros_environment()
 
-pytest_plugins = ['bicopter_common.pytest_watchdog', 'bicopter_common.pytest_node_logs']
+pytest_plugins = ['bicopter_common.pytest_watchdog', 'bicopter_common.pytest_node_logs',
+                  'bicopter_common.pytest_lanes', 'pytester']

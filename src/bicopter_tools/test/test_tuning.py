@@ -67,6 +67,7 @@ def test_a_diverged_run_costs_the_penalty():
     assert obj([calm])[0] < obj([wild])[0]
 
 
+@pytest.mark.process  # the pool's and Ray's worker processes
 def test_a_ray_sweep_equals_the_pool_sweep(tmp_path):
     if find_spec('ray') is None:  # not importorskip: the executor sets Ray's address first
         pytest.skip('ray is not installed (scripts/setup --with-ray)')
