@@ -11,12 +11,12 @@ from bicopter_common.testing import (STARTUP_NODES, STARTUP_SEED, DomainLease, i
 
 
 @pytest.mark.timeout(1800)
-def test_sigint_at_20_random_moments_of_the_first_5_s_ends_each_node_with_exit_0(tmp_path):
+def test_sigint_at_10_random_moments_of_the_first_5_s_ends_each_node_with_exit_0(tmp_path):
     rng = random.Random(STARTUP_SEED)
     lease = DomainLease()
     results = []
     try:
-        for i in range(20):
+        for i in range(10):  # two moments per node; benchmarks/bench_shutdown.py --startup: 20
             package, exe = STARTUP_NODES[i % len(STARTUP_NODES)]
             at = rng.uniform(0.0, 5.0)
             # a generous bound on the exit: the bar (≤ 1 s) is benchmarks/bench_shutdown.py's
