@@ -51,10 +51,15 @@ def stream_keys(url, wanted, timeout=60.0):
 def test_bridge_gains_arming_and_board_plots(ros_graph, tmp_path):
     path = tmp_path / 'board'
     board = ros_graph.start('bicopter_virtual_board', 'virtual_board', '--pty', str(path))
-    ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 30.0, 'the pty')
-    # the board's 2 s to confirm an arm or a disarm is a real-time deadline (its own tests are the
-    # bridge's); a quiet suite run once saw the disarm confirmed after 2.5 s (cause not found; the
-    # board's last line says whether it ran behind real time, and a failure prints it)
+    ros_graph.probe.wait_until(lambda: path.exists() or not board.alive(), 120.0, 'the pty')
+    # The bridge's arm_timeout (2 s) is a deadline in the board's time, which this test cannot
+    # give it. A stick disarm is MultiWii's: the sticks held for 20 consecutive RC cycles
+    # (rcDelayCommand, 0.45 s of board time), and any cycle without a fresh RC frame (the
+    # override lapses 6 cycles, 0.13 s, after the last one) changes the sticks and starts the 20
+    # again. The virtual board keeps board time only while its process gets the CPU (a loop more
+    # than 0.1 s late drops the backlog: the "overruns" of its last line), and the bridge sends
+    # RC at 25 Hz only while its link thread runs; on a loaded machine both stretch the 0.45 s.
+    # 10 s leaves room for a board at a fifth of real time and four restarts of the count.
     ros_graph.start('bicopter_bridge', 'serial_bridge', '--ros-args', '-p', f'port:={path}',
                     '-p', 'arm_timeout:=10.0')
     gs = ros_graph.start('bicopter_ground_station', 'ground_station', '--ros-args',
