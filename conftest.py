@@ -6,5 +6,5 @@ from bicopter_common.env import apply_ros_environment
 
 apply_ros_environment()
 
-pytest_plugins = ['bicopter_common.pytest_watchdog', 'bicopter_common.pytest_node_logs',
-                  'bicopter_common.pytest_lanes', 'pytester']
+pytest_plugins = ['bicopter_testing.pytest_watchdog', 'bicopter_testing.pytest_node_logs',
+                  'bicopter_testing.pytest_lanes', 'pytester']

@@ -24,7 +24,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from bicopter_common.env import ros_environment
 from bicopter_common.stamps import from_ns
-from bicopter_common.testing import DomainLease
+from bicopter_testing.harness import DomainLease
 
 PERIOD_NS = 2_800_000
 

@@ -25,7 +25,7 @@ import time
 
 from bicopter_common.env import PROFILE, PROFILE_VARIABLE, RANGE_VARIABLE, ros_environment
 from bicopter_common.sockets import process_sockets
-from bicopter_common.testing import DomainLease
+from bicopter_testing.harness import DomainLease
 
 TALKER = '''
 import rclpy

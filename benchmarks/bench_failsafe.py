@@ -46,7 +46,7 @@ def graph_run(seconds, timeout, log_dir):
 
     from bicopter_bringup.launcher import plan
     from bicopter_common.qos import RELIABLE
-    from bicopter_common.testing import Graph
+    from bicopter_testing.harness import Graph
 
     graph = Graph(log_dir)
     try:

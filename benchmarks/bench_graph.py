@@ -227,7 +227,7 @@ def main(argv=None):
     from bicopter_bringup.launcher import launch, plan
     from bicopter_common.env import ros_environment
     from bicopter_common.executors import executor_kind
-    from bicopter_common.testing import DomainLease
+    from bicopter_testing.harness import DomainLease
 
     print(f'executor: {executor_kind()} (BICOPTER_EXECUTOR)')
     lease = DomainLease()

@@ -48,7 +48,7 @@ def graph_run(seconds, log_dir):
 
     from bicopter_bringup.launcher import launch
     from bicopter_common.qos import RELIABLE
-    from bicopter_common.testing import DomainLease, GraphProbe
+    from bicopter_testing.harness import DomainLease, GraphProbe
 
     lease = DomainLease()
     latest = {}

@@ -23,7 +23,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from bicopter_common.qos import SENSOR
 from bicopter_common.stamps import to_ns
-from bicopter_common.testing import Graph
+from bicopter_testing.harness import Graph
 
 PERIOD_NS = 2_800_000
 

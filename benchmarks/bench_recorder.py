@@ -28,7 +28,7 @@ import tempfile
 import time
 
 from bicopter_bags.reader import open_bag
-from bicopter_common.testing import DomainLease, GraphProbe, RosProcess, node_command
+from bicopter_testing.harness import DomainLease, GraphProbe, RosProcess, node_command
 
 PERIOD = 0.0028
 SUBSTEPS = 4

@@ -31,7 +31,7 @@ from geometry_msgs.msg import Vector3Stamped
 
 from bicopter_bringup.launcher import plan
 from bicopter_common.node_main import TEARDOWN_CUT
-from bicopter_common.testing import (STARTUP_NODES, STARTUP_SEED, DomainLease, interrupt_at,
+from bicopter_testing.harness import (STARTUP_NODES, STARTUP_SEED, DomainLease, interrupt_at,
                                      interrupt_graph, node_command)
 
 

@@ -248,7 +248,7 @@ def bench_nodes(seconds):
 
     from bicopter_common.qos import SENSOR
     from bicopter_common.stamps import to_ns
-    from bicopter_common.testing import Graph
+    from bicopter_testing.harness import Graph
     graph = Graph(tempfile.mkdtemp(prefix='bench_sim_'))
     try:
         graph.start('bicopter_sim', 'plant')

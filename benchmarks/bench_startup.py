@@ -33,7 +33,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from bicopter_common.env import apply_ros_environment
-from bicopter_common.testing import DomainLease, RosProcess, node_command
+from bicopter_testing.harness import DomainLease, RosProcess, node_command
 
 NODES = {
     'plant': ('bicopter_sim', 'plant'),

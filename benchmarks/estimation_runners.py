@@ -185,7 +185,7 @@ def run_node_processes(recordings, params=(), reliable=False, speed=1.0, window=
     roll/pitch stddev (rad), NaN likewise, received=(n,) bool, diagnostics={key: value},
     cpu_us=node CPU µs per sample)}``.
     """
-    from bicopter_common.testing import Graph
+    from bicopter_testing.harness import Graph
     from bicopter_estimation.node_feed import DiagnosticsWatch, Stream, finish, play
     from bicopter_estimation.offline import regular_stamps
 

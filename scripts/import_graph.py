@@ -9,7 +9,8 @@ Reads every Python file of every package under ``src/`` (its module directory, `
 our own packages and of ROS, and checks:
 
 - layering: a package imports only the packages :data:`ALLOWED` names for it (code and tests
-  alike); nothing imports :data:`TOP`; ``tests/`` may import every package;
+  alike); nothing imports :data:`TOP`; ``tests/`` may import every package; :data:`TEST_ONLY`
+  is imported by no package's code or launch files, only by tests and development tools;
 - no package imports another package's node module (``*_node``): nodes are composed by name
   through the ``bicopter_nodes`` entry points, and what another package needs of a node lives
   in a core module (``tests/`` may read a node's specs);
@@ -52,7 +53,12 @@ ALLOWED = {
     'bicopter_ground_station': {'bicopter_common', 'bicopter_bags'},
     'bicopter_bringup': set(_CORE),
     'bicopter_tools': _CORE | {'bicopter_bags', 'bicopter_bringup'},
+    'bicopter_testing': {'bicopter_common'},
 }
+# Test-only: the harness and the pytest plugins, which tests and development tools (a package's
+# test/, benchmarks/, tools/, and tests/) may import and no package's code (nor launch/) does;
+# not an edge of the package graph.
+TEST_ONLY = 'bicopter_testing'
 # The top: the bicopter command may import every package, and nothing imports it.
 TOP = 'bicopter_cli'
 ROTATIONS = 'bicopter_common.rotations'
@@ -60,7 +66,7 @@ ROTATIONS = 'bicopter_common.rotations'
 #: ROS shells that are neither a ``*_node`` nor an ``executables`` module, and why.
 SHELLS = {
     # bicopter_common's node plumbing: entry and executor, parameters, QoS, /diagnostics, the
-    # in-process bus, stamps, the sole-publisher check, message types by name, the test harness
+    # in-process bus, stamps, the sole-publisher check, message types by name; the test harness
     'bicopter_common.diagnostics': 'publishes /diagnostics',
     'bicopter_common.executors': "rclpy's executors",
     'bicopter_common.local_bus': 'in-process topics of composed nodes',
@@ -71,7 +77,8 @@ SHELLS = {
     'bicopter_common.sole_publisher': "a topic's publishers from the graph",
     'bicopter_common.stamps': 'builtin_interfaces stamps',
     'bicopter_common.stop_signals': 'rclpy shutdown on signals',
-    'bicopter_common.testing': 'the process-test harness',
+    'bicopter_testing.harness': 'the process-test harness',
+    'bicopter_testing.pytest_lanes': "guards rclpy's Context.init in the fast lane",
     'bicopter_estimation.node_feed': 'feeds recorded IMU samples to estimator processes',
     'bicopter_bringup.launcher': 'watches the graph it starts',
     'bicopter_bringup.ros2_launch': 'builds ros2 launch descriptions',
@@ -168,9 +175,11 @@ def modules():
 
 
 def edges(table):
-    """``{(importer, imported)}`` package pairs, self-imports and ``tests/`` left out."""
+    """``{(importer, imported)}`` package pairs, self-imports, ``tests/`` and the test-only
+    package's users left out."""
     return {(pkg, mod.split('.')[0]) for (pkg, _), found in table.items()
-            for mod, _ in found if mod.split('.')[0] != pkg and pkg != TESTS}
+            for mod, _ in found
+            if mod.split('.')[0] not in (pkg, TEST_ONLY) and pkg != TESTS}
 
 
 def violations(table):
@@ -185,6 +194,9 @@ def violations(table):
                 continue
             if dep == TOP:
                 out.append(f'{path}: imports {mod}; nothing imports {TOP}')
+            elif dep == TEST_ONLY:
+                if pkg != TESTS and path.startswith((f'src/{pkg}/{pkg}/', f'src/{pkg}/launch/')):
+                    out.append(f'{path}: imports {mod}; {TEST_ONLY} is for tests only')
             elif pkg not in (TOP, TESTS) and dep not in ALLOWED.get(pkg, set()):
                 out.append(f'{path}: {pkg} must not import {dep} ({mod})')
             if pkg != TESTS and mod.rsplit('.', 1)[-1].endswith('_node'):

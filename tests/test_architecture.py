@@ -14,6 +14,18 @@ def test_no_package_imports_what_it_must_not():
     assert import_graph.violations(import_graph.imports()) == []
 
 
+def test_the_test_harness_is_imported_by_tests_only():
+    table = {('bicopter_bringup', 'src/bicopter_bringup/bicopter_bringup/launcher.py'):
+             [('bicopter_testing.harness', ['node_command'])],
+             ('bicopter_control', 'src/bicopter_control/test/test_pid_node.py'):
+             [('bicopter_testing.pytest_fixtures', ['ros_graph'])],
+             ('tests', 'tests/test_startup.py'): [('bicopter_testing.harness', ['interrupt_at'])]}
+    found = import_graph.violations(table)
+    assert found == ['src/bicopter_bringup/bicopter_bringup/launcher.py: imports '
+                     'bicopter_testing.harness; bicopter_testing is for tests only']
+    assert not any('bicopter_testing' in dep for _, dep in import_graph.edges(table))
+
+
 def test_the_rules_catch_a_forbidden_import():
     table = {('bicopter_control', 'x.py'): [('bicopter_sim.plant', ['Plant'])],
              ('bicopter_sim', 'y.py'): [('bicopter_cli.main', ['main'])],

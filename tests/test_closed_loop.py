@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from bicopter_bringup.launcher import launch, plan
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE, SENSOR
 
 

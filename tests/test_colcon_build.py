@@ -27,7 +27,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from bicopter_common.env import ros_environment
-from bicopter_common.testing import DomainLease, GraphProbe, RosProcess
+from bicopter_testing.harness import DomainLease, GraphProbe, RosProcess
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'src'
@@ -172,7 +172,7 @@ def test_package_runs_with_only_what_packages_up_to_builds(install_space, packag
             probe.wait_until(lambda: not proc.alive() or set(probe.node.get_node_names())
                              - {'colcon_probe'}, 120, f'{exe} to join the graph')
             assert proc.alive(), proc.output()[-3000:]
-            probe.close()  # before its peer goes (bicopter_common.testing.Graph.close)
+            probe.close()  # before its peer goes (bicopter_testing.harness.Graph.close)
             probe = None
             # a first start compiles the kernels (tens of seconds on a loaded machine): a node
             # interrupted meanwhile ends once the running callback has returned

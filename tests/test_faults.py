@@ -18,7 +18,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from bicopter_bringup.launcher import plan
 from bicopter_common import cdr
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import LOCKSTEP, RELIABLE
 from bicopter_common.stamps import to_ns
 

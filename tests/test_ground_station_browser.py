@@ -20,7 +20,7 @@ from std_srvs.srv import SetBool
 
 from bicopter_bringup.profiles import load_profile, node_arguments
 from bicopter_common.qos import RELIABLE
-from bicopter_common.testing import Graph
+from bicopter_testing.harness import Graph
 
 CHROMIUM = '/usr/bin/chromium'
 CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',

@@ -16,7 +16,7 @@ import sys
 
 from diagnostic_msgs.msg import DiagnosticArray
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE
 
 BUSY = [sys.executable, '-c', 'while True: pass']

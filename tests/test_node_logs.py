@@ -1,6 +1,6 @@
 """What no process of ours prints, checked in every log the run's process tests wrote.
 
-Runs after every other test (``after_all``, :mod:`bicopter_common.pytest_node_logs`): the logs of
+Runs after every other test (``after_all``, :mod:`bicopter_testing.pytest_node_logs`): the logs of
 the harness's nodes, of ``bicopter launch`` runs and their nodes are all under the run's own
 temporary directory by then.
 """
@@ -9,7 +9,7 @@ import re
 
 import pytest
 
-from bicopter_common.pytest_node_logs import session_logs
+from bicopter_testing.pytest_node_logs import session_logs
 
 #: A line of ``/bin/sh`` (``sh: 1: 0@: not found``): a process handed it a command, which no node
 #: ever does; the teardown bound once did, with memory the interpreter had freed.

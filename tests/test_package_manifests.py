@@ -66,9 +66,6 @@ ROSDISTRO_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-mat
 #: ROS packages the code imports that the PyPI virtual environment does not install.
 ROS_PACKAGES_NOT_IN_THE_VENV = {'launch', 'launch_ros'}
 
-#: Installed modules that only tests import (their imports count as test dependencies).
-TEST_SUPPORT = {'pytest_fixtures.py', 'pytest_watchdog.py', 'pytest_node_logs.py'}
-
 #: The kinds of ROS interface in a type name ``package/<kind>/Type``.
 INTERFACES = ('msg', 'srv', 'action')
 #: An import line of a script held in a string.
@@ -85,7 +82,9 @@ DECLARED_FOR = {
 UNDECLARED_TEST_USES = {
     'bicopter_common': {'bicopter_control': 'test_affinity.py starts a setpoint node; as a '
                         'test_depend it would close a cycle (control depends on common) that '
-                        'colcon cannot order'},
+                        'colcon cannot order',
+                        'bicopter_testing': 'the harness of its process tests; as a test_depend '
+                        'it would close a cycle (bicopter_testing depends on common)'},
 }
 
 
@@ -178,20 +177,16 @@ def configured(pkg, ros):
 
 def code_and_test_imports(pkg):
     """``(run imports, test imports)`` of package directory ``pkg``, its own name left out."""
-    code_dir = pkg / pkg.name
-    support = [f for f in code_dir.rglob('*.py') if f.name in TEST_SUPPORT]
-    code = [f for f in code_dir.rglob('*.py') if f.name not in TEST_SUPPORT]
-    code += sorted((pkg / 'launch').glob('*.py'))
+    code = sorted((pkg / pkg.name).rglob('*.py')) + sorted((pkg / 'launch').glob('*.py'))
     tests = [pkg / 'test'] if (pkg / 'test').is_dir() else []
-    return imports(code) - {pkg.name}, imports(tests + support) - {pkg.name}
+    return imports(code) - {pkg.name}, imports(tests) - {pkg.name}
 
 
 def code_and_test_uses(pkg, ros):
     """``(run uses, test uses)`` of package directory ``pkg`` as rosdep keys (or None for a name
     without a key), its own name left out."""
     code, tests = code_and_test_imports(pkg)
-    code_files = [f for f in (pkg / pkg.name).rglob('*.py') if f.name not in TEST_SUPPORT]
-    code_files += sorted((pkg / 'launch').glob('*.py'))
+    code_files = sorted((pkg / pkg.name).rglob('*.py')) + sorted((pkg / 'launch').glob('*.py'))
     code = code - OPTIONAL_IMPORTS | named(code_files, ros) | configured(pkg, ros)
     if (pkg / 'test').is_dir():
         tests |= named([pkg / 'test'], ros)

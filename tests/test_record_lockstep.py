@@ -6,7 +6,7 @@ ground truth, best effort then, lost 8 of 181 at load ≈ 8)."""
 from bicopter_bags.info import bag_info
 from bicopter_bags.reader import deserializer, iter_messages, open_bag
 from bicopter_bringup.launcher import launch
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 LOOP = ['/sim/state', '/imu/data_raw', '/imu/data', '/attitude', '/control/roll',
         '/control/pitch', '/control/yaw', '/actuators/command']

@@ -2,7 +2,7 @@
 
 ``ros2 launch`` starts its nodes in the terminal's process group: Ctrl-C sends SIGINT to all of
 them, and launch sends each its own SIGINT a moment later. Emulated here without ros2launch
-(:func:`bicopter_common.testing.interrupt_graph`): the test-bed profile's nodes in one process
+(:func:`bicopter_testing.harness.interrupt_graph`): the test-bed profile's nodes in one process
 group, interrupted once the loop runs. Three interrupts here; ``benchmarks/bench_shutdown.py``
 runs the 20-interrupt bar.
 """
@@ -11,7 +11,7 @@ import pytest
 from geometry_msgs.msg import Vector3Stamped
 
 from bicopter_bringup.launcher import plan
-from bicopter_common.testing import interrupt_graph
+from bicopter_testing.harness import interrupt_graph
 
 
 @pytest.mark.timeout(1200)  # eight processes start slowly on a loaded machine

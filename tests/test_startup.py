@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from bicopter_common.testing import (STARTUP_NODES, STARTUP_SEED, DomainLease, interrupt_at,
+from bicopter_testing.harness import (STARTUP_NODES, STARTUP_SEED, DomainLease, interrupt_at,
                                      node_command)
 
 

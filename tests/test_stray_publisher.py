@@ -9,10 +9,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import LOCKSTEP, RELIABLE
 from bicopter_common.stamps import to_ns
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 
 PERIOD_NS = 2_800_000
 

@@ -16,6 +16,7 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>

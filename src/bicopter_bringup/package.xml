@@ -27,6 +27,7 @@
   <exec_depend>ros2launch</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -22,6 +22,7 @@
   <exec_depend>python3-tqdm-pip</exec_depend>
 
   <!-- tests that start a virtual board behind serial_bridge -->
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>bicopter_bridge</test_depend>
   <test_depend>bicopter_virtual_board</test_depend>
   <test_depend>geometry_msgs</test_depend>

@@ -3,7 +3,7 @@
 <package format="3">
   <name>bicopter_common</name>
   <version>0.1.0</version>
-  <description>Shared ROS plumbing for the bicopter nodes: QoS profiles, parameter descriptors, diagnostics, node entry point, loopback environment, process-test harness.</description>
+  <description>Shared ROS plumbing for the bicopter nodes: QoS profiles, parameter descriptors, diagnostics, node entry point, loopback environment.</description>
   <maintainer email="bicopter@example.com">Bicopter developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -20,8 +20,7 @@ setup(
     maintainer='Bicopter developers',
     maintainer_email='bicopter@example.com',
     description=('Shared ROS plumbing for the bicopter nodes: QoS profiles, parameter '
-                 'descriptors, diagnostics, node entry point, loopback environment, '
-                 'process-test harness.'),
+                 'descriptors, diagnostics, node entry point, loopback environment.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

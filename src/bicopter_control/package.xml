@@ -16,6 +16,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -16,6 +16,7 @@
   <exec_depend>python3-vqf-pip</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-h5py</test_depend>

@@ -19,6 +19,7 @@
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <!-- tests that start a virtual board behind serial_bridge -->
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>bicopter_bridge</test_depend>
   <test_depend>bicopter_virtual_board</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -15,6 +15,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>std_msgs</test_depend>

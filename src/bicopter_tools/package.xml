@@ -21,6 +21,7 @@
   <exec_depend>python3-optuna-pip</exec_depend>
   <exec_depend>python3-cmaes-pip</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>rclpy</test_depend>

@@ -14,6 +14,7 @@
   <exec_depend>bicopter_msp</exec_depend>
   <exec_depend>bicopter_sim</exec_depend>
 
+  <test_depend>bicopter_testing</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>rcl_interfaces</test_depend>

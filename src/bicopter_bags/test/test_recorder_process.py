@@ -14,7 +14,7 @@ from bicopter_bags.info import bag_info
 from bicopter_bags.reader import deserializer, iter_messages, open_bag
 from bicopter_bags.repair import repair
 from bicopter_bags.replay import BagSource
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 # Publishes exactly COUNT reliable messages once a subscriber (the recorder) has matched, then
 # keeps a best-effort stream going; prints DONE when the reliable burst is out.

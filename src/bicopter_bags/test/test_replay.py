@@ -9,7 +9,7 @@ from bicopter_bags.errors import BagError
 from bicopter_bags.writer import BagWriter
 from bicopter_bags.replay import BagSource, Timeline
 from bicopter_common.msgtypes import message_definition
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE
 from bicopter_common.stamps import from_sec, to_sec
 

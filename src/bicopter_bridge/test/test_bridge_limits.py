@@ -3,7 +3,7 @@ real parameter services and at start-up (issue 25)."""
 
 import socket
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 
 def _closed_port():

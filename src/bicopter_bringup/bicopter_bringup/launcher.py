@@ -44,7 +44,7 @@ from bicopter_common.params import ConfigError
 from bicopter_common.sole_publisher import LOOP_TOPICS, TASK as PUBLISHERS_CHECK_TASK, \
     UNKNOWN_NODE, crowded_reason, endpoint_text
 from bicopter_common.stamps import to_ns
-from bicopter_common.testing import node_command
+from bicopter_common.run import node_command
 from bicopter_control.setpoints import Schedule
 from bicopter_common.rotations import quat_to_rpy
 
@@ -591,7 +591,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
     if domain_id is None:
         busy = _running_nodes(int(env['ROS_DOMAIN_ID']), {n for n, _ in commands})
         if busy:
-            from bicopter_common.testing import DomainLease
+            from bicopter_common.domains import DomainLease
             lease = DomainLease()
             say(f'ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]} already runs {", ".join(sorted(busy))}: '
                 f'using domain {lease.domain_id} for this run')

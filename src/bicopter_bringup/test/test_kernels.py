@@ -40,7 +40,7 @@ def test_the_launch_monitor_converts_attitudes_without_numba():
         from bicopter_common.env import apply_ros_environment
         apply_ros_environment()
         from bicopter_common.cdr import OdometryData
-        from bicopter_common.testing import DomainLease
+        from bicopter_testing.harness import DomainLease
         from bicopter_bringup.launcher import _Monitor
         lease = DomainLease()
         monitor = _Monitor(lease.domain_id, 'lockstep')

@@ -5,9 +5,9 @@ from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import Imu
 
 from bicopter_bringup.launcher import RunResult, degraded_line, on_timeline, stray_publishers
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import SENSOR
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 
 DEGRADED = {'name': 'mixer: loop health', 'values': {
     'plan_hz': '357.1', 'run_rate_pct': '48.2', 'run_latency_p99_ms': '31.5',

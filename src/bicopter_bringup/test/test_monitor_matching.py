@@ -9,9 +9,9 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from bicopter_bringup.launcher import _Monitor
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import LOCKSTEP
-from bicopter_common.testing import GraphProbe, wait_until
+from bicopter_testing.harness import GraphProbe, wait_until
 
 
 def report(monitor, node, counts):

@@ -4,7 +4,7 @@ serial_bridge, with their read-back and one-line refusals."""
 import pytest
 
 from bicopter_cli.main import main as cli_main
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_tools.tuning.gains import GainSet
 
 

@@ -14,7 +14,7 @@ from bicopter_cli.introspection import message_class, message_to_yaml
 from bicopter_cli.main import main as cli_main
 from bicopter_cli.param_verb import coerce, file_parameters
 from bicopter_cli.topic_verb import RateMeter
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 INTERFACES = Path(__file__).resolve().parents[3] / 'docs' / 'interfaces.md'
 

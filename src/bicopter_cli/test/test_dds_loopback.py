@@ -12,7 +12,7 @@ import sys
 from std_srvs.srv import Trigger
 
 from bicopter_bags.reader import iter_messages, open_bag
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.sockets import process_sockets
 
 # Publishes an attitude (Vector3Stamped, sensor QoS as the estimator does) at 50 Hz.

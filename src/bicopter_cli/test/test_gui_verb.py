@@ -5,7 +5,7 @@ import socket
 import sys
 
 from bicopter_cli import gui_verb, main as cli_main
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 
 def test_gui_verb_options_become_node_parameters():

@@ -6,7 +6,7 @@ import json
 
 from bicopter_cli.main import main as cli_main
 from bicopter_common.config import config_file
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_tools.tuning.gains import GainSet
 
 

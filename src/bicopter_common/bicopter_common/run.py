@@ -10,6 +10,11 @@ from importlib import metadata
 import sys
 
 
+def node_command(package, executable, *args):
+    """The argv that starts ``executable`` of ``package`` as ``ros2 run`` would."""
+    return [sys.executable, '-m', 'bicopter_common.run', package, executable, *args]
+
+
 def find_executable(package, executable):
     """The entry point of ``executable`` in ``package``; raise LookupError with what exists."""
     try:

@@ -11,7 +11,7 @@ import pytest
 from bicopter_common import affinity
 from bicopter_common.env import ros_environment
 from bicopter_common.params import ConfigError
-from bicopter_common.testing import DomainLease, GraphProbe, node_command
+from bicopter_testing.harness import DomainLease, GraphProbe, node_command
 
 AVAILABLE = sorted(os.sched_getaffinity(0))
 

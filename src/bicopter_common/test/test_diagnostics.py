@@ -12,7 +12,7 @@ from std_msgs.msg import String
 
 from bicopter_common.diagnostics import Diagnostics
 from bicopter_common.qos import RELIABLE
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 
 
 def test_matched_subscriptions_are_reported_at_once_while_sim_time_stands_still(ros_graph):

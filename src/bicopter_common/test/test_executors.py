@@ -17,7 +17,7 @@ from std_msgs.msg import String
 from bicopter_common import executors
 from bicopter_common.env import ros_environment
 from bicopter_common.qos import RELIABLE
-from bicopter_common.testing import DomainLease, GraphProbe
+from bicopter_testing.harness import DomainLease, GraphProbe
 
 KINDS = ['events', 'single']
 

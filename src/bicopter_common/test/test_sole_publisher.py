@@ -14,7 +14,7 @@ from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.qos import SENSOR
 from bicopter_common.sole_publisher import (
     TASK, SolePublisherCheck, crowded_reason, endpoint_text, gid_text)
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 
 
 def test_texts():

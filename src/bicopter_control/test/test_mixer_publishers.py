@@ -8,7 +8,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from bicopter_common.qos import RELIABLE, SENSOR
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 
 AXES = ('roll', 'pitch', 'yaw')
 FAILSAFE = [1000.0, 1000.0, 1500.0, 1500.0]

@@ -3,7 +3,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_estimation.offline import regular_stamps
 
 BROAD_SEGMENTS = Path(__file__).resolve().parent / 'data' / 'broad_segments.npz'

@@ -6,7 +6,7 @@ from sensor_msgs.msg import Imu
 
 from bicopter_common.qos import SENSOR
 from bicopter_common.stamps import from_ns
-from bicopter_common.testing import GraphProbe
+from bicopter_testing.harness import GraphProbe
 from bicopter_estimation.node_feed import DiagnosticsWatch
 
 P = 2_800_000

@@ -16,7 +16,7 @@ import tempfile
 import threading
 import time
 
-from bicopter_common.testing import Graph
+from bicopter_testing.harness import Graph
 
 HERE = Path(__file__).resolve().parent
 TICK = os.sysconf('SC_CLK_TCK')

@@ -13,7 +13,7 @@ import urllib.request
 import pytest
 from sensor_msgs.msg import Imu
 
-from bicopter_common.testing import wait_until
+from bicopter_testing.harness import wait_until
 
 
 def api(url, path, body=None):

@@ -10,7 +10,7 @@ import urllib.request
 import pytest
 
 from bicopter_common.config import share_dir
-from bicopter_common.testing import wait_until
+from bicopter_testing.harness import wait_until
 from bicopter_ground_station.web_server import GroundStationServer
 
 

@@ -14,7 +14,7 @@ import sys
 import tempfile
 import time
 
-from bicopter_common.testing import Graph, wait_until
+from bicopter_testing.harness import Graph, wait_until
 
 CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
                  '--disable-background-networking', '--disable-component-update',

@@ -11,7 +11,7 @@ from std_srvs.srv import Trigger
 from bicopter_bags.info import bag_info
 from bicopter_bags.writer import BagWriter
 from bicopter_common.msgtypes import message_definition
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.rotations import quat_conjugate, quat_from_rpy, quat_rotate
 from bicopter_common.stamps import from_sec
 from bicopter_tools.analysis import metrics

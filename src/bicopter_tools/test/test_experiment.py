@@ -11,7 +11,7 @@ from bicopter_bags.writer import BagWriter
 from bicopter_common.msgtypes import message_definition
 from bicopter_common.rotations import quat_from_rpy
 from bicopter_common.stamps import from_sec
-from bicopter_common.testing import DomainLease
+from bicopter_testing.harness import DomainLease
 from bicopter_tools.experiments import (PAPER_RUNS, markdown_table, outcomes_json, run_paper)
 
 

@@ -9,7 +9,7 @@ from bicopter_tools.identification.graph_run import record_excitation
 from bicopter_tools.identification.identify import identify
 from bicopter_tools.identification import parameters
 from bicopter_tools.tuning.scenarios import scaled_inertia
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_sim.vehicle import load_profile, write_profile
 
 FIT = ('inertia_x', 'inertia_y', 'inertia_z', 'rotor_time_constant', 'servo_time_constant')

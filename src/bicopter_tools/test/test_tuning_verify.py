@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from bicopter_common.testing import DomainLease
+from bicopter_testing.harness import DomainLease
 from bicopter_tools.analysis.series import load_run
 from bicopter_tools.tuning import report, verify
 from bicopter_tools.tuning.gains import GainSet

@@ -11,7 +11,7 @@ from std_srvs.srv import SetBool
 
 from bicopter_msp.parser import StreamParser
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 from bicopter_common.qos import RELIABLE, SENSOR
 
 pytestmark = pytest.mark.process
@@ -145,7 +145,7 @@ def test_link_thread_priority_or_its_one_line_notice(ros_graph, tmp_path):  # no
     import shutil
     import threading
     from bicopter_bridge.realtime import make_realtime
-    from bicopter_common.testing import node_command
+    from bicopter_testing.harness import node_command
     got = []
     probe_thread = threading.Thread(target=lambda: got.append(make_realtime(20)))
     probe_thread.start()

@@ -5,7 +5,7 @@ import subprocess
 
 import pytest
 
-from bicopter_common.testing import node_command
+from bicopter_testing.harness import node_command
 
 
 @pytest.mark.parametrize('args,words', [

@@ -1,4 +1,4 @@
-"""The suite's hang watchdog (bicopter_common.pytest_watchdog) in a pytest run of its own."""
+"""The suite's hang watchdog (bicopter_testing.pytest_watchdog) in a pytest run of its own."""
 
 import os
 import subprocess
@@ -24,7 +24,7 @@ def run_pytest(tmp_path, limit):
     (tmp_path / 'test_hang.py').write_text(HANGING_TESTS)
     env = dict(os.environ, BICOPTER_TEST_HANG_LIMIT_S=limit)
     return subprocess.run(
-        [sys.executable, '-m', 'pytest', '-v', '-p', 'bicopter_common.pytest_watchdog',
+        [sys.executable, '-m', 'pytest', '-v', '-p', 'bicopter_testing.pytest_watchdog',
          '-p', 'no:cacheprovider', '-p', 'no:timeout', 'test_hang.py'],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=180)
 

@@ -36,7 +36,7 @@ def test_messages_cross_processes_and_stop_is_clean(ros_graph):
 
 
 def test_domains_are_private(ros_graph, tmp_path):
-    from bicopter_common.testing import DomainLease
+    from bicopter_testing.harness import DomainLease
     other = DomainLease()
     try:
         assert other.domain_id != ros_graph.domain_id

@@ -27,12 +27,12 @@ MARKER = 'process'
 #: Fixtures that give a test a graph of processes.
 PROCESS_FIXTURES = frozenset({'ros_graph'})
 
-#: Names of :mod:`bicopter_common.testing` whose import makes a module's tests process tests
+#: Names of :mod:`bicopter_testing.harness` whose import makes a module's tests process tests
 #: (``wait_until`` and the constants are plain helpers).
 PROCESS_NAMES = frozenset({'Graph', 'GraphProbe', 'RosProcess', 'DomainLease', 'node_command',
                            'start_group', 'interrupt', 'interrupt_graph', 'interrupt_at'})
 
-HARNESS = 'bicopter_common.testing'
+HARNESS = 'bicopter_testing.harness'
 
 #: Modules whose import (or a function's from them) makes a module's tests process tests.
 PROCESS_MODULES = frozenset({'subprocess', 'multiprocessing'})

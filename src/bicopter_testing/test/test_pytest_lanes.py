@@ -1,11 +1,11 @@
-"""The lanes (bicopter_common.pytest_lanes) in pytest runs of their own: which tests get the
+"""The lanes (bicopter_testing.pytest_lanes) in pytest runs of their own: which tests get the
 ``process`` marker, and that a test without it cannot start a process or join a graph."""
 
 import textwrap
 
 import pytest
 
-PLUGIN = ('-p', 'bicopter_common.pytest_lanes', '-p', 'no:cacheprovider')
+PLUGIN = ('-p', 'bicopter_testing.pytest_lanes', '-p', 'no:cacheprovider')
 
 CONFTEST = '''
 import pytest
@@ -16,18 +16,16 @@ def ros_graph():
     return None
 '''
 
+# imports inside the tests: a module that imports subprocess or rclpy gets the marker
 UNMARKED = '''
-import subprocess
-import sys
-
-from rclpy.context import Context
-
-
 def test_runs_a_command():
+    import subprocess
     subprocess.run(['true'], check=True)
 
 
 def test_hides_the_refusal():
+    import subprocess
+    import sys
     try:
         subprocess.run([sys.executable, '-c', 'pass'])
     except Exception:
@@ -35,6 +33,7 @@ def test_hides_the_refusal():
 
 
 def test_joins_a_graph():
+    from rclpy.context import Context
     Context().init()
 
 
@@ -44,11 +43,14 @@ def test_stays_in_process():
 
 SORTED = {
     'test_fixture.py': 'def test_graph(ros_graph):\n    pass\n\n\ndef test_plain():\n    pass\n',
-    'test_harness_user.py': 'from bicopter_common.testing import Graph\n\n\n'
+    'test_harness_user.py': 'from bicopter_testing.harness import Graph\n\n\n'
                             'def test_one():\n    assert Graph\n',
-    'test_helper_user.py': 'from bicopter_common.testing import wait_until\n\n\n'
+    'test_helper_user.py': 'from bicopter_testing.harness import wait_until\n\n\n'
                            'def test_one():\n    assert wait_until(lambda: True, 1.0)\n',
     'test_marked.py': 'import pytest\n\n\n@pytest.mark.process\ndef test_one():\n    pass\n',
+    'test_subprocess_user.py': 'import subprocess\n\n\ndef test_one():\n    assert subprocess\n',
+    'test_rclpy_user.py': 'from rclpy.context import Context\n\n\n'
+                          'def test_one():\n    assert Context\n',
 }
 
 

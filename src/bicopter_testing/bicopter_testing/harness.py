@@ -8,57 +8,23 @@ test talks to them through a :class:`GraphProbe`, an rclpy node on its own conte
 messages, parameters and services with deadlines instead of sleeps.
 """
 
-import fcntl
 import os
 from pathlib import Path
 import re
 import signal
 import subprocess
-import sys
-import tempfile
 import time
 
-from . import services
-from .entry import spawn_blocked
-from .env import ros_environment
-
-# machine-wide whatever TMPDIR says (the suite sets its own): every test run on the host leases here
-DOMAIN_LOCK_DIR = Path('/tmp' if os.path.isdir('/tmp') else tempfile.gettempdir(),
-                       'bicopter-ros-domains')
-DOMAIN_RANGE = range(110, 231)
-
-
-class DomainLease:
-    """An exclusive ``ROS_DOMAIN_ID`` for this process until :meth:`release`."""
-
-    def __init__(self):
-        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
-        start = os.getpid() % len(DOMAIN_RANGE)
-        ids = list(DOMAIN_RANGE)
-        for domain in ids[start:] + ids[:start]:
-            f = open(DOMAIN_LOCK_DIR / f'{domain}.lock', 'w')
-            try:
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                f.close()
-                continue
-            self.domain_id = domain
-            self._file = f
-            return
-        raise RuntimeError('no free ROS domain id for the test')
-
-    def release(self):
-        fcntl.flock(self._file, fcntl.LOCK_UN)
-        self._file.close()
+from bicopter_common import services
+# the launcher uses these two, so they live in bicopter_common; tests take them from here
+from bicopter_common.domains import DomainLease
+from bicopter_common.entry import spawn_blocked
+from bicopter_common.env import ros_environment
+from bicopter_common.run import node_command
 
 
 def _spawn(popen, *args, **kwargs):
     return popen(*args, **kwargs)
-
-
-def node_command(package, executable, *args):
-    """The argv that starts ``executable`` of ``package`` as ``ros2 run`` would."""
-    return [sys.executable, '-m', 'bicopter_common.run', package, executable, *args]
 
 
 class RosProcess:
@@ -152,7 +118,7 @@ class GraphProbe:
 
     def collect(self, msg_type, topic, qos=None):
         """Subscribe and return the list that incoming messages are appended to."""
-        from .qos import SENSOR
+        from bicopter_common.qos import SENSOR
         box = []
         self.node.create_subscription(msg_type, topic, box.append, qos or SENSOR)
         return box

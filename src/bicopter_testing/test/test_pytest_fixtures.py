@@ -8,7 +8,7 @@ import textwrap
 GRAPH_TESTS = textwrap.dedent('''
     import sys
 
-    from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+    from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 
     def child(graph, text):  # prints it in capitals, so a traceback's source line is not it

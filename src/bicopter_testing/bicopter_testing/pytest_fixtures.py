@@ -2,12 +2,12 @@
 
 import pytest
 
-from .testing import Graph
+from .harness import Graph
 
 
 @pytest.fixture
 def ros_graph(request, tmp_path):
-    """A :class:`~bicopter_common.testing.Graph` on a private domain, torn down after the test.
+    """A :class:`~bicopter_testing.harness.Graph` on a private domain, torn down after the test.
 
     When the test failed, the end of every process's output is printed once they are stopped
     (pytest shows it as the test's "Captured stdout teardown"): the log files are in

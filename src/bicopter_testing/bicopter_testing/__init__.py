@@ -1,0 +1,1 @@
+"""Test-only: the process-test harness (:mod:`.harness`) and the suite's pytest plugins."""
