@@ -26,7 +26,7 @@ import time
 
 from bicopter_bringup.launcher import plan
 from bicopter_common.env import ros_environment
-from bicopter_common.testing import DomainLease, RosProcess
+from bicopter_testing.harness import DomainLease, RosProcess
 
 COMMANDS = (
     ('--help',),

@@ -13,7 +13,7 @@ import sys
 import pytest
 
 from bicopter_common.env import ros_environment
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 LAUNCHED = {'/plant', '/imu', '/attitude_estimator', '/pid_roll', '/pid_pitch', '/pid_yaw',
             '/mixer', '/setpoint'}
