@@ -17,7 +17,7 @@ def record_excitation(vehicle, out_dir, seconds, bag_name, seed=1, wind_knots=0.
     Raises RuntimeError with the launcher's reason when the run failed."""
     from pathlib import Path
 
-    from ..launcher import launch
+    from bicopter_bringup.launcher import launch
     settings = {**EXCITE, 'plant.profile': str(vehicle), 'recorder.bag_name': bag_name,
                 **(overrides or {})}
     result = launch('testbed', wind_knots=wind_knots, duration=seconds, seed=seed,
