@@ -98,3 +98,58 @@ def test_the_comparison_sets_are_the_papers_multiwiis_and_the_pole_placement():
     o = verify.overrides(poles)
     assert o['pid_pitch.form'] == 'textbook' and o['pid_yaw.kp'] == 300.0
     assert isinstance(verify.overrides(defaults)['pid_pitch.kd'], float)
+
+
+def _with(s, saturation=None, truth_pitch=None):
+    """``s`` with the testbed preset's gains, ``saturation`` in every run and, given
+    ``truth_pitch``, a true pitch RMSE that many times the estimate's."""
+    s['gains'] = GainSet.preset('testbed').to_params()
+    for w in s['winds']:
+        w['saturation'] = saturation
+        if truth_pitch is not None:
+            w['rmse_truth_deg'] = {'roll': 0.4,
+                                   'pitch': truth_pitch * w['rmse_estimate_deg']['pitch']}
+            w['rmse_estimate_vs_truth_deg'] = {'roll': 0.38, 'pitch': 0.41}
+    return s
+
+
+def _rmse_figure(sets, tmp_path, monkeypatch):
+    """The figure ``plot_rmse`` draws, caught where it is closed."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    caught = []
+    close = plt.close
+    monkeypatch.setattr(plt, 'close', lambda fig=None: (caught.append(fig), close(fig)))
+    report.plot_rmse(sets, tmp_path / 'rmse.png')
+    return caught[0]
+
+
+def test_the_saturation_plot_has_a_percent_axis_from_zero_and_says_when_nothing_saturated(
+        tmp_path, monkeypatch):
+    none = {'max': 0.0, 'actuators': {'motor_left': 0.0, 'servo_left': 0.0}}
+    sets = [_with(_set(report.BAR_BASELINE, {8.0: 4.5, 9.0: 5.4, 10.0: 6.4}), none),
+            _with(_set('autotuned', {8.0: 1.0, 9.0: 1.2, 10.0: 1.5}), none)]
+    ax = _rmse_figure(sets, tmp_path, monkeypatch).axes[2]
+    low, high = ax.get_ylim()
+    assert low == 0.0 and high >= 1.0
+    assert any('no actuator reached a mixer limit' in t.get_text() for t in ax.texts)
+    path, _ = report.write_report(sets, tmp_path / 'report', tuned_label='autotuned')
+    assert 'No actuator of any set reached a mixer limit in any run.' in path.read_text()
+
+    some = {'max': 0.05, 'actuators': {'motor_left': 0.05, 'servo_left': 0.01}}
+    sets[1] = _with(sets[1], some)
+    ax = _rmse_figure(sets, tmp_path, monkeypatch).axes[2]
+    assert ax.get_ylim() == (0.0, pytest.approx(5.5)) and not ax.texts
+    assert 'No actuator' not in report.write_report(sets, tmp_path / 'r2')[0].read_text()
+
+
+def test_the_estimators_bias_note_gives_one_ratio_when_the_winds_agree():
+    same = _with(_set('autotuned', {8.0: 1.0, 9.0: 1.2, 10.0: 1.5}), truth_pitch=2.2)
+    (line,) = report.notes_lines([same])
+    assert 'is 2.2× the estimate' in line and '2.2–2.2' not in line
+    spread = _set('autotuned', {8.0: 1.0, 9.0: 1.2})
+    for w, k in zip(spread['winds'], (2.1, 2.4)):
+        w['rmse_truth_deg'] = {'roll': 0.4, 'pitch': k * w['rmse_estimate_deg']['pitch']}
+    (line,) = report.notes_lines([spread])
+    assert 'is 2.1–2.4× the estimate' in line

@@ -157,6 +157,20 @@ def gains_table(sets):
     return '\n'.join(lines)
 
 
+def _span(values, digits=1):
+    """``'2.2'`` when the values agree to ``digits`` decimals, else ``'2.1–2.4'``."""
+    lo, hi = f'{min(values):.{digits}f}', f'{max(values):.{digits}f}'
+    return lo if lo == hi else f'{lo}–{hi}'
+
+
+def saturated(sets):
+    """The largest share of armed time (0–1) any actuator of any run spent at a mixer limit;
+    None when no run measured it."""
+    shares = [w['saturation']['max'] for s in sets for w in s['winds']
+              if (w.get('saturation') or {}).get('max') is not None]
+    return max(shares) if shares else None
+
+
 def notes_lines(sets):
     """What the tables alone do not say: sets the rig's end stops hold (true RMSE beyond
     :data:`STOPS_DEG`), and sets whose true pitch RMSE is more than twice the estimate's (the
@@ -175,8 +189,8 @@ def notes_lines(sets):
         if ratios and min(ratios) > 2.0:
             w0 = next(w for w in s['winds'] if w.get('ok'))
             vs = w0.get('rmse_estimate_vs_truth_deg') or {}
-            out.append(f'- {s["label"]}: the true pitch RMSE is {min(ratios):.1f}–'
-                       f'{max(ratios):.1f}× the estimate\'s: the loop holds the *estimate* at '
+            out.append(f'- {s["label"]}: the true pitch RMSE is {_span(ratios)}× the '
+                       'estimate\'s: the loop holds the *estimate* at '
                        'zero and the truth sits at the estimator\'s bias (estimate vs truth '
                        f'{_f(vs.get("pitch"))}° pitch, {_f(vs.get("roll"))}° roll at '
                        f'{w0["wind_knots"]:g} kn). The paper\'s metric cannot see this; '
@@ -239,6 +253,13 @@ def plot_rmse(sets, path):
         ax.set_ylabel('deg')
     axes[2].set_title('worst actuator at a mixer limit')
     axes[2].set_ylabel('% of armed time')
+    worst = saturated(sets)
+    # Bars of height 0 alone would leave matplotlib a ±0.05 axis around nothing.
+    axes[2].set_ylim(0.0, max(1.0, 110 * (worst or 0.0)))
+    if not worst:
+        axes[2].text(0.5, 0.5, 'no actuator reached a mixer limit' if worst == 0.0
+                     else 'saturation not measured', transform=axes[2].transAxes,
+                     ha='center', va='center')
     for ax in axes:
         ax.set_xticks(x, [f'{w:g} kn' for w in winds])
         ax.grid(True, axis='y', alpha=0.3)
@@ -327,6 +348,8 @@ def write_report(sets, out, context=(), model=None, tuned_label=None):
                                                None: 'undecided'}[met] + '.', '']
     parts += ['## Actuator saturation', '', 'Share of armed time (%) the worst actuator spent at '
               'a mixer limit over the RMSE window.', '', saturation_table(sets), '']
+    if saturated(sets) == 0.0:
+        parts += ['No actuator of any set reached a mixer limit in any run.', '']
     if any(s['steps'] for s in sets):
         step = next(st for s in sets for st in s['steps'])
         parts += ['## Step response', '', f'Square wave of ±{step["amplitude_deg"]:g}° on the '
