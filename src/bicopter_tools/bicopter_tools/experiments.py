@@ -181,37 +181,67 @@ def _f(v):
 
 
 def markdown_table(outcomes, duration):
-    """The paper's RMSE table with ours beside it (degrees)."""
-    lines = [f'RMSE (°) over {duration:g} s of sim time per run, against a zero setpoint. '
-             'paper = board estimate on hardware; sim est = our estimate (paper\'s measure); '
-             'sim true = true attitude.', '',
+    """The paper's RMSE table with ours beside it (degrees), from the runs' outcomes."""
+    return results_table(outcomes_json(outcomes, duration, None))
+
+
+def results_table(data):
+    """The paper's RMSE table with ours beside it (degrees), from a ``results.json``
+    (:func:`outcomes_json`): what ``results.md`` and docs/experiments.md show."""
+    lines = [f'RMSE (°) over {data["duration_s"]:g} s of sim time per run, against a zero '
+             'setpoint. paper = board estimate on hardware; sim est = our estimate (paper\'s '
+             'measure); sim true = true attitude.', '',
              '| run | roll paper | roll sim est | roll sim true | pitch paper | pitch sim est '
              '| pitch sim true | est−true roll | est−true pitch |',
              '|---|---|---|---|---|---|---|---|---|']
-    for o in outcomes:
-        p, e, t, d = (o.run.paper_rmse_deg, o.rmse_estimate_deg, o.rmse_truth_deg,
-                      o.rmse_estimate_vs_truth_deg)
-        lines.append(f'| {o.run.name} | {_f(p.get("roll"))} | {_f(e.get("roll"))} | '
+    runs = data['runs']
+    for r in runs:
+        p, e, t, d = (r['paper_rmse_deg'], r['rmse_estimate_deg'], r['rmse_truth_deg'],
+                      r['rmse_estimate_vs_truth_deg'])
+        lines.append(f'| {r["name"]} | {_f(p.get("roll"))} | {_f(e.get("roll"))} | '
                      f'{_f(t.get("roll"))} | {_f(p.get("pitch"))} | {_f(e.get("pitch"))} | '
                      f'{_f(t.get("pitch"))} | {_f(d.get("roll"))} | {_f(d.get("pitch"))} |')
-    for o in outcomes:
-        if o.run.name == 'flight' and o.ok:
-            lines.append(f'\n{o.run.name}: true yaw amplitude ±{o.yaw_amplitude_deg:.1f}° '
-                         f'({o.run.note}).')
-    jet = [o for o in outcomes if o.run.overrides.get('plant.turbulence') == 'jet']
-    if jet:
+    for r in runs:
+        if r['name'] == 'flight' and r['ok'] and r['yaw_amplitude_deg'] is not None:
+            lines.append(f'\n{r["name"]}: the true yaw oscillates ±{r["yaw_amplitude_deg"]:.1f}° '
+                         f'(half its peak-to-peak over the window; {r.get("note", "")}).')
+    if any(r.get('jet') for r in runs):
         lines.append(f'\n`_jet` rows: the fan-jet disturbance model (hub turbulence intensity '
                      f'{JET_INTENSITY:g}, fitted on the 8-kn roll RMSE); the 9 and 10 kn jet rows '
                      'are its predictions. The other test-bed rows: the uniform head wind with '
                      'Dryden turbulence.')
-        if not o.ok:
-            lines.append(f'\n{o.run.name}: FAILED — {o.message}')
+    for r in runs:
+        if not r['ok']:
+            lines.append(f'\n{r["name"]}: FAILED — {r["message"]}')
     return '\n'.join(lines) + '\n'
 
 
-def outcomes_json(outcomes, duration, seed):
-    return {'duration_s': duration, 'seed': seed, 'runs': [{
+def provenance(argv=None):
+    """When, from which tree and by what command a set of runs was made: ``{'date_utc',
+    'commit', 'command'}``. ``commit`` is the short git commit of the source tree (``+dirty``
+    with uncommitted changes to tracked files), None outside a git checkout."""
+    import datetime
+    import subprocess
+    here = Path(__file__).resolve().parent
+
+    def git(*args):
+        return subprocess.run(['git', '-C', str(here), *args], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip()
+    try:
+        commit = git('rev-parse', '--short', 'HEAD')
+        if git('status', '--porcelain', '--untracked-files=no'):
+            commit += '+dirty'
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {'date_utc': datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M'),
+            'commit': commit, 'command': ' '.join(argv) if argv else None}
+
+
+def outcomes_json(outcomes, duration, seed, made=None):
+    """Everything the table shows, per run; ``made``: :func:`provenance` of the set."""
+    return {'duration_s': duration, 'seed': seed, 'made': made, 'runs': [{
         'name': o.run.name, 'profile': o.run.profile, 'wind_knots': o.run.wind_knots,
+        'jet': o.run.overrides.get('plant.turbulence') == 'jet', 'note': o.run.note,
         'ok': o.ok, 'message': o.message, 'bag': o.bag, 'plot': o.plot,
         'paper_rmse_deg': o.run.paper_rmse_deg, 'rmse_estimate_deg': o.rmse_estimate_deg,
         'rmse_truth_deg': o.rmse_truth_deg,

@@ -67,7 +67,7 @@ def test_table_from_recorded_runs(tmp_path):
     assert o.rmse_estimate_vs_truth_deg['pitch'] == pytest.approx(1.0, abs=1e-6)
     table = markdown_table(outcomes, 2.0)
     assert '| testbed_9kn | 2.7628 | 2.0000 | 0.0000 | 4.2332 | 3.0000 | 2.0000 |' in table
-    assert 'flight: true yaw amplitude ±0.0°' in table
+    assert 'flight: the true yaw oscillates ±0.0° (half its peak-to-peak' in table
     data = outcomes_json(outcomes, 2.0, 7)
     assert data['runs'][1]['paper_rmse_deg'] == {'roll': 2.3728, 'pitch': 4.4219}
     with pytest.raises(ValueError, match='exists already'):
