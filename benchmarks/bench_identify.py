@@ -3,6 +3,7 @@ recorded through the ROS graph, and the payoff of gains tuned on the identified 
 
 Run: ``.venv/bin/python benchmarks/bench_identify.py [--methods] [--recovery] [--payoff]
 [--vehicles 5] [--seconds 30] [--trials 100] [--out DIR]`` (none of the three: all).
+A vehicle identified by an earlier run into the same ``--out`` is reused, not flown again.
 Prints numbers, asserts nothing; the machine may be shared, so CPU times are printed beside
 wall times, and the load average at the start and the end.
 
@@ -123,6 +124,11 @@ def recovery(n, seconds, out):
           f'(lockstep; load {load()})')
     for i in range(n):
         true, f = perturbed(i, base)
+        if (out / f'identified_{i}.yaml').exists():  # an earlier run into the same --out
+            print(f'vehicle {i}: factors {", ".join(f"{x:.2f}" for x in f)}; identified before, '
+                  f'{out / f"identified_{i}.yaml"} reused (not in the recovery table)')
+            results.append((true, out / f'identified_{i}.yaml', out / f'true_{i}.yaml'))
+            continue
         truth_path = write_profile(true, out / f'true_{i}.yaml', header=f'vehicle {i}: factors '
                                    + ', '.join(f'{x:.3f}' for x in f))
         t0 = time.monotonic()
