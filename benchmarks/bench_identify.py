@@ -160,7 +160,11 @@ def recovery(n, seconds, out):
         counts.setdefault(r['name'], [0, 0])
         counts[r['name']][0] += r['state'] == 'identified'
         counts[r['name']][1] += r['state'] == 'identified' and abs(r['error']) < 0.10
-    print('identified (within 10 %) of', n, 'per parameter: ' + ', '.join(
+    fitted = len({r['vehicle'] for r in rows})
+    if not fitted:
+        print(f'recovery: every vehicle reused, none identified in this run (load {load()})')
+        return results
+    print('identified (within 10 %) of', fitted, 'per parameter: ' + ', '.join(
         f'{k} {v[0]} ({v[1]})' for k, v in counts.items()))
     print(f'recovery bar (every identified parameter within 10 %): '
           f'{"met" if worst < 0.10 else "NOT met"}; largest error {100 * worst:.2f} % '
