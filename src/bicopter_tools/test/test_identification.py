@@ -9,15 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from bicopter_bags.writer import BagWriter
-from bicopter_common import cdr
-from bicopter_common.msgtypes import message_definition
 from bicopter_control.setpoints import Excitation
-from bicopter_cli.main import main as cli_main
 from bicopter_tools.identification import fit, parameters, synthetic
 from bicopter_tools.identification.identify import identify, sensor_estimates
 from bicopter_tools.identification.prepare import rest_of, segment
 from bicopter_tools.identification.recording import load
+from bicopter_tools.identification.synthetic import write_bag
 from bicopter_tools.tuning.scenarios import scaled_inertia
 from bicopter_sim.mpu6050 import Mpu6050Config
 from bicopter_sim.vehicle import load_profile
@@ -83,75 +80,12 @@ def test_imu_noise_density_comes_back_from_the_rest_samples(excited):
     assert abs(a.value / config.accel_noise_density - 1) < 0.1
 
 
-def write_bag(recording, path, commands=True, attitude=True):
-    """``recording`` as the lockstep graph's recorder writes it: imu/data_raw and attitude
-    stamped with their samples, each command stamped with the sample it was computed from."""
-    writer = BagWriter(path, fsync=False)
-    topics = {name: writer.add_topic(name, kind, *message_definition(kind))
-              for name, kind in (('/imu/data_raw', 'sensor_msgs/msg/Imu'),
-                                 ('/actuators/command', 'sensor_msgs/msg/JointState'),
-                                 ('/attitude', 'geometry_msgs/msg/Vector3Stamped'))}
-    cov = (0.0,) * 9
-    names = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
-    for k, t in enumerate(recording.t):
-        ns = int(round(t * 1e9))
-        writer.write(topics['/imu/data_raw'], ns, cdr.encode_imu(
-            ns, 'imu_link', (0.0, 0.0, 0.0, 1.0), (-1.0,) + cov[1:],
-            tuple(recording.gyro[k]), cov, tuple(recording.accel[k]), cov))
-        if attitude:
-            writer.write(topics['/attitude'], ns, cdr.encode_vector3_stamped(
-                ns, 'base_link', *recording.attitude[k]))
-        if commands and k + 1 < len(recording.t):
-            writer.write(topics['/actuators/command'], ns, cdr.encode_joint_state(
-                ns, '', names, effort=tuple(recording.command[k + 1])))
-    writer.close()
-    return path
-
-
 def test_a_bag_reads_back_as_the_recording(excited, tmp_path):
     rec = load(write_bag(excited, tmp_path / 'run'))
     assert len(rec) == len(excited)
     np.testing.assert_allclose(rec.command, excited.command)
     np.testing.assert_allclose(rec.gyro, excited.gyro)
     np.testing.assert_allclose(rec.attitude, excited.attitude, atol=1e-12)
-
-
-def test_identify_verb_writes_a_profile_the_simulator_loads_and_a_report(excited, tmp_path):
-    bag = write_bag(excited, tmp_path / 'run')
-    out = tmp_path / 'mine.yaml'
-    rc = cli_main(['identify', str(bag), '-o', str(out), '--report', str(tmp_path / 'rep'),
-                   '--quiet'])
-    assert rc == 0
-    vehicle = load_profile(str(out))
-    assert abs(vehicle.inertia[0] / TRUE.inertia[0] - 1) < 0.1
-    assert vehicle.servo_rate_max == BASE.servo_rate_max  # set aside: the base's
-    assert vehicle.mass == BASE.mass and vehicle.name == 'mine'
-    text = out.read_text()
-    assert 'identified' in text and 'base profile: default' in text
-    assert (tmp_path / 'mine.imu.yaml').exists()
-    report = (tmp_path / 'rep' / 'identification.md').read_text()
-    assert 'inertia_x' in report and 'bag0_gyro.png' in report
-    assert (tmp_path / 'rep' / 'bag0_spectra.png').stat().st_size > 0
-    from bicopter_sim.simulated_bicopter import SimulatedBicopter
-    SimulatedBicopter(str(out)).step((1500, 1500, 1500, 1500))
-
-
-def test_identify_verb_refuses_bad_input_in_one_line(excited, tmp_path, capsys):
-    assert cli_main(['identify', str(tmp_path / 'nope'), '-o', str(tmp_path / 'v.yaml')]) == 1
-    err = capsys.readouterr().err
-    assert err.startswith('error:') and 'no such file' in err and len(err.splitlines()) == 1
-    bag = write_bag(excited, tmp_path / 'nocmd', commands=False)
-    assert cli_main(['identify', str(bag), '-o', str(tmp_path / 'v.yaml')]) == 1
-    err = capsys.readouterr().err
-    assert '/actuators/command has no messages' in err and len(err.splitlines()) == 1
-    assert cli_main(['identify', str(bag), '-o', str(tmp_path / 'v.txt')]) == 2
-    assert 'ends in .yaml' in capsys.readouterr().err
-    short = synthetic.record(BASE, 1.0, Excitation(), seed=1)
-    bag = write_bag(short, tmp_path / 'short')
-    assert cli_main(['identify', str(bag), '-o', str(tmp_path / 'v.yaml')]) == 1
-    err = capsys.readouterr().err
-    assert 'never run' in err and len(err.splitlines()) == 1
-    assert not (tmp_path / 'v.yaml').exists()
 
 
 def test_identify_of_several_bags_fits_one_vehicle(excited, tmp_path):
@@ -172,21 +106,3 @@ def test_a_subset_fitted_against_wrong_fixed_values_is_not_reported_identified(e
     result = fit.fit([seg], BASE, ('inertia_y', 'servo_time_constant'))
     assert not any(e.identifiable for e in result.estimates)
     assert all('noise' in e.reason for e in result.estimates)
-
-
-def test_the_fan_jets_intensities_come_back_from_a_fan_on_run(tmp_path):
-    from bicopter_sim.wind import Wind
-    wind = Wind(speed_knots=8.0, turbulence='jet', intensity=0.15, jet_intensity=0.33, onset=4.0)
-    still = write_bag(synthetic.record(BASE, 16.0, Excitation(start=4.0), seed=4), tmp_path / 's')
-    fan = write_bag(synthetic.record(BASE, 24.0, Excitation(angle=0.0, yaw_angle=0.0), seed=3,
-                                     wind=wind), tmp_path / 'f')
-    out = tmp_path / 'v.yaml'
-    assert cli_main(['identify', str(still), '-o', str(out), '--fan', str(fan), '--fan-knots',
-                     '8', '--fan-start', '4', '--quiet', '--report', str(tmp_path / 'r')]) == 0
-    import yaml
-    plant = yaml.safe_load((tmp_path / 'v.plant.yaml').read_text())['plant']['ros__parameters']
-    assert plant['turbulence'] == 'jet'
-    assert abs(plant['jet_intensity'] / 0.33 - 1) < 0.15
-    assert abs(plant['turbulence_intensity'] / 0.15 - 1) < 0.25
-    assert 'The disturbance (fan on)' in (tmp_path / 'r' / 'identification.md').read_text()
-    assert cli_main(['identify', str(still), '-o', str(out), '--fan', str(fan)]) == 2

@@ -72,3 +72,33 @@ def _control(pids, mixer, sp, rpy, rates, arm_after, t, mix):
     out = [pids[a].update(rpy[i], getattr(sp, a), rates[i], sp.throttle).output
            for i, a in enumerate(('roll', 'pitch', 'yaw'))]
     return mix(mixer, sp.throttle, out[0], out[1], out[2], t >= arm_after).as_tuple()
+
+
+def write_bag(recording, path, commands=True, attitude=True):
+    """Write ``recording`` to a bag at ``path`` as the lockstep graph's recorder writes it:
+    imu/data_raw and attitude stamped with their samples, each command stamped with the sample it
+    was computed from; ``commands``/``attitude`` False leave that topic empty (bad input for
+    the tests). Returns ``path``."""
+    from bicopter_bags.writer import BagWriter
+    from bicopter_common import cdr
+    from bicopter_common.msgtypes import message_definition
+    writer = BagWriter(path, fsync=False)
+    topics = {name: writer.add_topic(name, kind, *message_definition(kind))
+              for name, kind in (('/imu/data_raw', 'sensor_msgs/msg/Imu'),
+                                 ('/actuators/command', 'sensor_msgs/msg/JointState'),
+                                 ('/attitude', 'geometry_msgs/msg/Vector3Stamped'))}
+    cov = (0.0,) * 9
+    names = ('motor_left', 'motor_right', 'servo_left', 'servo_right')
+    for k, t in enumerate(recording.t):
+        ns = int(round(t * 1e9))
+        writer.write(topics['/imu/data_raw'], ns, cdr.encode_imu(
+            ns, 'imu_link', (0.0, 0.0, 0.0, 1.0), (-1.0,) + cov[1:],
+            tuple(recording.gyro[k]), cov, tuple(recording.accel[k]), cov))
+        if attitude:
+            writer.write(topics['/attitude'], ns, cdr.encode_vector3_stamped(
+                ns, 'base_link', *recording.attitude[k]))
+        if commands and k + 1 < len(recording.t):
+            writer.write(topics['/actuators/command'], ns, cdr.encode_joint_state(
+                ns, '', names, effort=tuple(recording.command[k + 1])))
+    writer.close()
+    return path
