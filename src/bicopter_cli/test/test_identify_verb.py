@@ -1,24 +1,24 @@
-"""``bicopter identify``: the files it writes (a profile the simulator loads, the IMU file, the
-report), the fan-on run's disturbance, and its one-line refusals (issue 28)."""
+"""``bicopter identify``: a profile the simulator loads and a report from a bag, bad input refused
+in one line, and the fan jet's intensities from a fan-on run."""
 
 from dataclasses import replace
-
-import pytest
 
 from bicopter_cli.main import main as cli_main
 from bicopter_control.setpoints import Excitation
 from bicopter_sim.vehicle import load_profile
 from bicopter_tools.identification import synthetic
+from bicopter_tools.identification.synthetic import write_bag
 from bicopter_tools.tuning.scenarios import scaled_inertia
+import pytest
 
 BASE = load_profile('default')
-#: a vehicle perturbed as the issue's recovery bar perturbs (each factor in 0.6–1.6)
+#: A vehicle perturbed as the issue's recovery bar perturbs (as in bicopter_tools'
+#: test_identification.py).
 TRUE = replace(BASE, inertia=scaled_inertia(BASE.inertia, (1.45, 0.7, 1.2)),
                rotor_time_constant=BASE.rotor_time_constant * 0.65,
                servo_time_constant=BASE.servo_time_constant * 1.4,
                rig_viscous=tuple(v * 1.3 for v in BASE.rig_viscous),
                rig_coulomb=tuple(v * 0.8 for v in BASE.rig_coulomb))
-write_bag = synthetic.write_bag
 
 
 @pytest.fixture(scope='module')

@@ -1,7 +1,7 @@
-"""Identification (issue 28): a perturbed vehicle's inertia, lags and friction recovered
+"""``bicopter identify`` (issue 28): a perturbed vehicle's inertia, lags and friction recovered
 from a recording of its closed-loop excitation, the parameters the data cannot determine reported
-as such and left at their start values, the IMU's noise from the rest samples, bags read back as
-recordings. The verb's files and refusals: bicopter_cli's test_identify_verb.py."""
+as such and left at their start values, the IMU's noise from the rest samples, and the verb's
+files and one-line refusals."""
 
 from dataclasses import replace
 import math
@@ -14,6 +14,7 @@ from bicopter_tools.identification import fit, parameters, synthetic
 from bicopter_tools.identification.identify import identify, sensor_estimates
 from bicopter_tools.identification.prepare import rest_of, segment
 from bicopter_tools.identification.recording import load
+from bicopter_tools.identification.synthetic import write_bag
 from bicopter_tools.tuning.scenarios import scaled_inertia
 from bicopter_sim.mpu6050 import Mpu6050Config
 from bicopter_sim.vehicle import load_profile
@@ -80,7 +81,7 @@ def test_imu_noise_density_comes_back_from_the_rest_samples(excited):
 
 
 def test_a_bag_reads_back_as_the_recording(excited, tmp_path):
-    rec = load(synthetic.write_bag(excited, tmp_path / 'run'))
+    rec = load(write_bag(excited, tmp_path / 'run'))
     assert len(rec) == len(excited)
     np.testing.assert_allclose(rec.command, excited.command)
     np.testing.assert_allclose(rec.gyro, excited.gyro)
@@ -89,8 +90,7 @@ def test_a_bag_reads_back_as_the_recording(excited, tmp_path):
 
 def test_identify_of_several_bags_fits_one_vehicle(excited, tmp_path):
     other = synthetic.record(TRUE, 12.0, Excitation(start=4.0, period=10.0), seed=9)
-    paths = [synthetic.write_bag(rec, tmp_path / name)
-             for rec, name in ((excited, 'a'), (other, 'b'))]
+    paths = [write_bag(excited, tmp_path / 'a'), write_bag(other, tmp_path / 'b')]
     ident = identify(paths, 'default')
     assert len(ident.recordings) == 2 and len(ident.sensor) == 4  # a bias per bag, 2 densities
     identified = [e for e in ident.fit.estimates if e.identifiable]

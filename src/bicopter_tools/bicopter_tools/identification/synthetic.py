@@ -75,9 +75,10 @@ def _control(pids, mixer, sp, rpy, rates, arm_after, t, mix):
 
 
 def write_bag(recording, path, commands=True, attitude=True):
-    """``recording`` as the lockstep graph's recorder writes it: imu/data_raw and attitude
-    stamped with their samples, each command stamped with the sample it was computed from;
-    without ``commands`` or ``attitude`` those topics stay empty. Returns ``path``."""
+    """Write ``recording`` to a bag at ``path`` as the lockstep graph's recorder writes it:
+    imu/data_raw and attitude stamped with their samples, each command stamped with the sample it
+    was computed from; ``commands``/``attitude`` False leave that topic empty (bad input for
+    the tests). Returns ``path``."""
     from bicopter_bags.writer import BagWriter
     from bicopter_common import cdr
     from bicopter_common.msgtypes import message_definition
