@@ -22,7 +22,6 @@
   <!-- progress bars of bicopter autotune / sweep -->
   <exec_depend>python3-tqdm-pip</exec_depend>
 
-  <test_depend>bicopter_sim</test_depend>
   <!-- tests that start a virtual board behind serial_bridge -->
   <test_depend>bicopter_testing</test_depend>
   <test_depend>bicopter_bridge</test_depend>
