@@ -79,6 +79,9 @@ SPECS = [
     Param('discovery_period', 0.25, 'time between graph scans for new topics', unit='s',
           min=0.02, max=2.0, read_only=True, why='a new topic is recorded from the next scan '
           'on: at most 2 s of it missed; at least 20 ms, a scan costs CPU'),
+    Param('topic_wait', 5.0, 'a named topic (`topics`) no publisher has offered this long '
+          'after the start gets one warning line', unit='s', min=0.5, max=600.0, read_only=True,
+          why='at least 0.5 s, discovery taking that long on a busy machine; at most 10 min'),
     Param('fsync', True, 'fsync on every flush (survives power loss, not only a crash)',
           read_only=True),
     Param('queue_depth', MAX_QUEUE_DEPTH, 'subscription history depth: messages held per topic '
@@ -130,10 +133,22 @@ class RecorderNode(Node):
         self.diagnostics.add('recording', self._status)
         self._closed = False
         self._intake_thread.start()
+        if self.selector.topics:
+            self._wait_timer = self.create_timer(p['topic_wait'], self._warn_missing_topics,
+                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
         if p['autostart']:
             ok, message = self.start()
             if not ok:
                 raise ConfigError(message)
+
+    def _warn_missing_topics(self):
+        """One line, once, naming the topics asked for by name that nothing publishes."""
+        self._wait_timer.cancel()
+        missing = sorted(self.selector.topics - set(self._publisher_counts))
+        if missing:
+            self.get_logger().warning(
+                f'no publisher of {", ".join(missing)} after {self.params["topic_wait"]:g} s: '
+                'not recorded until one appears (`bicopter topic list` shows what there is)')
 
     def _on_params(self, changed):
         if 'flush_interval' in changed and self.recording is not None:
