@@ -8,8 +8,11 @@ Verbs follow ``ros2``'s syntax where ``ros2`` has the verb (``run``, ``param``, 
 """
 
 import argparse
+import functools
 import importlib
+import os
 from pathlib import Path
+import signal
 import sys
 
 from bicopter_common.env import apply_ros_environment
@@ -35,6 +38,33 @@ def build_parser():
     return parser
 
 
+def verb_parser(parser, argv):
+    """The innermost (sub)parser of the verb ``argv`` names (``bag info`` …), whose usage an
+    error about the verb's arguments shows."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for i, word in enumerate(argv):
+                if word in action.choices:
+                    return verb_parser(action.choices[word], argv[i + 1:])
+    return parser
+
+
+def quiet_on_closed_stdout(entry):
+    """``entry`` exits quietly when the reader of stdout has gone (``bicopter … | head``): with
+    128 + SIGPIPE, as a process the signal ended (the Python docs' recipe, ``signal`` module)."""
+    @functools.wraps(entry)
+    def wrapper(argv=None):
+        try:
+            status = entry(argv)
+            sys.stdout.flush()  # what is still buffered fails here, not at interpreter exit
+            return status
+        except BrokenPipeError:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
+    return wrapper
+
+
+@quiet_on_closed_stdout
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     apply_ros_environment()
@@ -42,7 +72,9 @@ def main(argv=None):
         from . import run_verb
         return run_verb.run(argv[1:])
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        verb_parser(parser, argv).error(f'unrecognized arguments: {" ".join(unknown)}')
     if not args.verb:
         parser.print_help()
         return 2

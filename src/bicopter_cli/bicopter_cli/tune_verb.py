@@ -1,6 +1,7 @@
 """``bicopter tune``: PD pole placement of the paper's section "tuning kendali PID"."""
 
 import math
+import sys
 
 HELP = 'pole placement: zeta/omega_n or s^2 + a1 s + a0 → Kp, Kd for the model b/s^2'
 
@@ -10,8 +11,9 @@ def add_arguments(parser):
                         help='plant gain b of y\'\' = b·u (default: the paper\'s roll model '
                              'L/Ixx = 1939.7 rad/s² per N)')
     g = parser.add_mutually_exclusive_group()
-    g.add_argument('--poly', type=float, nargs=2, metavar=('A1', 'A0'),
-                   help='characteristic polynomial s² + A1·s + A0 (default: the paper\'s 331 1950)')
+    g.add_argument('--poly', type=float, nargs='+', metavar='A',
+                   help='characteristic polynomial s² + A1·s + A0 as A1 A0, or with its leading '
+                        'coefficient as A2 A1 A0 (the paper: 1 331 1950, the default)')
     g.add_argument('--zeta-omega', type=float, nargs=2, metavar=('ZETA', 'OMEGA_N'),
                    help='damping ratio and natural frequency (rad/s)')
     parser.add_argument('--thrust-slope', type=float, default=None, metavar='N_PER_US',
@@ -21,6 +23,17 @@ def add_arguments(parser):
                         help='arm length L (m) of the model, for the conversion (default 0.225)')
 
 
+def monic(coefficients):
+    """``(a1, a0)`` of s² + a1·s + a0 from ``[a1, a0]`` or ``[a2, a1, a0]`` (divided by a2)."""
+    if len(coefficients) == 2:
+        return tuple(coefficients)
+    if len(coefficients) == 3 and coefficients[0] != 0:
+        a2, a1, a0 = coefficients
+        return a1 / a2, a0 / a2
+    raise ValueError(f'--poly takes A1 A0 (s² + A1·s + A0) or A2 A1 A0 with A2 ≠ 0, not '
+                     f'{" ".join(f"{c:g}" for c in coefficients)}')
+
+
 def main(args):
     from bicopter_control.pole_placement import from_polynomial, from_zeta_omega, to_microseconds
     from bicopter_tools.tuning.gains import default_thrust_slope
@@ -28,10 +41,10 @@ def main(args):
         if args.zeta_omega:
             g = from_zeta_omega(args.zeta_omega[0], args.zeta_omega[1], args.b)
         else:
-            a1, a0 = args.poly or (331.0, 1950.0)
+            a1, a0 = monic(args.poly or (331.0, 1950.0))
             g = from_polynomial(a1, a0, args.b)
     except ValueError as exc:
-        print(f'error: {exc}')
+        print(f'error: {exc}', file=sys.stderr)
         return 2
     print(f'closed loop s² + {g.a1:g} s + {g.a0:g}: zeta = {g.zeta:.4f}, '
           f'omega_n = {g.omega_n:.3f} rad/s, b = {args.b:g}')
