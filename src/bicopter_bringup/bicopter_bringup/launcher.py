@@ -75,6 +75,7 @@ class RunResult:
     cpus: str = ''  # BICOPTER_CPUS of the loop processes ('' = unpinned)
     health: dict = field(default_factory=dict)  # the mixer's last 'loop health' values
     off_timeline: int = 0  # lockstep: estimates stamped where the plant has no step (left out)
+    window_s: tuple = ()   # (start, end) of the RMSE, s after the first attitude sample
 
     @property
     def ok(self):
@@ -95,6 +96,9 @@ class RunResult:
                   'truth_vs_setpoint': 'ground truth vs setpoint',
                   'estimate_vs_truth': 'estimate vs ground truth'}
         if self.rmse_deg:
+            start, end = self.window_s
+            lines.append(f'RMSE over {start:g}–{end:g} s after the first attitude sample (the '
+                         f'same window: bicopter analyze BAG --start {start:g} --end {end:g})')
             lines.append(f'{"RMSE [deg]":40s} {"roll":>8s} {"pitch":>8s}')
             for key, label in labels.items():
                 r = self.rmse_deg.get(key)
@@ -512,6 +516,11 @@ def plan(profile, wind_knots=None, duration=None, seed=None, clock=None, record=
         specs.append(NodeSpec(r.get('name', 'recorder'), r['package'], r['executable'], False,
                               list(r.get('param_files') or []),
                               {r.get('parameter', 'output_dir'): str(Path(record).resolve())}))
+    names = sorted(s.name for s in specs)
+    for key in overrides or {}:
+        if key.partition('.')[0] not in names:
+            raise ConfigError(f'--set {key}: profile {prof.name} has no node '
+                              f'{key.partition(".")[0]!r}; its nodes: {", ".join(names)}')
     values = {'wind': settings['wind'], 'seed': settings['seed'],
               'duration': settings['duration']}
     commands, group, pinned = [], [], []
@@ -594,7 +603,8 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
             from bicopter_common.testing import DomainLease
             lease = DomainLease()
             say(f'ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]} already runs {", ".join(sorted(busy))}: '
-                f'using domain {lease.domain_id} for this run')
+                f'using domain {lease.domain_id} for this run (reach it with '
+                f'ROS_DOMAIN_ID={lease.domain_id} bicopter topic list)')
             env = ros_environment(domain_id=lease.domain_id)
     result = RunResult(prof.name, settings['clock'], settings['wind'], settings['seed'],
                        settings['duration'], log_dir=str(log_path), cpus=settings['cpus'] or '')
@@ -709,6 +719,7 @@ def launch(profile, wind_knots=None, duration=None, seed=None, clock=None, recor
                     t1 = t_first + settings['duration'] + 1e-6
                     result.rmse_deg, result.samples = rmse_from_series(
                         att, truth, t_first + skip, t1)
+                    result.window_s = (skip, settings['duration'])
                     latest = monitor.clock if lockstep and monitor.clock is not None else max(
                         r[0] for r in att)
                     result.sim_time = min(latest, t1) - t_first

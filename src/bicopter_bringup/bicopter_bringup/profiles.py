@@ -4,7 +4,7 @@ A profile is a YAML file in ``config/profiles/<name>.yaml`` of this package (or 
 
     description: one line
     defaults: {clock: realtime, duration: 30.0, wind: 0.0, seed: 1}
-    rmse_skip: 2.0                 # s at the start left out of the RMSE
+    rmse_skip: 3.0                 # s at the start left out of the RMSE (default RMSE_SKIP_S)
     nodes:
       - name: plant                # node name (remapped with __node)
         package: bicopter_sim
@@ -32,6 +32,12 @@ from bicopter_common.params import ConfigError
 
 CLOCKS = ('realtime', 'lockstep')
 OPTIONS = ('wind', 'seed', 'duration')
+
+
+#: s after the first attitude sample that an RMSE leaves out unless the profile (``rmse_skip``)
+#: or ``bicopter analyze --start`` says otherwise: gyro calibration (2 s), arming, spin-up. The
+#: launcher and ``bicopter analyze`` both take it, so one run gives one RMSE.
+RMSE_SKIP_S = 3.0
 
 
 @dataclass
@@ -117,7 +123,7 @@ def load_profile(name):
     if defaults['clock'] not in CLOCKS:
         raise ConfigError(f'profile {path}: clock must be one of {", ".join(CLOCKS)}')
     return Profile(path.stem, path, str(data.get('description', '')), nodes, defaults, options,
-                   dict(data.get('record') or {}), float(data.get('rmse_skip', 2.0)))
+                   dict(data.get('record') or {}), float(data.get('rmse_skip', RMSE_SKIP_S)))
 
 
 def _yaml_value(v):

@@ -4,6 +4,7 @@ from pathlib import Path
 import sys
 
 from bicopter_bags.errors import BagError
+from bicopter_bringup.profiles import RMSE_SKIP_S
 
 HELP = 'RMSE, step response, PID terms and saturation of a recorded run; tables and plots'
 
@@ -13,15 +14,16 @@ def add_arguments(parser):
     fmt = parser.add_mutually_exclusive_group()
     fmt.add_argument('--json', action='store_true', help='print JSON (for scripts)')
     fmt.add_argument('--csv', action='store_true', help='print CSV rows')
-    parser.add_argument('--start', type=float, default=0.0,
-                        help='leave out the first seconds of the run (default %(default)s)')
+    parser.add_argument('--start', type=float, default=RMSE_SKIP_S,
+                        help='leave out the first seconds of the run, as bicopter launch does '
+                        '(default %(default)s)')
     parser.add_argument('--end', type=float, help='stop at this time (s from the start)')
     parser.add_argument('--origin', type=float,
                         help='stamp (s) that counts as t = 0 (default: the first estimate '
                         'sample; 0 = sim time of a lockstep run)')
-    parser.add_argument('--plot', metavar='PNG',
-                        help='write the roll/pitch/yaw figure here (default: BAG_attitude.png '
-                        'beside the bag)')
+    parser.add_argument('--plot', metavar='PNG|DIR/',
+                        help='write the roll/pitch/yaw figure to this file, or as '
+                        'BAG_attitude.png into this directory (default: beside the bag)')
     parser.add_argument('--no-plot', action='store_true', help='do not draw the figure')
     parser.add_argument('--attitude-topic', default='attitude')
     parser.add_argument('--truth-topic', default='sim/state')
@@ -41,7 +43,9 @@ def main(args):
     if not args.no_plot:
         from bicopter_tools.analysis.plots import plot_attitude
         bag = Path(args.bag)
-        png = Path(args.plot) if args.plot else bag.parent / f'{bag.name}_attitude.png'
+        png = Path(args.plot or bag.parent)
+        if not args.plot or args.plot.endswith('/') or png.is_dir():
+            png = png / f'{bag.name}_attitude.png'
         result['plot'] = str(plot_attitude(run, png))
     if args.json:
         print(report.to_json(result))

@@ -1,6 +1,5 @@
 description: simulated bicopter on the paper's test-bed rig (roll/pitch pivot), MultiWii 2.4 angle mode with the paper's test-bed gains, fan wind
 defaults: {clock: lockstep, duration: 30.0, wind: 0.0, seed: 1}   # lockstep: reproducible, load-proof
-rmse_skip: 3.0          # s after the first attitude sample: gyro calibration (2 s), arming, spin-up
 nodes:
   - name: plant
     package: bicopter_sim

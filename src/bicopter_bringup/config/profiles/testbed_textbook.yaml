@@ -1,6 +1,5 @@
 description: the test bed with the paper's textbook PID (pid_diskrit, corrected; gains tuned in the simulator) instead of MultiWii's angle mode
 defaults: {clock: lockstep, duration: 30.0, wind: 0.0, seed: 1}   # lockstep: reproducible, load-proof
-rmse_skip: 3.0          # s after the first attitude sample: gyro calibration (2 s), arming, spin-up
 nodes:
   - name: plant
     package: bicopter_sim

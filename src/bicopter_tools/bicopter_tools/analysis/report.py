@@ -33,8 +33,8 @@ def _table(header, rows):
 def markdown(result):
     """All tables of :func:`~.metrics.analyze`'s result as Markdown."""
     parts = [f'## {result["bag"]}',
-             f'{result["samples"]} estimate samples, t = {result["window_s"][0]:.2f}–'
-             f'{result["window_s"][1]:.2f} s', '',
+             f'RMSE window t = {result["window_s"][0]:.2f}–{result["window_s"][1]:.2f} s after '
+             f'the first estimate (--start, --end): {result["samples"]} estimate samples', '',
              '### RMSE (°)',
              _table(['comparison'] + list(AXES),
                     [[COMPARISONS.get(k, k)] + [_num(v[a]) for a in AXES]
