@@ -25,9 +25,13 @@ def add_arguments(parser):
                         help='write the roll/pitch/yaw figure to this file, or as '
                         'BAG_attitude.png into this directory (default: beside the bag)')
     parser.add_argument('--no-plot', action='store_true', help='do not draw the figure')
-    parser.add_argument('--attitude-topic', default='attitude')
-    parser.add_argument('--truth-topic', default='sim/state')
-    parser.add_argument('--setpoint-topic', default='setpoint/attitude')
+    parser.add_argument('--attitude-topic', default='attitude',
+                        help='the estimate, Vector3Stamped roll/pitch/yaw in rad '
+                        '(default %(default)s)')
+    parser.add_argument('--truth-topic', default='sim/state',
+                        help='ground truth, Odometry (default %(default)s)')
+    parser.add_argument('--setpoint-topic', default='setpoint/attitude',
+                        help='attitude setpoint, Vector3Stamped rad (default %(default)s)')
 
 
 def main(args):

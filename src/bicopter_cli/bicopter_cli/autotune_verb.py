@@ -17,7 +17,8 @@ def add_arguments(parser):
                         default=['roll', 'pitch'], help='axes to tune (default: roll pitch)')
     parser.add_argument('--trials', type=int, default=200,
                         help='complete trials the study should hold (default %(default)s)')
-    parser.add_argument('--sampler', choices=('tpe', 'cmaes'), default='tpe')
+    parser.add_argument('--sampler', choices=('tpe', 'cmaes'), default='tpe',
+                        help="optuna's sampler: TPE or CMA-ES (default %(default)s)")
     parser.add_argument('--seed', type=int, default=0, help='sampler seed (default 0)')
     parser.add_argument('--winds', type=float, nargs='+', default=[8.0, 9.0, 10.0],
                         metavar='KN', help='wind speeds (default: 8 9 10)')
@@ -32,10 +33,14 @@ def add_arguments(parser):
                         help='result params file (default %(default)s)')
     parser.add_argument('--metric', choices=('estimate', 'truth'), default='estimate',
                         help="RMSE of the estimate (the paper's metric, default) or the truth")
-    parser.add_argument('--worst-weight', type=float, default=0.5)
+    parser.add_argument('--worst-weight', type=float, default=0.5,
+                        help='objective: weight of the worst run\'s RMSE beside the mean RMSE '
+                             '(default %(default)s)')
     parser.add_argument('--saturation-weight', type=float, default=0.05,
                         help='objective degrees per %% of samples saturated (default 0.05)')
-    parser.add_argument('--oscillation-weight', type=float, default=1.0)
+    parser.add_argument('--oscillation-weight', type=float, default=1.0,
+                        help='objective: weight of the fast (oscillating) part of the error, deg '
+                             'per deg (default %(default)s)')
     parser.add_argument('--batch', type=int, default=None,
                         help='trials evaluated together (default: enough for every worker)')
     parser.add_argument('--shared-level', action='store_true',

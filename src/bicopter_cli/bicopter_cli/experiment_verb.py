@@ -19,7 +19,7 @@ def add_arguments(parser):
     parser.add_argument('--seed', type=int, default=1, help='seed of every run')
     parser.add_argument('--only', nargs='+', metavar='RUN',
                         help='run only these (testbed_8kn testbed_9kn testbed_10kn flight)')
-    parser.add_argument('--no-plots', action='store_true')
+    parser.add_argument('--no-plots', action='store_true', help='do not draw the figures')
     parser.add_argument('--json', action='store_true', help='print the results as JSON')
 
 

@@ -58,8 +58,10 @@ def main(args):
     from bicopter_bringup.launcher import launch, plan
     from bicopter_bringup.profiles import available_profiles, load_profile
     if args.list or not args.profile:
-        for name in available_profiles():
-            print(f'{name:12s} {load_profile(name).description}')
+        names = available_profiles()
+        width = max(map(len, names), default=0)
+        for name in names:
+            print(f'{name:{width}s}  {load_profile(name).description}')
         return 0 if args.list else 2
     overrides = {}
     for item in args.set:

@@ -13,13 +13,17 @@ def add_arguments(parser):
                                       'the dialect\'s pace')
     p.add_argument('--plan', choices=sorted(PLAN_NAMES), default=None,
                    help='one plan (default all)')
-    p.add_argument('--baud', type=int, default=115200)
-    p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii')
+    p.add_argument('--baud', type=int, default=115200,
+                   help='serial line speed, bit/s (default %(default)s)')
+    p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii',
+                   help='MSP dialect of the board (default %(default)s)')
     p.add_argument('--rc-rate', type=float, default=25.0, help='SET_RAW_RC keep-alive (Hz)')
     p = sub.add_parser('decode', help='parse the MSP bytes of board/raw in a bag')
     p.add_argument('bag', help='bag directory, .mcap or .db3 file')
-    p.add_argument('--topic', default='/board/raw')
-    p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii')
+    p.add_argument('--topic', default='/board/raw',
+                   help='topic of the recorded MSP bytes (default %(default)s)')
+    p.add_argument('--dialect', choices=('multiwii', 'betaflight'), default='multiwii',
+                   help='MSP dialect of the board (default %(default)s)')
     p.add_argument('--dump', action='store_true', help='print every decoded frame')
 
 

@@ -12,7 +12,7 @@ HELP = ('Monte-Carlo robustness of a gain set over wind, seed, vehicle (mass, in
 
 def add_arguments(parser):
     from . import tuning_args
-    tuning_args.add_gains(parser)
+    tuning_args.add_gains(parser, form_option=False)
     parser.add_argument('--runs', type=int, default=100, help='runs (default %(default)s)')
     parser.add_argument('--seed', type=int, default=0,
                         help='sweep seed: run i depends only on (seed, i) (default 0)')
@@ -21,7 +21,8 @@ def add_arguments(parser):
     parser.add_argument('--spread', nargs='*', default=[], metavar='NAME=VALUE',
                         help='perturbation half-widths (relative) or ranges (LOW:HIGH), e.g. '
                              'mass=0.2 servo_deadband_us=0:8 wind_knots=8:10; docs/tuning.md')
-    parser.add_argument('--metric', choices=('estimate', 'truth'), default='estimate')
+    parser.add_argument('--metric', choices=('estimate', 'truth'), default='estimate',
+                        help="RMSE of the estimate (the paper's metric, default) or the truth")
     parser.add_argument('--out', default='sweep', metavar='DIR',
                         help='directory for sweep.csv, summary.md, summary.json, sweep.png '
                              '(default %(default)s)')

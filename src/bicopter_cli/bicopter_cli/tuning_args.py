@@ -3,18 +3,21 @@
 from bicopter_tools.tuning.evaluation import BACKENDS, DEFAULT_BACKEND
 
 
-def add_gains(parser):
+def add_gains(parser, form_option=True):
+    """``--gains``; ``form_option``: the verb has ``--form``, which picks the default preset."""
+    default = ('testbed, or textbook with --form textbook' if form_option else 'testbed')
     parser.add_argument('--gains', default=None, metavar='FILE_OR_PRESET',
                         help='gain set: a ros2 params file with pid_roll/pid_pitch/pid_yaw '
                              'sections, or a preset of bicopter_control: testbed (the paper\'s '
                              'test-bed table = MultiWii 2.4 defaults), flight, textbook '
-                             '(default: testbed, or textbook with --form textbook)')
+                             f'(default: {default})')
 
 
 def add_run(parser, duration=14.0):
     g = parser.add_argument_group('runs')
     g.add_argument('--profile', default='default', help='vehicle profile (default: default)')
-    g.add_argument('--mode', default='testbed', choices=('testbed', 'flight'))
+    g.add_argument('--mode', default='testbed', choices=('testbed', 'flight'),
+                   help='the simulated rig: test-bed pivot or free flight (default %(default)s)')
     g.add_argument('--duration', type=float, default=duration,
                    help='sim seconds per run (default %(default)s)')
     g.add_argument('--wind-start', type=float, default=4.0,
