@@ -138,7 +138,7 @@ class GroundStation(Node):
         self.create_subscription(ParameterEvent, '/parameter_events', self._on_parameter_event,
                                  RELIABLE)
 
-        self.foxglove = None
+        self.foxglove, self.web, refused = None, None, []
         if p['foxglove']:
             from .foxglove_endpoint import FoxgloveEndpoint
             try:
@@ -146,16 +146,19 @@ class GroundStation(Node):
                                                  name=self.get_fully_qualified_name(),
                                                  allowed_origins=p['foxglove_origins'])
             except Exception as exc:  # port in use, bad address: a user's mistake
-                raise ConfigError(f'cannot start the Foxglove endpoint on '
-                                  f'{p["foxglove_host"]}:{p["foxglove_port"]}: {exc}') from None
+                refused.append(f'start the Foxglove endpoint on '
+                               f'{p["foxglove_host"]}:{p["foxglove_port"]}: {exc}')
         try:
             self.web = GroundStationServer(
                 self, share_dir('bicopter_ground_station') / 'web', p['host'], p['port'],
                 p['default_rate'], p['max_rate'])
         except OSError as exc:
-            if self.foxglove is not None:
-                self.foxglove.stop()
-            raise ConfigError(f'cannot serve the page on {p["host"]}:{p["port"]}: {exc}') from None
+            refused.insert(0, f'serve the page on {p["host"]}:{p["port"]}: {exc}')
+        if refused:  # both ports are tried, so one line names every one that is taken
+            for started in (self.foxglove, self.web):
+                if started is not None:
+                    started.stop()
+            raise ConfigError('cannot ' + '; and cannot '.join(refused))
         self.web.start()
         if self.foxglove is not None:  # the page itself may talk to the endpoint
             web_host, web_port = self.web.address
