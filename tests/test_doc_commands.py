@@ -37,6 +37,7 @@ SHELL_TAGS = {'sh', 'bash', 'shell'}
 BIN = Path(sys.executable).parent
 RUN_TIMEOUT_S = 300.0      # a generous bound for one command on a busy 2-core machine
 CONCURRENT = 4            # commands at a time (each mostly waits for a CPU when busy)
+REFUSAL_BOUND_S = 10.0     # a command that printed its first line and is still running has started
 STARTED_BOUND_S = 120.0    # a command that runs until Ctrl-C: stopped after its first line or this
 
 # How the commands that cannot run as shown run instead: (regex on the command, how, why).
@@ -313,8 +314,9 @@ def _place_bags(command, workdir, run_bag):
 
 
 def _until_stopped(argv, cwd, env):
-    """Start ``argv``; Ctrl-C once it printed a line (or after a bound): its output, and its
-    exit status when it ended on its own before the Ctrl-C (None when it took the Ctrl-C)."""
+    """Start ``argv``; Ctrl-C once it printed a line (or after a bound): its output and exit
+    status (0 or 130 after a Ctrl-C it took; a refusal's own status whether or not it had ended
+    when the Ctrl-C came)."""
     log = cwd / 'out.log'
     with open(log, 'wb') as f:
         proc = subprocess.Popen(argv, cwd=cwd, env=env, stdout=f, stderr=subprocess.STDOUT,
@@ -322,15 +324,16 @@ def _until_stopped(argv, cwd, env):
     deadline = time.monotonic() + STARTED_BOUND_S
     while proc.poll() is None and time.monotonic() < deadline and not log.read_text().strip():
         time.sleep(0.1)
-    status = proc.poll()
-    if status is None:
+    try:  # a refusal ends right after its line: its own status, not the Ctrl-C's
+        proc.wait(REFUSAL_BOUND_S)
+    except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGINT)
         try:
             proc.wait(RUN_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    return log.read_text(errors='replace'), status
+    return log.read_text(errors='replace'), proc.returncode
 
 
 def _run(argv, cwd, env):
@@ -357,8 +360,8 @@ def execute(command, workdir, run_bag):
     try:
         if mode == 'until-stopped':
             output, status = _until_stopped(argv, workdir, env)
-            if status not in (None, 0):
-                return f'exited {status} before Ctrl-C:\n{output[-3000:]}'
+            if status not in (0, 130, -signal.SIGINT):
+                return f'exited {status} (Ctrl-C: 0 or 130):\n{output[-3000:]}'
         elif mode == 'held':
             from bicopter_bags.lock import BagLock
             lock = BagLock.acquire(bag, 'recorder node /recorder')
