@@ -20,7 +20,7 @@ def add_arguments(parser):
     parser.add_argument('--only', nargs='+', metavar='RUN',
                         help='run only these (testbed_8kn testbed_9kn testbed_10kn flight '
                         'testbed_8kn_jet testbed_9kn_jet testbed_10kn_jet)')
-    parser.add_argument('--no-plots', action='store_true')
+    parser.add_argument('--no-plots', action='store_true', help='do not draw the figures')
     parser.add_argument('--json', action='store_true', help='print the results as JSON')
 
 
