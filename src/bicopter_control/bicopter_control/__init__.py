@@ -4,5 +4,5 @@ setpoint sources, altitude loop, pole-placement tuning; nodes pid, mixer, setpoi
 
 # bicopter_common.jit: the modules whose source makes up this package's compiled kernels (they
 # hold kernels or constants kernels read) and the packages whose kernels they call
-KERNEL_MODULES = ('pid', 'mixer', 'altitude')
+KERNEL_MODULES = ('pid', 'pid_channel', 'mixer', 'altitude')
 KERNEL_DEPENDS = ('bicopter_common',)

@@ -7,10 +7,13 @@ position = error measured − setpoint in rad, effort = output in µs, FLU torqu
 stamp. In lockstep a setpoint applies by its stamp (the latest stamped at or before the sample),
 and a sample waits for a setpoint and a throttle (docs/lockstep.md).
 
-Inputs are clamped to their physical range before any arithmetic and counted
+Each sample goes through :mod:`bicopter_control.pid_channel`, the rules the in-process and
+compiled loops apply too: stamp order, dt from stamps, the integrators held below
+``i_reset_throttle``, inputs clamped to their physical range before any arithmetic and counted
 (``clamped_inputs``): roll and pitch setpoints to ±50° (MultiWii's angle mode commands at most
-that: ``constrain(2·rcCommand, ±500)`` in 0.1°), the throttle to an RC pulse of 1000–2000 µs,
-the body rate to the MPU6050's full scale of ±2000 °/s; the orientation is normalised.
+that: ``constrain(2·rcCommand, ±500)`` in 0.1°), the yaw setpoint wrapped to ±π, the throttle to
+an RC pulse of 1000–2000 µs, the body rate to the MPU6050's full scale of ±2000 °/s. The node
+normalises the orientation and takes this axis's ZYX angle from it.
 ``/diagnostics`` says ERROR (task ``input publishers``) while ``imu/data`` has more than one
 publisher (:mod:`bicopter_common.sole_publisher`).
 
@@ -37,12 +40,11 @@ from bicopter_common.sole_publisher import SolePublisherCheck
 from bicopter_common.stamps import to_ns
 
 from .pid import MultiWiiGains, MultiWiiSI, TextbookGains, TextbookPid, gui_to_u8, load_kernels
+from .pid_channel import (ORDER_OLD, ORDER_REPEATED, ORDER_REWOUND, STEP_BAD, STEP_OK,
+                          THROTTLE_RANGE, PidChannel, clamp_input, clamp_setpoint)
 from .pid_params import gain_specs
 from .setpoints import Schedule
 
-MAX_ANGLE = math.radians(50.0)  # rad: the largest roll/pitch setpoint (MultiWii angle mode)
-THROTTLE_RANGE = (1000.0, 2000.0)  # µs: an RC throttle pulse
-MAX_RATE = math.radians(2000.0)  # rad/s: the MPU6050's largest full scale
 #: Lockstep: wall seconds a sample waits for the setpoint stream to reach its stamp before it
 #: goes on with the latest setpoint (a source that does not run ahead of the clock)
 SETPOINT_WAIT_S = 2.0
@@ -71,11 +73,12 @@ class PidNode(Node):
                                  self._cross_check)
         self.index = {'roll': 0, 'pitch': 1, 'yaw': 2}[self.axis]
         self.controller = self._make_controller()
+        self.channel = PidChannel(self.controller, self.axis == 'yaw', self.params['period'],
+                                  self.params['i_reset_throttle'], follow_rewind=self.lockstep)
         load_kernels_later(self, lambda: load_kernels(self.form))
         self.setpoint = None
         self.schedule = Schedule() if self.lockstep else None  # lockstep: setpoints by stamp
         self.throttle = None
-        self.last_stamp = None
         self.cached = None
         self.counts = {'samples': 0, 'repeated': 0, 'old': 0, 'rewound': 0, 'bad': 0,
                        'clamped_inputs': 0, 'saturated': 0, 'late_setpoints': 0,
@@ -131,32 +134,25 @@ class PidNode(Node):
             self.controller.out_limit = self.params['out_limit']
         else:
             self.controller.set_gains(self._textbook_gains())
+        self.channel.configure(self.params['period'], self.params['i_reset_throttle'])
 
     # -- inputs -------------------------------------------------------------------------------
-    def _clamp(self, value, lo, hi):
-        """``value`` limited to [lo, hi]; a clamp is counted."""
-        if lo <= value <= hi:
-            return value
-        self.counts['clamped_inputs'] += 1
-        return lo if value < lo else hi
-
     def _on_setpoint(self, msg):
         v = (msg.vector.x, msg.vector.y, msg.vector.z)
         if not all(math.isfinite(x) for x in v):
             self.counts['bad'] += 1
             return
-        value = v[self.index]
-        if self.axis == 'yaw':
-            value = math.remainder(value, 2.0 * math.pi)  # a heading: any turn is the same
-        else:
-            value = self._clamp(value, -MAX_ANGLE, MAX_ANGLE)
+        # clamped (and counted) once per message here; the channel's clamp then finds it in range
+        value, clamped = clamp_setpoint(self.axis == 'yaw', v[self.index])
+        self.counts['clamped_inputs'] += clamped
         if self.schedule is None:
             self.setpoint = value
         else:
             stamp = to_ns(msg.header.stamp)
             if self.schedule.add(stamp, value):
                 self.counts['late_setpoints'] += 1
-            if self.last_stamp is None or stamp > self.last_stamp:
+            last = self.channel.last_stamp
+            if last is None or stamp > last:
                 self._source_ahead = True
             pending = self._pending
             if pending is not None and self.schedule.covers(pending[0]):
@@ -165,26 +161,27 @@ class PidNode(Node):
 
     def _on_throttle(self, msg):
         if math.isfinite(msg.data):
-            self.throttle = self._clamp(msg.data, *THROTTLE_RANGE)
+            self.throttle, clamped = clamp_input(msg.data, *THROTTLE_RANGE)
+            self.counts['clamped_inputs'] += clamped
         else:
             self.counts['bad'] += 1
 
     def _on_imu(self, msg):
         stamp = msg.stamp_ns
-        if self.last_stamp is not None and stamp <= self.last_stamp:
-            if stamp == self.last_stamp and self.cached is not None:
-                self.counts['repeated'] += 1
-                self.pub.publish(self.cached[0])
-                if self.cached[1] is not None:
-                    self.pub_terms.publish(self.cached[1])
-                return
-            if stamp < self.last_stamp and self.lockstep:
-                # the plant is the only clock and delivers in order: the newer stamp came from
-                # elsewhere; follow the plant instead of waiting for good (docs/lockstep.md)
-                self.counts['rewound'] += 1
-            else:
-                self.counts['old'] += 1
-                return
+        order = self.channel.order(stamp)
+        if order == ORDER_REPEATED and self.cached is not None:
+            self.counts['repeated'] += 1
+            self.pub.publish(self.cached[0])
+            if self.cached[1] is not None:
+                self.pub_terms.publish(self.cached[1])
+            return
+        if order in (ORDER_REPEATED, ORDER_OLD):
+            self.counts['old'] += 1
+            return
+        if order == ORDER_REWOUND:
+            # lockstep: the plant is the only clock and delivers in order: the newer stamp came
+            # from elsewhere; follow the plant instead of waiting for good (docs/lockstep.md)
+            self.counts['rewound'] += 1
         if self.schedule is not None:
             if not self._setpoint_final(stamp, msg):
                 return  # its setpoint may still come: it goes when it does (_on_setpoint)
@@ -202,19 +199,12 @@ class PidNode(Node):
             return
         x, y, z, w = (v / n for v in msg.orientation)
         measured = quat_to_rpy(w, x, y, z)[self.index]
-        rate = self._clamp(msg.angular_velocity[self.index], -MAX_RATE, MAX_RATE)
-        dt = self.params['period']
-        if self.last_stamp is not None:
-            d = (stamp - self.last_stamp) * 1e-9
-            if 0.0 < d <= 20.0 * self.params['period']:
-                dt = d
-        if self.throttle is not None and self.throttle < self.params['i_reset_throttle']:
-            self.controller.reset()
-        if self.form == 'multiwii':
-            result = self.controller.update(measured, setpoint, rate, self.throttle or 1000.0)
-        else:
-            result = self.controller.update(measured, setpoint, dt, rate)
-        self.last_stamp = stamp
+        status, _, clamped, result = self.channel.step(
+            measured, setpoint, msg.angular_velocity[self.index], stamp, self.throttle)
+        self.counts['clamped_inputs'] += clamped
+        if status != STEP_OK:
+            self.counts['bad' if status == STEP_BAD else 'old'] += 1
+            return
         self.counts['samples'] += 1
         self.counts['saturated'] += int(result.saturated)
         self.last_result = result

@@ -3,9 +3,11 @@
 For tuning, the sign-chain test and quick RMSE numbers without a ROS graph: the simulator's
 :class:`~bicopter_sim.simulated_bicopter.SimulatedBicopter` (plant + MPU6050, compiled), an
 attitude source (ground truth, a filter core, or the estimator node's core fed with the MPU6050
-reading), the three PID cores and the BI mixer core of ``bicopter_control``. The same order of
-operations as the lockstep graph: the command computed from sample k is applied during step k+1.
-The plant is compiled; the estimator, PIDs and mixer here are the Python cores.
+reading), the three PID cores, each stepped through the ``pid`` node's channel rules
+(:mod:`bicopter_control.pid_channel`: clamps, dt from the sample stamps, integrators held below
+the reset throttle), and the BI mixer core of ``bicopter_control``. The same order of operations
+as the lockstep graph: the command computed from sample k is applied during step k+1. The plant
+is compiled; the estimator, PIDs and mixer here are the Python cores.
 """
 
 from dataclasses import dataclass, field
@@ -16,6 +18,7 @@ import numpy as np
 from bicopter_common.rotations import quat_to_rpy
 from bicopter_control.mixer import MixerConfig, mix
 from bicopter_control.pid import PRESETS, MultiWiiSI, TextbookGains, TextbookPid
+from bicopter_control.pid_channel import STEP_OK, PidChannel
 
 AXES = ('roll', 'pitch', 'yaw')
 
@@ -106,11 +109,15 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
     bench_failsafe.py``).
 
     ``sim``: a SimulatedBicopter; ``pids``: :func:`make_pids`; ``throttle`` µs (or a function of
-    (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``.
+    (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``. Each
+    axis is a :class:`~bicopter_control.pid_channel.PidChannel` of the ``pid`` node's defaults
+    on its controller, the samples stamped with their sim time; a sample the channel refuses (a
+    non-finite attitude after a divergence) gives 0 µs.
     """
     mixer = mixer or MixerConfig()
     n = int(round(seconds / sim.imu_period))
     rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid', 'saturated')}
+    channels = [PidChannel(pids[axis], axis == 'yaw', sim.imu_period) for axis in AXES]
     cmd = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
     queue = [cmd] * delay_steps
     for _ in range(n):
@@ -121,13 +128,11 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
         s = sim.step(applied)
         rpy, rates = attitude(s)
         thr = throttle(s.time, s) if callable(throttle) else throttle
+        stamp = round(s.time * 1e9)
         out = {}
         for i, axis in enumerate(AXES):
-            pid = pids[axis]
-            if isinstance(pid, TextbookPid):
-                out[axis] = pid.update(rpy[i], setpoint[i], sim.imu_period, rates[i]).output
-            else:
-                out[axis] = pid.update(rpy[i], setpoint[i], rates[i], thr).output
+            status, _, _, result = channels[i].step(rpy[i], setpoint[i], rates[i], stamp, thr)
+            out[axis] = result.output if status == STEP_OK else 0.0
         armed = s.time >= arm_after
         mixed = mix(mixer, thr, out['roll'], out['pitch'], out['yaw'], armed)
         cmd = mixed.as_tuple()

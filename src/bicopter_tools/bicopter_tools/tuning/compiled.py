@@ -4,9 +4,10 @@ One IMU period of one vehicle is :func:`loop_period`, in the order of the lockst
 ``bicopter_tools.closed_loop.run``: the command computed from sample k (held back
 ``delay_steps`` more periods) drives the plant during period k+1 — 4 RK4 substeps of the plant
 with the MPU6050 fed at each, the chip read — then the attitude source (the attitude_estimator
-node's core, or the truth), the three PID cores, the BI mixer core. Every step is the kernel the
+node's core, or the truth), the three PID cores through the ``pid`` node's channel rules
+(``bicopter_control.pid_channel.channel_step``), the BI mixer core. Every step is the kernel the
 nodes and the Python classes run (``bicopter_sim.period_kernel``, ``bicopter_estimation.
-estimator_kernel``, ``bicopter_control.pid`` / ``mixer`` / ``altitude``): nothing is a copy.
+estimator_kernel``, ``bicopter_control.pid_channel`` / ``mixer`` / ``altitude``): nothing is a copy.
 
 :func:`fleet_loop` runs V vehicles (any mix of seeds, winds, perturbed vehicles and sensors, gain
 sets) for a chunk of periods in one call, vehicle after vehicle, and accumulates what
@@ -32,7 +33,7 @@ from bicopter_common.rotations import quat_tilt, quat_to_rpy
 
 from bicopter_control.altitude import altitude_update
 from bicopter_control.mixer import mix_kernel
-from bicopter_control.pid import multiwii_si_update, textbook_update
+from bicopter_control.pid_channel import channel_step
 from bicopter_estimation import estimator_kernel as EK
 from bicopter_sim.layout import X_OMEGA, X_POS, X_QUAT, X_VEL
 from bicopter_sim.period_kernel import period
@@ -65,11 +66,12 @@ NL = L_NONFINITE + 1
 
 
 @kernel
-def loop_period(x, p, s, q, ei, ef, ws, wg, ts, tg, mx, c, lo, window, imu_period, substeps,
-                pnoise, pi, snoise, si, truth, reading):
+def loop_period(x, p, s, q, ei, ef, ws, wg, ts, tg, cs, cp, mx, c, lo, window, imu_period,
+                substeps, pnoise, pi, snoise, si, truth, reading):
     """One period of one vehicle (module docstring), in place on its arrays: plant ``x``/``p``,
     sensor ``s``/``q``, estimator ``ei``/``ef``, MultiWii PIDs ``ws``/``wg`` (3, NW)/(3, NWG) or
-    textbook ``ts``/``tg`` (3, NT)/(3, NTG), mixer limits ``mx``, settings ``c`` (NC,), loop
+    textbook ``ts``/``tg`` (3, NT)/(3, NTG), their channels ``cs``/``cp`` (3, NCS)/(3, NCP),
+    mixer limits ``mx``, settings ``c`` (NC,), loop
     state ``lo`` (NL,), the window's true roll/pitch ``window`` (n, 2). Returns the noise read
     indices."""
     # the command of the previous sample, held back C_DELAY periods
@@ -112,15 +114,15 @@ def loop_period(x, p, s, q, ei, ef, ws, wg, ts, tg, mx, c, lo, window, imu_perio
                 c[C_ALT_I_LIMIT], c[C_ALT_MIN], c[C_ALT_MAX], c[C_ALTITUDE], x[X_POS + 2],
                 x[X_VEL + 2], tilt, imu_period)
 
-    # PIDs against the zero setpoint, the mixer
-    if c[C_TEXTBOOK] != 0.0:
-        u0 = textbook_update(ts[0], tg[0], er, 0.0, imu_period, True, wr)[0]
-        u1 = textbook_update(ts[1], tg[1], ep, 0.0, imu_period, True, wp)[0]
-        u2 = textbook_update(ts[2], tg[2], ey, 0.0, imu_period, True, wy)[0]
-    else:
-        u0 = multiwii_si_update(ws[0], wg[0], c[C_OUT_LIMIT], er, 0.0, wr, thr)[0]
-        u1 = multiwii_si_update(ws[1], wg[1], c[C_OUT_LIMIT + 1], ep, 0.0, wp, thr)[0]
-        u2 = multiwii_si_update(ws[2], wg[2], c[C_OUT_LIMIT + 2], ey, 0.0, wy, thr)[0]
+    # PIDs against the zero setpoint (a refused sample gives 0 µs, as in closed_loop.run), the
+    # mixer
+    stamp = round(t * 1e9)
+    u0 = channel_step(cs[0], cp[0], ws[0], wg[0], ts[0], tg[0], c[C_OUT_LIMIT], er, 0.0, wr,
+                      stamp, True, thr)[3]
+    u1 = channel_step(cs[1], cp[1], ws[1], wg[1], ts[1], tg[1], c[C_OUT_LIMIT + 1], ep, 0.0, wp,
+                      stamp, True, thr)[3]
+    u2 = channel_step(cs[2], cp[2], ws[2], wg[2], ts[2], tg[2], c[C_OUT_LIMIT + 2], ey, 0.0, wy,
+                      stamp, True, thr)[3]
     m0, m1, m2, m3, motor_sat, servo_sat, _ = mix_kernel(mx, thr, u0, u1, u2,
                                                          t >= c[C_ARM_AFTER], False, 0.0)
     lo[L_CMD], lo[L_CMD + 1], lo[L_CMD + 2], lo[L_CMD + 3] = m0, m1, m2, m3
@@ -151,8 +153,8 @@ def loop_period(x, p, s, q, ei, ef, ws, wg, ts, tg, mx, c, lo, window, imu_perio
 
 
 @kernel
-def fleet_loop(X, P, S, Q, EI, EF, WS, WG, TS, TG, MX, C, LO, WIN, imu_period, substeps,
-               periods, PN, PI, SN, SI, truth, reading):
+def fleet_loop(X, P, S, Q, EI, EF, WS, WG, TS, TG, CS, CP, MX, C, LO, WIN, imu_period,
+               substeps, periods, PN, PI, SN, SI, truth, reading):
     """``periods`` periods of every vehicle v of a batch (the arrays of :func:`loop_period` with a
     leading vehicle axis; noise rows PN/SN with read indices PI/SI; scratch ``truth`` and
     ``reading`` (6,)), vehicle after vehicle."""
@@ -160,8 +162,8 @@ def fleet_loop(X, P, S, Q, EI, EF, WS, WG, TS, TG, MX, C, LO, WIN, imu_period, s
         pi, si = PI[v], SI[v]
         for _ in range(periods):
             pi, si = loop_period(X[v], P[v], S[v], Q[v], EI[v], EF[v], WS[v], WG[v], TS[v],
-                                 TG[v], MX[v], C[v], LO[v], WIN[v], imu_period, substeps, PN[v],
-                                 pi, SN[v], si, truth, reading)
+                                 TG[v], CS[v], CP[v], MX[v], C[v], LO[v], WIN[v], imu_period,
+                                 substeps, PN[v], pi, SN[v], si, truth, reading)
         PI[v] = pi
         SI[v] = si
 
@@ -240,6 +242,7 @@ class Batch:
         from bicopter_control.altitude import AltitudeGains
         from bicopter_control.mixer import MixerConfig, mixer_params
         from bicopter_control.pid import NT, NTG, NW, NWG, TextbookPid
+        from bicopter_control.pid_channel import NCP, NCS, channel_params
         from bicopter_estimation.estimator import AttitudeEstimator
         from bicopter_sim.fleet import Fleet
         if delay_steps > MAX_DELAY:
@@ -262,6 +265,8 @@ class Batch:
         self.WG = np.zeros((V, 3, NWG), dtype=np.int64)
         self.TS = np.zeros((V, 3, NT))
         self.TG = np.zeros((V, 3, NTG))
+        self.CS = np.zeros((V, 3, NCS), dtype=np.int64)
+        self.CP = np.zeros((V, 3, NCP))
         mixer = MixerConfig()
         self.MX = np.tile(mixer_params(mixer), (V, 1))
         self.C = np.zeros((V, NC))
@@ -272,7 +277,9 @@ class Batch:
         for v, ((gains, scenario), sim) in enumerate(zip(pairs, sims)):
             c = self.C[v]
             for i, (axis, ctrl) in enumerate(gains.controllers().items()):
-                if isinstance(ctrl, TextbookPid):
+                textbook = isinstance(ctrl, TextbookPid)
+                self.CP[v, i] = channel_params(not textbook, axis == 'yaw', self.imu_period)
+                if textbook:
                     c[C_TEXTBOOK] = 1.0
                     self.TS[v, i] = ctrl.state
                     self.TG[v, i] = ctrl.params
@@ -309,9 +316,9 @@ class Batch:
             f.reserve(n)
             pn, sn = f._plant_noise, f._imu_noise
             fleet_loop(f.X, f.P, f.S, f.Q, self.EI, self.EF, self.WS, self.WG, self.TS,
-                       self.TG, self.MX, self.C, self.LO, self.WIN, self.imu_period,
-                       self.substeps, n, pn.buffer, pn.index, sn.buffer, sn.index, np.zeros(6),
-                       np.zeros(6))
+                       self.TG, self.CS, self.CP, self.MX, self.C, self.LO, self.WIN,
+                       self.imu_period, self.substeps, n, pn.buffer, pn.index, sn.buffer,
+                       sn.index, np.zeros(6), np.zeros(6))
             done += n
         f.k += total
 
