@@ -10,9 +10,11 @@ effort (reliable where the interface table says so), so the GUI never slows a pu
 threads reach the graph through parameter services, the arm service, the recorder's services and
 the setpoint topics.
 
-Gains go through the nodes' own parameter services (ListParameters, DescribeParameters,
-GetParameters, SetParameters) and ``/parameter_events``, so ``ros2 param set`` / ``bicopter param
-set`` and the page always agree, and a rejected value shows the node's reason.
+What the page is served and the checks of its requests are :mod:`.station_state`'s (ROS-free);
+this node wires them to the graph. Gains go through the nodes' own parameter services
+(ListParameters, DescribeParameters, GetParameters, SetParameters) and ``/parameter_events``, so
+``ros2 param set`` / ``bicopter param set`` and the page always agree, and a rejected value shows
+the node's reason.
 """
 
 import math
@@ -31,13 +33,13 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from bicopter_common.config import share_dir
-from bicopter_common.conventions import AIRCRAFT_SIGNS
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.msgtypes import message_class
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
 from bicopter_common.qos import RELIABLE, SENSOR
 
+from .station_state import StationState, gain_order
 from .telemetry import Telemetry, default_streams
 from .web_server import GroundStationServer
 
@@ -116,18 +118,9 @@ class GroundStation(Node):
         self._sampler = Node(f'{self.get_name()}_sampler', namespace=self.get_namespace(),
                              context=self.context, use_global_arguments=False,
                              enable_rosout=False, start_parameter_services=False)
-        self._lock = threading.Lock()
-        self._version = 0
-        self._state_cache = None
-        # Replaced, never mutated (copy on write under _lock), so HTTP threads can read them.
-        self.gains = {}  # node name -> {param: {'value', 'type', 'description', 'min', 'max'}}
+        self.station = StationState(p['gain_nodes'], self.get_namespace())
         self._gain_clients = {}  # node name -> {'list','describe','get','set': client}
         self._loading = set()
-        self.diagnostics_seen = {}  # status name -> dict
-        self.graph_services = {'arm': None, 'recorder': False}
-        self._armed = None
-        self._setpoint = [0.0, 0.0, 0.0]
-        self._sent = {}  # 'attitude' / 'throttle' -> the page's last value (held while open)
         self._resent = 0
         self._arm_clients = {n: self.create_client(SetBool, n) for n in p['arm_services']}
         self._rec_clients = {a: self.create_client(Trigger, f'recorder/{a}')
@@ -148,6 +141,7 @@ class GroundStation(Node):
             except Exception as exc:  # port in use, bad address: a user's mistake
                 raise ConfigError(f'cannot start the Foxglove endpoint on '
                                   f'{p["foxglove_host"]}:{p["foxglove_port"]}: {exc}') from None
+            self.station.foxglove_url = self.foxglove.url
         try:
             self.web = GroundStationServer(
                 self, share_dir('bicopter_ground_station') / 'web', p['host'], p['port'],
@@ -189,10 +183,6 @@ class GroundStation(Node):
     def _decode(self, msg_type, data):
         return deserialize_message(data, msg_type)
 
-    def _bump(self):
-        with self._lock:
-            self._version += 1
-
     def _wait(self, future, what, timeout=SERVICE_TIMEOUT_S):
         """Block an HTTP thread until ``future`` is done; (None, reason) on timeout."""
         done = threading.Event()
@@ -211,10 +201,7 @@ class GroundStation(Node):
         self._refresh_gain_nodes()
         # a client of ours makes a service name appear in the graph: ask for a matched server
         arm = next((c.srv_name for c in self._arm_clients.values() if c.service_is_ready()), None)
-        recorder = self._rec_clients['start'].service_is_ready()
-        if arm != self.graph_services['arm'] or recorder != self.graph_services['recorder']:
-            self.graph_services = {'arm': arm, 'recorder': recorder}
-            self._bump()
+        self.station.set_services(arm, self._rec_clients['start'].service_is_ready())
         if self.foxglove is not None:
             self.foxglove.broadcast_time(self.get_clock().now().nanoseconds)
 
@@ -274,12 +261,9 @@ class GroundStation(Node):
     def _refresh_gain_nodes(self):
         for name, present in self._node_names().items():
             if not present:
-                if name in self.gains:
-                    with self._lock:
-                        self.gains = {k: v for k, v in self.gains.items() if k != name}
-                    self._bump()
+                self.station.set_node_gains(name, None)
                 continue
-            if name in self.gains or name in self._loading:
+            if name in self.station.gains or name in self._loading:
                 continue
             clients = self._gain_clients.get(name)
             if clients is None:
@@ -303,7 +287,7 @@ class GroundStation(Node):
         def on_list(future):
             if future.result() is None:
                 return failed()
-            names = sorted(future.result().result.names, key=_gain_order)
+            names = sorted(future.result().result.names, key=gain_order)
             describe = clients['describe'].call_async(DescribeParameters.Request(names=names))
             describe.add_done_callback(lambda f: on_describe(f, names))
 
@@ -323,40 +307,26 @@ class GroundStation(Node):
             table = {}
             for d, v in zip(descriptors, future.result().values):
                 table[d.name] = _describe(d, parameter_value_to_python(v))
-            with self._lock:
-                self.gains = {**self.gains, name: table}
-            self._bump()
+            self.station.set_node_gains(name, table)
 
         clients['list'].call_async(ListParameters.Request(depth=0)).add_done_callback(on_list)
 
     def _on_parameter_event(self, event):
         name = event.node.rsplit('/', 1)[-1]
         ns = event.node[:-len(name)].rstrip('/')
-        if ns != self.get_namespace().rstrip('/') or name not in self.gains:
+        if ns != self.get_namespace().rstrip('/') or name not in self.station.gains:
             return
         for p in list(event.changed_parameters) + list(event.new_parameters):
-            self._set_gain_value(name, p.name, parameter_value_to_python(p.value))
-
-    def _set_gain_value(self, node, name, value):
-        with self._lock:
-            table = self.gains.get(node)
-            if table is None or name not in table:
-                return
-            table = {**table, name: {**table[name], 'value': value}}
-            self.gains = {**self.gains, node: table}
-        self._bump()
+            self.station.set_gain_value(name, p.name, parameter_value_to_python(p.value))
 
     # -- diagnostics -----------------------------------------------------------------------------
     def _on_diagnostics(self, msg):
-        seen = dict(self.diagnostics_seen)
-        for s in msg.status:
-            seen[s.name] = {
-                'name': s.name, 'level': int.from_bytes(s.level, 'little')
-                if isinstance(s.level, bytes) else int(s.level),
-                'message': s.message, 'hardware_id': s.hardware_id,
-                'values': {kv.key: kv.value for kv in s.values}, 'time': time.monotonic()}
-        self.diagnostics_seen = seen
-        self._bump()
+        self.station.add_diagnostics([
+            {'name': s.name, 'level': int.from_bytes(s.level, 'little')
+             if isinstance(s.level, bytes) else int(s.level),
+             'message': s.message, 'hardware_id': s.hardware_id,
+             'values': {kv.key: kv.value for kv in s.values}} for s in msg.status],
+            time.monotonic())
 
     def _diag_web(self):
         values = {'clients': self.web.clients,
@@ -369,8 +339,8 @@ class GroundStation(Node):
                 values['types without definition'] = ', '.join(sorted(self.foxglove.unknown_types))
         if self.telemetry.bad_samples:
             return WARN, f'{self.telemetry.bad_samples} samples could not be decoded', values
-        values['setpoints held'] = (', '.join(sorted(self._sent)) if self._sent and
-                                    self.web.clients else 'no')
+        sent = self.station.sent
+        values['setpoints held'] = ', '.join(sorted(sent)) if sent and self.web.clients else 'no'
         values['setpoints re-sent'] = self._resent
         return OK, f'{self.web.clients} page(s) open', values
 
@@ -395,82 +365,25 @@ class GroundStation(Node):
                         data, now, info.get('publication_sequence_number'))
 
     def state(self):
-        with self._lock:
-            version = self._version
-            cached = self._state_cache
-        if cached is not None and cached[0] == version:
-            return cached  # asked once per display frame per page: build it once per change
-        state = self._build_state(version)
-        with self._lock:
-            self._state_cache = state
-        return state
-
-    def _build_state(self, version):
-        now = time.monotonic()
-        diagnostics = [dict(d, age=round(now - d['time'], 1)) for d in
-                       sorted(self.diagnostics_seen.values(), key=lambda d: d['name'])]
-        for d in diagnostics:
-            del d['time']
-        return version, {
-            'gains': {n: self.gains[n] for n in self.params['gain_nodes'] if n in self.gains},
-            'diagnostics': diagnostics,
-            'services': dict(self.graph_services),
-            'armed': self._armed_state(),
-            'loop': self._loop_state(diagnostics),
-            'setpoint': [math.degrees(v) for v in self._setpoint],
-            'foxglove': self.foxglove.url if self.foxglove is not None else None,
-            'namespace': self.get_namespace(),
-        }
-
-    @staticmethod
-    def _loop_state(diagnostics):
-        """The worst ``<node>: loop health`` status (the mixer's: docs/control.md) as
-        ``{name, level, message}``, None while no node reports one."""
-        reports = [d for d in diagnostics if d['name'].endswith(': loop health')]
-        if not reports:
-            return None
-        worst = max(reports, key=lambda d: d['level'])
-        return {k: worst[k] for k in ('name', 'level', 'message')}
-
-    def _armed_state(self):
-        """Armed as the arming node reports it on /diagnostics (value ``armed``), else as the
-        last accepted arm/disarm call left it, else None (unknown)."""
-        service = self.graph_services['arm']
-        if service is not None:
-            owner = service.strip('/').split('/')[0]
-            for d in self.diagnostics_seen.values():
-                if d['name'].startswith(owner + ':') and 'armed' in d['values']:
-                    return d['values']['armed'] == 'True'
-        return self._armed
+        return self.station.state(time.monotonic())
 
     def set_parameter(self, node, name, value):
-        table = self.gains.get(node)
         clients = self._gain_clients.get(node)
-        if table is None or clients is None:
-            return False, f'node {node} is not running (or not among gain_nodes)'
-        entry = table.get(name)
-        if entry is None:
-            return False, f'{node} has no writable numeric parameter {name}'
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return False, f'{name} must be a number, got {value!r}'
-        if entry['type'] == 'integer':
-            if float(value) != int(value):
-                return False, f'{name} is an integer parameter, got {value}'
-            value = int(value)
-        else:
-            value = float(value)
+        value, reason = self.station.check_parameter(node, name, value)
+        if reason or clients is None:
+            return False, reason or f'node {node} is not running (or not among gain_nodes)'
         req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
         resp, reason = self._wait(clients['set'].call_async(req), f'{node}/set_parameters')
         if resp is None:
             return False, reason
         result = resp.results[0]
         if result.successful:
-            self._set_gain_value(node, name, value)
+            self.station.set_gain_value(node, name, value)
             return True, ''
         return False, result.reason or f'{node} rejected {name} = {value}'
 
     def arm(self, on):
-        service = self.graph_services['arm']
+        service = self.station.graph_services['arm']
         if service is None:
             return False, 'no arm service in the graph (' + ', '.join(
                 self.params['arm_services']) + ')'
@@ -480,39 +393,31 @@ class GroundStation(Node):
         if resp is None:
             return False, reason
         if resp.success:
-            self._armed = bool(on)
-            self._bump()
+            self.station.accept_arm(on)
         return resp.success, resp.message
 
     def setpoint(self, fields):
         stamp = self.get_clock().now().to_msg()
-        if any(k in fields for k in ('roll', 'pitch', 'yaw')):
-            aircraft = fields.get('signs') == 'aircraft'
-            for i, k in enumerate(('roll', 'pitch', 'yaw')):
-                if k in fields:  # AIRCRAFT_SIGNS is its own inverse
-                    sign = AIRCRAFT_SIGNS[i] if aircraft else 1.0
-                    self._setpoint[i] = math.radians(fields[k] * sign)
+        sent = self.station.take_setpoint(fields)
+        if sent.attitude is not None:
             msg = Vector3Stamped()
             msg.header.stamp = stamp
             msg.header.frame_id = 'base_link'
-            msg.vector.x, msg.vector.y, msg.vector.z = self._setpoint
+            msg.vector.x, msg.vector.y, msg.vector.z = sent.attitude
             self._pub_attitude.publish(msg)
-            self._sent['attitude'] = tuple(self._setpoint)
-        if 'throttle' in fields:
-            self._pub_throttle.publish(Float64(data=fields['throttle']))
-            self._sent['throttle'] = fields['throttle']
-        self._bump()
+        if sent.throttle is not None:
+            self._pub_throttle.publish(Float64(data=sent.throttle))
         return True, ''
 
     def _hold_setpoints(self):
         """Re-send the page's last setpoints at ``setpoint_rate`` while a page is open."""
         rate = self.params['setpoint_rate']
         now = time.monotonic()
-        if not self._sent or rate <= 0.0 or not self.web.clients or now - self._last_hold < (
+        if not self.station.sent or rate <= 0.0 or not self.web.clients or now - self._last_hold < (
                 1.0 / rate):
             return
         self._last_hold = now
-        sent = dict(self._sent)
+        sent = dict(self.station.sent)
         if 'attitude' in sent:
             msg = Vector3Stamped()
             msg.header.stamp = self.get_clock().now().to_msg()
@@ -542,13 +447,6 @@ def _cross_check(values):
 
 def _never_called(_):
     """Callback of the page subscriptions, which no executor spins (they are read by take)."""
-
-
-def _gain_order(name):
-    """Sort key putting ``kp, ki, kd`` (also ``roll.kp`` …) first, in that order."""
-    last = name.rsplit('.', 1)[-1]
-    prefix = name[:-len(last)]
-    return (prefix, {'kp': 0, 'ki': 1, 'kd': 2}.get(last, 3), last)
 
 
 def _describe(d, value):
