@@ -23,6 +23,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
 
 from bicopter_common.env import ros_environment
+from bicopter_common.physics import PAPER_GRAVITY
 from bicopter_common.stamps import from_ns
 from bicopter_common.testing import DomainLease
 
@@ -34,7 +35,7 @@ def _imu_raw_msg(k):
     m.header.stamp = from_ns(k * PERIOD_NS)
     m.header.frame_id = 'imu_link'
     m.orientation_covariance[0] = -1.0
-    m.linear_acceleration.z = 9.81
+    m.linear_acceleration.z = PAPER_GRAVITY
     m.angular_velocity.x = 0.001
     for i in (0, 4, 8):
         m.linear_acceleration_covariance[i] = 1e-3
@@ -106,7 +107,7 @@ def bench(samples):
     imu = ImuNode()
     ideal = Imu()
     ideal.header.frame_id = 'base_link'
-    ideal.linear_acceleration.z = 9.81
+    ideal.linear_acceleration.z = PAPER_GRAVITY
     substeps = []
     for k in range(200 + samples):
         row = []

@@ -31,6 +31,7 @@ def measure():
     """{case: µs per message} in this process's mode."""
     import numpy as np
 
+    from bicopter_common.physics import GRAVITY, PAPER_GRAVITY
     from bicopter_control.mixer import MixerConfig, mix
     from bicopter_control.pid import MultiWiiSI
     from bicopter_estimation.estimator import AttitudeEstimator
@@ -50,14 +51,14 @@ def measure():
 
     def imu():
         for _ in range(4):
-            chip.update((0.0, 0.0, 9.81), (0.01, 0.0, 0.0), 0.0007)
+            chip.update((0.0, 0.0, PAPER_GRAVITY), (0.01, 0.0, 0.0), 0.0007)
         chip.read()
 
     est, k = AttitudeEstimator(None), [0]
 
     def sample():
         k[0] += 1
-        est.process(k[0] * 2_800_000, (0.01, 0.0, 0.0), (0.0, 0.0, 9.80665))
+        est.process(k[0] * 2_800_000, (0.01, 0.0, 0.0), (0.0, 0.0, GRAVITY))
 
     pid, config = MultiWiiSI('roll'), MixerConfig()
     runs = {'plant period': (period, 100), 'imu period': (imu, 300),

@@ -59,9 +59,8 @@ def cls(name):
     return getattr(importlib.import_module(pkg + '.msg'), t)
 loop_qos = LOCKSTEP if cfg['qos'] == 'lockstep' else SENSOR
 if cfg['depth']:
-    from rclpy.qos import QoSProfile
-    loop_qos = QoSProfile(history=loop_qos.history, depth=cfg['depth'],
-                          reliability=loop_qos.reliability, durability=loop_qos.durability)
+    from bicopter_common.qos import like
+    loop_qos = like(loop_qos, cfg['depth'])
 pubs = {}
 def add(topic, type_name, qos, per_step):
     c = cls(type_name)

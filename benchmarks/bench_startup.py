@@ -30,9 +30,9 @@ import rclpy
 import rclpy.exceptions
 import rclpy.executors
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 
 from bicopter_common.env import apply_ros_environment
+from bicopter_common.qos import like
 from bicopter_common.testing import DomainLease, RosProcess, node_command
 
 NODES = {
@@ -95,8 +95,7 @@ class Probe:
         made = []
         for kind, topic, type_name, qos in endpoints:
             cls = message_class(type_name)
-            profile = QoSProfile(depth=10, reliability=qos.reliability,
-                                 durability=qos.durability)
+            profile = like(qos, 10)
             if kind == 'pub':
                 made.append(self.node.create_subscription(cls, topic, lambda _m: None, profile)
                             .get_publisher_count)

@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+from bicopter_common.physics import PAPER_GRAVITY
+
 CHUNK = 4000
 
 
@@ -104,7 +106,7 @@ def run_imufusion(rec):
     s.sample_rate = round(1.0 / rec.dt)
     f.set_settings(s)
     g = np.degrees(rec.gyro)
-    a = rec.acc / 9.81
+    a = rec.acc / PAPER_GRAVITY  # g: the simulated vehicle at rest reads 1
     out = np.empty((len(g), 4))
 
     def step(k):

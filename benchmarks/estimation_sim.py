@@ -24,6 +24,7 @@ SCENARIOS = {
 
 def simulate(name, seconds=28.0, seed=7, rest=3.0):
     """One scenario as an :class:`ImuRecording` (sensor = base_link, mounting zero)."""
+    from bicopter_common.board_units import MAXTHROTTLE, MINTHROTTLE
     from bicopter_sim.simulated_bicopter import SimulatedBicopter
     from bicopter_tools.closed_loop import make_pids, run
 
@@ -39,7 +40,7 @@ def simulate(name, seconds=28.0, seed=7, rest=3.0):
     if kw['mode'] == 'flight':
         def throttle(t, s):
             z, vz = s.position[2], s.velocity[2]
-            return min(1850.0, max(1150.0, hover + 150.0 * (1.0 - z) - 80.0 * vz))
+            return min(MAXTHROTTLE, max(MINTHROTTLE, hover + 150.0 * (1.0 - z) - 80.0 * vz))
     else:
         throttle = hover
     run(sim, make_pids('multiwii', 'testbed' if kw['mode'] == 'testbed' else 'flight'),

@@ -28,7 +28,7 @@ from bicopter_msp.client import DISCONNECTED, READY, UNSUPPORTED, BoardClient, M
 from bicopter_msp.flags import RXLOSS, names as flag_names
 from bicopter_msp.plan import (MAX_IN_FLIGHT, POLLABLE, RC_LAPSE, REPLY_TIMEOUT, UNSUPPORTED_AFTER,
                                budget, plan_items, plan_refusal)
-from bicopter_msp.rc import MINCHECK, RcMapper
+from bicopter_msp.rc import MAXCHECK, MINCHECK, RcMapper
 
 from .arming import ARMED, AUX, DISARMED, MULTIWII_REASON, STICKS, Arming
 from .gain_write import GainWrite
@@ -455,7 +455,7 @@ class BridgeSession:
             return
         aux = [1000, 1000, 1000, 1000]
         if intent.aux_high:
-            aux[self.cfg.arm_aux_channel - 1] = 1900
+            aux[self.cfg.arm_aux_channel - 1] = MAXCHECK  # a switch up: at the stick's top
         stale = self.sp_time is None or now - self.sp_time > self.cfg.setpoint_timeout
         if stale:
             c.set_rc(mapper.setpoint(0.0, 0.0, self.cfg.failsafe_throttle, aux))

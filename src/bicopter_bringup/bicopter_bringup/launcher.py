@@ -160,14 +160,13 @@ class _Monitor:
         import rclpy
         from rclpy.context import Context
         from rclpy.node import Node
-        from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
 
         from bicopter_common.executors import make_executor
-        from bicopter_common.qos import LOCKSTEP, RELIABLE
+        from bicopter_common.qos import LOCKSTEP, RELIABLE, keep_last
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('launch_monitor', context=self.context)
@@ -178,10 +177,7 @@ class _Monitor:
         if clock == 'lockstep':
             qos = truth_qos = LOCKSTEP
         else:
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                             reliability=ReliabilityPolicy.BEST_EFFORT)
-            truth_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                                   reliability=ReliabilityPolicy.BEST_EFFORT)
+            qos, truth_qos = keep_last(100), keep_last(1000)
         self._release_client = self._release_future = None
         self.attitude = []  # (stamp s, roll, pitch)
         self.truth = []

@@ -3,5 +3,5 @@ node entry point, loopback environment, process-test harness."""
 
 # bicopter_common.jit: the modules whose source makes up this package's compiled kernels (they
 # hold kernels or constants kernels read) and the packages whose kernels they call
-KERNEL_MODULES = ('jit', 'rotations', 'board_units')
+KERNEL_MODULES = ('jit', 'rotations', 'board_units', 'physics')
 KERNEL_DEPENDS = ()

@@ -52,6 +52,12 @@ MINCHECK = 1100
 MAXCHECK = 1900
 MINTHROTTLE = 1150
 MAXTHROTTLE = 1850
+#: MultiWii 2.4 ``LoadDefaults`` PID table (P8, I8, D8), one row per PID item in the firmware's
+#: order: roll, pitch, yaw, alt, pos, posr, navr, level, mag, vel (``bicopter_msp.payloads.
+#: PID_AXES``): the board's, the virtual board's and the ``pid`` node's defaults.
+MULTIWII_DEFAULT_PID = ((33, 30, 23), (33, 30, 23), (68, 45, 0), (64, 25, 24), (11, 0, 0),
+                        (20, 8, 45), (14, 20, 80), (90, 10, 100), (40, 0, 0), (0, 0, 0))
+PID_ROLL, PID_PITCH, PID_YAW, PID_LEVEL, PID_MAG = 0, 1, 2, 7, 8  # rows of that table
 
 # --- gains ----------------------------------------------------------------------------------
 TERMS = ('kp', 'ki', 'kd')

@@ -140,17 +140,15 @@ def qos_matching_publishers(infos, depth=100):
     publisher (not discovered yet), best effort/volatile, which matches whatever publisher comes.
     ``depth`` is the history kept while the callback is busy.
     """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from .qos import keep_last
     profiles = [i.qos_profile for i in infos]
     reliable = bool(profiles) and all(p.reliability == ReliabilityPolicy.RELIABLE
                                       for p in profiles)
     transient = bool(profiles) and all(
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
-                    else DurabilityPolicy.VOLATILE))
+    return keep_last(depth, reliable, transient)
 
 
 def _duration_dict(duration):
@@ -183,7 +181,9 @@ def qos_from_dict(item, min_depth=10):
     Reliability and durability are what matters for replay; history is keep-last with the
     recorded depth, at least ``min_depth``.
     """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from .qos import keep_last
 
     def policy(enum, value, default):
         if isinstance(value, int):
@@ -200,5 +200,5 @@ def qos_from_dict(item, min_depth=10):
     if durability not in (DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL):
         durability = DurabilityPolicy.VOLATILE
     depth = max(int(min_depth), int(item.get('depth') or 0))
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=reliability, durability=durability)
+    return keep_last(depth, reliability == ReliabilityPolicy.RELIABLE,
+                     durability == DurabilityPolicy.TRANSIENT_LOCAL)

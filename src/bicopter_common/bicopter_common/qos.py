@@ -1,4 +1,5 @@
-"""QoS profiles of the interface table (docs/interfaces.md).
+"""QoS profiles of the interface table (docs/interfaces.md), and every other profile the
+packages use (:func:`keep_last`, :func:`like`): no module builds its own.
 
 "sensor" is ``qos_profile_sensor_data`` on both ends; "reliable" is reliable, keep last 10. In the
 lockstep profile every loop topic is reliable on both ends, because a lost message would stall the
@@ -32,3 +33,18 @@ LOCKSTEP = QoSProfile(
 def loop_qos(lockstep):
     """QoS for a control-loop topic: sensor data in real time, reliable in lockstep."""
     return LOCKSTEP if lockstep else SENSOR
+
+
+def keep_last(depth, reliable=False, transient=False):
+    """Keep the last ``depth`` samples; best effort unless ``reliable``, volatile unless
+    ``transient`` (transient local)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+def like(profile, depth):
+    """Keep the last ``depth`` samples with ``profile``'s reliability and durability."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=profile.reliability, durability=profile.durability)

@@ -1,6 +1,6 @@
-"""Conversions between ``builtin_interfaces/Time`` stamps and seconds or nanoseconds."""
-
-from builtin_interfaces.msg import Time
+"""Conversions between ``builtin_interfaces/Time`` stamps and seconds or nanoseconds: the one
+place for them. :func:`to_ns` and :func:`to_sec` take anything with ``sec`` and ``nanosec`` (a
+message of rclpy or of rosbags) and import nothing of ROS."""
 
 
 def to_ns(stamp):
@@ -15,6 +15,7 @@ def to_sec(stamp):
 
 def from_ns(ns):
     """Integer nanoseconds (≥ 0) → stamp."""
+    from builtin_interfaces.msg import Time
     ns = int(ns)
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 

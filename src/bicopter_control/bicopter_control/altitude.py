@@ -14,6 +14,7 @@ Python face.
 from dataclasses import dataclass
 import math
 
+from bicopter_common.board_units import MAXTHROTTLE, MINTHROTTLE
 from bicopter_common.jit import kernel
 
 
@@ -24,8 +25,8 @@ class AltitudeGains:
     kd: float = 120.0
     hover: float = 1450.0
     i_limit: float = 200.0
-    min_throttle: float = 1150.0
-    max_throttle: float = 1850.0
+    min_throttle: float = float(MINTHROTTLE)
+    max_throttle: float = float(MAXTHROTTLE)
 
 
 @kernel

@@ -20,7 +20,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 from bicopter_common import cdr, local_bus
-from bicopter_common.board_units import MINCHECK
+from bicopter_common.board_units import MAXTHROTTLE, MINCHECK, MINCOMMAND, MINTHROTTLE
 from bicopter_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import Param, Parameters
@@ -83,14 +83,15 @@ def _pwm(name, default, description, why, low=1000.0, high=2000.0):
 
 def _specs():
     pl, pr, yl, yr = FLU_DIRECTIONS
+    arming, alt = ArmingConfig(), AltitudeGains()
     return [
         Param('lockstep', False, 'lockstep clock mode (reliable loop QoS, wait for inputs)',
               read_only=True),
-        _pwm('min_throttle', 1150.0, 'MINTHROTTLE: lowest motor command while armed', IDLE_RANGE,
-             high=1300.0),
-        _pwm('max_throttle', 1850.0, 'MAXTHROTTLE: highest motor command', ESC_RANGE),
-        _pwm('min_command', 1000.0, 'MINCOMMAND: motor command while disarmed', STOP_RANGE,
-             low=900.0, high=1000.0),
+        _pwm('min_throttle', float(MINTHROTTLE), 'MINTHROTTLE: lowest motor command while armed',
+             IDLE_RANGE, high=1300.0),
+        _pwm('max_throttle', float(MAXTHROTTLE), 'MAXTHROTTLE: highest motor command', ESC_RANGE),
+        _pwm('min_command', float(MINCOMMAND), 'MINCOMMAND: motor command while disarmed',
+             STOP_RANGE, low=900.0, high=1000.0),
         _pwm('servo_min', 1020.0, 'lowest servo command', SERVO_RANGE),
         _pwm('servo_max', 2000.0, 'highest servo command', SERVO_RANGE),
         _pwm('servo_middle_left', 1500.0, 'left servo centre (trim)', SERVO_RANGE),
@@ -102,20 +103,20 @@ def _specs():
              'idle (with idle_below_min_check)', MIN_CHECK_RANGE, high=1300.0),
         _direction('dir_pitch_left', pl), _direction('dir_pitch_right', pr),
         _direction('dir_yaw_left', yl), _direction('dir_yaw_right', yr),
-        Param('failsafe_timeout', 0.75, 'failsafe when no complete PID set arrives for this long '
-              'while armed (docs/control.md: how it was chosen)', 's', min=0.1, max=1.0,
-              why=FAILSAFE_TIME),
-        _pwm('failsafe_throttle', 1000.0, 'motor command after a failsafe; at most min_command',
-             STOP_RANGE, low=900.0, high=1000.0),
-        Param('input_timeout', 0.25, 'arming needs imu/data and PID outputs younger than this',
-              's', min=0.01, max=1.0, why=FRESH_INPUTS),
-        Param('max_tilt', math.radians(25.0), 'arming needs a tilt below this', 'rad', min=0.0,
+        Param('failsafe_timeout', arming.failsafe_timeout, 'failsafe when no complete PID set '
+              'arrives for this long while armed (docs/control.md: how it was chosen)', 's',
+              min=0.1, max=1.0, why=FAILSAFE_TIME),
+        _pwm('failsafe_throttle', float(MINCOMMAND), 'motor command after a failsafe; at most '
+             'min_command', STOP_RANGE, low=900.0, high=1000.0),
+        Param('input_timeout', arming.input_timeout, 'arming needs imu/data and PID outputs '
+              'younger than this', 's', min=0.01, max=1.0, why=FRESH_INPUTS),
+        Param('max_tilt', arming.max_tilt, 'arming needs a tilt below this', 'rad', min=0.0,
               max=math.radians(50.0), why=TILT_RANGE),
-        _pwm('max_arm_throttle', float(MINCHECK), 'arming needs the throttle setpoint at or below '
-             'this (MultiWii and the serial bridge: MINCHECK)', THROTTLE_RANGE_WHY),
-        Param('max_attitude_stddev', math.radians(5.0), 'arming needs the roll/pitch standard '
-              'deviation of imu/data (orientation_covariance) below this', 'rad', min=0.0,
-              max=math.radians(15.0), why=STDDEV_RANGE),
+        _pwm('max_arm_throttle', arming.max_arm_throttle, 'arming needs the throttle setpoint at '
+             'or below this (MultiWii and the serial bridge: MINCHECK)', THROTTLE_RANGE_WHY),
+        Param('max_attitude_stddev', arming.max_attitude_stddev, 'arming needs the roll/pitch '
+              'standard deviation of imu/data (orientation_covariance) below this', 'rad',
+              min=0.0, max=math.radians(15.0), why=STDDEV_RANGE),
         Param('auto_arm_after', -1.0, 'arm by itself (same checks, retried every sample until '
               'they pass) this long after the first complete PID set, in stamp time; -1 = never '
               '(arm through mixer/arm)', 's', min=-1.0, max=3600.0,
@@ -125,11 +126,11 @@ def _specs():
               'waits for)', choices=('setpoint', 'altitude'), read_only=True),
         Param('altitude_setpoint', 1.0, 'altitude loop: height to hold (world z)', 'm', min=0.0,
               max=10.0, why=ALTITUDE_RANGE),
-        Param('alt_kp', 150.0, 'altitude loop P', 'µs/m', min=0.0, max=5000.0, why=ALT_GAIN),
-        Param('alt_ki', 40.0, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0, why=ALT_GAIN),
-        Param('alt_kd', 120.0, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0,
+        Param('alt_kp', alt.kp, 'altitude loop P', 'µs/m', min=0.0, max=5000.0, why=ALT_GAIN),
+        Param('alt_ki', alt.ki, 'altitude loop I', 'µs/(m·s)', min=0.0, max=5000.0, why=ALT_GAIN),
+        Param('alt_kd', alt.kd, 'altitude loop D on climb rate', 'µs·s/m', min=0.0, max=5000.0,
               why=ALT_GAIN),
-        _pwm('hover_throttle', 1450.0, 'altitude loop feed-forward', ESC_RANGE),
+        _pwm('hover_throttle', alt.hover, 'altitude loop feed-forward', ESC_RANGE),
         Param('loop_period', 0.0028, 'the loop-health plan: one command per IMU period (the '
               'imu_period of plant and imu)', 's', min=0.001, max=0.02, read_only=True,
               why='the plant\'s and the imu\'s imu_period range: 1 ms (the MPU6050\'s fastest '

@@ -29,8 +29,9 @@ import math
 
 import numpy as np
 
-from bicopter_common.board_units import (MULTIWII_ANGLE_PER_DEG, MULTIWII_GYRO_PER_DPS, TERMS,
-                                         gain_to_board)
+from bicopter_common.board_units import (MULTIWII_ANGLE_PER_DEG, MULTIWII_DEFAULT_PID,
+                                         MULTIWII_GYRO_PER_DPS, PID_LEVEL, PID_MAG, PID_PITCH,
+                                         PID_ROLL, PID_YAW, TERMS, gain_to_board)
 from bicopter_common.jit import kernel, state_field
 
 
@@ -211,17 +212,18 @@ class MultiWiiGains:
     ``dyn_thr_pid`` is MultiWii's throttle PID attenuation (TPA, 0 = none, the default);
     ``mag_p8`` is the heading-hold gain (PIDMAG P8) used by yaw when heading hold is on;
     ``roll_pitch_rate`` (``conf.rollPitchRate``) scales roll and pitch's gyro P and D down with
-    the stick's deflection; ``yaw_rate`` (``conf.yawRate``) is yaw's stick rate.
+    the stick's deflection; ``yaw_rate`` (``conf.yawRate``) is yaw's stick rate. The defaults
+    are MultiWii's roll row (:data:`~bicopter_common.board_units.MULTIWII_DEFAULT_PID`).
     """
 
-    p8: int = 33
-    i8: int = 30
-    d8: int = 23
-    level_p8: int = 90
-    level_i8: int = 10
-    level_d8: int = 100
+    p8: int = MULTIWII_DEFAULT_PID[PID_ROLL][0]
+    i8: int = MULTIWII_DEFAULT_PID[PID_ROLL][1]
+    d8: int = MULTIWII_DEFAULT_PID[PID_ROLL][2]
+    level_p8: int = MULTIWII_DEFAULT_PID[PID_LEVEL][0]
+    level_i8: int = MULTIWII_DEFAULT_PID[PID_LEVEL][1]
+    level_d8: int = MULTIWII_DEFAULT_PID[PID_LEVEL][2]
     dyn_thr_pid: int = 0
-    mag_p8: int = 40
+    mag_p8: int = MULTIWII_DEFAULT_PID[PID_MAG][0]
     roll_pitch_rate: int = 0
     yaw_rate: int = 0
 
@@ -229,9 +231,9 @@ class MultiWiiGains:
 #: The paper's test-bed table (= MultiWii 2.4's defaults) and its flight table, per axis.
 PRESETS = {
     'testbed': {
-        'roll': MultiWiiGains(33, 30, 23),
-        'pitch': MultiWiiGains(33, 30, 23),
-        'yaw': MultiWiiGains(68, 45, 0),
+        'roll': MultiWiiGains(*MULTIWII_DEFAULT_PID[PID_ROLL]),
+        'pitch': MultiWiiGains(*MULTIWII_DEFAULT_PID[PID_PITCH]),
+        'yaw': MultiWiiGains(*MULTIWII_DEFAULT_PID[PID_YAW]),
     },
     'flight': {
         'roll': MultiWiiGains(13, 30, 20),

@@ -7,6 +7,7 @@ descriptor).
 from bicopter_common.params import Param
 
 from .pid import PRESETS, TextbookPid
+from .pid_channel import I_RESET_THROTTLE
 
 #: Textbook-form defaults (µs/rad, µs/(rad·s), µs·s/rad), tuned in the simulator (docs/control.md).
 TEXTBOOK_DEFAULTS = {
@@ -37,8 +38,8 @@ def gain_specs(axis, form):
     """The ``pid`` node's gain and option parameters (:class:`~bicopter_common.params.Param`) of
     ``axis`` in ``form``; those of the other form do nothing there and are read-only."""
     mw, tb = form != 'multiwii', form != 'textbook'  # read-only in the other form
+    g = PRESETS['testbed'][axis]  # MultiWii's defaults
     if form == 'multiwii':
-        g = PRESETS['testbed'][axis]
         kp, ki, kd = g.p8 / 10.0, g.i8 / 1000.0, float(g.d8)
         units = ('P8/10', 'I8/1000', 'D8')
         gains = [Param('kp', kp, 'proportional gain', units[0], min=0.0, max=25.5, why=U8),
@@ -53,17 +54,17 @@ def gain_specs(axis, form):
                                                     ('proportional', 'integral', 'derivative'),
                                                     units)]
     return gains + [
-        Param('level_kp', 9.0, 'multiwii LEVEL P (angle error gain) as the GUI shows it', 'P8/10',
-              min=0.0, max=25.5, read_only=mw, why=U8),
-        Param('level_ki', 0.010, 'multiwii LEVEL I as the GUI shows it', 'I8/1000',
+        Param('level_kp', g.level_p8 / 10.0, 'multiwii LEVEL P (angle error gain) as the GUI '
+              'shows it', 'P8/10', min=0.0, max=25.5, read_only=mw, why=U8),
+        Param('level_ki', g.level_i8 / 1000.0, 'multiwii LEVEL I as the GUI shows it', 'I8/1000',
               min=0.0, max=0.255, read_only=mw, why=U8),
-        Param('level_kd', 100.0, 'multiwii LEVEL D (limits the angle P term to ±5·D µs)', 'D8',
-              min=0.0, max=255.0, read_only=mw, why=U8),
+        Param('level_kd', float(g.level_d8), 'multiwii LEVEL D (limits the angle P term to ±5·D '
+              'µs)', 'D8', min=0.0, max=255.0, read_only=mw, why=U8),
         Param('heading_hold', False, 'multiwii yaw: hold the setpoint heading (MAG mode) instead '
               'of zero rate (fixed at start: switching it on would jump to the setpoint '
               'heading)', read_only=True),
-        Param('mag_kp', 40, 'multiwii heading-hold gain PIDMAG P8', min=0, max=255, read_only=mw,
-              why=U8),
+        Param('mag_kp', g.mag_p8, 'multiwii heading-hold gain PIDMAG P8', min=0, max=255,
+              read_only=mw, why=U8),
         Param('dyn_thr_pid', 0, 'multiwii throttle PID attenuation (TPA) above 1500 µs', min=0,
               max=100, read_only=mw, why='a percentage of the PID terms taken off at full '
               'throttle (MultiWii\'s GUI offers 0–100)'),
@@ -75,8 +76,8 @@ def gain_specs(axis, form):
         Param('d_lpf_hz', 0.0, 'textbook: derivative low-pass cut-off, 0 = off', 'Hz', min=0.0,
               max=1000.0, read_only=tb, why='0 = off; a cut-off at or above the Nyquist '
               'frequency of the loop (178 Hz at 2.8 ms) filters nothing'),
-        Param('i_reset_throttle', 1100.0, 'integrators held at zero while the throttle setpoint '
-              'is below this (MultiWii MINCHECK; the disarmed state)', 'µs', min=0.0,
+        Param('i_reset_throttle', I_RESET_THROTTLE, 'integrators held at zero while the throttle '
+              'setpoint is below this (MultiWii MINCHECK; the disarmed state)', 'µs', min=0.0,
               max=2000.0, why='an RC throttle pulse of at most 2000 µs; below 1000 (e.g. 0) '
               'the integrators are never held'),
         Param('period', 0.0028, 'textbook: nominal sample period, used when stamps give no '

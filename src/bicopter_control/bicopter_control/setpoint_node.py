@@ -20,6 +20,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Joy
 from std_msgs.msg import Float64
 
+from bicopter_common.board_units import MAXTHROTTLE
 from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.node_main import run_node
 from bicopter_common.params import Param, Parameters
@@ -199,7 +200,7 @@ class SetpointNode(Node):
         p = self.params
         mapping = setpoints.JoyMapping(max_angle=p['joy_max_angle'],
                                        max_yaw_rate=p['joy_max_yaw_rate'],
-                                       throttle_max=1850.0)
+                                       throttle_max=float(MAXTHROTTLE))
         yaw = self.joy_sp.yaw if self.joy_sp is not None else p['yaw']
         self.joy_sp = mapping.apply(list(msg.axes), yaw, dt)
         self.joy_count += 1

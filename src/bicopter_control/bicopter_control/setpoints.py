@@ -10,6 +10,8 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
+from bicopter_common.board_units import MAXTHROTTLE, MINCOMMAND
+
 
 @dataclass
 class Setpoint:
@@ -150,8 +152,8 @@ class JoyMapping:
     throttle_axis: int = 1
     max_angle: float = math.radians(25.0)
     max_yaw_rate: float = math.radians(90.0)
-    throttle_min: float = 1000.0
-    throttle_max: float = 1850.0
+    throttle_min: float = float(MINCOMMAND)
+    throttle_max: float = float(MAXTHROTTLE)
 
     def apply(self, axes, yaw, dt):
         """``axes`` (sequence of floats), previous yaw setpoint, dt s → :class:`Setpoint`.

@@ -66,6 +66,7 @@ import math
 
 import numpy as np
 
+from bicopter_common.physics import GRAVITY
 from bicopter_common.rotations import quat_from_rpy
 
 from . import estimator_kernel as K
@@ -76,7 +77,6 @@ from .quaternion_filter import QuaternionFilter
 from .stamp_clock import NCF, NCI, StampClock
 from .vqf_backend import VqfFilter
 
-GRAVITY = 9.80665
 
 
 @dataclass(frozen=True)
@@ -453,4 +453,4 @@ def rotate_covariance(q, cov):
 def load_kernels(config=None):
     """One sample through a throwaway estimator: its compiled kernels load now (from the JIT
     cache, or compile on a first run), not on a first sample."""
-    AttitudeEstimator(config).process(1, (0.0, 0.0, 0.0), (0.0, 0.0, 9.80665))
+    AttitudeEstimator(config).process(1, (0.0, 0.0, 0.0), (0.0, 0.0, GRAVITY))

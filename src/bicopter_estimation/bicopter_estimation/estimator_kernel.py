@@ -11,6 +11,7 @@ MultiWii, quaternion); a filter that cannot be compiled (VQF) runs between :func
 import math
 
 from bicopter_common.jit import kernel
+from bicopter_common.physics import GRAVITY
 from bicopter_common.rotations import quat_rotate
 
 from . import complementary as cf
@@ -19,7 +20,6 @@ from . import quaternion_filter as qf
 from .input_checks import IMPLAUSIBLE, NOT_FINITE, OK, SATURATED, classify
 from .stamp_clock import AHEAD, BACKWARDS, C_JUMP, C_LOST, NCF, NCI, REPEAT, RESYNC, clock_step
 
-GRAVITY = 9.80665
 METHODS = ('complementary', 'multiwii', 'quaternion', 'vqf')
 M_COMPLEMENTARY, M_MULTIWII, M_QUATERNION, M_VQF = range(4)
 COUNTERS = ('samples', 'published', 'repeated', 'backwards', 'stamp_jumps', 'resyncs', 'lost',

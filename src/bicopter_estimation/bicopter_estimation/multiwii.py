@@ -69,9 +69,10 @@ from bicopter_common.board_units import (MULTIWII_ACC_1G as ACC_1G,
                                          MULTIWII_GYRO_LIMIT as GYRO_LIMIT,
                                          MULTIWII_GYRO_PER_DPS as GYRO_LSB_PER_DPS)
 from bicopter_common.jit import kernel, state_field
+from bicopter_common.physics import GRAVITY
 from bicopter_common.rotations import quat_from_rpy
 
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY = GRAVITY  # m/s²: the name the filter's API uses
 
 _INT32_MIN = -0x80000000
 

@@ -24,15 +24,13 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr
-from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR
+from bicopter_common.qos import LOCKSTEP, RELIABLE, SENSOR, keep_last
 
 #: our end of ``imu/data``: best effort (matches either publisher), deep enough not to drop
-COLLECT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
-                         reliability=ReliabilityPolicy.BEST_EFFORT)
+COLLECT_QOS = keep_last(5000)
 SLIP = 0.02  # s behind schedule after which the schedule moves instead of bursting
 WINDOW_WAIT = 2.0  # s to wait for an estimate before sending on (that sample was lost)
 

@@ -48,6 +48,7 @@ import math
 import numpy as np
 
 from bicopter_common.jit import kernel, state_field
+from bicopter_common.physics import PAPER_GRAVITY
 
 from .sample_period import NT, PeriodTracker, period_step
 from .quaternion import from_gravity
@@ -115,7 +116,7 @@ def qf_reset(f, keep_bias):
         f[F_START_IN + j] = 0.0
         f[F_GL + j] = 0.0
         f[F_AL + j] = 0.0
-    f[F_G_NORM] = 9.81
+    f[F_G_NORM] = PAPER_GRAVITY  # the simulator's g, where the learnt norm starts
     f[F_REST_TIME] = 0.0
     f[F_INITIALIZED] = 0.0
     f[F_REJECTED] = 0.0

@@ -8,6 +8,7 @@ q(t) exactly, and the specific force of a body that only rotates (gravity reacti
 
 import math
 
+from bicopter_common.physics import PAPER_GRAVITY
 from bicopter_common.rotations import quat_conjugate, quat_from_rpy, quat_multiply
 
 from .quaternion import gravity as gravity_dir
@@ -26,7 +27,7 @@ def body_rate(q0, q1, dt):
     return d[1] * k, d[2] * k, d[3] * k
 
 
-def imu_samples(attitude, seconds, dt, gyro_bias=(0.0, 0.0, 0.0), gravity=9.81):
+def imu_samples(attitude, seconds, dt, gyro_bias=(0.0, 0.0, 0.0), gravity=PAPER_GRAVITY):
     """Yield ``(t, q, gyro, acc)`` every ``dt`` from ``dt`` to ``seconds`` (module docstring)."""
     q_prev = quat_from_rpy(*attitude(0.0))
     n = int(round(seconds / dt))

@@ -26,7 +26,6 @@ from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import ParameterEvent, ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
@@ -37,7 +36,7 @@ from bicopter_common.diagnostics import OK, WARN, Diagnostics
 from bicopter_common.msgtypes import message_class
 from bicopter_common.node_main import run_node
 from bicopter_common.params import ConfigError, Param, Parameters
-from bicopter_common.qos import RELIABLE, SENSOR
+from bicopter_common.qos import RELIABLE, SENSOR, keep_last
 
 from .station_state import StationState, gain_order
 from .telemetry import Telemetry, default_streams
@@ -46,10 +45,7 @@ from .web_server import GroundStationServer
 SERVICE_TIMEOUT_S = 10.0
 ARM_TIMEOUT_S = 30.0
 """The bridge arms a MultiWii board with RC sticks, which takes seconds."""
-LATEST = {reliable: QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1, durability=DurabilityPolicy.VOLATILE,
-    reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
-    for reliable in (False, True)}
+LATEST = {reliable: keep_last(1, reliable) for reliable in (False, True)}
 """Page subscriptions keep only the newest sample: the rest is dropped by DDS, not by Python."""
 NUMERIC = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER)
 

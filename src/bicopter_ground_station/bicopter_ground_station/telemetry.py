@@ -19,6 +19,7 @@ import time
 
 from bicopter_common.conventions import AIRCRAFT_SIGNS
 from bicopter_common.rotations import quat_to_rpy
+from bicopter_common.stamps import to_sec
 
 SIGNS = ('rep103', 'aircraft')
 """Sign conventions a page may ask for: REP-103 (FLU, as on the topics) or the paper's aircraft
@@ -73,7 +74,7 @@ class TopicBuffer:
 
 def stamp_sec(header):
     """``header.stamp`` in seconds."""
-    return header.stamp.sec + header.stamp.nanosec * 1e-9
+    return to_sec(header.stamp)
 
 
 def _deg(*values):

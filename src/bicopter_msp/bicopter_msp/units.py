@@ -35,8 +35,9 @@ from bicopter_common.board_units import (BETAFLIGHT, BETAFLIGHT_ACC_PER_G,
                                          BETAFLIGHT_GYRO_PER_DPS, BETAFLIGHT_OLD_ACC_PER_G,
                                          BETAFLIGHT_SITL_ACC_PER_G, MULTIWII, MULTIWII_ACC_1G,
                                          MULTIWII_GYRO_PER_DPS)
+from bicopter_common.physics import GRAVITY
 
-G = 9.80665
+G = GRAVITY  # m/s² per g of the boards' accelerometer units
 DEG = math.pi / 180.0
 
 MULTIWII_ACC_PER_G = float(MULTIWII_ACC_1G)
@@ -181,6 +182,6 @@ class AccRestCheck:
         if abs(med - G) <= self.tolerance:
             return True, f'|a| at rest {med:.2f} m/s² with {scale.acc_per_g:g} per g'
         likely = nearest_acc_scale(med / G * scale.acc_per_g)
-        return False, (f'|a| at rest is {med:.2f} m/s², not 9.81 ± {self.tolerance:g}: the '
+        return False, (f'|a| at rest is {med:.2f} m/s², not {G:.2f} ± {self.tolerance:g}: the '
                        f'accelerometer scale {scale.acc_per_g:g} per g ({scale.source}) is wrong; '
                        f'the board looks like {likely:g} per g (set acc_per_g)')

@@ -18,20 +18,19 @@ import math
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Imu
 
 from bicopter_common import cdr, diagnostics as diag, local_bus
 from bicopter_common.node_main import load_kernels_later, run_node
 from bicopter_common.params import ConfigError, Param, Parameters
-from bicopter_common.qos import SENSOR, loop_qos
+from bicopter_common.physics import GRAVITY
+from bicopter_common.qos import SENSOR, like, loop_qos
 from bicopter_common.sole_publisher import SolePublisherCheck
 
 from .mpu6050 import Mpu6050, Mpu6050Config, load_kernels
 
 TOLERANCE_NS = 1000  # stamps within 1 µs of a period boundary count as on it
-SENSOR_DEEP = QoSProfile(history=SENSOR.history, depth=100, reliability=SENSOR.reliability,
-                         durability=SENSOR.durability)
+SENSOR_DEEP = like(SENSOR, 100)
 
 
 def _rpy(value):
@@ -71,7 +70,7 @@ SPECS = [
     _noise('gyro_noise_density', _D.gyro_noise_density, 'gyro white-noise density', 'rad/s/√Hz',
            math.radians(0.005)),
     _noise('accel_noise_density', _D.accel_noise_density, 'accelerometer white-noise density',
-           'm/s²/√Hz', 400e-6 * 9.80665),
+           'm/s²/√Hz', 400e-6 * GRAVITY),
     Param('gyro_bias_sigma', _D.gyro_bias_sigma, 'gyro turn-on bias, 1σ per axis', 'rad/s',
           min=0.0, max=math.radians(20.0), read_only=True, why='0 to the datasheet\'s largest '
           'zero-rate offset, ±20 °/s'),

@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from bicopter_common.physics import GRAVITY
 from bicopter_common.rotations import rotate_t, rpy_to_matrix
 
 from . import mpu6050_kernel as K
@@ -35,7 +36,7 @@ from .layout import (NQ, NS, Q_ACCEL_BANDWIDTH, Q_ACCEL_DENSITY, Q_ACCEL_LSB, Q_
                      Q_QUANTIZE, S_ACCEL_BIAS, S_COEF_DT, S_GYRO_BIAS, S_STARTED)
 from .noise import NormalStream
 
-G0 = 9.80665  # m/s² per g, the datasheet's unit
+G0 = GRAVITY  # m/s² per g, the datasheet's unit
 DEG = math.pi / 180.0
 
 GYRO_FULL_SCALE_DPS = (250.0, 500.0, 1000.0, 2000.0)
@@ -231,6 +232,6 @@ def load_kernels(config=None):
     numbers untouched."""
     chip = Mpu6050(config, np.random.default_rng(0))
     for _ in range(2):
-        chip.update((0.0, 0.0, 9.80665), (0.0, 0.0, 0.0), 0.0007)
+        chip.update((0.0, 0.0, G0), (0.0, 0.0, 0.0), 0.0007)
     chip.read()
     chip.covariances(0.0028)

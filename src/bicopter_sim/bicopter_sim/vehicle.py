@@ -18,9 +18,10 @@ import yaml
 
 from bicopter_common.config import config_file, load_yaml
 from bicopter_common.params import ConfigError
+from bicopter_common.physics import PAPER_GRAVITY
 
 KNOT = 0.514444  # m/s per knot
-G = 9.81  # m/s², the paper's g
+G = PAPER_GRAVITY  # m/s²: the vehicles fall with the paper's g
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,8 @@ accelerometer calibration (zero offsets).
 import json
 from pathlib import Path
 
-from bicopter_common.board_units import MAXCHECK, MIDRC, MINCHECK, MINCOMMAND
+from bicopter_common.board_units import (MAXCHECK, MAXTHROTTLE, MIDRC, MINCHECK, MINCOMMAND,
+                                         MINTHROTTLE, MULTIWII_DEFAULT_PID)
 from bicopter_control.mixer import MULTIWII_DIRECTIONS, mix_multiwii_int
 from bicopter_control.pid import MultiWiiAnglePid, MultiWiiGains
 from bicopter_estimation.multiwii import GyroInterleave, MultiWiiIMU, cdiv, int16
@@ -48,8 +49,7 @@ RC_PERIOD_US = 20000
 GYRO_CALIBRATION_READS = 512
 
 #: MultiWii 2.4 ``LoadDefaults`` PID table (P8, I8, D8), rows as :data:`PID_AXES`.
-DEFAULT_PID = ((33, 30, 23), (33, 30, 23), (68, 45, 0), (64, 25, 24), (11, 0, 0), (20, 8, 45),
-               (14, 20, 80), (90, 10, 100), (40, 0, 0), (0, 0, 0))
+DEFAULT_PID = MULTIWII_DEFAULT_PID
 
 #: The boxes of a BI build with an accelerometer and no barometer (MultiWii.cpp ``boxnames``,
 #: ``boxids``; types.h ``enum box``): their STATUS bits and ``conf.activate`` slots, in order.
@@ -162,7 +162,7 @@ class FlightLoop:
     """
 
     def __init__(self, pid_table=DEFAULT_PID, rc_rate8=90, rc_expo8=65, thr_mid8=50, thr_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, directions=MULTIWII_DIRECTIONS,
+                 minthrottle=MINTHROTTLE, maxthrottle=MAXTHROTTLE, directions=MULTIWII_DIRECTIONS,
                  roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, angle_mode=True,
                  horizon_mode=False):
         self.minthrottle = int(minthrottle)
@@ -328,8 +328,9 @@ class MultiWiiFirmware:
     """
 
     def __init__(self, sim, dynbalance=False, arm_aux=0, rc_rate8=100, rc_expo8=0,
-                 minthrottle=1150, maxthrottle=1850, eeprom=None, vbat=111, thr_mid8=50,
-                 thr_expo8=0, roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0, flight_mode='angle'):
+                 minthrottle=MINTHROTTLE, maxthrottle=MAXTHROTTLE, eeprom=None, vbat=111,
+                 thr_mid8=50, thr_expo8=0, roll_pitch_rate=0, yaw_rate=0, dyn_thr_pid=0,
+                 flight_mode='angle'):
         cfg = sim.imu.config
         if cfg.accel_afs_sel != 2 or cfg.gyro_fs_sel != 3:
             raise ValueError('the board\'s MPU6050 must run at MultiWii\'s registers '

@@ -12,6 +12,7 @@ import numpy as np
 from bicopter_bags.errors import BagError
 from bicopter_bags.reader import check_topics, deserializer, iter_messages, open_bag
 from bicopter_common.rotations import quat_to_rpy
+from bicopter_common.stamps import to_sec
 
 AXES = ('roll', 'pitch', 'yaw')
 TOPICS = {
@@ -52,7 +53,7 @@ def _absolute(name):
 
 
 def _stamp(msg, bag_ns):
-    s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    s = to_sec(msg.header.stamp)
     return s if s > 0 else bag_ns * 1e-9
 
 

@@ -13,6 +13,7 @@ import math
 import yaml
 
 from bicopter_common.board_units import GAIN_SCALE, MULTIWII
+from bicopter_common.physics import PAPER_GRAVITY
 
 AXES = ('roll', 'pitch', 'yaw')
 FORMS = ('multiwii', 'textbook')
@@ -190,6 +191,6 @@ def default_thrust_slope():
     w_max = v['max_rotor_speed']
     n_max = w_max / (2 * math.pi)
     f_max = v['thrust_coefficient'] * v['air_density'] * n_max ** 2 * v['prop_diameter'] ** 4
-    frac = math.sqrt(mass * 9.81 / 2 / f_max)
+    frac = math.sqrt(mass * PAPER_GRAVITY / 2 / f_max)
     span = v['esc_pwm_max'] - v['esc_pwm_min']
     return 2 * f_max * frac / span, mass, f_max, v['esc_pwm_min'] + frac * span
