@@ -110,14 +110,17 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
 
     ``sim``: a SimulatedBicopter; ``pids``: :func:`make_pids`; ``throttle`` µs (or a function of
     (time, sample) → µs, e.g. an altitude loop); ``attitude(sample) -> (rpy, rates)``. Each
-    axis is a :class:`~bicopter_control.pid_channel.PidChannel` of the ``pid`` node's defaults
-    on its controller, the samples stamped with their sim time; a sample the channel refuses (a
-    non-finite attitude after a divergence) gives 0 µs.
+    axis's TextbookPid or MultiWiiSI is stepped through a :class:`~bicopter_control.pid_channel.
+    PidChannel` of the ``pid`` node's defaults, the samples stamped with their sim time; a
+    sample the channel refuses (a non-finite attitude after a divergence) gives 0 µs. Any other
+    controller (a stand-in, e.g. a zero baseline) is called as ``update(measured, setpoint,
+    rate, throttle)``.
     """
     mixer = mixer or MixerConfig()
     n = int(round(seconds / sim.imu_period))
     rows = {k: [] for k in ('time', 'truth', 'estimate', 'command', 'pid', 'saturated')}
-    channels = [PidChannel(pids[axis], axis == 'yaw', sim.imu_period) for axis in AXES]
+    channels = [PidChannel(pids[axis], axis == 'yaw', sim.imu_period)
+                if isinstance(pids[axis], (TextbookPid, MultiWiiSI)) else None for axis in AXES]
     cmd = mix(mixer, mixer.min_command, 0, 0, 0, armed=False).as_tuple()
     queue = [cmd] * delay_steps
     for _ in range(n):
@@ -131,6 +134,9 @@ def run(sim, pids, throttle, seconds, attitude=truth_attitude, mixer=None, setpo
         stamp = round(s.time * 1e9)
         out = {}
         for i, axis in enumerate(AXES):
+            if channels[i] is None:
+                out[axis] = pids[axis].update(rpy[i], setpoint[i], rates[i], thr).output
+                continue
             status, _, _, result = channels[i].step(rpy[i], setpoint[i], rates[i], stamp, thr)
             out[axis] = result.output if status == STEP_OK else 0.0
         armed = s.time >= arm_after
