@@ -5,8 +5,8 @@ warning line."""
 import subprocess
 import sys
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
-from bicopter_common.testing import wait_until
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.harness import wait_until
 
 CLI = [sys.executable, '-m', 'bicopter_cli.main']
 

@@ -2,7 +2,7 @@
 
 import socket
 
-from bicopter_common.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
 
 
 def _taken():
