@@ -102,3 +102,12 @@ def test_every_package_has_a_rule_and_the_doc_shows_the_graph_of_the_code():
     block = import_graph.doc_block(import_graph.DOC.read_text())
     assert block == import_graph.mermaid(import_graph.edges(import_graph.imports())), \
         'docs/architecture.md is out of date: run scripts/import_graph.py'
+
+
+def test_the_readme_is_short_and_its_results_live_in_docs_results():
+    """README.md is at most 150 lines (what it is, the two commands, the graph, using it,
+    links); the measured figures are in docs/results.md, which it links."""
+    readme = (ROOT / 'README.md').read_text().splitlines()
+    assert len(readme) <= 150, f'README.md has {len(readme)} lines'
+    assert any('docs/results.md' in line for line in readme)
+    assert (ROOT / 'docs' / 'results.md').is_file()
