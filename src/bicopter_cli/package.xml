@@ -25,6 +25,7 @@
   <!-- tests that start a virtual board behind serial_bridge -->
   <test_depend>bicopter_testing</test_depend>
   <test_depend>bicopter_bridge</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>bicopter_virtual_board</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>

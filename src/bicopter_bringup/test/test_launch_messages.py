@@ -46,7 +46,7 @@ class _Stop(Exception):
 def test_a_run_moved_to_another_domain_says_how_to_reach_it(monkeypatch, tmp_path):
     lines = []
     monkeypatch.setattr(launcher, '_running_nodes', lambda domain, names: {'plant'})
-    monkeypatch.setattr('bicopter_testing.harness.DomainLease', _Lease)
+    monkeypatch.setattr('bicopter_common.domains.DomainLease', _Lease)
 
     def stop(_say):
         raise _Stop

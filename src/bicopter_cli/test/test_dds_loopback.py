@@ -9,10 +9,12 @@ import socket
 import subprocess
 import sys
 
+from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import Trigger
 
 from bicopter_bags.reader import iter_messages, open_bag
 from bicopter_testing.pytest_fixtures import ros_graph  # noqa: F401
+from bicopter_common.qos import RELIABLE
 from bicopter_common.sockets import process_sockets
 
 # Publishes an attitude (Vector3Stamped, sensor QoS as the estimator does) at 50 Hz.
@@ -50,6 +52,7 @@ def not_loopback(pid):
 
 def test_recorder_station_and_cli_work_on_loopback_only(ros_graph, tmp_path):  # noqa: F811
     probe = ros_graph.probe
+    diags = probe.collect(DiagnosticArray, '/diagnostics', RELIABLE)
     source = ros_graph.start_command([sys.executable, '-c', ATTITUDE], label='attitude')
     recorder = ros_graph.start('bicopter_bags', 'recorder', '--ros-args',
                                '-p', f'output_dir:={tmp_path}', '-p', 'bag_name:=run',
@@ -83,6 +86,12 @@ def test_recorder_station_and_cli_work_on_loopback_only(ros_graph, tmp_path):  #
         tab.close()
 
     probe.wait_until(lambda: (tmp_path / 'run' / 'run.mcap').exists(), 60, what='the bag')
+
+    def recorded_some():
+        return any(s.name == 'recorder: recording' and
+                   int({kv.key: kv.value for kv in s.values}.get('messages', 0)) > 0
+                   for arr in diags for s in arr.status)
+    probe.wait_until(recorded_some, 60, what='the recorder to take /attitude')
     for proc in (source, recorder, station):
         assert not_loopback(proc.pid) == [], (proc.argv, process_sockets(proc.pid))
     response = probe.call(Trigger, 'recorder/stop', Trigger.Request(), timeout=60)
