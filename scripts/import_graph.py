@@ -86,6 +86,7 @@ SHELLS = {
     'bicopter_cli.param_verb': 'parameter services',
     'bicopter_cli.topic_verb': 'topic subscriptions',
     'bicopter_cli.apply_gains': 'parameter services',
+    'bicopter_cli.record_verb': "rclpy's topic-name rules",
 }
 
 #: Top-level names that are ROS itself (besides interface packages, :func:`is_ros`).
