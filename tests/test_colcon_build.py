@@ -69,9 +69,16 @@ def up_to(package):
 #: Arguments for a node executable that needs some to start on its own (ports any free).
 NODE_ARGS = {'ground_station': ['--ros-args', '-p', 'port:=0', '-p', 'foxglove_port:=0']}
 
+#: Environment of an executable beyond the install space's: the virtual board compiles its
+#: kernels before it starts, minutes on the install space's fresh cache, and this test asks
+#: only that what it imports resolves.
+NODE_ENV = {'virtual_board': {'NUMBA_DISABLE_JIT': '1'}}
+
 #: Executables that are not a node by themselves: (arguments, expected exit status). The
-#: container without its node list says so in one line (its nodes are other packages').
-TOOLS = {'bicopter': (['node', 'list'], 0), 'container': ([], 2)}
+#: container without its node list says so in one line (its nodes are other packages'); the
+#: virtual board is a board behind MSP, not a node: on a port of its own for a few seconds.
+TOOLS = {'bicopter': (['node', 'list'], 0), 'container': ([], 2),
+         'virtual_board': (['--tcp', '0', '--duration', '3'], 0)}
 
 #: Runs a script with the virtual environment's editable installs of our packages removed, so
 #: only PYTHONPATH (the install space) can provide them.
@@ -166,7 +173,8 @@ def test_package_runs_with_only_what_packages_up_to_builds(install_space, packag
         env = closure_environment(install_space, package, domain_id=lease.domain_id)
         proc = RosProcess([sys.executable, '-c', WITHOUT_EDITABLES, str(path), *args],
                           lease.domain_id, tmp_path / f'{exe}.log',
-                          extra_env={k: env[k] for k in ('AMENT_PREFIX_PATH', 'PYTHONPATH')})
+                          extra_env={**{k: env[k] for k in ('AMENT_PREFIX_PATH', 'PYTHONPATH')},
+                                     **NODE_ENV.get(exe, {})})
         probe = GraphProbe(lease.domain_id, name='colcon_probe')
         if status is None:
             probe.wait_until(lambda: not proc.alive() or set(probe.node.get_node_names())
