@@ -92,6 +92,12 @@ class RayExecutor:
         except ImportError:
             raise RuntimeError('--ray needs the optional dependency ray: '
                                '`.tools/bin/uv sync --group ray` (or pip install ray)') from None
+        if address == 'local':
+            # the variable above is read when ray is first imported; if something imported it
+            # earlier in this process, the driver would still take this machine's network
+            # address for its own
+            from ray._private import ray_constants
+            ray_constants.ENABLE_RAY_CLUSTER = False
         self._ray = ray
         kwargs = {'include_dashboard': False, 'log_to_driver': False,
                   'configure_logging': False}
